@@ -1,0 +1,150 @@
+"""Thin ctypes binding to libqfilter.so. Nothing here re-implements a filter:
+every number comes from the C library.
+
+The shared library is found through $QFILTER_LIB, else build/libqfilter.so
+next to the repository root.
+"""
+from __future__ import annotations
+
+import ctypes as C
+import os
+from pathlib import Path
+
+import numpy as np
+
+_ROOT = Path(__file__).resolve().parents[2]
+
+
+def _load() -> C.CDLL:
+    path = os.environ.get("QFILTER_LIB") or str(_ROOT / "build" / "libqfilter.so")
+    return C.CDLL(path)
+
+
+lib = _load()
+
+
+class Quat(C.Structure):
+    _fields_ = [("w", C.c_float), ("x", C.c_float), ("y", C.c_float), ("z", C.c_float)]
+
+    def to_np(self) -> np.ndarray:
+        return np.array([self.w, self.x, self.y, self.z], dtype=np.float64)
+
+
+class Vec3(C.Structure):
+    _fields_ = [("x", C.c_float), ("y", C.c_float), ("z", C.c_float)]
+
+    def to_np(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.z], dtype=np.float64)
+
+
+class Sample(C.Structure):
+    _fields_ = [("t_ns", C.c_int64), ("q", Quat), ("p", Vec3), ("flags", C.c_uint32)]
+
+
+class Pose(C.Structure):
+    _fields_ = [("q", Quat), ("p", Vec3)]
+
+
+SAMPLE_POSITION = 0x1
+SAMPLE_LOST = 0x2
+
+STATUS = {
+    0: "ok", 1: "warmup", 2: "reset_jump", 3: "reset_gap", 4: "reject_nonfinite",
+    5: "reject_zero", 6: "reject_nonunit", 7: "reject_time", 8: "reject_lost",
+    16: "err_null", 17: "err_param",
+}
+
+
+def _sig(name, restype, *argtypes):
+    f = getattr(lib, name)
+    f.restype = restype
+    f.argtypes = list(argtypes)
+    return f
+
+
+_sig("qf_status_str", C.c_char_p, C.c_int)
+_sig("qf_quat_mul", Quat, Quat, Quat)
+_sig("qf_quat_conj", Quat, Quat)
+_sig("qf_quat_between", Quat, Quat, Quat)
+_sig("qf_quat_dot", C.c_float, Quat, Quat)
+_sig("qf_quat_norm", C.c_float, Quat)
+_sig("qf_quat_normalize", C.c_int, Quat, C.POINTER(Quat))
+_sig("qf_quat_log", Vec3, Quat)
+_sig("qf_quat_exp", Quat, Vec3)
+_sig("qf_chain_sizeof", C.c_size_t)
+_sig("qf_config_defaults", C.c_int, C.c_void_p, C.c_int)
+_sig("qf_config_parse", C.c_int, C.c_void_p, C.c_char_p, C.POINTER(C.c_size_t))
+_sig("qf_chain_init", C.c_int, C.c_void_p, C.c_void_p)
+_sig("qf_chain_reset", None, C.c_void_p)
+_sig("qf_chain_step", C.c_int, C.c_void_p, C.POINTER(Sample), C.POINTER(Pose))
+_sig("qf_chain_peek", C.c_int, C.c_void_p, C.c_float, C.POINTER(Pose))
+
+
+def status_str(code: int) -> str:
+    return lib.qf_status_str(code).decode()
+
+
+def quat(a) -> Quat:
+    a = [float(v) for v in a]
+    return Quat(*a)
+
+
+def vec3(a) -> Vec3:
+    a = [float(v) for v in a]
+    return Vec3(*a)
+
+
+class QfError(ValueError):
+    pass
+
+
+# qf_config is smaller than qf_chain (which embeds it); the chain size is a
+# safe upper bound for both, so one buffer size serves.
+_CHAIN_SIZE = lib.qf_chain_sizeof()
+
+
+class Chain:
+    """A filter chain built from settings text, e.g. "spfir predict=2"."""
+
+    def __init__(self, settings: str = "none"):
+        self._cfg = (C.c_char * _CHAIN_SIZE)()
+        self._chain = (C.c_char * _CHAIN_SIZE)()
+        err = C.c_size_t(0)
+        # qf_config_parse works on top of an existing config: start from defaults
+        st = lib.qf_config_defaults(self._cfg, 0)
+        if st:
+            raise QfError(status_str(st))
+        st = lib.qf_config_parse(self._cfg, settings.encode(), C.byref(err))
+        if st:
+            raise QfError(f"bad settings at offset {err.value}: {settings!r} ({status_str(st)})")
+        st = lib.qf_chain_init(self._chain, self._cfg)
+        if st:
+            raise QfError(f"init failed: {status_str(st)}")
+        self.settings = settings
+
+    def reset(self) -> None:
+        lib.qf_chain_reset(self._chain)
+
+    def step(self, t_ns: int, q, p=None, flags: int = 0):
+        s = Sample(int(t_ns), quat(q), vec3(p if p is not None else (0, 0, 0)), flags)
+        if p is not None:
+            s.flags |= SAMPLE_POSITION
+        out = Pose()
+        st = lib.qf_chain_step(self._chain, C.byref(s), C.byref(out))
+        return st, out.q.to_np(), out.p.to_np()
+
+    def peek(self, tau: float):
+        out = Pose()
+        st = lib.qf_chain_peek(self._chain, tau, C.byref(out))
+        return st, out.q.to_np(), out.p.to_np()
+
+    def run(self, t_ns, q, p=None):
+        """Filter whole arrays: t_ns (N,), q (N,4), p (N,3) or None.
+        Returns (status (N,), q_out (N,4), p_out (N,3))."""
+        n = len(t_ns)
+        qs = np.empty((n, 4))
+        ps = np.empty((n, 3))
+        st = np.empty(n, dtype=np.int32)
+        for i in range(n):
+            st[i], qs[i], ps[i] = self.step(t_ns[i], q[i], None if p is None else p[i])
+        return st, qs, ps

@@ -1,0 +1,87 @@
+/*
+ * A filter chain selected by name: guard -> smoother (one family from
+ * qfilter/families.def) -> optional velocity-extrapolation predictor. The
+ * replay tool, the bridge, the firmware and the Python binding all build
+ * their filters through this one API, so the same settings give the same
+ * output everywhere.
+ *
+ * Settings as text: qf_config_parse() takes "FAMILY key=value ..." (or
+ * "key=value" lines), e.g.
+ *     spfir kernel=1,4,6,4,1 future=2 predict=2 trace=5 trace_weights=binomial
+ *     des alpha=0.3 tau=1 interp=slerp
+ *     kalman model=cv process=0.001 measure=0.1
+ *     oneeuro min_cutoff=1 beta=0.5 d_cutoff=1
+ * Chain keys (any family): predict=TAU (enables the predictor), trace=N,
+ * trace_weights=binomial|uniform, unit_tolerance=X, max_jump=RAD,
+ * max_gap_ms=MS. Family keys are documented in each family's header.
+ * Lines starting with '#' are comments.
+ */
+#ifndef QFILTER_CHAIN_H
+#define QFILTER_CHAIN_H
+
+#include <stddef.h>
+
+/* one include per family of families.def */
+#include "qfilter/none.h"
+#include "qfilter/predict.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum qf_family {
+#define QF_FAMILY(name, NAME) QF_FILTER_##NAME,
+#include "qfilter/families.def"
+#undef QF_FAMILY
+    QF_FILTER_COUNT
+} qf_family;
+
+typedef struct qf_config {
+    qf_family family;
+    union {
+#define QF_FAMILY(name, NAME) qf_##name##_settings name;
+#include "qfilter/families.def"
+#undef QF_FAMILY
+    } s;
+    qf_guard_settings guard;  /* copied into the family's settings at init */
+    int predict;              /* 1: run the predictor after the smoother */
+    qf_predict_settings predictor;
+} qf_config;
+
+typedef struct qf_chain {
+    qf_config config;
+    union {
+#define QF_FAMILY(name, NAME) qf_##name name;
+#include "qfilter/families.def"
+#undef QF_FAMILY
+    } f;
+    qf_predict predictor;
+} qf_chain;
+
+/* Name of a family ("spfir"), NULL if out of range. */
+const char *qf_family_name(qf_family family);
+/* Family by name; QF_ERR_PARAM if unknown. */
+qf_status qf_family_from_name(const char *name, qf_family *family);
+
+/* Defaults of a family (its qf_<name>_defaults, guard defaults, no predictor). */
+qf_status qf_config_defaults(qf_config *c, qf_family family);
+/* Set one key. Family keys go to the current family. */
+qf_status qf_config_set(qf_config *c, const char *key, const char *value);
+/* Parse settings text (see above) on top of *c. A leading family name
+ * selects that family's defaults first. On error *c is unchanged and, if
+ * err_pos is not NULL, *err_pos is the offset of the offending token. */
+qf_status qf_config_parse(qf_config *c, const char *text, size_t *err_pos);
+
+qf_status qf_chain_init(qf_chain *ch, const qf_config *c);
+void qf_chain_reset(qf_chain *ch);
+qf_status qf_chain_step(qf_chain *ch, const qf_sample *in, qf_pose *out);
+/* Run without commit: the current output extrapolated by tau samples
+ * (needs the predictor: QF_ERR_PARAM without one). State untouched. */
+qf_status qf_chain_peek(const qf_chain *ch, float tau, qf_pose *out);
+/* sizeof(qf_chain), for bindings that allocate instances. */
+size_t qf_chain_sizeof(void);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,72 @@
+/*
+ * The input guard: the one place where bad input is handled. Every filter
+ * embeds a qf_guard and passes each sample through qf_guard_admit() before
+ * touching its own state, so all filters share the same rules:
+ *
+ *   1. flags & QF_SAMPLE_LOST                     -> QF_REJECT_LOST
+ *   2. any NaN/Inf in q (or in p when present)    -> QF_REJECT_NONFINITE
+ *   3. |q| < 1e-6                                 -> QF_REJECT_ZERO
+ *   4. | |q| - 1 | > unit_tolerance               -> QF_REJECT_NONUNIT
+ *      otherwise q is renormalised to unit length.
+ *   5. t_ns <= previous accepted t_ns             -> QF_REJECT_TIME
+ *   6. first sample after init/reset              -> QF_WARMUP (start)
+ *   7. t_ns - previous t_ns > max_gap_ns          -> QF_RESET_GAP
+ *   8. q is sign-aligned with the previous accepted sample (antipodal
+ *      flip: silent). Rotation angle from it > max_jump_rad -> QF_RESET_JUMP
+ *   9. otherwise                                  -> QF_OK
+ *
+ * Rejected samples leave the guard untouched. For QF_WARMUP (start) and
+ * QF_RESET_* the filter must restart its history on the admitted sample.
+ *
+ * Positions: once a sample with QF_SAMPLE_POSITION was accepted since the
+ * last (re)start, g->has_position is 1 and every admitted sample carries a
+ * position (a sample without one repeats the last). Filters smooth
+ * positions only while g->has_position is set, so orientation-only streams
+ * pay nothing for them.
+ */
+#ifndef QFILTER_GUARD_H
+#define QFILTER_GUARD_H
+
+#include "qfilter/types.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct qf_guard_settings {
+    float unit_tolerance; /* accepted | |q| - 1 | (default 0.05) */
+    float max_jump_rad;   /* reset above this rotation between consecutive
+                             accepted samples (default pi/2); <= 0: never */
+    int64_t max_gap_ns;   /* reset above this interval (default 250 ms);
+                             <= 0: never */
+} qf_guard_settings;
+
+/* The defaults as an initialiser, for the families' const defaults. */
+#define QF_GUARD_DEFAULTS_INIT {0.05f, 1.57079632679489662f, 250000000}
+
+extern const qf_guard_settings qf_guard_defaults;
+
+typedef struct qf_guard {
+    qf_guard_settings settings;
+    float cos_half_jump; /* cos(max_jump_rad / 2), precomputed at init */
+    int started;         /* 0 until the first accepted sample */
+    int64_t t_prev_ns;   /* time of the last accepted sample */
+    qf_quat q_prev;      /* last accepted orientation, sign-aligned */
+    int has_position;    /* a position was seen since the last (re)start */
+    qf_vec3 p_prev;      /* last position seen */
+} qf_guard;
+
+/* Validate settings (finite, tolerance in (0, 1), jump <= pi) and reset.
+ * NULL settings selects qf_guard_defaults. */
+qf_status qf_guard_init(qf_guard *g, const qf_guard_settings *settings);
+/* Forget the history: the next accepted sample starts afresh. */
+void qf_guard_reset(qf_guard *g);
+/* Check one sample. On acceptance (QF_OK, QF_WARMUP, QF_RESET_*) *clean
+ * holds the sample with q unit-length and sign-aligned; on rejection *clean
+ * is not written. */
+qf_status qf_guard_admit(qf_guard *g, const qf_sample *in, qf_sample *clean);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

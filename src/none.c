@@ -1,0 +1,46 @@
+#include "qfilter/none.h"
+
+#include "quat_inline.h"
+
+const qf_none_settings qf_none_defaults = {QF_GUARD_DEFAULTS_INIT};
+
+qf_status qf_none_init(qf_none *f, const qf_none_settings *settings)
+{
+    if (!f) return QF_ERR_NULL;
+    const qf_none_settings *s = settings ? settings : &qf_none_defaults;
+    qf_status st = qf_guard_init(&f->guard, &s->guard);
+    if (st != QF_OK) return st;
+    qf_none_reset(f);
+    return QF_OK;
+}
+
+void qf_none_reset(qf_none *f)
+{
+    if (!f) return;
+    qf_guard_reset(&f->guard);
+    f->last.q = QF_QUAT_IDENTITY;
+    f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
+}
+
+qf_status qf_none_step(qf_none *f, const qf_sample *in, qf_pose *out)
+{
+    if (!f || !in || !out) return QF_ERR_NULL;
+    qf_sample s;
+    qf_status st = qf_guard_admit(&f->guard, in, &s);
+    if (st == QF_OK || st == QF_WARMUP || qf_status_is_reset(st)) {
+        f->last.q = s.q;
+        f->last.p = s.p;
+        /* the identity has no history to fill */
+        if (st == QF_WARMUP) st = QF_OK;
+    }
+    *out = f->last;
+    return st;
+}
+
+qf_status qf_none_set(qf_none_settings *s, const char *key, const char *value)
+{
+    (void)s;
+    (void)key;
+    (void)value;
+    return QF_ERR_PARAM;
+}
