@@ -1,0 +1,193 @@
+/* The registry and the rules every family shares: run each registered
+ * family through the chain with bad samples injected and check that the
+ * outputs stay finite and the state is not corrupted. */
+#include <stdio.h>
+#include <string.h>
+
+#include "testutil.h"
+
+#define N_SAMPLES 200
+
+/* Smooth hand-like motion at 100 Hz with small deterministic noise. */
+static qf_sample motion(int i)
+{
+    double t = i * 0.01;
+    qf_quat q = tu_axis_angle(sin(0.7 * t), 1.0, 0.3 * cos(1.3 * t), 0.8 * sin(2.0 * t) + 0.002 * sin(97.0 * i));
+    qf_sample s = tu_sample((int64_t)i * 10000000, q);
+    s.p.x = (float)(0.1 * sin(t));
+    s.p.y = (float)(0.05 * cos(t));
+    s.p.z = 1.0f;
+    s.flags = QF_SAMPLE_POSITION;
+    return s;
+}
+
+static const char *settings_for(qf_family f, int predict)
+{
+    static char buf[96];
+    snprintf(buf, sizeof buf, "%s%s", qf_family_name(f), predict ? " predict=1.5 trace=4" : "");
+    return buf;
+}
+
+static void init_chain(qf_chain *ch, qf_family f, int predict)
+{
+    qf_config c;
+    assert_int_equal(qf_config_defaults(&c, QF_FILTER_NONE), QF_OK);
+    size_t err = 0;
+    assert_int_equal(qf_config_parse(&c, settings_for(f, predict), &err), QF_OK);
+    assert_int_equal(c.family, f);
+    assert_int_equal(qf_chain_init(ch, &c), QF_OK);
+}
+
+/* Each kind of bad sample, injected once, is rejected and leaves every later
+ * output bit-identical to a run without it (and finite). This includes the
+ * repeated timestamp that makes some VR runtimes' 1€ filters emit NaN for
+ * ever. */
+static void test_bad_samples_leave_no_trace(void **state)
+{
+    static qf_chain clean, dirty;
+    for (int predict = 0; predict <= 1; predict++) {
+        for (int f = 0; f < QF_FILTER_COUNT; f++) {
+            for (int kind = 0; kind < 7; kind++) {
+                init_chain(&clean, (qf_family)f, predict);
+                init_chain(&dirty, (qf_family)f, predict);
+                for (int i = 0; i < N_SAMPLES; i++) {
+                    qf_sample s = motion(i);
+                    qf_pose a, b;
+                    qf_status sa = qf_chain_step(&clean, &s, &a);
+                    qf_status sb = qf_chain_step(&dirty, &s, &b);
+                    assert_int_equal(sa, sb);
+                    assert_memory_equal(&a, &b, sizeof a);
+                    assert_pose_finite(&a);
+                    if (i != 50) continue;
+                    qf_sample bad = s; /* same timestamp: a repeat */
+                    qf_status expect = QF_REJECT_TIME;
+                    switch (kind) {
+                    case 0: break;
+                    case 1: bad.t_ns -= 5000000; break;
+                    case 2: bad.t_ns += 1; bad.q.y = NAN; expect = QF_REJECT_NONFINITE; break;
+                    case 3: bad.t_ns += 1; bad.q.w = INFINITY; expect = QF_REJECT_NONFINITE; break;
+                    case 4: bad.t_ns += 1; bad.q = (qf_quat){0, 0, 0, 0}; expect = QF_REJECT_ZERO; break;
+                    case 5: bad.t_ns += 1; bad.q.w *= 3.0f; expect = QF_REJECT_NONUNIT; break;
+                    case 6: bad.t_ns += 1; bad.flags |= QF_SAMPLE_LOST; expect = QF_REJECT_LOST; break;
+                    }
+                    qf_pose held;
+                    assert_int_equal(qf_chain_step(&dirty, &bad, &held), expect);
+                    assert_memory_equal(&held, &b, sizeof held); /* previous output repeated */
+                }
+            }
+        }
+    }
+}
+
+/* An antipodal representative (-q) is the same rotation: silently accepted,
+ * same output up to sign. */
+static void test_antipodal_input_is_silent(void **state)
+{
+    static qf_chain a, b;
+    for (int f = 0; f < QF_FILTER_COUNT; f++) {
+        init_chain(&a, (qf_family)f, 1);
+        init_chain(&b, (qf_family)f, 1);
+        for (int i = 0; i < N_SAMPLES; i++) {
+            qf_sample s = motion(i), t = s;
+            if (i % 7 == 3) t.q = (qf_quat){-s.q.w, -s.q.x, -s.q.y, -s.q.z};
+            qf_pose pa, pb;
+            qf_status sa = qf_chain_step(&a, &s, &pa), sb = qf_chain_step(&b, &t, &pb);
+            assert_int_equal(sa, sb);
+            assert_true(sa == QF_OK || sa == QF_WARMUP);
+            assert_true(tu_angle(pa.q, pb.q) < 1e-5);
+        }
+    }
+}
+
+/* The first status is warm-up (or ok for a filter without history), and a
+ * jump past 90 degrees or a long gap restarts every family on the new sample. */
+static void test_resets(void **state)
+{
+    static qf_chain ch;
+    for (int f = 0; f < QF_FILTER_COUNT; f++) {
+        init_chain(&ch, (qf_family)f, 0);
+        qf_pose out;
+        for (int i = 0; i < 100; i++) {
+            qf_sample s = motion(i);
+            qf_status st = qf_chain_step(&ch, &s, &out);
+            assert_true(st == QF_OK || st == QF_WARMUP);
+        }
+        qf_sample jump = motion(100);
+        jump.q = qf_quat_mul(tu_axis_angle(1, 0, 0, 2.0), jump.q);
+        assert_int_equal(qf_chain_step(&ch, &jump, &out), QF_RESET_JUMP);
+        assert_true(tu_angle(out.q, jump.q) < 1e-5);
+        qf_sample gap = motion(200);
+        assert_int_equal(qf_chain_step(&ch, &gap, &out), QF_RESET_GAP);
+        assert_true(tu_angle(out.q, gap.q) < 1e-5);
+    }
+}
+
+static void test_registry_and_parse_errors(void **state)
+{
+    qf_config c;
+    qf_family fam;
+    assert_int_equal(qf_family_from_name("none", &fam), QF_OK);
+    assert_int_equal(fam, QF_FILTER_NONE);
+    assert_int_equal(qf_family_from_name("nosuch", &fam), QF_ERR_PARAM);
+    assert_null(qf_family_name(QF_FILTER_COUNT));
+    assert_int_equal(qf_config_defaults(&c, QF_FILTER_COUNT), QF_ERR_PARAM);
+    qf_config_defaults(&c, QF_FILTER_NONE);
+    qf_config before = c;
+    size_t err = 0;
+    assert_int_equal(qf_config_parse(&c, "none predict=1 bogus=3", &err), QF_ERR_PARAM);
+    assert_int_equal(err, 15);
+    assert_memory_equal(&c, &before, sizeof c); /* unchanged on error */
+    assert_int_equal(qf_config_parse(&c, "none predict=abc", &err), QF_ERR_PARAM);
+    assert_int_equal(qf_config_parse(&c, "predict=1 none", &err), QF_ERR_PARAM);
+    assert_int_equal(qf_config_parse(&c, "# settings file\nnone\npredict=0.5 # half a sample\n"
+                                         "trace=3\ntrace_weights=uniform max_gap_ms=100\n",
+                                     &err),
+                     QF_OK);
+    assert_int_equal(c.predict, 1);
+    assert_float_equal(c.predictor.tau, 0.5f, 0);
+    assert_int_equal(c.predictor.trace, 3);
+    assert_int_equal(c.predictor.weights, QF_TRACE_UNIFORM);
+    assert_int_equal(c.guard.max_gap_ns, 100000000);
+    qf_chain ch;
+    c.predictor.trace = 0;
+    assert_int_equal(qf_chain_init(&ch, &c), QF_ERR_PARAM);
+    c.predictor.trace = 3;
+    c.guard.unit_tolerance = -1.0f;
+    assert_int_equal(qf_chain_init(&ch, &c), QF_ERR_PARAM);
+    assert_int_equal(qf_chain_init(NULL, &c), QF_ERR_NULL);
+    assert_int_equal(qf_chain_sizeof(), sizeof(qf_chain));
+}
+
+static void test_peek_without_commit(void **state)
+{
+    static qf_chain ch;
+    qf_config c;
+    qf_config_defaults(&c, QF_FILTER_NONE);
+    assert_int_equal(qf_config_parse(&c, "none predict=2 trace=3", NULL), QF_OK);
+    assert_int_equal(qf_chain_init(&ch, &c), QF_OK);
+    qf_pose out, peeked;
+    for (int i = 0; i < 20; i++) {
+        qf_sample s = motion(i);
+        qf_chain_step(&ch, &s, &out);
+    }
+    qf_chain before = ch;
+    assert_int_equal(qf_chain_peek(&ch, 2.0f, &peeked), QF_OK);
+    assert_memory_equal(&peeked, &out, sizeof out);
+    assert_memory_equal(&before, &ch, sizeof ch);
+    assert_int_equal(qf_chain_peek(&ch, -1.0f, &peeked), QF_ERR_PARAM);
+    qf_config_defaults(&c, QF_FILTER_NONE);
+    qf_chain_init(&ch, &c);
+    assert_int_equal(qf_chain_peek(&ch, 1.0f, &peeked), QF_ERR_PARAM);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_bad_samples_leave_no_trace),
+        cmocka_unit_test(test_antipodal_input_is_silent),
+        cmocka_unit_test(test_resets),
+        cmocka_unit_test(test_registry_and_parse_errors),
+        cmocka_unit_test(test_peek_without_commit),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
