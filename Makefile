@@ -103,6 +103,7 @@ test: deps
 	$(MAKE) --no-print-directory test-c
 	$(MAKE) --no-print-directory test-asan
 	$(MAKE) --no-print-directory test-py
+	sh tests/readme_example.sh $(BUILD)/readme
 	@echo "all tests passed"
 
 clean:
