@@ -28,13 +28,16 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
             libcmocka-dev pkg-config python3-venv
 
-.PHONY: all lib test test-c test-asan test-clang test-py deps venv bench demo sizes \
+.PHONY: all lib tools captures fuzz-capture test test-c test-asan test-clang test-py deps venv bench demo sizes \
         install uninstall clean lint coverage format help
 
-all: lib
+all: lib tools
 
 help:
 	@echo "make demo      run the main job on the bundled default capture"
+	@echo "make tools     build/qf-replay and build/qfc-dump (host tools)"
+	@echo "make captures  regenerate the bundled synthetic captures (qf-synth, seeded)"
+	@echo "make fuzz-capture  fuzz the capture reader (FUZZ_ARGS=-max_total_time=60)"
 	@echo "make test      build and run every test (installs what is missing)"
 	@echo "make bench     instruction counts (callgrind) and ns/sample per filter"
 	@echo "make sizes     bytes per filter instance, deepest stack per step"
@@ -74,7 +77,57 @@ test-asan: $(ASAN_BIN)
 
 # The library must build warning-free with clang too (and gcc above).
 test-clang:
-	$(MAKE) --no-print-directory BUILD=$(BUILD)/clang CC=clang lib
+	$(MAKE) --no-print-directory BUILD=$(BUILD)/clang CC=clang lib tools
+
+# ---- host tools: capture reader, qf-replay, qfc-dump -----------------------
+HOST_DIR   := host_tools/c
+HOST_HDR   := $(HOST_DIR)/capture.h
+HOST_FLAGS := -I$(HOST_DIR)
+TOOLS      := $(BUILD)/qf-replay $(BUILD)/qfc-dump
+
+tools: $(TOOLS)
+
+$(BUILD)/host/capture.o: $(HOST_DIR)/capture.c $(HOST_HDR) include/qfilter/types.h
+	@mkdir -p $(dir $@)
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -c $< -o $@
+
+$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/libqfilter.a
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+
+$(BUILD)/qfc-dump: $(HOST_DIR)/qfc_dump.c $(BUILD)/host/capture.o
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(LDLIBS)
+
+# test_capture also links the reader (explicit rules override the patterns)
+$(BUILD)/tests/test_capture: tests/c/test_capture.c tests/c/testutil.h $(BUILD)/host/capture.o $(BUILD)/libqfilter.a | $(BUILD)/tests
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -Wno-unused-parameter $< $(BUILD)/host/capture.o -o $@ $(BUILD)/libqfilter.a -lcmocka $(LDLIBS)
+
+$(ASAN_DIR)/host/capture.o: $(HOST_DIR)/capture.c $(HOST_HDR) include/qfilter/types.h
+	@mkdir -p $(dir $@)
+	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(HOST_FLAGS) -c $< -o $@
+
+$(ASAN_DIR)/tests/test_capture: tests/c/test_capture.c tests/c/testutil.h $(ASAN_DIR)/host/capture.o $(ASAN_OBJ) | $(ASAN_DIR)/tests
+	$(CC) $(WARN) $(ASAN_FLAGS) -Wno-unused-parameter -fno-math-errno -Iinclude -Isrc $(HOST_FLAGS) $< $(ASAN_DIR)/host/capture.o -o $@ $(ASAN_OBJ) -lcmocka $(LDLIBS)
+
+# libFuzzer on the reader (clang). New corpus units go to build/, crash
+# inputs to tests/fuzz/corpus/capture/ (commit them: they become seeds).
+FUZZ_DIR  := $(BUILD)/fuzz
+FUZZ_ARGS ?= -max_total_time=60
+
+$(FUZZ_DIR)/fuzz_capture: tests/fuzz/fuzz_capture.c $(HOST_DIR)/capture.c $(HOST_HDR)
+	@mkdir -p $(FUZZ_DIR)/corpus
+	clang $(WARN) -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+	  -fno-math-errno -Iinclude $(HOST_FLAGS) $< $(HOST_DIR)/capture.c -o $@ -lm
+
+fuzz-capture: $(FUZZ_DIR)/fuzz_capture
+	$< $(FUZZ_DIR)/corpus tests/fuzz/corpus/capture -artifact_prefix=tests/fuzz/corpus/capture/ -max_len=20000 $(FUZZ_ARGS)
+
+# ---- bundled captures and the demo ----------------------------------------
+captures: venv
+	$(VPY) -m qfilter.synth --preset default --out captures/synth_default
+	$(VPY) -m qfilter.synth --preset short --out captures/synth_short
+
+demo: tools venv
+	$(VPY) -m qfilter.demo --build $(BUILD) captures/synth_default.pss
 
 # ---- Python (binding, oracles) --------------------------------------------
 $(VENV)/.stamp: host_tools/pyproject.toml
@@ -85,8 +138,9 @@ $(VENV)/.stamp: host_tools/pyproject.toml
 
 venv: $(VENV)/.stamp
 
-test-py: lib venv
-	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m pytest -q tests/py
+test-py: lib tools venv
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) QF_BUILD=$(abspath $(BUILD)) \
+	  $(VPY) -m pytest -q tests/py
 
 # ---- everything ------------------------------------------------------------
 deps:
@@ -102,6 +156,7 @@ test: deps
 	$(MAKE) --no-print-directory test-clang
 	$(MAKE) --no-print-directory test-c
 	$(MAKE) --no-print-directory test-asan
+	$(MAKE) --no-print-directory fuzz-capture FUZZ_ARGS="-runs=20000"
 	$(MAKE) --no-print-directory test-py
 	sh tests/readme_example.sh $(BUILD)/readme
 	@echo "all tests passed"

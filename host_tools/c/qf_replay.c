@@ -1,0 +1,289 @@
+/*
+ * qf-replay: run a capture through a filter chain and print the outputs.
+ *
+ *     qf-replay [options] CAPTURE        (CAPTURE "-" reads stdin)
+ *
+ * Output (stdout): CSV with the header t,qw,qx,qy,qz,status, followed by
+ * px,py,pz when the capture carries positions; one row per input sample,
+ * rejected ones included (they repeat the held output, status reject_*).
+ * t is the input's time in seconds with exactly 9 decimals (the int64 ns
+ * printed exactly); quaternion and position components are printed with
+ * %.9g (float32 round-trips); status is qf_status_str().
+ *
+ * The tool holds no filter logic: every option is one key=value of the
+ * chain's settings text (include/qfilter/chain.h), applied with
+ * qf_config_set() after the --config file, in command-line order, and the
+ * filter is built with qf_chain_init(). Memory use is constant (one record
+ * at a time), so captures of any length stream through.
+ *
+ * Exit status: 0 done, 1 bad input (capture or settings), 2 bad usage.
+ */
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "capture.h"
+#include "qfilter/qfilter.h"
+
+#define CONFIG_MAX 65536 /* bytes of a --config file */
+
+/* Options that are a chain key; the value is passed through unchanged. */
+static const struct {
+    const char *option, *key;
+} key_options[] = {
+    {"--kernel", "kernel"},
+    {"--future", "future"},
+    {"--predict", "predict"},
+    {"--trace", "trace"},
+    {"--trace-weights", "trace_weights"},
+    {"--alpha", "alpha"},
+    {"--tau", "tau"},
+    {"--interp", "interp"},
+    {"--model", "model"},
+    {"--process", "process"},
+    {"--measure", "measure"},
+    {"--min-cutoff", "min_cutoff"},
+    {"--beta", "beta"},
+    {"--d-cutoff", "d_cutoff"},
+};
+#define N_KEY_OPTIONS (sizeof key_options / sizeof key_options[0])
+
+static void usage(FILE *f)
+{
+    fputs("usage: qf-replay [options] CAPTURE   (CAPTURE '-' = stdin)\n"
+          "Replays a capture (PSS text or CSV t,qw,qx,qy,qz[,px,py,pz]) through a filter\n"
+          "chain; prints CSV t,qw,qx,qy,qz,status[,px,py,pz], one row per input sample.\n"
+          "  --format auto|pss|csv    capture format (default auto)\n"
+          "  --device N               device of a multi-device PSS capture (default 0)\n"
+          "  --filter NAME            filter family (see --list-filters; default none)\n"
+          "  --config FILE            settings text (qf_config_parse), applied first\n"
+          "  --set KEY=VALUE          any chain key (e.g. max_gap_ms=100)\n"
+          "  --kernel a,b,c           kernel=        --future R         future=\n"
+          "  --predict TAU            predict=       --trace N          trace=\n"
+          "  --trace-weights binomial|uniform        trace_weights=\n"
+          "  --alpha A                alpha=         --tau T            tau=\n"
+          "  --interp slerp|lerp      interp=\n"
+          "  --model cv|ca            model=         --process Q        process=\n"
+          "  --measure R              measure=\n"
+          "  --min-cutoff HZ          min_cutoff=    --beta B           beta=\n"
+          "  --d-cutoff HZ            d_cutoff=\n"
+          "  --list-filters           print the registered families and exit\n"
+          "  --help                   this text\n"
+          "Options after --config override it. Exit: 0 ok, 1 bad input, 2 bad usage.\n",
+          f);
+}
+
+static int die(int code, const char *fmt, const char *a, const char *b)
+{
+    fputs("qf-replay: ", stderr);
+    fprintf(stderr, fmt, a ? a : "", b ? b : "");
+    fputc('\n', stderr);
+    return code;
+}
+
+/* Reads a --config file into buf (NUL-terminated). 0, or -1 with a message. */
+static int read_config(const char *path, char *buf, size_t cap, char *msg, size_t msg_cap)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) {
+        snprintf(msg, msg_cap, "%s: cannot open", path);
+        return -1;
+    }
+    size_t n = fread(buf, 1, cap - 1, f);
+    int too_big = n == cap - 1 && fgetc(f) != EOF;
+    int err = ferror(f);
+    fclose(f);
+    if (err || too_big) {
+        snprintf(msg, msg_cap, "%s: %s", path, err ? "read error" : "larger than 64 KiB");
+        return -1;
+    }
+    buf[n] = '\0';
+    if (strlen(buf) != n) {
+        snprintf(msg, msg_cap, "%s: NUL byte in settings", path);
+        return -1;
+    }
+    return 0;
+}
+
+static void print_time(int64_t t_ns)
+{
+    uint64_t mag = t_ns < 0 ? (uint64_t)0 - (uint64_t)t_ns : (uint64_t)t_ns;
+    printf("%s%" PRIu64 ".%09" PRIu64, t_ns < 0 ? "-" : "", mag / 1000000000u, mag % 1000000000u);
+}
+
+/* The settings requested on the command line, applied in order. */
+typedef struct {
+    const char *option; /* as typed, for messages */
+    char kv[512];       /* key=value */
+} setting;
+
+int main(int argc, char **argv)
+{
+    static char config_text[CONFIG_MAX];
+    static setting settings[256];
+    static char out_buf[1 << 16];
+    int n_settings = 0;
+    const char *capture = NULL, *config_path = NULL, *filter_name = NULL;
+    qfc_format format = QFC_AUTO;
+    long device = 0;
+
+    for (int i = 1; i < argc; i++) {
+        const char *arg = argv[i];
+        if (strcmp(arg, "--help") == 0 || strcmp(arg, "-h") == 0) {
+            usage(stdout);
+            return 0;
+        }
+        if (strcmp(arg, "--list-filters") == 0) {
+            for (int f = 0; f < QF_FILTER_COUNT; f++)
+                puts(qf_family_name((qf_family)f));
+            return 0;
+        }
+        if (arg[0] != '-' || strcmp(arg, "-") == 0) {
+            if (capture) return die(2, "more than one capture given ('%s')", arg, NULL);
+            capture = arg;
+            continue;
+        }
+        /* --opt VALUE or --opt=VALUE */
+        char name[64];
+        const char *value;
+        const char *eq = strchr(arg, '=');
+        if (eq) {
+            size_t n = (size_t)(eq - arg);
+            if (n >= sizeof name) return die(2, "unknown option '%s'", arg, NULL);
+            memcpy(name, arg, n);
+            name[n] = '\0';
+            value = eq + 1;
+        } else {
+            if (strlen(arg) >= sizeof name) return die(2, "unknown option '%s'", arg, NULL);
+            strcpy(name, arg);
+            if (i + 1 >= argc) return die(2, "option %s needs a value", arg, NULL);
+            value = argv[++i];
+        }
+        if (strcmp(name, "--format") == 0) {
+            if (strcmp(value, "auto") == 0)
+                format = QFC_AUTO;
+            else if (strcmp(value, "pss") == 0)
+                format = QFC_PSS;
+            else if (strcmp(value, "csv") == 0)
+                format = QFC_CSV;
+            else
+                return die(2, "--format must be auto, pss or csv, not '%s'", value, NULL);
+        } else if (strcmp(name, "--device") == 0) {
+            char *end;
+            device = strtol(value, &end, 10);
+            if (*value == '\0' || *end != '\0' || device < 0 || device >= QFC_MAX_DEVICES)
+                return die(2, "--device must be an integer 0..7, not '%s'", value, NULL);
+        } else if (strcmp(name, "--filter") == 0) {
+            filter_name = value;
+        } else if (strcmp(name, "--config") == 0) {
+            config_path = value;
+        } else {
+            const char *key = NULL;
+            for (size_t k = 0; k < N_KEY_OPTIONS; k++)
+                if (strcmp(name, key_options[k].option) == 0) key = key_options[k].key;
+            if (!key && strcmp(name, "--set") != 0)
+                return die(2, "unknown option '%s' (see --help)", name, NULL);
+            if (n_settings == (int)(sizeof settings / sizeof settings[0]))
+                return die(2, "too many options", NULL, NULL);
+            setting *s = &settings[n_settings++];
+            s->option = argv[i - (eq ? 0 : 1)];
+            int w = key ? snprintf(s->kv, sizeof s->kv, "%s=%s", key, value)
+                        : snprintf(s->kv, sizeof s->kv, "%s", value);
+            if (w < 0 || (size_t)w >= sizeof s->kv)
+                return die(2, "value of %s too long", name, NULL);
+            if (!key && !strchr(s->kv, '='))
+                return die(2, "--set needs KEY=VALUE, not '%s'", value, NULL);
+        }
+    }
+    if (!capture) {
+        usage(stderr);
+        return die(2, "no capture given", NULL, NULL);
+    }
+
+    /* settings: family defaults, then the --config text, then the options */
+    qf_family family = QF_FILTER_NONE;
+    if (filter_name && qf_family_from_name(filter_name, &family) != QF_OK)
+        return die(2, "unknown filter '%s' (see --list-filters)", filter_name, NULL);
+    qf_config config;
+    qf_config_defaults(&config, family);
+    if (config_path) {
+        char msg[600];
+        if (read_config(config_path, config_text, sizeof config_text, msg, sizeof msg) != 0)
+            return die(1, "%s", msg, NULL);
+        size_t pos = 0;
+        if (qf_config_parse(&config, config_text, &pos) != QF_OK) {
+            long line = 1;
+            for (size_t k = 0; k < pos && config_text[k]; k++)
+                line += config_text[k] == '\n';
+            char tok[80];
+            size_t n = strcspn(config_text + pos, " \t\r\n");
+            snprintf(tok, sizeof tok, "%.*s", n > 60 ? 60 : (int)n, config_text + pos);
+            snprintf(msg, sizeof msg, "%s:%ld: invalid setting '%s'", config_path, line, tok);
+            return die(1, "%s", msg, NULL);
+        }
+        if (filter_name && config.family != family)
+            return die(2, "--filter %s conflicts with the family named in %s", filter_name,
+                       config_path);
+    }
+    for (int k = 0; k < n_settings; k++) {
+        char kv[512];
+        strcpy(kv, settings[k].kv);
+        char *eq = strchr(kv, '=');
+        *eq = '\0';
+        if (qf_config_set(&config, kv, eq + 1) != QF_OK) {
+            char msg[700];
+            snprintf(msg, sizeof msg, "invalid setting %s=%s for filter %s (from %s)", kv, eq + 1,
+                     qf_family_name(config.family), settings[k].option);
+            return die(2, "%s", msg, NULL);
+        }
+    }
+    static qf_chain chain;
+    qf_status st = qf_chain_init(&chain, &config);
+    if (st != QF_OK)
+        return die(2, "invalid settings for filter %s (%s)", qf_family_name(config.family),
+                   qf_status_str(st));
+
+    static qfc_reader reader;
+    if (qfc_open(&reader, capture, format) != 0) return die(1, "%s", qfc_error(&reader), NULL);
+    setvbuf(stdout, out_buf, _IOFBF, sizeof out_buf);
+
+    qfc_record rec;
+    int got = qfc_next(&reader, &rec);
+    int has_p = 0;
+    if (got > 0) {
+        if (device >= rec.ndev) {
+            char msg[64];
+            snprintf(msg, sizeof msg, "%ld", device);
+            qfc_close(&reader);
+            return die(1, "--device %s: the capture has fewer devices", msg, NULL);
+        }
+        has_p = rec.dev[device].has_p;
+    }
+    fputs(has_p ? "t,qw,qx,qy,qz,status,px,py,pz\n" : "t,qw,qx,qy,qz,status\n", stdout);
+    for (; got > 0; got = qfc_next(&reader, &rec)) {
+        qf_sample in;
+        in.t_ns = rec.t_ns;
+        in.q = rec.dev[device].q;
+        in.p = rec.dev[device].p;
+        in.flags = has_p ? QF_SAMPLE_POSITION : 0u;
+        qf_pose out;
+        st = qf_chain_step(&chain, &in, &out);
+        if (qf_status_is_error(st)) {
+            qfc_close(&reader);
+            return die(1, "filter error %s", qf_status_str(st), NULL);
+        }
+        print_time(rec.t_ns);
+        printf(",%.9g,%.9g,%.9g,%.9g,%s", (double)out.q.w, (double)out.q.x, (double)out.q.y,
+               (double)out.q.z, qf_status_str(st));
+        if (has_p) printf(",%.9g,%.9g,%.9g", (double)out.p.x, (double)out.p.y, (double)out.p.z);
+        putchar('\n');
+    }
+    qfc_close(&reader);
+    if (got < 0) {
+        fflush(stdout);
+        return die(1, "%s", qfc_error(&reader), NULL);
+    }
+    if (fflush(stdout) != 0 || ferror(stdout)) return die(1, "write error on stdout", NULL, NULL);
+    return 0;
+}
