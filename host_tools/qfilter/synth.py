@@ -1,0 +1,319 @@
+"""qf-synth: a seeded simulator of the Personal Space Station tracker (thesis §4.1).
+
+It writes a PSS capture (thesis table 4.2) and, beside it, the clean ground
+truth. Everything is drawn from one ``numpy.random.default_rng(seed)``: the
+same seed and settings give byte-identical files.
+
+Model (the numbers are the defaults; ``SynthConfig`` holds them all):
+
+* **Devices** as in thesis table 4.3, sessions 2 and 3: device 0 is held
+  still (a constant pose), device 1 is moved by hand.
+* **Hand motion** (device 1, §4.1.1): slow plateaus (0.5–3 s) alternate
+  with quick turns (0.25–0.9 s, 10–70° about a random body axis) whose angle
+  follows a minimum-jerk profile 10u³ − 15u⁴ + 6u⁵, plus a slow wander (a sum
+  of sinusoids of 0.05–1.5 Hz, about 2° RMS per axis). The signal is smooth
+  and band-limited: most of the angular-velocity power lies below 8 Hz (the
+  thesis's limit for intended motion, fig. 4.1). The hand also translates a
+  few centimetres (sinusoids of 0.05–1 Hz).
+* **Tracker noise**: white in the tangent space, q_meas = q_true · exp(n/2),
+  n ~ N(0, σ² I₃) independently per sample, σ = noise_deg/√3, so the RMS
+  rotation angle between measurement and truth is ``noise_deg`` (0.2°); flat
+  spectrum up to the Nyquist rate. Positions get white noise of
+  ``pos_noise_mm`` (0.5 mm) RMS per axis. The PSS text then rounds to 1 mm
+  and 1e-6 (table 4.2 precision).
+* **Sample times** (§4.1.2): intervals jitter like the PSS's 25–40 Hz: an
+  AR(1) sequence (correlation 0.6) of mean 33 ms and 5 ms standard deviation,
+  clipped to [25, 40] ms and rounded to the format's 0.1 ms.
+* **Sign flips**: the tracker delivers a rotation matrix; it is converted
+  back with Shepperd's method (largest of w, x, y, z taken positive), as a
+  matrix→quaternion conversion does, so q and −q alternate where the
+  largest component changes (thesis fig. 4.4). No sign is enforced.
+* **Dropouts**: a few runs of 1–4 samples where device 1 is not found are
+  written as ``nan`` (quaternion and translation); device 0 gets one.
+
+Truth file (``PREFIX.truth.csv``): the CSV capture format with
+t,qw,qx,qy,qz,px,py,pz of device 1 (the clean pose at the capture's sample
+times, sign-continuous, no NaN) and a column ``dropout`` (1 where the
+capture has NaN for device 1); device 0's constant pose is in a comment line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from . import capture as qc
+
+TICK_NS = 100_000  # PSS time resolution: 0.1 ms
+
+
+@dataclass(frozen=True)
+class SynthConfig:
+    seed: int = 1
+    duration_s: float = 60.0
+    t0_s: float = 10.0
+    interval_mean_ms: float = 33.0
+    interval_std_ms: float = 5.0
+    interval_corr: float = 0.6
+    interval_min_ms: float = 25.0
+    interval_max_ms: float = 40.0
+    noise_deg: float = 0.2  # RMS rotation angle of the white tangent-space noise
+    pos_noise_mm: float = 0.5  # RMS per axis
+    plateau_s: tuple = (0.5, 3.0)
+    turn_s: tuple = (0.25, 0.9)
+    turn_deg: tuple = (10.0, 70.0)
+    wander_deg: float = 2.0  # RMS per axis of the slow wander
+    wander_hz: tuple = (0.05, 1.5)
+    dropouts: int = 4  # runs on device 1 (device 0 gets one)
+    dropout_len: tuple = (1, 4)
+
+
+PRESETS = {
+    "default": SynthConfig(),
+    "short": SynthConfig(seed=2, duration_s=12.0, dropouts=2),
+}
+
+
+# ---- quaternion helpers (float64, scalar first) -----------------------------
+
+
+def qmul(a, b):
+    aw, ax, ay, az = np.moveaxis(a, -1, 0)
+    bw, bx, by, bz = np.moveaxis(b, -1, 0)
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
+                     aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
+
+
+def qexp_rotvec(v):
+    """Unit quaternion of the rotation vector v (full angle |v| about v/|v|)."""
+    v = np.asarray(v, dtype=np.float64)
+    angle = np.linalg.norm(v, axis=-1, keepdims=True)
+    half = 0.5 * angle
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(angle > 1e-12, np.sin(half) / np.where(angle > 0, angle, 1), 0.5)
+    return np.concatenate([np.cos(half), v * s], axis=-1)
+
+
+def quat_to_matrix(q):
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+def matrix_to_quat(m):
+    """Shepperd's method: the largest of 4w², 4x², 4y², 4z² is taken positive,
+    the others follow from the off-diagonal terms. No sign convention beyond
+    that, so the sign flips when the largest component changes."""
+    m = np.asarray(m, dtype=np.float64)
+    tr = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
+    cand = np.stack([tr, m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]], -1)
+    k = np.argmax(cand, axis=-1)
+    q = np.empty(m.shape[:-2] + (4,))
+    r = m
+    # w largest
+    s = np.sqrt(np.maximum(1 + tr, 0)) * 2
+    qw = np.stack([s / 4, (r[..., 2, 1] - r[..., 1, 2]) / s, (r[..., 0, 2] - r[..., 2, 0]) / s,
+                   (r[..., 1, 0] - r[..., 0, 1]) / s], -1)
+    s = np.sqrt(np.maximum(1 + r[..., 0, 0] - r[..., 1, 1] - r[..., 2, 2], 0)) * 2
+    qx = np.stack([(r[..., 2, 1] - r[..., 1, 2]) / s, s / 4, (r[..., 0, 1] + r[..., 1, 0]) / s,
+                   (r[..., 0, 2] + r[..., 2, 0]) / s], -1)
+    s = np.sqrt(np.maximum(1 - r[..., 0, 0] + r[..., 1, 1] - r[..., 2, 2], 0)) * 2
+    qy = np.stack([(r[..., 0, 2] - r[..., 2, 0]) / s, (r[..., 0, 1] + r[..., 1, 0]) / s, s / 4,
+                   (r[..., 1, 2] + r[..., 2, 1]) / s], -1)
+    s = np.sqrt(np.maximum(1 - r[..., 0, 0] - r[..., 1, 1] + r[..., 2, 2], 0)) * 2
+    qz = np.stack([(r[..., 1, 0] - r[..., 0, 1]) / s, (r[..., 0, 2] + r[..., 2, 0]) / s,
+                   (r[..., 1, 2] + r[..., 2, 1]) / s, s / 4], -1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for idx, cand_q in enumerate((qw, qx, qy, qz)):
+            sel = k == idx
+            q[sel] = cand_q[sel]
+    return q
+
+
+def random_unit_quat(rng):
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    return q
+
+
+def random_axis(rng):
+    a = rng.normal(size=3)
+    return a / np.linalg.norm(a)
+
+
+# ---- the motion --------------------------------------------------------------
+
+
+class HandMotion:
+    """Device 1's true pose as a function of continuous time (seconds from t0)."""
+
+    def __init__(self, cfg: SynthConfig, rng):
+        self.q_start = random_unit_quat(rng)
+        # plateau / turn schedule covering the duration
+        self.turn_t0, self.turn_T, self.turn_vec = [], [], []
+        t = rng.uniform(*cfg.plateau_s)
+        while t < cfg.duration_s + 1.0:
+            T = rng.uniform(*cfg.turn_s)
+            angle = math.radians(rng.uniform(*cfg.turn_deg)) * rng.choice([-1.0, 1.0])
+            self.turn_t0.append(t)
+            self.turn_T.append(T)
+            self.turn_vec.append(random_axis(rng) * angle)
+            t += T + rng.uniform(*cfg.plateau_s)
+        self.turn_t0 = np.array(self.turn_t0)
+        self.turn_T = np.array(self.turn_T)
+        self.turn_vec = np.array(self.turn_vec)
+        # orientation at the start of every turn
+        ends = [self.q_start]
+        for v in self.turn_vec:
+            ends.append(qmul(ends[-1], qexp_rotvec(v)))
+        self.q_before = np.array(ends[:-1])
+        # slow wander: 4 sinusoids per axis, amplitudes scaled to wander_deg RMS
+        n = 4
+        self.w_freq = rng.uniform(*cfg.wander_hz, size=(3, n))
+        self.w_phase = rng.uniform(0, 2 * np.pi, size=(3, n))
+        amp = rng.uniform(0.5, 1.0, size=(3, n))
+        amp *= math.radians(cfg.wander_deg) / np.sqrt(0.5 * (amp**2).sum(axis=1, keepdims=True))
+        self.w_amp = amp
+        # translation: p0 plus 3 sinusoids per axis of a few cm
+        self.p0 = np.array([0.05, -0.19, 0.05])
+        self.p_freq = rng.uniform(0.05, 1.0, size=(3, 3))
+        self.p_phase = rng.uniform(0, 2 * np.pi, size=(3, 3))
+        self.p_amp = rng.uniform(0.005, 0.02, size=(3, 3))
+
+    def orientation(self, t):
+        t = np.asarray(t, dtype=np.float64)
+        k = np.searchsorted(self.turn_t0, t, side="right") - 1
+        q = np.tile(self.q_start, (len(t), 1))
+        has = k >= 0
+        kk = np.clip(k, 0, None)
+        u = np.clip((t - self.turn_t0[kk]) / self.turn_T[kk], 0.0, 1.0)
+        s = u**3 * (10 - 15 * u + 6 * u * u)  # minimum-jerk profile
+        turn = qexp_rotvec(self.turn_vec[kk] * s[:, None])
+        q[has] = qmul(self.q_before[kk], turn)[has]
+        wander = (self.w_amp[None] * np.sin(2 * np.pi * self.w_freq[None] * t[:, None, None]
+                                            + self.w_phase[None])).sum(axis=2)
+        return qmul(q, qexp_rotvec(wander))
+
+    def position(self, t):
+        t = np.asarray(t, dtype=np.float64)
+        d = (self.p_amp[None] * np.sin(2 * np.pi * self.p_freq[None] * t[:, None, None]
+                                       + self.p_phase[None])).sum(axis=2)
+        return self.p0 + d
+
+
+def sample_times_ns(cfg: SynthConfig, rng) -> np.ndarray:
+    n_max = int(cfg.duration_s * 1000 / cfg.interval_min_ms) + 2
+    e = rng.normal(size=n_max)
+    ar = np.empty(n_max)
+    c = cfg.interval_corr
+    ar[0] = e[0]
+    for i in range(1, n_max):  # unit-variance AR(1)
+        ar[i] = c * ar[i - 1] + math.sqrt(1 - c * c) * e[i]
+    dt_ms = np.clip(cfg.interval_mean_ms + cfg.interval_std_ms * ar, cfg.interval_min_ms,
+                    cfg.interval_max_ms)
+    ticks = np.round(dt_ms * 1e6 / TICK_NS).astype(np.int64)
+    rel = np.concatenate([[0], np.cumsum(ticks)]) * TICK_NS
+    rel = rel[rel <= int(round(cfg.duration_s * 1e9))]
+    return int(round(cfg.t0_s * 1e9 / TICK_NS)) * TICK_NS + rel
+
+
+def noisy(q_true, noise_deg, rng):
+    sigma = math.radians(noise_deg) / math.sqrt(3.0)
+    n = rng.normal(scale=sigma, size=q_true.shape[:-1] + (3,))
+    return qmul(q_true, qexp_rotvec(n))
+
+
+def dropout_mask(n, runs, length, rng):
+    mask = np.zeros(n, dtype=bool)
+    for _ in range(runs):
+        ln = int(rng.integers(length[0], length[1] + 1))
+        start = int(rng.integers(5, max(6, n - ln - 5)))
+        mask[start:start + ln] = True
+    return mask
+
+
+def simulate(cfg: SynthConfig):
+    """Returns dict with t_ns (N,), q_meas (N,2,4), p_meas (N,2,3) (NaN at
+    dropouts), q_true (N,2,4), p_true (N,2,3), dropout (N,2)."""
+    rng = np.random.default_rng(cfg.seed)
+    t_ns = sample_times_ns(cfg, rng)
+    t = (t_ns - t_ns[0]) * 1e-9
+    n = len(t_ns)
+    hand = HandMotion(cfg, rng)
+    q_still = random_unit_quat(rng)
+    p_still = np.array([-0.193, -0.185, 0.044])
+    q_true = np.stack([np.tile(q_still, (n, 1)), hand.orientation(t)], axis=1)
+    p_true = np.stack([np.tile(p_still, (n, 1)), hand.position(t)], axis=1)
+    # sign-continuous truth (the measurement's signs come from the matrix route)
+    for d in range(2):
+        flip = np.cumsum(np.r_[0, np.sum(q_true[1:, d] * q_true[:-1, d], axis=1) < 0]) % 2
+        q_true[:, d] *= np.where(flip, -1.0, 1.0)[:, None]
+    q_meas = matrix_to_quat(quat_to_matrix(noisy(q_true, cfg.noise_deg, rng)))
+    p_meas = p_true + rng.normal(scale=cfg.pos_noise_mm * 1e-3, size=p_true.shape)
+    drop = np.stack([dropout_mask(n, 1, cfg.dropout_len, rng),
+                     dropout_mask(n, cfg.dropouts, cfg.dropout_len, rng)], axis=1)
+    q_meas[drop] = np.nan
+    p_meas[drop] = np.nan
+    return dict(t_ns=t_ns, q_meas=q_meas, p_meas=p_meas, q_true=q_true, p_true=p_true,
+                dropout=drop)
+
+
+def write(cfg: SynthConfig, prefix) -> tuple:
+    """Write PREFIX.pss and PREFIX.truth.csv; returns their paths."""
+    sim = simulate(cfg)
+    prefix = Path(prefix)
+    prefix.parent.mkdir(parents=True, exist_ok=True)
+    pss = prefix.with_name(prefix.name + ".pss")
+    truth = prefix.with_name(prefix.name + ".truth.csv")
+    qc.write_pss(pss, sim["t_ns"], sim["q_meas"], sim["p_meas"])
+    q0, p0 = sim["q_true"][0, 0], sim["p_true"][0, 0]
+    comments = [
+        "qf-synth ground truth of device 1 (moving) at the capture's sample times",
+        "settings: " + " ".join(f"{f.name}={getattr(cfg, f.name)!r}".replace(" ", "")
+                                for f in fields(cfg)),
+        "device 0 (held still): q=" + ",".join(f"{v:.9g}" for v in q0)
+        + " p=" + ",".join(f"{v:.9g}" for v in p0),
+    ]
+    qc.write_csv(truth, sim["t_ns"], sim["q_true"][:, 1], sim["p_true"][:, 1],
+                 extra={"dropout": sim["dropout"][:, 1].astype(np.int64)}, time_decimals=4,
+                 comments=comments)
+    return pss, truth
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="qf-synth",
+        description="Seeded PSS tracker simulator (thesis §4.1): writes PREFIX.pss "
+                    "(2 devices: 0 still, 1 hand-moved) and PREFIX.truth.csv.")
+    ap.add_argument("--preset", choices=sorted(PRESETS), default="default")
+    ap.add_argument("--out", required=True, help="output prefix, e.g. captures/synth_default")
+    ap.add_argument("--seed", type=int)
+    ap.add_argument("--duration", type=float, help="seconds")
+    ap.add_argument("--noise-deg", type=float, help="RMS rotation angle of the noise")
+    ap.add_argument("--dropouts", type=int, help="dropout runs on device 1")
+    args = ap.parse_args(argv)
+    cfg = PRESETS[args.preset]
+    over = {k: v for k, v in (("seed", args.seed), ("duration_s", args.duration),
+                              ("noise_deg", args.noise_deg), ("dropouts", args.dropouts))
+            if v is not None}
+    cfg = replace(cfg, **over)
+    if cfg.duration_s <= 0 or cfg.noise_deg < 0:
+        ap.error("duration must be > 0 and noise >= 0")
+    pss, truth = write(cfg, args.out)
+    print(f"qf-synth: wrote {pss} ({pss.stat().st_size} bytes) and {truth} "
+          f"({truth.stat().st_size} bytes)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
