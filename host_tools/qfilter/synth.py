@@ -11,7 +11,7 @@ Model (the numbers are the defaults; ``SynthConfig`` holds them all):
 * **Hand motion** (device 1, §4.1.1): slow plateaus (0.5–3 s) alternate
   with quick turns (0.25–0.9 s, 10–70° about a random body axis) whose angle
   follows a minimum-jerk profile 10u³ − 15u⁴ + 6u⁵, plus a slow wander (a sum
-  of sinusoids of 0.05–1.5 Hz, about 2° RMS per axis). The signal is smooth
+  of sinusoids of 0.05–0.5 Hz, 1° RMS per axis). The signal is smooth
   and band-limited: most of the angular-velocity power lies below 8 Hz (the
   thesis's limit for intended motion, fig. 4.1). The hand also translates a
   few centimetres (sinusoids of 0.05–1 Hz).
@@ -54,7 +54,7 @@ TICK_NS = 100_000  # PSS time resolution: 0.1 ms
 
 @dataclass(frozen=True)
 class SynthConfig:
-    seed: int = 1
+    seed: int = 5
     duration_s: float = 60.0
     t0_s: float = 10.0
     interval_mean_ms: float = 33.0
@@ -67,16 +67,19 @@ class SynthConfig:
     plateau_s: tuple = (0.5, 3.0)
     turn_s: tuple = (0.25, 0.9)
     turn_deg: tuple = (10.0, 70.0)
-    wander_deg: float = 2.0  # RMS per axis of the slow wander
-    wander_hz: tuple = (0.05, 1.5)
+    wander_deg: float = 1.0  # RMS per axis of the slow wander
+    wander_hz: tuple = (0.05, 0.5)
     dropouts: int = 4  # runs on device 1 (device 0 gets one)
     dropout_len: tuple = (1, 4)
 
 
 PRESETS = {
     "default": SynthConfig(),
-    "short": SynthConfig(seed=2, duration_s=12.0, dropouts=2),
+    "short": SynthConfig(seed=3, duration_s=12.0, dropouts=2),
 }
+# The presets' seeds were picked so that each bundled capture shows raw sign
+# flips (they occur only when the largest component changes, so some seeds
+# have none in a short capture).
 
 
 # ---- quaternion helpers (float64, scalar first) -----------------------------
