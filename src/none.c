@@ -1,6 +1,6 @@
 #include "qfilter/none.h"
 
-#include "quat_inline.h"
+#include "guard_inline.h"
 
 const qf_none_settings qf_none_defaults = {QF_GUARD_DEFAULTS_INIT};
 
@@ -25,11 +25,12 @@ void qf_none_reset(qf_none *f)
 qf_status qf_none_step(qf_none *f, const qf_sample *in, qf_pose *out)
 {
     if (!f || !in || !out) return QF_ERR_NULL;
-    qf_sample s;
-    qf_status st = qf_guard_admit(&f->guard, in, &s);
-    if (st == QF_OK || st == QF_WARMUP || qf_status_is_reset(st)) {
-        f->last.q = s.q;
-        f->last.p = s.p;
+    qf_quat q;
+    qf_vec3 p;
+    qf_status st = qfi_guard_admit(&f->guard, in, &q, &p);
+    if (!QFI_IS_REJECT(st)) {
+        f->last.q = q;
+        f->last.p = p;
         /* the identity has no history to fill */
         if (st == QF_WARMUP) st = QF_OK;
     }

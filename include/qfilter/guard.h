@@ -5,7 +5,7 @@
  *
  *   1. flags & QF_SAMPLE_LOST                     -> QF_REJECT_LOST
  *   2. any NaN/Inf in q (or in p when present)    -> QF_REJECT_NONFINITE
- *   3. |q| < 1e-6                                 -> QF_REJECT_ZERO
+ *   3. |q|^2 < 1e-12                              -> QF_REJECT_ZERO
  *   4. | |q| - 1 | > unit_tolerance               -> QF_REJECT_NONUNIT
  *      otherwise q is renormalised to unit length.
  *   5. t_ns <= previous accepted t_ns             -> QF_REJECT_TIME
@@ -49,6 +49,9 @@ extern const qf_guard_settings qf_guard_defaults;
 typedef struct qf_guard {
     qf_guard_settings settings;
     float cos_half_jump; /* cos(max_jump_rad / 2), precomputed at init */
+    float norm2_lo;      /* (1 - unit_tolerance)^2 */
+    float norm2_hi;      /* (1 + unit_tolerance)^2 */
+    uint64_t max_gap_u;  /* max_gap_ns as unsigned; UINT64_MAX when off */
     int started;         /* 0 until the first accepted sample */
     int64_t t_prev_ns;   /* time of the last accepted sample */
     qf_quat q_prev;      /* last accepted orientation, sign-aligned */

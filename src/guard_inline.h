@@ -1,0 +1,71 @@
+/*
+ * Internal: the guard's admission test, inlined into every filter's step so
+ * the common path costs no call and no copy of the sample. The rules are
+ * documented in qfilter/guard.h; qf_guard_admit() is the public wrapper.
+ */
+#ifndef QFILTER_GUARD_INLINE_H
+#define QFILTER_GUARD_INLINE_H
+
+#include "qfilter/guard.h"
+#include "quat_inline.h"
+
+/* Slow path: why a squared norm failed the range test (guard.c). */
+qf_status qfi_guard_classify(qf_quat q, float n2);
+
+/* Admit one sample (in must not be NULL). On acceptance (QF_OK, QF_WARMUP,
+ * QF_RESET_*) *q is unit and sign-aligned and *p the position to filter;
+ * on rejection nothing is written and the guard is untouched. */
+static inline qf_status qfi_guard_admit(qf_guard *g, const qf_sample *in, qf_quat *q, qf_vec3 *p)
+{
+    const uint32_t flags = in->flags;
+    if (flags & QF_SAMPLE_LOST) return QF_REJECT_LOST;
+    const float w = in->q.w, x = in->q.x, y = in->q.y, z = in->q.z;
+    const float n2 = w * w + x * x + y * y + z * z;
+    /* one range test covers NaN and Inf too: n2 is then NaN or Inf */
+    if (!(n2 >= g->norm2_lo && n2 <= g->norm2_hi)) return qfi_guard_classify(in->q, n2);
+    const int has_p = (flags & QF_SAMPLE_POSITION) != 0;
+    /* x*0 is 0 for finite x and NaN for NaN/Inf */
+    if (has_p && !(in->p.x * 0.0f + in->p.y * 0.0f + in->p.z * 0.0f == 0.0f))
+        return QF_REJECT_NONFINITE;
+
+    qf_status st = QF_WARMUP; /* the first sample after init/reset starts */
+    float inv = 1.0f / sqrtf(n2);
+    if (g->started) {
+        const int64_t t = in->t_ns, t_prev = g->t_prev_ns;
+        if (t <= t_prev) return QF_REJECT_TIME;
+        /* cos(angle/2) to the previous sample; negative: take -q, the
+         * representative nearest the previous one (|q - q_prev|^2 > 2, §3.2) */
+        const qf_quat r = g->q_prev;
+        float c = (r.w * w + r.x * x + r.y * y + r.z * z) * inv;
+        if (c < 0.0f) {
+            inv = -inv;
+            c = -c;
+        }
+        st = QF_OK;
+        /* the gap in unsigned arithmetic: t > t_prev, so no overflow */
+        if ((uint64_t)t - (uint64_t)t_prev > g->max_gap_u)
+            st = QF_RESET_GAP;
+        else if (c < g->cos_half_jump)
+            st = QF_RESET_JUMP;
+    }
+    const qf_quat u = qfi_quat(w * inv, x * inv, y * inv, z * inv);
+    g->started = 1;
+    g->t_prev_ns = in->t_ns;
+    g->q_prev = u;
+    *q = u;
+    if (st != QF_OK) g->has_position = 0;
+    if (has_p) {
+        g->has_position = 1;
+        g->p_prev = in->p;
+    }
+    /* a sample without position repeats the last one, so position filters
+     * run on every accepted sample once any position was seen */
+    if (g->has_position) *p = g->p_prev;
+    else *p = qfi_vec3(0.0f, 0.0f, 0.0f);
+    return st;
+}
+
+/* Rejections as a cheap test for the filters' hot paths. */
+#define QFI_IS_REJECT(st) ((st) >= QF_REJECT_NONFINITE && (st) <= QF_REJECT_LOST)
+
+#endif
