@@ -23,6 +23,8 @@
 
 /* one include per family of families.def */
 #include "qfilter/none.h"
+#include "qfilter/des.h"
+#include "qfilter/kalman.h"
 #include "qfilter/predict.h"
 
 #ifdef __cplusplus
