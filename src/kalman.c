@@ -163,8 +163,11 @@ static inline void update_states(float *xq, float *xv, float *xa, const float *z
         const float e = z[c] - q;
         xq[c] = q + k[0] * e;
         xv[c] = v + k[1] * e;
-        if (ca) xa[c] += k[2] * e;
-        out[c] = xq[c] + tau_v * xv[c] + (ca ? tau_a * xa[c] : 0.0f);
+        out[c] = xq[c] + tau_v * xv[c];
+        if (ca) {
+            xa[c] += k[2] * e;
+            out[c] += tau_a * xa[c];
+        }
     }
 }
 
