@@ -91,16 +91,17 @@ static void restart_position(qf_des *f, qf_vec3 p)
     f->sp[0] = f->sp2[0] = p.x;
     f->sp[1] = f->sp2[1] = p.y;
     f->sp[2] = f->sp2[2] = p.z;
+    f->sp[3] = f->sp2[3] = 0.0f;
     f->pos_started = 1;
 }
 
 /* S, S' update and the position prediction; restarts on overflow. */
-static qf_vec3 smooth_position(qf_des *f, qf_vec3 p)
+static inline qf_vec3 smooth_position(qf_des *f, qf_vec3 p)
 {
     const float a = f->settings.alpha, b = 1.0f - a;
-    const float in[3] = {p.x, p.y, p.z};
-    float out[3];
-    for (int c = 0; c < 3; c++) {
+    const float in[4] = {p.x, p.y, p.z, 0.0f};
+    float out[4];
+    for (int c = 0; c < 4; c++) {
         f->sp[c] = a * in[c] + b * f->sp[c];
         f->sp2[c] = a * f->sp[c] + b * f->sp2[c];
         out[c] = f->sp[c] + f->gain_pos * (f->sp[c] - f->sp2[c]);

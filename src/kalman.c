@@ -152,12 +152,12 @@ static inline void covariance_ca(float P[6], float process, float measure, float
     P[5] = a22 - k[2] * a02;
 }
 
-/* predict (A of eq. 4.4) and update n components with gain k, then the
- * tau prediction of each into out */
-static inline void update_states(float *xq, float *xv, float *xa, const float *z, int n,
-                                 const float k[3], int ca, float tau_v, float tau_a, float *out)
+/* predict (A of eq. 4.4) and update four components (w,x,y,z or x,y,z,0)
+ * with gain k, then the tau prediction of each into out */
+static inline void update_states(float xq[4], float xv[4], float xa[4], const float z[4],
+                                 const float k[3], int ca, float tau_v, float tau_a, float out[4])
 {
-    for (int c = 0; c < n; c++) {
+    for (int c = 0; c < 4; c++) {
         const float q = xq[c] + xv[c];
         const float v = ca ? xv[c] + xa[c] : xv[c];
         const float e = z[c] - q;
@@ -171,11 +171,14 @@ static inline void update_states(float *xq, float *xv, float *xa, const float *z
     }
 }
 
-static void update_position(qf_kalman *f, qf_vec3 p, const float k[3], int ca)
+static inline void update_position(qf_kalman *f, qf_vec3 p, const float k[3], int ca)
 {
-    const float z[3] = {p.x, p.y, p.z};
-    float out[3];
-    update_states(f->pq, f->pv, f->pa, z, 3, k, ca, f->tau_v, f->tau_a, out);
+    const float z[4] = {p.x, p.y, p.z, 0.0f};
+    float out[4];
+    if (ca)
+        update_states(f->pq, f->pv, f->pa, z, k, 1, f->tau_v, f->tau_a, out);
+    else
+        update_states(f->pq, f->pv, f->pa, z, k, 0, f->tau_v, 0.0f, out);
     if (!(fabsf(out[0]) <= FLT_MAX && fabsf(out[1]) <= FLT_MAX && fabsf(out[2]) <= FLT_MAX)) {
         restart_position(f, p);
         f->last.p = p;
@@ -211,9 +214,9 @@ qf_status qf_kalman_step(qf_kalman *f, const qf_sample *in, qf_pose *out)
     const float z[4] = {x.q.w, x.q.x, x.q.y, x.q.z};
     float o[4];
     if (ca)
-        update_states(f->xq, f->xv, f->xa, z, 4, k, 1, f->tau_v, f->tau_a, o);
+        update_states(f->xq, f->xv, f->xa, z, k, 1, f->tau_v, f->tau_a, o);
     else
-        update_states(f->xq, f->xv, f->xa, z, 4, k, 0, f->tau_v, 0.0f, o);
+        update_states(f->xq, f->xv, f->xa, z, k, 0, f->tau_v, 0.0f, o);
     const qf_quat qo = qfi_quat(o[0], o[1], o[2], o[3]);
     const float n2 = qfi_dot(qo, qo);
     f->last.q = n2 >= QF_KALMAN_MIN_NORM2 ? qfi_scale(qo, 1.0f / sqrtf(n2)) : x.q;

@@ -53,8 +53,8 @@ typedef struct qf_des {
     float rho;       /* tau - floor(tau) */
     float s[4];      /* S, single-smoothed quaternion components (w,x,y,z) */
     float s2[4];     /* S', double-smoothed */
-    float sp[3];     /* S of positions */
-    float sp2[3];    /* S' of positions */
+    float sp[4];     /* S of positions (x, y, z, 0: four lanes for SIMD) */
+    float sp2[4];    /* S' of positions (x, y, z, 0) */
     int pos_started; /* positions smoothed since the last (re)start */
     qf_pose last;    /* previous output, repeated on rejection */
 } qf_des;

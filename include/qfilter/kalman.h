@@ -59,7 +59,8 @@ typedef struct qf_kalman {
      * cv (p00, p01, p11), ca (p00, p01, p02, p11, p12, p22). */
     float P[6];
     float xq[4], xv[4], xa[4]; /* state per quaternion component (w,x,y,z) */
-    float pq[3], pv[3], pa[3]; /* state per position component */
+    float pq[4], pv[4], pa[4]; /* state per position component (x, y, z, 0: four
+                                  lanes for SIMD) */
     float tau_v, tau_a;        /* output weights tau and tau(tau-1)/2 */
     int pos_started;           /* positions filtered since the last (re)start */
     qf_pose last;              /* previous output, repeated on rejection */
