@@ -34,7 +34,7 @@
 #include <float.h>
 
 #include "parse.h"
-#include "quat_inline.h"
+#include "guard_inline.h"
 
 #define QF_KALMAN_MAX_TAU 64.0f
 /* Noise magnitudes are kept far from float under/overflow: P stays within a
@@ -191,7 +191,7 @@ qf_status qf_kalman_step(qf_kalman *f, const qf_sample *in, qf_pose *out)
 {
     if (!f || !in || !out) return QF_ERR_NULL;
     qf_sample x;
-    qf_status st = qf_guard_admit(&f->guard, in, &x);
+    qf_status st = qfi_guard_admit(&f->guard, in, &x.q, &x.p);
     if (st > QF_RESET_GAP) { /* QF_REJECT_* or QF_ERR_* (stable values, types.h) */
         *out = f->last;
         return st;
