@@ -13,10 +13,14 @@ capture):
   and truth[i − s] over a fixed set of samples, refined to sub-sample by a
   parabola through the minimum and its two neighbours; also in ms using the
   capture's mean sample interval.
+* **rms slow**: the same over the ``ok`` samples where the truth turns
+  slower than 0.2 rad/s (the plateaus, where the thesis wants a stable
+  signal, §4.1).
 * **max dev. golden**: the largest angle (degrees) between the output and
-  the golden result ``captures/golden/<capture stem>.<family>.csv`` (a CSV
-  with t,qw,qx,qy,qz per input row, written by the float64 reference), or
-  ``n/a`` when there is no such file or its rows do not match.
+  the golden result ``captures/golden/<capture stem>__<family>.csv`` (CSV
+  t,qw,qx,qy,qz,... from the float64 reference, written by qf-golden for
+  the family's default settings; it may hold a subset of the rows, matched
+  by time), or ``n/a`` when there is no such file or its times do not match.
 """
 
 from __future__ import annotations
@@ -80,16 +84,19 @@ def lag_samples(out_q, truth_q, mask, shifts=range(-3, 13)) -> float:
 
 
 def golden_deviation(golden_dir: Path, stem: str, family: str, t_ns, q):
-    path = golden_dir / f"{stem}.{family}.csv"
+    """Largest angle (deg) to the golden rows; the golden file may hold a
+    subset of the rows (matched by their exact times). None if unusable."""
+    path = golden_dir / f"{stem}__{family}.csv"
     if not path.is_file():
         return None
     try:
         gold = qc.read(path, "csv")
     except qc.CaptureError:
         return None
-    if len(gold) != len(t_ns) or not np.array_equal(gold.t_ns, t_ns):
+    idx = np.searchsorted(t_ns, gold.t_ns)
+    if len(gold) == 0 or np.any(idx >= len(t_ns)) or not np.array_equal(t_ns[idx], gold.t_ns):
         return None
-    return float(np.max(angle_deg(q, gold.q[:, 0])))
+    return float(np.max(angle_deg(q[idx], gold.q[:, 0])))
 
 
 def main(argv=None) -> int:
@@ -110,8 +117,11 @@ def main(argv=None) -> int:
     mean_dt_ms = float(np.mean(np.diff(truth.t_ns))) * 1e-6
     print(f"capture {args.capture} device {args.device}: {len(truth)} samples, "
           f"mean interval {mean_dt_ms:.1f} ms; truth {truth_path}")
-    print(f"{'filter':<10} {'rms err (deg)':>13} {'lag (samples)':>13} {'lag (ms)':>9} "
-          f"{'max dev. golden (deg)':>22}")
+    r = truth.q[:, 0]
+    speed = np.radians(angle_deg(r[1:], r[:-1])) / (np.diff(truth.t_ns) * 1e-9)  # rad/s
+    slow = np.r_[speed[0], speed] < 0.2
+    print(f"{'filter':<10} {'rms err (deg)':>13} {'rms slow (deg)':>14} {'lag (samples)':>13} "
+          f"{'lag (ms)':>9} {'max dev. golden (deg)':>22}")
     for fam in families:
         t_ns, q, status = run_replay(replay, args.capture, ["--filter", fam,
                                                             "--device", str(args.device)])
@@ -119,10 +129,12 @@ def main(argv=None) -> int:
             raise RuntimeError(f"{fam}: output rows do not match the truth file")
         ok = np.array([s == "ok" for s in status])
         err = rms_deg(q, truth.q[:, 0], ok)
+        err_slow = rms_deg(q, truth.q[:, 0], ok & slow)
         lag = lag_samples(q, truth.q[:, 0], ok)
         dev = golden_deviation(golden_dir, stem, fam, t_ns, q)
         dev_s = "n/a" if dev is None else f"{dev:.2e}"
-        print(f"{fam:<10} {err:>13.3f} {lag:>13.2f} {lag * mean_dt_ms:>9.1f} {dev_s:>22}")
+        print(f"{fam:<10} {err:>13.3f} {err_slow:>14.3f} {lag:>13.2f} {lag * mean_dt_ms:>9.1f} "
+              f"{dev_s:>22}")
     return 0
 
 
