@@ -11,11 +11,11 @@ capture):
   and rejected samples excluded).
 * **lag**: the shift s (samples) minimising the RMS angle between output[i]
   and truth[i − s] over a fixed set of samples, refined to sub-sample by a
-  parabola through the minimum and its two neighbours; also in ms using the
-  capture's mean sample interval.
-* **rms slow**: the same over the ``ok`` samples where the truth turns
-  slower than 0.2 rad/s (the plateaus, where the thesis wants a stable
-  signal, §4.1).
+  parabola through the mean squares at the minimum and its two neighbours;
+  also in ms using the capture's mean sample interval.
+* **rms slow**: the same over the ``ok`` samples on plateaus, where the truth
+  turns slower than 0.1 rad/s for 15 samples either side (where the thesis
+  wants a stable signal, §4.1).
 * **max dev. golden**: the largest angle (degrees) between the output and
   the golden result ``captures/golden/<capture stem>__<family>.csv`` (CSV
   t,qw,qx,qy,qz,... from the float64 reference, written by qf-golden for
@@ -68,19 +68,22 @@ def rms_deg(out_q, truth_q, mask) -> float:
 
 
 def lag_samples(out_q, truth_q, mask, shifts=range(-3, 13)) -> float:
-    """argmin over integer s of RMS(angle(out[i], truth[i-s])), parabolic refinement."""
+    """argmin over integer s of RMS(angle(out[i], truth[i-s])), refined by the
+    vertex of the parabola through the mean squares at the minimum and its
+    neighbours (a lag s0 over noise of variance v gives MS(s) = v + c (s - s0)^2
+    for small shifts: a parabola, where the RMS is not)."""
     shifts = list(shifts)
     n = len(out_q)
     idx = np.arange(max(shifts), n + min(shifts))
     idx = idx[mask[idx]]
-    errs = np.array([rms_deg(out_q[idx], truth_q[idx - s], slice(None)) for s in shifts])
+    errs = np.array([rms_deg(out_q[idx], truth_q[idx - s], slice(None)) ** 2 for s in shifts])
     k = int(np.argmin(errs))
     lag = float(shifts[k])
     if 0 < k < len(errs) - 1:
         denom = errs[k - 1] - 2 * errs[k] + errs[k + 1]
         if denom > 0:
             lag += 0.5 * (errs[k - 1] - errs[k + 1]) / denom
-    return lag + 0.0  # no "-0.00"
+    return lag
 
 
 def golden_deviation(golden_dir: Path, stem: str, family: str, t_ns, q):
@@ -119,7 +122,11 @@ def main(argv=None) -> int:
           f"mean interval {mean_dt_ms:.1f} ms; truth {truth_path}")
     r = truth.q[:, 0]
     speed = np.radians(angle_deg(r[1:], r[:-1])) / (np.diff(truth.t_ns) * 1e-9)  # rad/s
-    slow = np.r_[speed[0], speed] < 0.2
+    speed = np.r_[speed[0], speed]
+    # plateau: slower than 0.1 rad/s for 15 samples (~0.5 s) either side, so
+    # the settling after a turn does not count as "held still"
+    pad = np.pad(speed, 15, mode="edge")
+    slow = np.max([pad[k:k + len(speed)] for k in range(31)], axis=0) < 0.1
     print(f"{'filter':<10} {'rms err (deg)':>13} {'rms slow (deg)':>14} {'lag (samples)':>13} "
           f"{'lag (ms)':>9} {'max dev. golden (deg)':>22}")
     for fam in families:
@@ -133,6 +140,8 @@ def main(argv=None) -> int:
         lag = lag_samples(q, truth.q[:, 0], ok)
         dev = golden_deviation(golden_dir, stem, fam, t_ns, q)
         dev_s = "n/a" if dev is None else f"{dev:.2e}"
+        if abs(lag) < 0.005:
+            lag = 0.0  # print 0.00, not -0.00
         print(f"{fam:<10} {err:>13.3f} {err_slow:>14.3f} {lag:>13.2f} {lag * mean_dt_ms:>9.1f} "
               f"{dev_s:>22}")
     return 0
