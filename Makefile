@@ -26,7 +26,7 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 
 # Debian packages the build and tests need; `make deps` installs missing ones.
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
-            libcmocka-dev pkg-config python3-venv
+            libcmocka-dev pkg-config python3-venv libclang-rt-14-dev
 
 .PHONY: all lib tools captures fuzz-capture test test-c test-asan test-clang test-py deps venv bench demo sizes \
         install uninstall clean lint coverage format help
