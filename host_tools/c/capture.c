@@ -455,7 +455,7 @@ int qfc_next(qfc_reader *r, qfc_record *rec)
     if (!r || !rec) return -1;
     if (r->failed) return -1;
     for (;;) {
-        char *line = NULL;
+        char *line = r->buf; /* set by next_line when it returns 1 */
         int st = next_line(r, &line);
         if (st <= 0) return st;
         if (r->line == 1 && (unsigned char)line[0] == 0xEF && (unsigned char)line[1] == 0xBB &&

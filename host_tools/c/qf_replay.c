@@ -19,6 +19,7 @@
  * Exit status: 0 done, 1 bad input (capture or settings), 2 bad usage.
  */
 #include <inttypes.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -74,11 +75,15 @@ static void usage(FILE *f)
           f);
 }
 
-static int die(int code, const char *fmt, const char *a, const char *b)
+/* Prints "qf-replay: MESSAGE" as one line on stderr; returns code. */
+static int die(int code, const char *fmt, ...)
 {
     fputs("qf-replay: ", stderr);
-    fprintf(stderr, fmt, a ? a : "", b ? b : "");
+    va_list ap;
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
     fputc('\n', stderr);
+    va_end(ap);
     return code;
 }
 
@@ -140,7 +145,7 @@ int main(int argc, char **argv)
             return 0;
         }
         if (arg[0] != '-' || strcmp(arg, "-") == 0) {
-            if (capture) return die(2, "more than one capture given ('%s')", arg, NULL);
+            if (capture) return die(2, "more than one capture given ('%s')", arg);
             capture = arg;
             continue;
         }
@@ -150,14 +155,14 @@ int main(int argc, char **argv)
         const char *eq = strchr(arg, '=');
         if (eq) {
             size_t n = (size_t)(eq - arg);
-            if (n >= sizeof name) return die(2, "unknown option '%s'", arg, NULL);
+            if (n >= sizeof name) return die(2, "unknown option '%s'", arg);
             memcpy(name, arg, n);
             name[n] = '\0';
             value = eq + 1;
         } else {
-            if (strlen(arg) >= sizeof name) return die(2, "unknown option '%s'", arg, NULL);
-            strcpy(name, arg);
-            if (i + 1 >= argc) return die(2, "option %s needs a value", arg, NULL);
+            if (strlen(arg) >= sizeof name) return die(2, "unknown option '%s'", arg);
+            snprintf(name, sizeof name, "%s", arg);
+            if (i + 1 >= argc) return die(2, "option %s needs a value", arg);
             value = argv[++i];
         }
         if (strcmp(name, "--format") == 0) {
@@ -168,12 +173,12 @@ int main(int argc, char **argv)
             else if (strcmp(value, "csv") == 0)
                 format = QFC_CSV;
             else
-                return die(2, "--format must be auto, pss or csv, not '%s'", value, NULL);
+                return die(2, "--format must be auto, pss or csv, not '%s'", value);
         } else if (strcmp(name, "--device") == 0) {
             char *end;
             device = strtol(value, &end, 10);
             if (*value == '\0' || *end != '\0' || device < 0 || device >= QFC_MAX_DEVICES)
-                return die(2, "--device must be an integer 0..7, not '%s'", value, NULL);
+                return die(2, "--device must be an integer 0..7, not '%s'", value);
         } else if (strcmp(name, "--filter") == 0) {
             filter_name = value;
         } else if (strcmp(name, "--config") == 0) {
@@ -183,60 +188,54 @@ int main(int argc, char **argv)
             for (size_t k = 0; k < N_KEY_OPTIONS; k++)
                 if (strcmp(name, key_options[k].option) == 0) key = key_options[k].key;
             if (!key && strcmp(name, "--set") != 0)
-                return die(2, "unknown option '%s' (see --help)", name, NULL);
+                return die(2, "unknown option '%s' (see --help)", name);
             if (n_settings == (int)(sizeof settings / sizeof settings[0]))
-                return die(2, "too many options", NULL, NULL);
+                return die(2, "too many options");
             setting *s = &settings[n_settings++];
             s->option = argv[i - (eq ? 0 : 1)];
             int w = key ? snprintf(s->kv, sizeof s->kv, "%s=%s", key, value)
                         : snprintf(s->kv, sizeof s->kv, "%s", value);
-            if (w < 0 || (size_t)w >= sizeof s->kv)
-                return die(2, "value of %s too long", name, NULL);
+            if (w < 0 || (size_t)w >= sizeof s->kv) return die(2, "value of %s too long", name);
             if (!key && !strchr(s->kv, '='))
-                return die(2, "--set needs KEY=VALUE, not '%s'", value, NULL);
+                return die(2, "--set needs KEY=VALUE, not '%s'", value);
         }
     }
     if (!capture) {
         usage(stderr);
-        return die(2, "no capture given", NULL, NULL);
+        return die(2, "no capture given");
     }
 
     /* settings: family defaults, then the --config text, then the options */
     qf_family family = QF_FILTER_NONE;
     if (filter_name && qf_family_from_name(filter_name, &family) != QF_OK)
-        return die(2, "unknown filter '%s' (see --list-filters)", filter_name, NULL);
+        return die(2, "unknown filter '%s' (see --list-filters)", filter_name);
     qf_config config;
     qf_config_defaults(&config, family);
     if (config_path) {
         char msg[600];
         if (read_config(config_path, config_text, sizeof config_text, msg, sizeof msg) != 0)
-            return die(1, "%s", msg, NULL);
+            return die(1, "%s", msg);
         size_t pos = 0;
         if (qf_config_parse(&config, config_text, &pos) != QF_OK) {
             long line = 1;
             for (size_t k = 0; k < pos && config_text[k]; k++)
                 line += config_text[k] == '\n';
-            char tok[80];
             size_t n = strcspn(config_text + pos, " \t\r\n");
-            snprintf(tok, sizeof tok, "%.*s", n > 60 ? 60 : (int)n, config_text + pos);
-            snprintf(msg, sizeof msg, "%s:%ld: invalid setting '%s'", config_path, line, tok);
-            return die(1, "%s", msg, NULL);
+            return die(1, "%s:%ld: invalid setting '%.*s'", config_path, line, n > 60 ? 60 : (int)n,
+                       config_text + pos);
         }
         if (filter_name && config.family != family)
             return die(2, "--filter %s conflicts with the family named in %s", filter_name,
                        config_path);
     }
     for (int k = 0; k < n_settings; k++) {
-        char kv[512];
-        strcpy(kv, settings[k].kv);
+        char kv[sizeof settings[k].kv];
+        memcpy(kv, settings[k].kv, sizeof kv);
         char *eq = strchr(kv, '=');
         *eq = '\0';
-        if (qf_config_set(&config, kv, eq + 1) != QF_OK) {
-            char msg[700];
-            snprintf(msg, sizeof msg, "invalid setting %s=%s for filter %s (from %s)", kv, eq + 1,
-                     qf_family_name(config.family), settings[k].option);
-            return die(2, "%s", msg, NULL);
-        }
+        if (qf_config_set(&config, kv, eq + 1) != QF_OK)
+            return die(2, "invalid setting %s=%s for filter %s (from %s)", kv, eq + 1,
+                       qf_family_name(config.family), settings[k].option);
     }
     static qf_chain chain;
     qf_status st = qf_chain_init(&chain, &config);
@@ -245,7 +244,7 @@ int main(int argc, char **argv)
                    qf_status_str(st));
 
     static qfc_reader reader;
-    if (qfc_open(&reader, capture, format) != 0) return die(1, "%s", qfc_error(&reader), NULL);
+    if (qfc_open(&reader, capture, format) != 0) return die(1, "%s", qfc_error(&reader));
     setvbuf(stdout, out_buf, _IOFBF, sizeof out_buf);
 
     qfc_record rec;
@@ -253,10 +252,8 @@ int main(int argc, char **argv)
     int has_p = 0;
     if (got > 0) {
         if (device >= rec.ndev) {
-            char msg[64];
-            snprintf(msg, sizeof msg, "%ld", device);
             qfc_close(&reader);
-            return die(1, "--device %s: the capture has fewer devices", msg, NULL);
+            return die(1, "--device %ld: the capture has fewer devices", device);
         }
         has_p = rec.dev[device].has_p;
     }
@@ -271,7 +268,7 @@ int main(int argc, char **argv)
         st = qf_chain_step(&chain, &in, &out);
         if (qf_status_is_error(st)) {
             qfc_close(&reader);
-            return die(1, "filter error %s", qf_status_str(st), NULL);
+            return die(1, "filter error %s", qf_status_str(st));
         }
         print_time(rec.t_ns);
         printf(",%.9g,%.9g,%.9g,%.9g,%s", (double)out.q.w, (double)out.q.x, (double)out.q.y,
@@ -282,8 +279,8 @@ int main(int argc, char **argv)
     qfc_close(&reader);
     if (got < 0) {
         fflush(stdout);
-        return die(1, "%s", qfc_error(&reader), NULL);
+        return die(1, "%s", qfc_error(&reader));
     }
-    if (fflush(stdout) != 0 || ferror(stdout)) return die(1, "write error on stdout", NULL, NULL);
+    if (fflush(stdout) != 0 || ferror(stdout)) return die(1, "write error on stdout");
     return 0;
 }
