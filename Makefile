@@ -26,7 +26,8 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 
 # Debian packages the build and tests need; `make deps` installs missing ones.
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
-            libcmocka-dev pkg-config python3-venv
+            libcmocka-dev pkg-config python3-venv \
+            gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 
 .PHONY: all lib test test-c test-asan test-clang test-py deps venv bench demo sizes \
         install uninstall clean lint coverage format help
@@ -38,6 +39,7 @@ help:
 	@echo "make test      build and run every test (installs what is missing)"
 	@echo "make bench     instruction counts (callgrind) and ns/sample per filter"
 	@echo "make sizes     bytes per filter instance, deepest stack per step"
+	@echo "make firmware  Cortex-M0+/M3/M4F/M7 builds (build/fw/); make profile runs them in QEMU"
 	@echo "make lint      clang-format check, cppcheck, clang-tidy"
 	@echo "make coverage  line coverage of src/ (gcovr)"
 	@echo "make install   PREFIX=$(PREFIX): headers, libqfilter.a/.so, qfilter.pc"
@@ -103,7 +105,10 @@ test: deps
 	$(MAKE) --no-print-directory test-c
 	$(MAKE) --no-print-directory test-asan
 	$(MAKE) --no-print-directory test-py
+	$(MAKE) --no-print-directory test-firmware
 	@echo "all tests passed"
+
+include port/cortex-m/firmware.mk
 
 clean:
 	rm -rf $(BUILD)

@@ -1,0 +1,45 @@
+#include <string.h>
+
+#include "profile_data.h"
+
+/* The filters the firmware profiles, built through the chain API. Families
+ * not registered in include/qfilter/families.def fail qf_config_parse and
+ * are skipped at run time, so the list can name families that land later.
+ * `none` and `none_pred` (guard alone; guard + predictor) measure the shared
+ * cost every other filter pays. */
+const qfp_filter qfp_filters[] = {
+    {"none", "none"},
+    {"none_pred", "none predict=2 trace=5"},
+    {"spfir5_pred", "spfir kernel=1,4,6,4,1 predict=2 trace=5"},
+    {"epfir5", "epfir kernel=1,4,6,4,1"},
+    {"des", "des alpha=0.3 tau=1"},
+    {"kalman_cv", "kalman model=cv process=0.001 measure=0.1"},
+    {"kalman_ca", "kalman model=ca process=0.001 measure=0.1"},
+    {"oneeuro", "oneeuro min_cutoff=1 beta=0.5 d_cutoff=1"},
+};
+const unsigned qfp_filter_count = sizeof qfp_filters / sizeof qfp_filters[0];
+
+static uint32_t fnv_word(uint32_t h, uint32_t word)
+{
+    for (int k = 0; k < 4; k++) {
+        h ^= (word >> (8 * k)) & 0xFFu;
+        h *= 16777619u;
+    }
+    return h;
+}
+
+static uint32_t float_bits(float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    return u;
+}
+
+uint32_t qfp_checksum(uint32_t h, qf_status status, const qf_pose *out)
+{
+    const float v[7] = {out->q.w, out->q.x, out->q.y, out->q.z, out->p.x, out->p.y, out->p.z};
+    h = fnv_word(h, (uint32_t)status);
+    for (int k = 0; k < 7; k++)
+        h = fnv_word(h, float_bits(v[k]));
+    return h;
+}

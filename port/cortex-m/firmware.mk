@@ -1,0 +1,92 @@
+# Cortex-M firmware: builds of the unchanged library sources for four cores,
+# the profiling firmware, and its run in QEMU. Included by the top Makefile.
+#   make firmware       build/fw/<target>/<opt>/profile.elf for every target and opt
+#   make profile        run them in QEMU; table + build/profile/profile.json
+#   make test-firmware  fail if a filter exceeds its bound or parity with the host fails
+#   make rebaseline     rewrite port/cortex-m/bounds.txt from a fresh run (+10 %)
+
+FW_PORT    := port/cortex-m
+FW_DIR     := $(BUILD)/fw
+FW_GEN     := $(FW_DIR)/gen
+FW_CC      := arm-none-eabi-gcc
+FW_TARGETS := m0plus m3 m4f m7
+FW_OPTS    := O2 Os
+
+FW_CPU_m0plus := -mcpu=cortex-m0plus -mfloat-abi=soft
+FW_CPU_m3     := -mcpu=cortex-m3 -mfloat-abi=soft
+FW_CPU_m4f    := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+FW_CPU_m7     := -mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard
+FW_LD_m0plus  := microbit.ld
+FW_LD_m3      := mps2-an385.ld
+FW_LD_m4f     := mps2-an386.ld
+FW_LD_m7      := mps2-an500.ld
+
+# The project's warning flags (WARN) plus what embedded builds want. FP
+# contraction is off explicitly (gcc's -std=c99 already implies it; this
+# keeps it off with other compilers too), so no fused multiply-add can make
+# the firmware differ from the host.
+FW_CFLAGS = -mthumb $(FW_CPU_$(1)) -$(2) $(WARN) -fno-math-errno -ffp-contract=off \
+            -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su \
+            -Iinclude -Isrc -I$(FW_PORT) -I$(FW_GEN) -DQFP_TARGET='"$(1)"' -DQFP_OPT='"$(2)"'
+FW_LDFLAGS = -mthumb $(FW_CPU_$(1)) -nostartfiles --specs=nano.specs --specs=rdimon.specs \
+             -L$(FW_PORT) -T$(FW_LD_$(1)) -Wl,--gc-sections -Wl,-Map=$(FW_DIR)/$(1)/$(2)/profile.map
+
+FW_HDRS     := $(wildcard include/qfilter/*.h include/qfilter/*.def src/*.h)
+FW_PORT_SRC := startup.c counter.c filters.c profile.c
+FW_GEN_SRC  := input.c expected.c bounds.c
+FW_ELFS     := $(foreach t,$(FW_TARGETS),$(foreach o,$(FW_OPTS),$(FW_DIR)/$(t)/$(o)/profile.elf))
+
+.PHONY: firmware profile test-firmware rebaseline
+
+# ---- generated data (target independent) -----------------------------------
+$(FW_GEN)/input.c: $(FW_PORT)/capture2c.py
+	@mkdir -p $(@D)
+	$(PYTHON) $(FW_PORT)/capture2c.py -o $@
+
+$(FW_GEN)/host_ref: $(FW_PORT)/host_ref.c $(FW_PORT)/filters.c $(FW_GEN)/input.c \
+                    $(FW_PORT)/profile_data.h $(BUILD)/libqfilter.a
+	$(CC) $(QF_CFLAGS) -I$(FW_PORT) $(FW_PORT)/host_ref.c $(FW_PORT)/filters.c \
+	      $(FW_GEN)/input.c -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+
+$(FW_GEN)/expected.c: $(FW_GEN)/host_ref
+	$< > $@.tmp && mv $@.tmp $@
+
+$(FW_GEN)/bounds.c: $(FW_PORT)/bounds.txt $(FW_PORT)/profile.py
+	@mkdir -p $(@D)
+	$(PYTHON) $(FW_PORT)/profile.py bounds2c $< -o $@
+
+# ---- per target and optimisation level ---------------------------------------
+define FW_RULES
+$(FW_DIR)/$(1)/$(2)/obj/%.o: src/%.c $(FW_HDRS)
+	@mkdir -p $$(@D)
+	$(FW_CC) $(call FW_CFLAGS,$(1),$(2)) -c $$< -o $$@
+
+$(FW_DIR)/$(1)/$(2)/port/%.o: $(FW_PORT)/%.c $(FW_HDRS) $(wildcard $(FW_PORT)/*.h)
+	@mkdir -p $$(@D)
+	$(FW_CC) $(call FW_CFLAGS,$(1),$(2)) -c $$< -o $$@
+
+$(FW_DIR)/$(1)/$(2)/gen/%.o: $(FW_GEN)/%.c $(FW_PORT)/profile_data.h
+	@mkdir -p $$(@D)
+	$(FW_CC) $(call FW_CFLAGS,$(1),$(2)) -c $$< -o $$@
+
+$(FW_DIR)/$(1)/$(2)/profile.elf: $(LIB_SRC:src/%.c=$(FW_DIR)/$(1)/$(2)/obj/%.o) \
+        $(FW_PORT_SRC:%.c=$(FW_DIR)/$(1)/$(2)/port/%.o) \
+        $(FW_GEN_SRC:%.c=$(FW_DIR)/$(1)/$(2)/gen/%.o) \
+        $(FW_PORT)/$(FW_LD_$(1)) $(FW_PORT)/sections.ld
+	$(FW_CC) $(call FW_LDFLAGS,$(1),$(2)) -o $$@ $$(filter %.o,$$^) -lm
+endef
+$(foreach t,$(FW_TARGETS),$(foreach o,$(FW_OPTS),$(eval $(call FW_RULES,$(t),$(o)))))
+
+firmware: $(FW_ELFS)
+
+FW_PROFILE = $(PYTHON) $(FW_PORT)/profile.py run --build $(FW_DIR) \
+             --targets "$(FW_TARGETS)" --opts "$(FW_OPTS)" --json $(BUILD)/profile/profile.json
+
+profile: firmware
+	$(FW_PROFILE)
+
+test-firmware: firmware
+	$(FW_PROFILE) --check
+
+rebaseline: firmware
+	$(FW_PROFILE) --rebaseline $(FW_PORT)/bounds.txt

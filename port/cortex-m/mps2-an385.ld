@@ -1,0 +1,9 @@
+/* QEMU mps2-an385: Cortex-M3 (AN385). ZBT SSRAM1 at 0x0 holds the image (QEMU -kernel
+ * loads it there), ZBT SSRAM2/3 at 0x20000000 is the data RAM. */
+MEMORY
+{
+    FLASH (rx) : ORIGIN = 0x00000000, LENGTH = 4M
+    RAM (rwx)  : ORIGIN = 0x20000000, LENGTH = 4M
+}
+STACK_SIZE = 16K;
+INCLUDE sections.ld

@@ -1,0 +1,181 @@
+/*
+ * Profiling firmware: runs every filter of qfp_filters (built through the
+ * chain API, as every other user does) over the bundled input sequence and
+ * prints, per filter, min/mean/max instructions per qf_chain_step (cycles
+ * on boards with a DWT cycle counter), the output checksum, the largest
+ * deviation from the host build's output for the same input, the RAM of
+ * one instance and the deepest stack of a step.
+ *
+ * Exit code (QEMU passes it through): 0 all good; bit 0 a filter's worst
+ * case exceeded its bound (bounds.txt); bit 1 output parity with the host
+ * failed (a deviation above QFP_PARITY_TOL_RAD or a different status);
+ * bit 2 a setup error. Families not registered in this build are skipped.
+ *
+ * Everything printed is an integer: newlib-nano's printf has no float
+ * support, and pulling it in would link double-precision code.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "counter.h"
+#include "profile_data.h"
+
+#ifndef QFP_TARGET
+#define QFP_TARGET "unknown"
+#endif
+#ifndef QFP_OPT
+#define QFP_OPT "unknown"
+#endif
+
+#define QFP_PARITY_TOL_RAD 1e-6f
+#define QFP_PARITY_TOL_POS 1e-5f /* metres, on positions of order 1 */
+#define STACK_PAINT        0x5AC4C0DEu
+
+#define EXIT_BOUND  1
+#define EXIT_PARITY 2
+#define EXIT_SETUP  4
+
+extern uint32_t __stack_limit__[];
+
+static qf_chain chain;
+
+/* Bytes of one instance of a family's filter (what a user of the typed API
+ * allocates); the chain union holds the largest family. */
+static size_t family_size(qf_family family)
+{
+    switch (family) {
+#define QF_FAMILY(name, NAME)                                                                      \
+    case QF_FILTER_##NAME:                                                                         \
+        return sizeof(qf_##name);
+#include "qfilter/families.def"
+#undef QF_FAMILY
+    default:
+        return 0;
+    }
+}
+
+/* Rotation angle between two unit quaternions from their sign-aligned
+ * difference: |a - b| = 2 sin(angle / 4). Differences of nearly equal floats
+ * are exact, so bit-identical outputs give 0 and tiny deviations are not
+ * buried under the rounding of a quaternion product. */
+static float angle_between(qf_quat a, qf_quat b)
+{
+    float s = a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z < 0.0f ? -1.0f : 1.0f;
+    float dw = a.w - s * b.w, dx = a.x - s * b.x, dy = a.y - s * b.y, dz = a.z - s * b.z;
+    float half = 0.5f * sqrtf(dw * dw + dx * dx + dy * dy + dz * dz);
+    return 4.0f * asinf(half < 1.0f ? half : 1.0f);
+}
+
+static float max_abs_diff3(qf_vec3 a, qf_vec3 b)
+{
+    float d = fabsf(a.x - b.x), e = fabsf(a.y - b.y), f = fabsf(a.z - b.z);
+    return d > e ? (d > f ? d : f) : (e > f ? e : f);
+}
+
+static const qfp_bound *find_bound(const char *filter)
+{
+    for (const qfp_bound *b = qfp_bounds; b->target; b++)
+        if (!strcmp(b->target, QFP_TARGET) && !strcmp(b->opt, QFP_OPT) &&
+            !strcmp(b->filter, filter))
+            return b;
+    return NULL;
+}
+
+static uint32_t to_nano(float v)
+{
+    float n = v * 1e9f + 0.5f;
+    return n >= 4294967295.0f ? 0xFFFFFFFFu : (uint32_t)n;
+}
+
+/* Deepest stack below the caller's frame across a whole run of the filter:
+ * paint the free stack, run every step, find the lowest overwritten word.
+ * A separate pass so that the parity arithmetic (libm calls) of the timed
+ * pass cannot dirty the paint. Only this function's own (small, fixed)
+ * frame lies between `top` and qf_chain_step's frame. */
+__attribute__((noinline)) static uint32_t measure_stack(const qf_config *cfg)
+{
+    uint32_t *top;
+    __asm__ volatile("mov %0, sp" : "=r"(top));
+    for (volatile uint32_t *w = __stack_limit__; w < top - 8; w++)
+        *w = STACK_PAINT;
+    qf_chain_init(&chain, cfg);
+    qf_pose out;
+    for (unsigned i = 0; i < qfp_input_count; i++)
+        qf_chain_step(&chain, &qfp_input[i], &out);
+    const uint32_t *w = __stack_limit__;
+    while (w < top && *w == STACK_PAINT)
+        w++;
+    return (uint32_t)((const char *)top - (const char *)w);
+}
+
+int main(void)
+{
+    qfp_counter counter;
+    qfp_counter_init(&counter);
+    int exit_code = 0;
+    printf("target %s opt %s counter %s ticks_per_1000 %lu overhead_ticks %lu samples %u "
+           "chain_bytes %u\n",
+           QFP_TARGET, QFP_OPT, counter.kind == QFP_COUNTER_DWT ? "dwt" : "systick",
+           (unsigned long)counter.ticks_per_1000, (unsigned long)counter.overhead_ticks,
+           qfp_input_count, (unsigned)sizeof(qf_chain));
+    for (unsigned f = 0; f < qfp_filter_count; f++) {
+        const char *name = qfp_filters[f].name;
+        const qfp_reference *ref = &qfp_references[f];
+        qf_config cfg;
+        qf_config_defaults(&cfg, QF_FILTER_NONE);
+        if (qf_config_parse(&cfg, qfp_filters[f].spec, NULL) != QF_OK) {
+            printf("skip %s family not in this build\n", name);
+            continue;
+        }
+        if (qf_chain_init(&chain, &cfg) != QF_OK || !ref->present) {
+            printf("error %s %s\n", name, ref->present ? "qf_chain_init" : "no host reference");
+            exit_code |= EXIT_SETUP;
+            continue;
+        }
+        uint32_t lo = 0xFFFFFFFFu, hi = 0;
+        uint64_t sum = 0;
+        uint32_t checksum = QFP_CHECKSUM_INIT;
+        unsigned status_mismatch = 0;
+        float dev = 0.0f, pos_dev = 0.0f;
+        for (unsigned i = 0; i < qfp_input_count; i++) {
+            qf_pose out;
+            uint32_t t0 = qfp_counter_now(&counter);
+            qf_status st = qf_chain_step(&chain, &qfp_input[i], &out);
+            uint32_t t1 = qfp_counter_now(&counter);
+            uint32_t units = qfp_counter_to_units(&counter, t0, t1);
+            if (units < lo) lo = units;
+            if (units > hi) hi = units;
+            sum += units;
+            checksum = qfp_checksum(checksum, st, &out);
+            const qfp_expect *e = &ref->steps[i];
+            if ((int32_t)st != e->status) status_mismatch++;
+            float a = angle_between(e->out.q, out.q), d = max_abs_diff3(e->out.p, out.p);
+            if (!(a <= dev)) dev = a; /* also catches a NaN */
+            if (!(d <= pos_dev)) pos_dev = d;
+        }
+        uint32_t stack = measure_stack(&cfg);
+        size_t ram = family_size(cfg.family) + (cfg.predict ? sizeof(qf_predict) : 0u);
+        const qfp_bound *b = find_bound(name);
+        int over = b && hi > b->max_units;
+        int parity_bad =
+            status_mismatch || !(dev <= QFP_PARITY_TOL_RAD) || !(pos_dev <= QFP_PARITY_TOL_POS);
+        if (over) exit_code |= EXIT_BOUND;
+        if (parity_bad) exit_code |= EXIT_PARITY;
+        printf("filter %s family %s steps %u min %lu mean_x10 %lu max %lu bound %lu checksum "
+               "0x%08lx host_checksum 0x%08lx bitexact %d status_mismatch %u dev_nrad %lu "
+               "pos_dev_nm %lu ram %u stack %lu verdict %s\n",
+               name, qf_family_name(cfg.family), qfp_input_count, (unsigned long)lo,
+               (unsigned long)(sum * 10u / qfp_input_count), (unsigned long)hi,
+               (unsigned long)(b ? b->max_units : 0u), (unsigned long)checksum,
+               (unsigned long)ref->checksum, checksum == ref->checksum, status_mismatch,
+               (unsigned long)to_nano(dev), (unsigned long)to_nano(pos_dev), (unsigned)ram,
+               (unsigned long)stack,
+               over         ? "over_bound"
+               : parity_bad ? "parity_fail"
+               : b          ? "ok"
+                            : "no_bound");
+    }
+    printf("exit %d\n", exit_code);
+    return exit_code;
+}
