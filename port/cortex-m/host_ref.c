@@ -6,6 +6,11 @@
  * outputs against these (profile.c).
  *
  * Usage: host_ref > expected.c
+ *
+ * It also checks the claim that the input reaches every branch of the
+ * guard: the guard-only filter (`none`, first in the list) must see ok,
+ * both resets and every rejection at least once, else the build fails
+ * (`none` has a warm-up length of 1, so it never reports warmup).
  */
 #include <stdio.h>
 
@@ -47,13 +52,20 @@ int main(void)
             return 1;
         }
         printf("static const qfp_expect expect_%u[] = {\n", f);
+        unsigned seen = 0;
         for (unsigned i = 0; i < qfp_input_count; i++) {
             qf_pose out;
             qf_status st = qf_chain_step(&chain, &qfp_input[i], &out);
             checksum[f] = qfp_checksum(checksum[f], st, &out);
+            seen |= 1u << (unsigned)st;
             print_step(st, &out);
         }
         printf("};\n\n");
+        const unsigned guard_outcomes = ((1u << (QF_REJECT_LOST + 1)) - 1u) & ~(1u << QF_WARMUP);
+        if (f == 0 && (seen & guard_outcomes) != guard_outcomes) {
+            fprintf(stderr, "host_ref: the input misses guard statuses (seen mask 0x%x)\n", seen);
+            return 1;
+        }
     }
     printf("const qfp_reference qfp_references[] = {\n");
     for (unsigned f = 0; f < qfp_filter_count; f++) {
