@@ -97,9 +97,9 @@ __attribute__((noinline)) static uint32_t measure_stack(const qf_config *cfg)
 {
     uint32_t *top;
     __asm__ volatile("mov %0, sp" : "=r"(top));
+    qf_chain_init(&chain, cfg); /* before the paint: it copies a whole config */
     for (volatile uint32_t *w = __stack_limit__; w < top - 8; w++)
         *w = STACK_PAINT;
-    qf_chain_init(&chain, cfg);
     qf_pose out;
     for (unsigned i = 0; i < qfp_input_count; i++)
         qf_chain_step(&chain, &qfp_input[i], &out);
