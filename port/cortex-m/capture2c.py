@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Convert an input sequence for the profiling firmware into a C array.
 
-    capture2c.py [--csv FILE] -o input.c
+    capture2c.py [--csv FILE] [--max-samples N] -o input.c
 
 Without --csv a deterministic synthetic sequence is generated that reaches
 every branch of the guard and the filters: warm-up, slow and fast rotations
@@ -12,7 +12,9 @@ orientations near pi (w ~ 0), resets by jump (> 90 deg) and by gap
 non-unit, repeated or backward time, NaN position).
 
 --csv reads `t_ns,w,x,y,z[,px,py,pz[,flags]]` lines (a capture converted by
-the host tools; '#' starts a comment). All values are rounded to float32
+the host tools; '#' starts a comment), at most --max-samples of them (default
+300: the input and the host outputs of every filter must fit the micro:bit's
+256 KiB of flash, and each QEMU run should stay well under a second). All values are rounded to float32
 here and written as exact hexadecimal literals, so the host reference and
 the firmware see bit-identical input. Python stdlib only.
 """
@@ -185,9 +187,10 @@ def to_c(samples, source):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--csv", help="t_ns,w,x,y,z[,px,py,pz[,flags]] lines")
+    ap.add_argument("--max-samples", type=int, default=300)
     ap.add_argument("-o", "--output", required=True)
     a = ap.parse_args()
-    samples = read_csv(a.csv) if a.csv else synthetic()
+    samples = (read_csv(a.csv) if a.csv else synthetic())[:a.max_samples]
     source = a.csv if a.csv else "the built-in synthetic sequence"
     with open(a.output, "w") as fh:
         fh.write(to_c(samples, source))

@@ -39,9 +39,12 @@ FW_ELFS     := $(foreach t,$(FW_TARGETS),$(foreach o,$(FW_OPTS),$(FW_DIR)/$(t)/$
 .PHONY: firmware profile test-firmware rebaseline
 
 # ---- generated data (target independent) -----------------------------------
-$(FW_GEN)/input.c: $(FW_PORT)/capture2c.py
+# FW_CAPTURE=file.csv profiles a recorded capture instead of the synthetic
+# sequence (which host_ref checks for coverage of every guard outcome).
+FW_CAPTURE ?=
+$(FW_GEN)/input.c: $(FW_PORT)/capture2c.py $(FW_CAPTURE)
 	@mkdir -p $(@D)
-	$(PYTHON) $(FW_PORT)/capture2c.py -o $@
+	$(PYTHON) $(FW_PORT)/capture2c.py $(if $(FW_CAPTURE),--csv $(FW_CAPTURE)) -o $@
 
 $(FW_GEN)/host_ref: $(FW_PORT)/host_ref.c $(FW_PORT)/filters.c $(FW_GEN)/input.c \
                     $(FW_PORT)/profile_data.h $(BUILD)/libqfilter.a
@@ -49,7 +52,7 @@ $(FW_GEN)/host_ref: $(FW_PORT)/host_ref.c $(FW_PORT)/filters.c $(FW_GEN)/input.c
 	      $(FW_GEN)/input.c -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
 
 $(FW_GEN)/expected.c: $(FW_GEN)/host_ref
-	$< > $@.tmp && mv $@.tmp $@
+	$< $(if $(FW_CAPTURE),,--require-guard-coverage) > $@.tmp && mv $@.tmp $@
 
 $(FW_GEN)/bounds.c: $(FW_PORT)/bounds.txt $(FW_PORT)/profile.py
 	@mkdir -p $(@D)

@@ -5,14 +5,16 @@
  * every step plus the stream checksum. The firmware compares its own
  * outputs against these (profile.c).
  *
- * Usage: host_ref > expected.c
+ * Usage: host_ref [--require-guard-coverage] > expected.c
  *
- * It also checks the claim that the input reaches every branch of the
- * guard: the guard-only filter (`none`, first in the list) must see ok,
+ * With --require-guard-coverage (the synthetic sequence) it also checks the
+ * claim that the input reaches every branch of the guard: the guard-only
+ * filter (`none`, first in the list) must see ok,
  * both resets and every rejection at least once, else the build fails
  * (`none` has a warm-up length of 1, so it never reports warmup).
  */
 #include <stdio.h>
+#include <string.h>
 
 #include "profile_data.h"
 
@@ -34,8 +36,9 @@ static void print_step(qf_status st, const qf_pose *o)
     }
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
+    const int require_coverage = argc > 1 && !strcmp(argv[1], "--require-guard-coverage");
     uint32_t checksum[64];
     int present[64];
     if (qfp_filter_count > 64) return 2;
@@ -62,7 +65,7 @@ int main(void)
         }
         printf("};\n\n");
         const unsigned guard_outcomes = ((1u << (QF_REJECT_LOST + 1)) - 1u) & ~(1u << QF_WARMUP);
-        if (f == 0 && (seen & guard_outcomes) != guard_outcomes) {
+        if (require_coverage && f == 0 && (seen & guard_outcomes) != guard_outcomes) {
             fprintf(stderr, "host_ref: the input misses guard statuses (seen mask 0x%x)\n", seen);
             return 1;
         }
