@@ -62,10 +62,13 @@ void Reset_Handler(void)
     *(volatile uint32_t *)0xE000ED88u |= 0xFu << 20;
     __asm__ volatile("dsb\n\tisb" ::: "memory");
 #endif
-    for (uint32_t *src = __data_load__, *dst = __data_start__; dst < __data_end__;)
-        *dst++ = *src++;
-    for (uint32_t *dst = __bss_start__; dst < __bss_end__;)
-        *dst++ = 0u;
+    /* Linker symbols are distinct objects to C, so walk them as addresses. */
+    const uintptr_t data_words = ((uintptr_t)__data_end__ - (uintptr_t)__data_start__) / 4u;
+    for (uintptr_t k = 0; k < data_words; k++)
+        __data_start__[k] = __data_load__[k];
+    const uintptr_t bss_words = ((uintptr_t)__bss_end__ - (uintptr_t)__bss_start__) / 4u;
+    for (uintptr_t k = 0; k < bss_words; k++)
+        __bss_start__[k] = 0u;
     initialise_monitor_handles();
     exit(main());
 }
