@@ -23,6 +23,8 @@
 
 /* one include per family of families.def */
 #include "qfilter/none.h"
+#include "qfilter/spfir.h"
+#include "qfilter/epfir.h"
 #include "qfilter/predict.h"
 
 #ifdef __cplusplus

@@ -1,10 +1,11 @@
 /*
  * Euclidean FIR on quaternion components with renormalisation ("EPFIR",
- * thesis §5.2.5): q_out = normalise( sum_m a_m q_{c+m} ) over sign-aligned
- * inputs, c = newest - R. Same kernel convention, delay, warm-up and
- * position handling as qf_spfir (see spfir.h). If the weighted sum is
- * degenerate (|sum| < 1e-6, quaternions spread over the sphere) the centre
- * sample is emitted instead.
+ * thesis §3.3, §5.2.5): q_out = normalise( sum_m a_m q_{c+m} ) over
+ * sign-aligned inputs, c = newest - R. Same kernel convention, settings
+ * keys (kernel=, future=, binomial=, asymmetric=; see spfir.h and
+ * qf_kernel_set), delay, warm-up and position handling as qf_spfir. If the
+ * weighted sum is degenerate (|sum| < 1e-6, quaternions spread over the
+ * sphere, §3.3) the centre sample q_c is emitted instead.
  */
 #ifndef QFILTER_EPFIR_H
 #define QFILTER_EPFIR_H
@@ -17,28 +18,34 @@ extern "C" {
 
 typedef struct qf_epfir_settings {
     int length;                /* taps L+R+1, 1..QF_MAX_TAPS */
-    int future;                /* R, 0..length-1; -1: symmetric */
+    int future;                /* R, 0..length-1; -1: symmetric, (length-1)/2 */
     float kernel[QF_MAX_TAPS]; /* a[-L..R], oldest first, non-zero sum */
     qf_guard_settings guard;
 } qf_epfir_settings;
 
-/* Binomial order 4, symmetric, delay 2. */
+/* Binomial order 4: (1 4 6 4 1)/16, symmetric (future -1), delay 2. */
 extern const qf_epfir_settings qf_epfir_defaults;
 
+/* History: rings of n slots with every entry written twice (slot h and
+ * h + n), so the window oldest..newest is the contiguous run [h+1, h+n]. */
 typedef struct qf_epfir {
     qf_guard guard;
-    int L, R;
-    float a[QF_MAX_TAPS];
-    qf_quat q[2 * QF_MAX_TAPS]; /* implementation-defined layout */
-    qf_vec3 p[2 * QF_MAX_TAPS];
-    int head;
-    int count;
-    qf_pose last;
+    int past, future;           /* L and R */
+    int n;                      /* L + R + 1 */
+    int head;                   /* newest entry at head and head + n */
+    int count;                  /* accepted samples since (re)start, saturates at n */
+    int position_started;       /* the position history holds real data */
+    float a[QF_MAX_TAPS];       /* normalised kernel a[-L..R] */
+    qf_quat q[2 * QF_MAX_TAPS]; /* sign-aligned orientation ring */
+    qf_vec3 p[2 * QF_MAX_TAPS]; /* position ring */
+    qf_pose last;               /* previous output, repeated on rejection */
 } qf_epfir;
 
 qf_status qf_epfir_init(qf_epfir *f, const qf_epfir_settings *settings);
 void qf_epfir_reset(qf_epfir *f);
 qf_status qf_epfir_step(qf_epfir *f, const qf_sample *in, qf_pose *out);
+/* Keys of qf_kernel_set; QF_ERR_PARAM for unknown keys or bad values. */
+qf_status qf_epfir_set(qf_epfir_settings *s, const char *key, const char *value);
 
 #ifdef __cplusplus
 }

@@ -2,18 +2,28 @@
  * Lee–Shin tangent-space FIR ("spherical predictive FIR" without the
  * predictor; thesis ch. 3, eq. 3.10–3.12).
  *
- * The kernel a[-L..R] (oldest first, length L+R+1) is scaled to sum to 1
+ * The kernel a[-L..R] (oldest first, length n = L+R+1) is scaled to sum to 1
  * and turned into the offset mask b[-L..R-1] at init (eq. 3.10). Each step
  * appends omega_j = log(q_j^-1 q_{j+1}) and emits
  *     H(q_c) = q_c exp( sum_m b_m omega_{c+m} )       (eq. 3.12)
  * for the centre sample c = newest - R: the output lags the input by R
  * samples (R = L is the symmetric filter, R < L the asymmetric kernels of
  * §4.3.1, R = 0 causal). Positions (when present) go through the same
- * kernel a directly.
+ * kernel a directly: sum_m a_m p_{c+m}.
  *
  * Warm-up: after init or a reset the history is taken as the first sample
- * held still (omega = 0), so the first outputs are well defined; the status
- * is QF_WARMUP until L+R+1 samples were accepted.
+ * held still (omega = 0, p = first position), so the first outputs are well
+ * defined; the status is QF_WARMUP until n = L+R+1 samples were accepted.
+ * The position history starts the same way on the first sample that
+ * carries a position.
+ *
+ * Settings keys (qf_spfir_set, shared with epfir through qf_kernel_set):
+ *   kernel=a,b,c,...  taps oldest first, 1..QF_MAX_TAPS of them (sets length)
+ *   future=R          future taps = delay in samples; -1: symmetric,
+ *                     R = (length-1)/2 rounded down (even lengths: L = R+1)
+ *   binomial=ORDER    binomial kernel of that order, symmetric
+ *   asymmetric=K      first K+1 taps of the order-1.5K binomial (§4.3.1),
+ *                     sets future (K = 4: a[-3..1], R = 1)
  */
 #ifndef QFILTER_SPFIR_H
 #define QFILTER_SPFIR_H
@@ -31,25 +41,35 @@ typedef struct qf_spfir_settings {
     qf_guard_settings guard;
 } qf_spfir_settings;
 
-/* Binomial order 4: (1 4 6 4 1)/16, symmetric, delay 2. */
+/* Binomial order 4: (1 4 6 4 1)/16, symmetric (future -1), delay 2. */
 extern const qf_spfir_settings qf_spfir_defaults;
 
+/*
+ * History layout: one ring of n slots per signal, every entry written twice
+ * (at slot h and h + n), so the window oldest..newest is always the
+ * contiguous run [h+1, h+n] — no modulo, no shifting. In the omega ring the
+ * window's first entry (omega_{newest-n}) is not used by the mask.
+ */
 typedef struct qf_spfir {
     qf_guard guard;
-    int L, R;                     /* past and future taps */
-    float a[QF_MAX_TAPS];         /* normalised kernel (positions) */
-    float b[QF_MAX_TAPS];         /* offset mask b[-L..R-1] (eq. 3.10) */
-    qf_vec3 omega[2 * QF_MAX_TAPS]; /* displacement history (implementation-defined layout) */
-    qf_quat q[2 * QF_MAX_TAPS];   /* orientation history */
-    qf_vec3 p[2 * QF_MAX_TAPS];   /* position history */
-    int head;
-    int count;                    /* accepted samples since (re)start, saturating */
-    qf_pose last;                 /* previous output, repeated on rejection */
+    int past, future;               /* L and R */
+    int n;                          /* L + R + 1 */
+    int head;                       /* newest entry at head and head + n */
+    int count;                      /* accepted samples since (re)start, saturates at n */
+    int position_started;           /* the position history holds real data */
+    float a[QF_MAX_TAPS];           /* normalised kernel a[-L..R] (positions) */
+    float b[QF_MAX_TAPS];           /* offset mask b[-L..R-1] (eq. 3.10) */
+    qf_vec3 omega[2 * QF_MAX_TAPS]; /* displacement ring */
+    qf_quat q[2 * QF_MAX_TAPS];     /* orientation ring */
+    qf_vec3 p[2 * QF_MAX_TAPS];     /* position ring */
+    qf_pose last;                   /* previous output, repeated on rejection */
 } qf_spfir;
 
 qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings);
 void qf_spfir_reset(qf_spfir *f);
 qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out);
+/* Keys above; QF_ERR_PARAM for unknown keys or bad values. */
+qf_status qf_spfir_set(qf_spfir_settings *s, const char *key, const char *value);
 
 #ifdef __cplusplus
 }

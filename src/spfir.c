@@ -1,0 +1,119 @@
+#include "qfilter/spfir.h"
+
+#include "qfilter/kernel.h"
+#include "quat_inline.h"
+
+const qf_spfir_settings qf_spfir_defaults = {
+    5, -1, {1.0f / 16, 4.0f / 16, 6.0f / 16, 4.0f / 16, 1.0f / 16}, QF_GUARD_DEFAULTS_INIT};
+
+qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings)
+{
+    if (!f) return QF_ERR_NULL;
+    const qf_spfir_settings *s = settings ? settings : &qf_spfir_defaults;
+    float a[QF_MAX_TAPS];
+    int past = 0, future = 0;
+    qf_status st = qf_kernel_window(s->kernel, s->length, s->future, a, &past, &future);
+    if (st != QF_OK) return st;
+    st = qf_guard_init(&f->guard, &s->guard);
+    if (st != QF_OK) return st;
+    f->past = past;
+    f->future = future;
+    f->n = past + future + 1;
+    for (int k = 0; k < QF_MAX_TAPS; k++)
+        f->a[k] = f->b[k] = 0.0f;
+    for (int k = 0; k < f->n; k++)
+        f->a[k] = a[k];
+    qf_kernel_offset_mask(f->a, past, future, f->b);
+    qf_spfir_reset(f);
+    return QF_OK;
+}
+
+/* Virtual history for a (re)start on q (§3.2 warm-up, docs/filters.md):
+ * the first sample held still, i.e. every displacement zero. */
+static void restart_orientation(qf_spfir *f, qf_quat q)
+{
+    for (int k = 0; k < 2 * QF_MAX_TAPS; k++) {
+        f->omega[k] = qfi_vec3(0.0f, 0.0f, 0.0f);
+        f->q[k] = q;
+    }
+    f->head = 0;
+    f->count = 1;
+    f->position_started = 0;
+}
+
+static void restart_position(qf_spfir *f, qf_vec3 p)
+{
+    for (int k = 0; k < 2 * QF_MAX_TAPS; k++)
+        f->p[k] = p;
+    f->position_started = 1;
+}
+
+void qf_spfir_reset(qf_spfir *f)
+{
+    if (!f) return;
+    qf_guard_reset(&f->guard);
+    restart_orientation(f, QF_QUAT_IDENTITY);
+    restart_position(f, qfi_vec3(0.0f, 0.0f, 0.0f));
+    f->position_started = 0;
+    f->count = 0;
+    f->last.q = QF_QUAT_IDENTITY;
+    f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
+}
+
+qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
+{
+    if (!f || !in || !out) return QF_ERR_NULL;
+    qf_sample s;
+    qf_status st = qf_guard_admit(&f->guard, in, &s);
+    if (st != QF_OK) {
+        if (st > QF_RESET_GAP) { /* rejected: state untouched */
+            *out = f->last;
+            return st;
+        }
+        /* start or reset: the output is the sample itself, since every
+         * virtual neighbour equals it (eq. 3.12 with all omega = 0) */
+        restart_orientation(f, s.q);
+        if (f->guard.has_position) restart_position(f, s.p);
+        f->last.q = s.q;
+        f->last.p = s.p;
+        *out = f->last;
+        return st == QF_WARMUP && f->n == 1 ? QF_OK : st;
+    }
+    const int n = f->n;
+    int h = f->head;
+    /* newest displacement omega = log(q_{i-1}^-1 q_i) (eq. 3.3) */
+    qf_vec3 w = qfi_log(qfi_between(f->q[h], s.q));
+    h = h + 1 == n ? 0 : h + 1;
+    f->head = h;
+    f->omega[h] = f->omega[h + n] = w;
+    f->q[h] = f->q[h + n] = s.q;
+    /* gain on the centre sample, eq. 3.12: the window [h+1, h+n] holds
+     * omega_{i-n} .. omega_{i-1}; the mask b_{-L..R-1} covers the last n-1 */
+    const qf_vec3 *win = &f->omega[h + 2];
+    const float *b = f->b;
+    qf_vec3 gain = qfi_vec3(0.0f, 0.0f, 0.0f);
+    for (int k = 0; k < n - 1; k++)
+        gain = qfi_v3_madd(gain, b[k], win[k]);
+    f->last.q = qfi_mul(f->q[h + 1 + f->past], qfi_exp(gain));
+    if (f->guard.has_position) {
+        if (!f->position_started) restart_position(f, s.p);
+        f->p[h] = f->p[h + n] = s.p;
+        const qf_vec3 *pw = &f->p[h + 1];
+        const float *a = f->a;
+        qf_vec3 p = qfi_vec3(0.0f, 0.0f, 0.0f);
+        for (int k = 0; k < n; k++)
+            p = qfi_v3_madd(p, a[k], pw[k]);
+        f->last.p = p;
+    } else {
+        f->last.p = s.p;
+    }
+    if (f->count < n) f->count++;
+    *out = f->last;
+    return f->count < n ? QF_WARMUP : QF_OK;
+}
+
+qf_status qf_spfir_set(qf_spfir_settings *s, const char *key, const char *value)
+{
+    if (!s) return QF_ERR_NULL;
+    return qf_kernel_set(s->kernel, &s->length, &s->future, key, value);
+}
