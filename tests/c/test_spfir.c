@@ -251,7 +251,7 @@ static void test_jump_and_gap_reset(void **state)
     in.t_ns = 9 * MS;
     in.q = tu_axis_angle(0, 1, 0, 0.16 + 1.6); /* 91.7 degrees */
     assert_int_equal(qf_spfir_step(&f, &in, &out), QF_RESET_JUMP);
-    assert_memory_equal(&out.q, &in.q, sizeof in.q);
+    assert_true(tu_angle(out.q, in.q) < 1e-7); /* the guard renormalised it */
     /* the new history is the new sample held still */
     in.t_ns = 10 * MS;
     assert_int_equal(qf_spfir_step(&f, &in, &out), QF_WARMUP);
