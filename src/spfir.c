@@ -1,7 +1,8 @@
 #include "qfilter/spfir.h"
 
 #include "qfilter/kernel.h"
-#include "quat_inline.h"
+#include "lane4.h"
+#include "quat_fast.h"
 
 const qf_spfir_settings qf_spfir_defaults = {
     5, -1, {1.0f / 16, 4.0f / 16, 6.0f / 16, 4.0f / 16, 1.0f / 16}, QF_GUARD_DEFAULTS_INIT};
@@ -24,6 +25,10 @@ qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings)
     for (int k = 0; k < f->n; k++)
         f->a[k] = a[k];
     qf_kernel_offset_mask(f->a, past, future, f->b);
+    for (int k = 0; k < QF_MAX_TAPS; k++) {
+        f->a4[k] = qfi_lane4(f->a[k], f->a[k], f->a[k], f->a[k]);
+        f->b4[k] = qfi_lane4(f->b[k], f->b[k], f->b[k], f->b[k]);
+    }
     qf_spfir_reset(f);
     return QF_OK;
 }
@@ -33,7 +38,7 @@ qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings)
 static void restart_orientation(qf_spfir *f, qf_quat q)
 {
     for (int k = 0; k < 2 * QF_MAX_TAPS; k++) {
-        f->omega[k] = qfi_vec3(0.0f, 0.0f, 0.0f);
+        f->omega[k] = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
         f->q[k] = q;
     }
     f->head = 0;
@@ -44,7 +49,7 @@ static void restart_orientation(qf_spfir *f, qf_quat q)
 static void restart_position(qf_spfir *f, qf_vec3 p)
 {
     for (int k = 0; k < 2 * QF_MAX_TAPS; k++)
-        f->p[k] = p;
+        f->p[k] = qfi_lane4_vec3(p);
     f->position_started = 1;
 }
 
@@ -81,29 +86,21 @@ qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
     }
     const int n = f->n;
     int h = f->head;
-    /* newest displacement omega = log(q_{i-1}^-1 q_i) (eq. 3.3) */
-    qf_vec3 w = qfi_log(qfi_between(f->q[h], s.q));
+    /* newest displacement omega = log(q_{i-1}^-1 q_i) (eq. 3.3); the guard
+     * sign-aligned q_i, so this is the short arc */
+    qf_lane4 w = qfi_lane4_vec3(qfi_log_small(qfi_between(f->q[h], s.q)));
     h = h + 1 == n ? 0 : h + 1;
     f->head = h;
     f->omega[h] = f->omega[h + n] = w;
     f->q[h] = f->q[h + n] = s.q;
     /* gain on the centre sample, eq. 3.12: the window [h+1, h+n] holds
      * omega_{i-n} .. omega_{i-1}; the mask b_{-L..R-1} covers the last n-1 */
-    const qf_vec3 *win = &f->omega[h + 2];
-    const float *b = f->b;
-    qf_vec3 gain = qfi_vec3(0.0f, 0.0f, 0.0f);
-    for (int k = 0; k < n - 1; k++)
-        gain = qfi_v3_madd(gain, b[k], win[k]);
-    f->last.q = qfi_mul(f->q[h + 1 + f->past], qfi_exp(gain));
+    qf_lane4 gain = qfi_lane4_weighted_sum(f->b4, &f->omega[h + 2], n - 1);
+    f->last.q = qfi_mul(f->q[h + 1 + f->past], qfi_exp_small(qfi_vec3_lane4(gain)));
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, s.p);
-        f->p[h] = f->p[h + n] = s.p;
-        const qf_vec3 *pw = &f->p[h + 1];
-        const float *a = f->a;
-        qf_vec3 p = qfi_vec3(0.0f, 0.0f, 0.0f);
-        for (int k = 0; k < n; k++)
-            p = qfi_v3_madd(p, a[k], pw[k]);
-        f->last.p = p;
+        f->p[h] = f->p[h + n] = qfi_lane4_vec3(s.p);
+        f->last.p = qfi_vec3_lane4(qfi_lane4_weighted_sum(f->a4, &f->p[h + 1], n));
     } else {
         f->last.p = s.p;
     }

@@ -16,6 +16,13 @@
 extern "C" {
 #endif
 
+/* Four floats: the FIR histories keep vectors and quaternions (and taps
+ * broadcast to all lanes) in this form so each tap of a weighted sum is one
+ * 4-wide multiply-add on SIMD targets. For vectors lane 3 is zero. */
+typedef struct qf_lane4 {
+    float v[4];
+} qf_lane4;
+
 /* Binomial kernel of the given order (order + 1 taps): C(order, k) / 2^order.
  * Needs 0 <= order < cap and order + 1 <= QF_MAX_TAPS, else QF_ERR_PARAM. */
 qf_status qf_kernel_binomial(int order, float *a, int cap);

@@ -29,6 +29,7 @@
 #define QFILTER_SPFIR_H
 
 #include "qfilter/guard.h"
+#include "qfilter/kernel.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -52,17 +53,19 @@ extern const qf_spfir_settings qf_spfir_defaults;
  */
 typedef struct qf_spfir {
     qf_guard guard;
-    int past, future;               /* L and R */
-    int n;                          /* L + R + 1 */
-    int head;                       /* newest entry at head and head + n */
-    int count;                      /* accepted samples since (re)start, saturates at n */
-    int position_started;           /* the position history holds real data */
-    float a[QF_MAX_TAPS];           /* normalised kernel a[-L..R] (positions) */
-    float b[QF_MAX_TAPS];           /* offset mask b[-L..R-1] (eq. 3.10) */
-    qf_vec3 omega[2 * QF_MAX_TAPS]; /* displacement ring */
-    qf_quat q[2 * QF_MAX_TAPS];     /* orientation ring */
-    qf_vec3 p[2 * QF_MAX_TAPS];     /* position ring */
-    qf_pose last;                   /* previous output, repeated on rejection */
+    int past, future;                /* L and R */
+    int n;                           /* L + R + 1 */
+    int head;                        /* newest entry at head and head + n */
+    int count;                       /* accepted samples since (re)start, saturates at n */
+    int position_started;            /* the position history holds real data */
+    float a[QF_MAX_TAPS];            /* normalised kernel a[-L..R] */
+    float b[QF_MAX_TAPS];            /* offset mask b[-L..R-1] (eq. 3.10) */
+    qf_lane4 a4[QF_MAX_TAPS];        /* a_k in every lane (positions) */
+    qf_lane4 b4[QF_MAX_TAPS];        /* b_m in every lane */
+    qf_lane4 omega[2 * QF_MAX_TAPS]; /* displacement ring (x, y, z, 0) */
+    qf_quat q[2 * QF_MAX_TAPS];      /* orientation ring */
+    qf_lane4 p[2 * QF_MAX_TAPS];     /* position ring (x, y, z, 0) */
+    qf_pose last;                    /* previous output, repeated on rejection */
 } qf_spfir;
 
 qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings);
