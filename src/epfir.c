@@ -1,7 +1,7 @@
 #include "qfilter/epfir.h"
 
 #include "qfilter/kernel.h"
-#include "quat_inline.h"
+#include "lane4.h"
 
 const qf_epfir_settings qf_epfir_defaults = {
     5, -1, {1.0f / 16, 4.0f / 16, 6.0f / 16, 4.0f / 16, 1.0f / 16}, QF_GUARD_DEFAULTS_INIT};
@@ -19,8 +19,10 @@ qf_status qf_epfir_init(qf_epfir *f, const qf_epfir_settings *settings)
     f->past = past;
     f->future = future;
     f->n = past + future + 1;
-    for (int k = 0; k < QF_MAX_TAPS; k++)
+    for (int k = 0; k < QF_MAX_TAPS; k++) {
         f->a[k] = k < f->n ? a[k] : 0.0f;
+        f->a4[k] = qfi_lane4(f->a[k], f->a[k], f->a[k], f->a[k]);
+    }
     qf_epfir_reset(f);
     return QF_OK;
 }
@@ -29,7 +31,7 @@ qf_status qf_epfir_init(qf_epfir *f, const qf_epfir_settings *settings)
 static void restart_orientation(qf_epfir *f, qf_quat q)
 {
     for (int k = 0; k < 2 * QF_MAX_TAPS; k++)
-        f->q[k] = q;
+        f->q[k] = qfi_lane4_quat(q);
     f->head = 0;
     f->count = 1;
     f->position_started = 0;
@@ -38,7 +40,7 @@ static void restart_orientation(qf_epfir *f, qf_quat q)
 static void restart_position(qf_epfir *f, qf_vec3 p)
 {
     for (int k = 0; k < 2 * QF_MAX_TAPS; k++)
-        f->p[k] = p;
+        f->p[k] = qfi_lane4_vec3(p);
     f->position_started = 1;
 }
 
@@ -77,27 +79,16 @@ qf_status qf_epfir_step(qf_epfir *f, const qf_sample *in, qf_pose *out)
     f->head = h;
     /* s.q is sign-aligned with its predecessor by the guard (§3.2), so the
      * window lies in one hemisphere for motion below 90 degrees a step */
-    f->q[h] = f->q[h + n] = s.q;
-    const qf_quat *win = &f->q[h + 1];
-    const float *a = f->a;
-    qf_quat sum = qfi_quat(0.0f, 0.0f, 0.0f, 0.0f);
-    for (int k = 0; k < n; k++) {
-        sum.w += a[k] * win[k].w;
-        sum.x += a[k] * win[k].x;
-        sum.y += a[k] * win[k].y;
-        sum.z += a[k] * win[k].z;
-    }
+    f->q[h] = f->q[h + n] = qfi_lane4_quat(s.q);
+    qf_quat sum = qfi_quat_lane4(qfi_lane4_weighted_sum(f->a4, &f->q[h + 1], n));
     float norm2 = qfi_dot(sum, sum);
     /* renormalisation (§3.3); a near-zero sum has no direction */
-    f->last.q = norm2 >= 1e-12f ? qfi_scale(sum, 1.0f / sqrtf(norm2)) : win[f->past];
+    f->last.q = norm2 >= 1e-12f ? qfi_scale(sum, 1.0f / sqrtf(norm2))
+                                : qfi_quat_lane4(f->q[h + 1 + f->past]);
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, s.p);
-        f->p[h] = f->p[h + n] = s.p;
-        const qf_vec3 *pw = &f->p[h + 1];
-        qf_vec3 p = qfi_vec3(0.0f, 0.0f, 0.0f);
-        for (int k = 0; k < n; k++)
-            p = qfi_v3_madd(p, a[k], pw[k]);
-        f->last.p = p;
+        f->p[h] = f->p[h + n] = qfi_lane4_vec3(s.p);
+        f->last.p = qfi_vec3_lane4(qfi_lane4_weighted_sum(f->a4, &f->p[h + 1], n));
     } else {
         f->last.p = s.p;
     }

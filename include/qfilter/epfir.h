@@ -11,6 +11,7 @@
 #define QFILTER_EPFIR_H
 
 #include "qfilter/guard.h"
+#include "qfilter/kernel.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -30,15 +31,16 @@ extern const qf_epfir_settings qf_epfir_defaults;
  * h + n), so the window oldest..newest is the contiguous run [h+1, h+n]. */
 typedef struct qf_epfir {
     qf_guard guard;
-    int past, future;           /* L and R */
-    int n;                      /* L + R + 1 */
-    int head;                   /* newest entry at head and head + n */
-    int count;                  /* accepted samples since (re)start, saturates at n */
-    int position_started;       /* the position history holds real data */
-    float a[QF_MAX_TAPS];       /* normalised kernel a[-L..R] */
-    qf_quat q[2 * QF_MAX_TAPS]; /* sign-aligned orientation ring */
-    qf_vec3 p[2 * QF_MAX_TAPS]; /* position ring */
-    qf_pose last;               /* previous output, repeated on rejection */
+    int past, future;            /* L and R */
+    int n;                       /* L + R + 1 */
+    int head;                    /* newest entry at head and head + n */
+    int count;                   /* accepted samples since (re)start, saturates at n */
+    int position_started;        /* the position history holds real data */
+    float a[QF_MAX_TAPS];        /* normalised kernel a[-L..R] */
+    qf_lane4 a4[QF_MAX_TAPS];    /* a_k in every lane */
+    qf_lane4 q[2 * QF_MAX_TAPS]; /* sign-aligned orientation ring (w, x, y, z) */
+    qf_lane4 p[2 * QF_MAX_TAPS]; /* position ring (x, y, z, 0) */
+    qf_pose last;                /* previous output, repeated on rejection */
 } qf_epfir;
 
 qf_status qf_epfir_init(qf_epfir *f, const qf_epfir_settings *settings);
