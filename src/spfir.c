@@ -61,6 +61,7 @@ void qf_spfir_reset(qf_spfir *f)
     restart_position(f, qfi_vec3(0.0f, 0.0f, 0.0f));
     f->position_started = 0;
     f->count = 0;
+    f->gain = f->p_sum = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
     f->last.q = QF_QUAT_IDENTITY;
     f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
 }
@@ -95,12 +96,13 @@ qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
     f->q[h] = f->q[h + n] = s.q;
     /* gain on the centre sample, eq. 3.12: the window [h+1, h+n] holds
      * omega_{i-n} .. omega_{i-1}; the mask b_{-L..R-1} covers the last n-1 */
-    qf_lane4 gain = qfi_lane4_weighted_sum(f->b4, &f->omega[h + 2], n - 1);
-    f->last.q = qfi_mul(f->q[h + 1 + f->past], qfi_exp_small(qfi_vec3_lane4(gain)));
+    f->gain = qfi_lane4_weighted_sum(f->b4, &f->omega[h + 2], n - 1);
+    f->last.q = qfi_mul(f->q[h + 1 + f->past], qfi_exp_small(qfi_vec3_lane4(f->gain)));
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, s.p);
         f->p[h] = f->p[h + n] = qfi_lane4_vec3(s.p);
-        f->last.p = qfi_vec3_lane4(qfi_lane4_weighted_sum(f->a4, &f->p[h + 1], n));
+        f->p_sum = qfi_lane4_weighted_sum(f->a4, &f->p[h + 1], n);
+        f->last.p = qfi_vec3_lane4(f->p_sum);
     } else {
         f->last.p = s.p;
     }

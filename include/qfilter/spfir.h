@@ -65,6 +65,9 @@ typedef struct qf_spfir {
     qf_lane4 omega[2 * QF_MAX_TAPS]; /* displacement ring (x, y, z, 0) */
     qf_quat q[2 * QF_MAX_TAPS];      /* orientation ring */
     qf_lane4 p[2 * QF_MAX_TAPS];     /* position ring (x, y, z, 0) */
+    qf_lane4 gain;                   /* last gain sum_m b_m omega_{c+m} (eq. 3.12), lane 3 zero;
+                                        kept whole so the sum stays 4-wide */
+    qf_lane4 p_sum;                  /* last sum_m a_m p_{c+m}, likewise */
     qf_pose last;                    /* previous output, repeated on rejection */
 } qf_spfir;
 
