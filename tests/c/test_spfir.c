@@ -98,6 +98,32 @@ static void test_matches_absolute_form(void **state)
     }
 }
 
+static void test_large_steps_match_absolute_form(void **state)
+{
+    /* 25-75 degrees a step: the log/exp beyond the small-angle fast paths */
+    enum { N = 60 };
+    qf_quat seq[N];
+    ref_quat rseq[N];
+    uint64_t rs = 5;
+    ref_quat r = {1, 0, 0, 0};
+    for (int i = 0; i < N; i++) {
+        double w[3] = {0.2 + 0.2 * tu_rand(&rs), 0.1 * tu_rand(&rs), 0.3 * tu_rand(&rs) - 0.05};
+        r = ref_mul(r, ref_exp(w));
+        seq[i] = ref_to(r);
+        rseq[i] = ref_from(seq[i]);
+    }
+    qf_spfir f = make("1,4,6,4,1", -1);
+    double a[5];
+    for (int k = 0; k < 5; k++)
+        a[k] = f.a[k];
+    for (int i = 0; i < N; i++) {
+        qf_sample in = tu_sample((i + 1) * MS, seq[i]);
+        qf_pose out;
+        assert_int_equal(qf_spfir_step(&f, &in, &out), i < 4 ? QF_WARMUP : QF_OK);
+        assert_true(ref_angle(ref_lee_shin(rseq, i - 2, a, 5, 2), out.q) < 1e-6);
+    }
+}
+
 static void test_delay_is_r(void **state)
 {
     /* a delta kernel a_0 = 1 with R future taps reproduces the input R
@@ -349,6 +375,7 @@ int main(void)
         cmocka_unit_test(test_b_mask_fig_3_3),
         cmocka_unit_test(test_matches_absolute_form),
         cmocka_unit_test(test_delay_is_r),
+        cmocka_unit_test(test_large_steps_match_absolute_form),
         cmocka_unit_test(test_warmup_outputs),
         cmocka_unit_test(test_bad_input_changes_nothing),
         cmocka_unit_test(test_antipodal_silent),
