@@ -73,9 +73,10 @@ qf_status qf_kernel_window(const float *kernel, int length, int future, float *a
     return QF_OK;
 }
 
-void qf_kernel_offset_mask(const float *a, int past, int future_taps, float *b)
+qf_status qf_kernel_offset_mask(const float *a, int past, int future_taps, float *b)
 {
-    if (!a || !b || past < 0 || future_taps < 0 || past + future_taps + 1 > QF_MAX_TAPS) return;
+    if (!a || !b) return QF_ERR_NULL;
+    if (past < 0 || future_taps < 0 || past + future_taps + 1 > QF_MAX_TAPS) return QF_ERR_PARAM;
     /* eq. 3.10, with a_m at a[m + L] and b_m at b[m + L]: past side is the
      * negated running sum from the oldest tap, future side the running sum
      * from the newest tap (fig. 3.3) */
@@ -89,6 +90,7 @@ void qf_kernel_offset_mask(const float *a, int past, int future_taps, float *b)
         run += a[m + 1 + past];
         b[m + past] = run;
     }
+    return QF_OK;
 }
 
 qf_status qf_kernel_set(float *kernel, int *length, int *future, const char *key, const char *value)

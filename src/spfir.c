@@ -24,7 +24,8 @@ qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings)
         f->a[k] = f->b[k] = 0.0f;
     for (int k = 0; k < f->n; k++)
         f->a[k] = a[k];
-    qf_kernel_offset_mask(f->a, past, future, f->b);
+    st = qf_kernel_offset_mask(f->a, past, future, f->b);
+    if (st != QF_OK) return st;
     for (int k = 0; k < QF_MAX_TAPS; k++) {
         f->a4[k] = qfi_lane4(f->a[k], f->a[k], f->a[k], f->a[k]);
         f->b4[k] = qfi_lane4(f->b[k], f->b[k], f->b[k], f->b[k]);

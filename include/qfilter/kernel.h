@@ -56,8 +56,9 @@ qf_status qf_kernel_window(const float *kernel, int length, int future, float *a
 /* Offset mask of eq. 3.10 from a normalised kernel a[-L..R] (oldest first):
  * b_m = sum_{j=m+1}^{R} a_j for 0 <= m <= R-1 and b_m = -sum_{j=-L}^{m} a_j
  * for -L <= m <= -1, written oldest first into b[0..L+R-1] (b[0] is b_{-L}).
- * Then q_c exp(sum_m b_m omega_{c+m}) equals eq. 3.8. */
-void qf_kernel_offset_mask(const float *a, int past, int future_taps, float *b);
+ * Then q_c exp(sum_m b_m omega_{c+m}) equals eq. 3.8. Needs L, R >= 0 and
+ * L + R + 1 <= QF_MAX_TAPS, else QF_ERR_PARAM and b untouched. */
+qf_status qf_kernel_offset_mask(const float *a, int past, int future_taps, float *b);
 
 /* The settings keys shared by every FIR family, applied to the family's
  * (kernel, length, future) fields:

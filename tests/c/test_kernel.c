@@ -105,7 +105,7 @@ static void test_offset_mask_fig_3_3(void **state)
     /* [a-2..a2] -> [-a-2, -(a-2 + a-1), a1 + a2, a2] */
     const float a[] = {0.1f, 0.15f, 0.3f, 0.25f, 0.2f};
     float b[QF_MAX_TAPS];
-    qf_kernel_offset_mask(a, 2, 2, b);
+    assert_int_equal(qf_kernel_offset_mask(a, 2, 2, b), QF_OK);
     const double want[] = {-0.1, -(0.1 + 0.15), 0.25 + 0.2, 0.2};
     assert_taps(b, want, 4, 1e-7);
     /* asymmetric L = 3, R = 1: three past entries, one future */
@@ -116,6 +116,9 @@ static void test_offset_mask_fig_3_3(void **state)
     qf_kernel_offset_mask(a, 4, 0, b);
     const double want40[] = {-0.1, -0.25, -0.55, -0.8};
     assert_taps(b, want40, 4, 1e-7);
+    assert_int_equal(qf_kernel_offset_mask(a, -1, 2, b), QF_ERR_PARAM);
+    assert_int_equal(qf_kernel_offset_mask(a, 20, 13, b), QF_ERR_PARAM);
+    assert_int_equal(qf_kernel_offset_mask(NULL, 2, 2, b), QF_ERR_NULL);
 }
 
 static void test_set_keys(void **state)
