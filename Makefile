@@ -57,7 +57,7 @@ $(BUILD)/obj $(BUILD)/tests $(ASAN_DIR)/obj $(ASAN_DIR)/tests:
 	mkdir -p $@
 
 # ---- C tests (cmocka) ----------------------------------------------------
-$(BUILD)/tests/%: tests/c/%.c tests/c/testutil.h $(BUILD)/libqfilter.a | $(BUILD)/tests
+$(BUILD)/tests/%: tests/c/%.c $(wildcard tests/c/*.h) $(BUILD)/libqfilter.a | $(BUILD)/tests
 	$(CC) $(QF_CFLAGS) -Wno-unused-parameter $< -o $@ $(BUILD)/libqfilter.a -lcmocka $(LDLIBS)
 
 test-c: $(TEST_BIN)
@@ -66,7 +66,7 @@ test-c: $(TEST_BIN)
 $(ASAN_DIR)/obj/%.o: src/%.c $(wildcard include/qfilter/*.h src/*.h) | $(ASAN_DIR)/obj
 	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude -Isrc -c $< -o $@
 
-$(ASAN_DIR)/tests/%: tests/c/%.c tests/c/testutil.h $(ASAN_OBJ) | $(ASAN_DIR)/tests
+$(ASAN_DIR)/tests/%: tests/c/%.c $(wildcard tests/c/*.h) $(ASAN_OBJ) | $(ASAN_DIR)/tests
 	$(CC) $(WARN) $(ASAN_FLAGS) -Wno-unused-parameter -fno-math-errno -Iinclude -Isrc $< -o $@ $(ASAN_OBJ) -lcmocka $(LDLIBS)
 
 test-asan: $(ASAN_BIN)

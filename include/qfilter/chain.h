@@ -24,7 +24,9 @@
 /* one include per family of families.def */
 #include "qfilter/none.h"
 #include "qfilter/des.h"
+#include "qfilter/epfir.h"
 #include "qfilter/kalman.h"
+#include "qfilter/spfir.h"
 #include "qfilter/predict.h"
 
 #ifdef __cplusplus
