@@ -59,7 +59,7 @@ $(BUILD)/obj $(BUILD)/tests $(ASAN_DIR)/obj $(ASAN_DIR)/tests:
 	mkdir -p $@
 
 # ---- C tests (cmocka) ----------------------------------------------------
-$(BUILD)/tests/%: tests/c/%.c tests/c/testutil.h $(BUILD)/libqfilter.a | $(BUILD)/tests
+$(BUILD)/tests/%: tests/c/%.c $(wildcard tests/c/*.h) $(BUILD)/libqfilter.a | $(BUILD)/tests
 	$(CC) $(QF_CFLAGS) -Wno-unused-parameter $< -o $@ $(BUILD)/libqfilter.a -lcmocka $(LDLIBS)
 
 test-c: $(TEST_BIN)
@@ -68,7 +68,7 @@ test-c: $(TEST_BIN)
 $(ASAN_DIR)/obj/%.o: src/%.c $(wildcard include/qfilter/*.h src/*.h) | $(ASAN_DIR)/obj
 	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude -Isrc -c $< -o $@
 
-$(ASAN_DIR)/tests/%: tests/c/%.c tests/c/testutil.h $(ASAN_OBJ) | $(ASAN_DIR)/tests
+$(ASAN_DIR)/tests/%: tests/c/%.c $(wildcard tests/c/*.h) $(ASAN_OBJ) | $(ASAN_DIR)/tests
 	$(CC) $(WARN) $(ASAN_FLAGS) -Wno-unused-parameter -fno-math-errno -Iinclude -Isrc $< -o $@ $(ASAN_OBJ) -lcmocka $(LDLIBS)
 
 test-asan: $(ASAN_BIN)
@@ -105,6 +105,7 @@ test: deps
 	$(MAKE) --no-print-directory test-c
 	$(MAKE) --no-print-directory test-asan
 	$(MAKE) --no-print-directory test-py
+	sh tests/readme_example.sh $(BUILD)/readme
 	$(MAKE) --no-print-directory test-firmware
 	@echo "all tests passed"
 
