@@ -82,7 +82,10 @@ def run_firmware(target, elf):
 
 # ---- ELF: call graph, frames, double precision ----------------------------------------
 FUNC_RE = re.compile(r"^[0-9a-f]+ <([^>]+)>:$")
-CALL_RE = re.compile(r"\b(bl|blx|b|b\.w|b\.n|beq\.w|bne\.w)\s+[0-9a-f]+ <([^>+]+)>")
+# calls and (conditional) tail branches; a branch into another function at an
+# offset (hand-written libgcc code shares tails) counts as a call to it
+CALL_RE = re.compile(r"^(bl|blx|b(?:eq|ne|cs|cc|hs|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)?(?:\.w|\.n)?)"
+                     r"\s+[0-9a-f]+ <([^>+]+)(?:\+0x[0-9a-f]+)?>")
 REGLIST_RE = re.compile(r"\{([^}]*)\}")
 
 
@@ -99,19 +102,20 @@ def parse_elf(elf):
     """function -> {calls, frame (sum of sp decrements), indirect, f64, dhelper}"""
     out = subprocess.run(["arm-none-eabi-objdump", "-d", "--no-show-raw-insn", elf],
                          capture_output=True, text=True, check=True).stdout
-    funcs, cur = {}, None
+    funcs, cur, cur_name = {}, None, None
     for line in out.splitlines():
         m = FUNC_RE.match(line.strip())
         if m:
-            cur = funcs.setdefault(m.group(1), {"calls": set(), "frame": 0, "indirect": False,
-                                                 "f64": False})
+            cur_name = m.group(1)
+            cur = funcs.setdefault(cur_name, {"calls": set(), "frame": 0, "indirect": False,
+                                              "f64": False})
             continue
         if cur is None or ":\t" not in line:
             continue
         ins = line.split(":\t", 1)[1].strip()
         op = ins.split()[0] if ins else ""
-        m = CALL_RE.search(ins)
-        if m:
+        m = CALL_RE.match(ins)
+        if m and m.group(2) != cur_name:
             cur["calls"].add(m.group(2))
         if op == "blx" and "<" not in ins:
             cur["indirect"] = True
@@ -122,6 +126,8 @@ def parse_elf(elf):
             if m:
                 per = 8 if (op.startswith("vpush") and "d" in m.group(1)) else 4
                 cur["frame"] += per * reg_count(m.group(1))
+        elif op.startswith("str") and re.search(r"\[sp, #-\d+\]!", ins):  # pre-indexed push
+            cur["frame"] += int(re.search(r"\[sp, #-(\d+)\]!", ins).group(1))
         elif op in ("sub", "sub.w", "subw") and re.match(r"(sub\S*)\s+sp,\s*(sp,\s*)?#", ins):
             cur["frame"] += int(ins.split("#")[1].split()[0], 0)
     return funcs
@@ -245,6 +251,7 @@ def run(args):
                     failures.append(f"{key} {name}: {kv['verdict']}")
     print_table(results, details, targets, opts)
     write_json(args.json, results, details, opts)
+    write_markdown(os.path.splitext(args.json)[0] + ".md", results, targets, opts)
     if args.rebaseline:
         rebaseline(args.rebaseline, results, bounds)
     unbounded = [f"{t} {o} {n}" for o in results for t in results[o] for n in results[o][t]
@@ -313,6 +320,46 @@ def write_json(path, results, details, opts):
     with open(f"{stem}-details{ext}", "w") as fh:
         json.dump(details, fh, indent=1, sort_keys=True)
     print(f"\nwrote {path}" + "".join(f", {stem}-{o}{ext}" for o in opts[1:]) + f", {stem}-details{ext}")
+
+
+def write_markdown(path, results, targets, opts):
+    """The README's tables: instructions per step, then sizes and parity."""
+    lines = []
+    for opt in opts:
+        res = results.get(opt, {})
+        names = list(dict.fromkeys(n for t in targets for n in res.get(t, {})))
+        lines += [f"| -{opt} | " + " | ".join(targets) + " |", "|---" * (len(targets) + 1) + "|"]
+        for n in names:
+            cells = []
+            for t in targets:
+                r = res.get(t, {}).get(n)
+                cells.append("%d / %.1f / %d" % (r["min"], r["mean"], r["max"]) if r else "-")
+            lines.append(f"| {n} | " + " | ".join(cells) + " |")
+        lines.append("")
+    for opt in opts[:1]:
+        res = results.get(opt, {})
+        names = list(dict.fromkeys(n for t in targets for n in res.get(t, {})))
+        lines += [f"| -{opt}: code B / RAM B / stack B static, measured | " + " | ".join(targets)
+                  + " |", "|---" * (len(targets) + 1) + "|"]
+        for n in names:
+            cells = []
+            for t in targets:
+                r = res.get(t, {}).get(n)
+                cells.append(f"{r['code_bytes']} / {r['ram_bytes']} / {r['stack_bytes']}, "
+                             f"{r['stack_measured_bytes']}" if r else "-")
+            lines.append(f"| {n} | " + " | ".join(cells) + " |")
+        lines += ["", f"| -{opt}: max deviation from host (rad) | " + " | ".join(targets) + " |",
+                  "|---" * (len(targets) + 1) + "|"]
+        for n in names:
+            cells = []
+            for t in targets:
+                r = res.get(t, {}).get(n)
+                cells.append(("0 (bit-exact)" if r["bitexact_with_host"] else
+                              "%.2e" % r["max_dev_rad"]) if r else "-")
+            lines.append(f"| {n} | " + " | ".join(cells) + " |")
+        lines.append("")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines))
 
 
 def rebaseline(path, results, old):
