@@ -23,6 +23,7 @@
 
 /* one include per family of families.def */
 #include "qfilter/none.h"
+#include "qfilter/oneeuro.h"
 #include "qfilter/predict.h"
 
 #ifdef __cplusplus

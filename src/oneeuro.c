@@ -1,0 +1,168 @@
+#include "qfilter/oneeuro.h"
+
+#include <float.h>
+
+#include "parse.h"
+#include "quat_inline.h"
+
+/*
+ * Defaults. Casiez et al. tune the 1€ filter in two steps: beta = 0 and
+ * min_cutoff as low as the jitter at rest allows, then beta up until fast
+ * motion no longer lags. On the 120 Hz OptiTrack head recording
+ * (vr_head_trajectory/optitrack_head_vr_gameplay_example0.csv) with 0.5°
+ * RMS white noise added, min_cutoff 1 Hz with beta 0.3 s/rad gave the lowest
+ * RMS error against the clean recording of a (min_cutoff, beta) sweep
+ * (tests/py/test_oneeuro_oracle.py::test_defaults_beat_raw_on_head_motion
+ * keeps that claim honest); d_cutoff 1 Hz is the value of the reference
+ * implementation. beta_position 1 s/m gives the same lag-versus-jitter
+ * trade for hand-held motion of about 1 m/s.
+ */
+const qf_oneeuro_settings qf_oneeuro_defaults = {1.0f, 0.3f, 1.0f, 1.0f, QF_GUARD_DEFAULTS_INIT};
+
+/* Largest accepted cutoff: keeps 2π f dt finite for any admitted dt. */
+#define QFI_MAX_CUTOFF_HZ 1.0e30f
+/* Velocities are clamped to this magnitude per component (m/s or rad/s):
+ * their squared norm then stays finite, so the adaptive cutoff does. Real
+ * motion is many orders of magnitude below; only absurd inputs (positions
+ * near FLT_MAX, 1 ns apart) reach it. */
+#define QFI_MAX_SPEED 1.0e18f
+
+static int cutoff_ok(float hz) { return hz > 0.0f && hz <= QFI_MAX_CUTOFF_HZ; }
+static int beta_ok(float b) { return b >= 0.0f && b <= 3.0e38f; }
+
+static int settings_ok(const qf_oneeuro_settings *s)
+{
+    return cutoff_ok(s->min_cutoff_hz) && cutoff_ok(s->d_cutoff_hz) && beta_ok(s->beta) &&
+           beta_ok(s->beta_position);
+}
+
+qf_status qf_oneeuro_init(qf_oneeuro *f, const qf_oneeuro_settings *settings)
+{
+    if (!f) return QF_ERR_NULL;
+    const qf_oneeuro_settings *s = settings ? settings : &qf_oneeuro_defaults;
+    if (!settings_ok(s)) return QF_ERR_PARAM;
+    qf_status st = qf_guard_init(&f->guard, &s->guard);
+    if (st != QF_OK) return st;
+    f->min_cutoff_hz = s->min_cutoff_hz;
+    f->beta = s->beta;
+    f->d_cutoff_hz = s->d_cutoff_hz;
+    f->beta_position = s->beta_position;
+    qf_oneeuro_reset(f);
+    return QF_OK;
+}
+
+void qf_oneeuro_reset(qf_oneeuro *f)
+{
+    if (!f) return;
+    qf_guard_reset(&f->guard);
+    f->position_live = 0;
+    f->t_prev_ns = 0;
+    f->q_hat = QF_QUAT_IDENTITY;
+    f->omega_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
+    f->p_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
+    f->v_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
+}
+
+/* alpha(f) = 1/(1 + 1/(2π f dt)) (Casiez et al. 2012, eq. 4 with
+ * tau = 1/(2π f)), written as r/(1 + r) with r = 2π f dt: no division by
+ * zero for r -> 0, and r is capped so that r -> inf gives 1, not inf/inf. The
+ * comparison also maps a NaN r to the cap (r cannot be NaN for validated
+ * settings; this is the second line of defence). */
+static inline float qfi_alpha(float two_pi_dt, float cutoff_hz)
+{
+    float r = two_pi_dt * cutoff_hz;
+    r = r < QFI_MAX_CUTOFF_HZ ? r : QFI_MAX_CUTOFF_HZ;
+    return r / (1.0f + r);
+}
+
+/* v limited to [-limit, limit]; ±inf map to the limits */
+static inline float qfi_clamp(float v, float limit)
+{
+    v = v < limit ? v : limit;
+    return v > -limit ? v : -limit;
+}
+
+static void restart(qf_oneeuro *f, const qf_sample *s)
+{
+    f->q_hat = s->q;
+    f->omega_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
+    /* a restart without a position keeps showing the last one seen (as the
+     * guard hands it over), like every other family */
+    f->p_hat = s->p;
+    f->v_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
+    f->position_live = f->guard.has_position;
+}
+
+static void step_position(qf_oneeuro *f, const qf_sample *s, float inv_dt, float two_pi_dt,
+                          float alpha_d)
+{
+    if (!f->position_live) { /* first position since the (re)start: p̂ = p_s, v̂ = 0 */
+        f->p_hat = s->p;
+        f->v_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
+        f->position_live = 1;
+        return;
+    }
+    /* p − p̂ overflows only for positions near FLT_MAX; clamped, the update
+     * below stays finite and p̂ + a (p − p̂) keeps p̂ exact when p = p̂ */
+    qf_vec3 d = qfi_v3_sub(s->p, f->p_hat);
+    d = qfi_vec3(qfi_clamp(d.x, FLT_MAX), qfi_clamp(d.y, FLT_MAX), qfi_clamp(d.z, FLT_MAX));
+    qf_vec3 v =
+        qfi_vec3(qfi_clamp(d.x * inv_dt, QFI_MAX_SPEED), qfi_clamp(d.y * inv_dt, QFI_MAX_SPEED),
+                 qfi_clamp(d.z * inv_dt, QFI_MAX_SPEED));
+    f->v_hat = qfi_v3_madd(f->v_hat, alpha_d, qfi_v3_sub(v, f->v_hat));
+    float speed = sqrtf(qfi_v3_dot(f->v_hat, f->v_hat));
+    float a = qfi_alpha(two_pi_dt, f->min_cutoff_hz + f->beta_position * speed);
+    f->p_hat = qfi_v3_madd(f->p_hat, a, d);
+}
+
+qf_status qf_oneeuro_step(qf_oneeuro *f, const qf_sample *in, qf_pose *out)
+{
+    if (!f || !in || !out) return QF_ERR_NULL;
+    qf_sample s;
+    qf_status st = qf_guard_admit(&f->guard, in, &s);
+    if (st == QF_OK) {
+        /* the guard admits only t > t_prev: dt > 0. Unsigned difference: no
+         * overflow for any pair of int64 timestamps. */
+        float dt = (float)((uint64_t)s.t_ns - (uint64_t)f->t_prev_ns) * 1e-9f;
+        float inv_dt = 1.0f / dt;
+        float two_pi_dt = 2.0f * QFI_PI * dt;
+        float alpha_d = qfi_alpha(two_pi_dt, f->d_cutoff_hz);
+        /* one log serves both the velocity and the slerp */
+        qf_vec3 half = qfi_log(qfi_between(f->q_hat, s.q));
+        /* ω = 2 log(q̂⁻¹ q)/dt: |half| <= π/2 and dt >= 1 ns keep it finite */
+        qf_vec3 omega = qfi_v3_scale(half, 2.0f * inv_dt);
+        f->omega_hat = qfi_v3_madd(f->omega_hat, alpha_d, qfi_v3_sub(omega, f->omega_hat));
+        float speed = sqrtf(qfi_v3_dot(f->omega_hat, f->omega_hat));
+        float a = qfi_alpha(two_pi_dt, f->min_cutoff_hz + f->beta * speed);
+        /* slerp(q̂, q, a) = q̂ exp(a log(q̂⁻¹ q)); renormalised so rounding
+         * cannot drift the output off the unit sphere over long runs */
+        f->q_hat = qfi_normalize_fast(qfi_mul(f->q_hat, qfi_exp(qfi_v3_scale(half, a))));
+        if (f->guard.has_position) step_position(f, &s, inv_dt, two_pi_dt, alpha_d);
+        f->t_prev_ns = s.t_ns;
+    } else if (st == QF_WARMUP || st == QF_RESET_JUMP || st == QF_RESET_GAP) {
+        restart(f, &s);
+        f->t_prev_ns = s.t_ns;
+        if (st == QF_WARMUP) st = QF_OK; /* warm-up length 1 */
+    }
+    out->q = f->q_hat;
+    out->p = f->p_hat;
+    return st;
+}
+
+static qf_status set_checked(float *dst, const char *value, int (*ok)(float))
+{
+    float v;
+    if (qfp_float(value, &v) != QF_OK || !ok(v)) return QF_ERR_PARAM;
+    *dst = v;
+    return QF_OK;
+}
+
+qf_status qf_oneeuro_set(qf_oneeuro_settings *s, const char *key, const char *value)
+{
+    if (!s || !key || !value) return QF_ERR_NULL;
+    if (qfp_eq(key, "min_cutoff")) return set_checked(&s->min_cutoff_hz, value, cutoff_ok);
+    if (qfp_eq(key, "beta")) return set_checked(&s->beta, value, beta_ok);
+    if (qfp_eq(key, "d_cutoff")) return set_checked(&s->d_cutoff_hz, value, cutoff_ok);
+    if (qfp_eq(key, "beta_position")) return set_checked(&s->beta_position, value, beta_ok);
+    return QF_ERR_PARAM;
+}
