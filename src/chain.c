@@ -35,8 +35,14 @@ typedef struct family_ops {
 
 static const family_ops families[QF_FILTER_COUNT] = {
 #define QF_FAMILY(name, NAME)                                                                      \
-    {#name,        &qf_##name##_defaults, sizeof(qf_##name##_settings),                            \
-     offsetof(qf_##name##_settings, guard), name##_init_, name##_reset_, name##_step_, name##_set_},
+    {#name,                                                                                        \
+     &qf_##name##_defaults,                                                                        \
+     sizeof(qf_##name##_settings),                                                                 \
+     offsetof(qf_##name##_settings, guard),                                                        \
+     name##_init_,                                                                                 \
+     name##_reset_,                                                                                \
+     name##_step_,                                                                                 \
+     name##_set_},
 #include "qfilter/families.def"
 #undef QF_FAMILY
 };
@@ -73,9 +79,12 @@ qf_status qf_config_defaults(qf_config *c, qf_family family)
 
 static qf_status set_trace_weights(qf_config *c, const char *v)
 {
-    if (qfp_eq(v, "binomial")) c->predictor.weights = QF_TRACE_BINOMIAL;
-    else if (qfp_eq(v, "uniform")) c->predictor.weights = QF_TRACE_UNIFORM;
-    else return QF_ERR_PARAM;
+    if (qfp_eq(v, "binomial"))
+        c->predictor.weights = QF_TRACE_BINOMIAL;
+    else if (qfp_eq(v, "uniform"))
+        c->predictor.weights = QF_TRACE_UNIFORM;
+    else
+        return QF_ERR_PARAM;
     return QF_OK;
 }
 
@@ -117,7 +126,8 @@ qf_status qf_config_parse(qf_config *c, const char *text, size_t *err_pos)
             continue;
         }
         if (text[i] == '#') { /* comment to end of line */
-            while (text[i] && text[i] != '\n') i++;
+            while (text[i] && text[i] != '\n')
+                i++;
             continue;
         }
         size_t start = i, n = 0;

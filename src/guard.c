@@ -38,7 +38,8 @@ qf_status qf_guard_admit(qf_guard *g, const qf_sample *in, qf_sample *clean)
     if (!g || !in || !clean) return QF_ERR_NULL;
     if (in->flags & QF_SAMPLE_LOST) return QF_REJECT_LOST;
     qf_quat q = in->q;
-    if (!(isfinite(q.w) && isfinite(q.x) && isfinite(q.y) && isfinite(q.z))) return QF_REJECT_NONFINITE;
+    if (!(isfinite(q.w) && isfinite(q.x) && isfinite(q.y) && isfinite(q.z)))
+        return QF_REJECT_NONFINITE;
     if ((in->flags & QF_SAMPLE_POSITION) && !finite3(in->p)) return QF_REJECT_NONFINITE;
     float n2 = qfi_dot(q, q);
     if (n2 < 1e-12f) return QF_REJECT_ZERO;
@@ -56,7 +57,8 @@ qf_status qf_guard_admit(qf_guard *g, const qf_sample *in, qf_sample *clean)
             q = qfi_scale(q, -1.0f);
             d = -d;
         }
-        if (g->settings.max_gap_ns > 0 && (uint64_t)in->t_ns - (uint64_t)g->t_prev_ns > (uint64_t)g->settings.max_gap_ns)
+        if (g->settings.max_gap_ns > 0 &&
+            (uint64_t)in->t_ns - (uint64_t)g->t_prev_ns > (uint64_t)g->settings.max_gap_ns)
             st = QF_RESET_GAP;
         else if (d < g->cos_half_jump)
             st = QF_RESET_JUMP;

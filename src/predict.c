@@ -16,14 +16,18 @@ qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings)
     p->settings = *s;
     int n = s->trace;
     /* binomial weights C(n-1, k) by Pascal's rule in place, then normalise */
-    for (int k = 0; k < n; k++) p->w[k] = 1.0f;
+    for (int k = 0; k < n; k++)
+        p->w[k] = 1.0f;
     if (s->weights == QF_TRACE_BINOMIAL) {
         for (int row = 1; row < n; row++)
-            for (int k = row - 1; k >= 1; k--) p->w[k] += p->w[k - 1];
+            for (int k = row - 1; k >= 1; k--)
+                p->w[k] += p->w[k - 1];
     }
     float sum = 0.0f;
-    for (int k = 0; k < n; k++) sum += p->w[k];
-    for (int k = 0; k < n; k++) p->w[k] /= sum;
+    for (int k = 0; k < n; k++)
+        sum += p->w[k];
+    for (int k = 0; k < n; k++)
+        p->w[k] /= sum;
     qf_predict_reset(p);
     return QF_OK;
 }
@@ -31,7 +35,8 @@ qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings)
 void qf_predict_reset(qf_predict *p)
 {
     if (!p) return;
-    for (int k = 0; k < 2 * QF_MAX_TRACE; k++) p->v[k] = p->dp[k] = qfi_vec3(0.0f, 0.0f, 0.0f);
+    for (int k = 0; k < 2 * QF_MAX_TRACE; k++)
+        p->v[k] = p->dp[k] = qfi_vec3(0.0f, 0.0f, 0.0f);
     p->head = 0;
     p->count = 0;
     p->started = 0;

@@ -3,17 +3,28 @@
 const char *qf_status_str(qf_status s)
 {
     switch (s) {
-    case QF_OK: return "ok";
-    case QF_WARMUP: return "warmup";
-    case QF_RESET_JUMP: return "reset_jump";
-    case QF_RESET_GAP: return "reset_gap";
-    case QF_REJECT_NONFINITE: return "reject_nonfinite";
-    case QF_REJECT_ZERO: return "reject_zero";
-    case QF_REJECT_NONUNIT: return "reject_nonunit";
-    case QF_REJECT_TIME: return "reject_time";
-    case QF_REJECT_LOST: return "reject_lost";
-    case QF_ERR_NULL: return "err_null";
-    case QF_ERR_PARAM: return "err_param";
+    case QF_OK:
+        return "ok";
+    case QF_WARMUP:
+        return "warmup";
+    case QF_RESET_JUMP:
+        return "reset_jump";
+    case QF_RESET_GAP:
+        return "reset_gap";
+    case QF_REJECT_NONFINITE:
+        return "reject_nonfinite";
+    case QF_REJECT_ZERO:
+        return "reject_zero";
+    case QF_REJECT_NONUNIT:
+        return "reject_nonunit";
+    case QF_REJECT_TIME:
+        return "reject_time";
+    case QF_REJECT_LOST:
+        return "reject_lost";
+    case QF_ERR_NULL:
+        return "err_null";
+    case QF_ERR_PARAM:
+        return "err_param";
     }
     return "unknown";
 }

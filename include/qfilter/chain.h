@@ -44,8 +44,8 @@ typedef struct qf_config {
 #include "qfilter/families.def"
 #undef QF_FAMILY
     } s;
-    qf_guard_settings guard;  /* copied into the family's settings at init */
-    int predict;              /* 1: run the predictor after the smoother */
+    qf_guard_settings guard; /* copied into the family's settings at init */
+    int predict;             /* 1: run the predictor after the smoother */
     qf_predict_settings predictor;
 } qf_config;
 

@@ -42,7 +42,10 @@ typedef struct qf_guard_settings {
 } qf_guard_settings;
 
 /* The defaults as an initialiser, for the families' const defaults. */
-#define QF_GUARD_DEFAULTS_INIT {0.05f, 1.57079632679489662f, 250000000}
+#define QF_GUARD_DEFAULTS_INIT                                                                     \
+    {                                                                                              \
+        0.05f, 1.57079632679489662f, 250000000                                                     \
+    }
 
 extern const qf_guard_settings qf_guard_defaults;
 

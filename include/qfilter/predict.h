@@ -33,16 +33,16 @@ extern const qf_predict_settings qf_predict_defaults;
 
 typedef struct qf_predict {
     qf_predict_settings settings;
-    float w[QF_MAX_TRACE];          /* weights, oldest first */
-    qf_vec3 v[2 * QF_MAX_TRACE];    /* displacement history (layout internal) */
-    qf_vec3 dp[2 * QF_MAX_TRACE];   /* position displacement history */
+    float w[QF_MAX_TRACE];        /* weights, oldest first */
+    qf_vec3 v[2 * QF_MAX_TRACE];  /* displacement history (layout internal) */
+    qf_vec3 dp[2 * QF_MAX_TRACE]; /* position displacement history */
     int head;
     int count;
     int started;
-    qf_quat q_last;                 /* last filtered input */
+    qf_quat q_last; /* last filtered input */
     qf_vec3 p_last;
-    qf_vec3 vbar, dbar;             /* current weighted means */
-    qf_pose last;                   /* last output */
+    qf_vec3 vbar, dbar; /* current weighted means */
+    qf_pose last;       /* last output */
 } qf_predict;
 
 qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings);

@@ -35,7 +35,7 @@ typedef struct qf_vec3 {
 
 /* qf_sample.flags */
 #define QF_SAMPLE_POSITION 0x1u /* p holds a position to be filtered too */
-#define QF_SAMPLE_LOST 0x2u     /* tracker says tracking is lost: rejected */
+#define QF_SAMPLE_LOST     0x2u /* tracker says tracking is lost: rejected */
 
 /* One tracker measurement. */
 typedef struct qf_sample {
