@@ -8,16 +8,22 @@
 /*
  * Defaults. Casiez et al. tune the 1€ filter in two steps: beta = 0 and
  * min_cutoff as low as the jitter at rest allows, then beta up until fast
- * motion no longer lags. On the 120 Hz OptiTrack head recording
- * (vr_head_trajectory/optitrack_head_vr_gameplay_example0.csv) with 0.5°
- * RMS white noise added, min_cutoff 1 Hz with beta 0.3 s/rad gave the lowest
- * RMS error against the clean recording of a (min_cutoff, beta) sweep
- * (tests/py/test_oneeuro_oracle.py::test_defaults_beat_raw_on_head_motion
- * keeps that claim honest); d_cutoff 1 Hz is the value of the reference
- * implementation. beta_position 1 s/m gives the same lag-versus-jitter
- * trade for hand-held motion of about 1 m/s.
+ * motion no longer lags. Measured on the 120 Hz OptiTrack head recording
+ * (vr_head_trajectory/optitrack_head_vr_gameplay_example0.csv, first 50 s)
+ * with 0.5° RMS rotation noise and 1 mm RMS position noise added, RMS error
+ * against the clean recording (raw: 0.50°, 0.99 mm):
+ *   min_cutoff 1 Hz:  beta 0.3 -> 1.82°, 3 -> 0.69°, 10 -> 0.41°,
+ *                     30 -> 0.32°, 100 -> 0.34°   (min_cutoff 0.5–2 Hz
+ *                     changes this by < 0.01° at beta 30)
+ *   beta_position:    250 -> 0.81 mm, 500 -> 0.79 mm, 1000 -> 0.82 mm
+ * Small betas (0.1–1, the values often quoted for other units) lag head
+ * turns so much that the output is worse than the raw stream. Head motion
+ * has a median speed of 0.2 rad/s, so beta 30 s/rad puts the cutoff near
+ * 7 Hz in ordinary motion and at 1 Hz at rest. d_cutoff 1 Hz is the value of
+ * the reference implementation. tests/py/test_oneeuro_oracle.py re-checks
+ * that the defaults beat the raw stream and their neighbours.
  */
-const qf_oneeuro_settings qf_oneeuro_defaults = {1.0f, 0.3f, 1.0f, 1.0f, QF_GUARD_DEFAULTS_INIT};
+const qf_oneeuro_settings qf_oneeuro_defaults = {1.0f, 30.0f, 1.0f, 500.0f, QF_GUARD_DEFAULTS_INIT};
 
 /* Largest accepted cutoff: keeps 2π f dt finite for any admitted dt. */
 #define QFI_MAX_CUTOFF_HZ 1.0e30f

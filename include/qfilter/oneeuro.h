@@ -41,9 +41,9 @@ typedef struct qf_oneeuro_settings {
     qf_guard_settings guard;
 } qf_oneeuro_settings;
 
-/* min_cutoff 1 Hz, beta 0.3 s/rad, d_cutoff 1 Hz, beta_position 1 s/m:
- * chosen on recorded 120 Hz head motion (see tests/py/test_oneeuro_oracle.py
- * and the defaults comment in src/oneeuro.c). */
+/* min_cutoff 1 Hz, beta 30 s/rad, d_cutoff 1 Hz, beta_position 500 s/m:
+ * the lowest RMS error on recorded 120 Hz head motion with 0.5° / 1 mm
+ * tracker noise (measurements in src/oneeuro.c). */
 extern const qf_oneeuro_settings qf_oneeuro_defaults;
 
 typedef struct qf_oneeuro {
