@@ -28,8 +28,8 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
             libcmocka-dev pkg-config python3-venv
 
-.PHONY: all lib test test-c test-asan test-clang test-py deps venv bench demo sizes \
-        install uninstall clean lint coverage format help
+.PHONY: all lib test test-c test-asan test-clang test-py test-install deps venv bench demo \
+        sizes install uninstall clean lint coverage format help
 
 all: lib
 
@@ -102,8 +102,80 @@ test: deps
 	$(MAKE) --no-print-directory test-clang
 	$(MAKE) --no-print-directory test-c
 	$(MAKE) --no-print-directory test-asan
+	$(MAKE) --no-print-directory test-install
 	$(MAKE) --no-print-directory test-py
 	@echo "all tests passed"
+
+# ---- benchmark, sizes ------------------------------------------------------
+# The benchmark links the library as users do (static, -O2); see
+# tests/bench/run_bench.sh for what is measured and how.
+BENCH_DIR := $(BUILD)/bench
+$(BENCH_DIR):
+	mkdir -p $@
+
+$(BENCH_DIR)/bench: tests/bench/bench.c $(BUILD)/libqfilter.a | $(BENCH_DIR)
+	$(CC) $(WARN) -O2 -fno-math-errno -Iinclude $< -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+
+bench: $(BENCH_DIR)/bench
+	tests/bench/run_bench.sh $(BENCH_DIR)/bench $(BENCH_DIR)
+
+$(BENCH_DIR)/sizes: tests/bench/sizes.c $(BUILD)/libqfilter.a | $(BENCH_DIR)
+	$(CC) $(WARN) -O2 -Iinclude $< -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+
+# Frames from the -fstack-usage files of the library build; call edges from
+# gcc's -fcallgraph-info (a separate gcc-only compile, so clang builds of the
+# library are unaffected) to add up the deepest call chain below each step.
+CI_DIR := $(BUILD)/callgraph
+sizes: lib $(BENCH_DIR)/sizes
+	@$(BENCH_DIR)/sizes
+	@mkdir -p $(CI_DIR)
+	@if $(CC) --version 2>/dev/null | grep -q 'Free Software Foundation'; then \
+	  for f in $(LIB_SRC); do \
+	    $(CC) $(QF_CFLAGS) -fPIC -fcallgraph-info=su -c $$f -o $(CI_DIR)/$$(basename $$f .c).o || exit 1; \
+	  done; fi
+	@$(PYTHON) tests/bench/stack_depth.py $(BUILD)/obj $(CI_DIR)
+
+# ---- install ---------------------------------------------------------------
+VERSION := 0.1.0
+# qfilter.pc is generated at install time: it names the PREFIX of this install.
+install: lib
+	install -d $(DESTDIR)$(PREFIX)/include/qfilter $(DESTDIR)$(PREFIX)/lib/pkgconfig
+	install -m 644 include/qfilter/*.h include/qfilter/families.def $(DESTDIR)$(PREFIX)/include/qfilter/
+	install -m 644 $(BUILD)/libqfilter.a $(DESTDIR)$(PREFIX)/lib/libqfilter.a
+	install -m 755 $(BUILD)/libqfilter.so $(DESTDIR)$(PREFIX)/lib/libqfilter.so
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' qfilter.pc.in \
+	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc
+
+uninstall:
+	rm -f $(addprefix $(DESTDIR)$(PREFIX)/include/qfilter/,$(notdir $(wildcard include/qfilter/*.h)) families.def)
+	-rmdir $(DESTDIR)$(PREFIX)/include/qfilter 2>/dev/null
+	rm -f $(DESTDIR)$(PREFIX)/lib/libqfilter.a $(DESTDIR)$(PREFIX)/lib/libqfilter.so \
+	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc
+
+# install into a temporary prefix, build a program with pkg-config, run it, uninstall
+test-install: lib
+	tests/install_check.sh "$(MAKE)" "$(CC)"
+
+# ---- lint, coverage ----------------------------------------------------------
+LINT_FILES := $(wildcard src/*.c src/*.h include/qfilter/*.h tests/c/*.c tests/c/*.h tests/bench/*.c)
+# cppcheck: missingIncludeSystem (it does not need libc headers to check our
+# code), unusedFunction (public API used only by callers outside src/),
+# unmatchedSuppression (the list is shared by all files), checkersReport
+# (an informational message of newer versions).
+CPPCHECK_SUPPRESS := --suppress=missingIncludeSystem --suppress=unusedFunction \
+                     --suppress=unmatchedSuppression --suppress=checkersReport
+lint:
+	clang-format --dry-run --Werror $(LINT_FILES)
+	cppcheck --quiet --enable=warning,performance,portability --error-exitcode=1 --std=c99 \
+	  --inline-suppr $(CPPCHECK_SUPPRESS) -Iinclude -Isrc src
+	clang-tidy --quiet $(LIB_SRC) -- $(WARN) -fno-math-errno -Iinclude -Isrc
+	@echo "lint clean"
+
+COV_DIR := $(BUILD)/coverage
+coverage:
+	@find $(COV_DIR) -name '*.gcda' -delete 2>/dev/null || true
+	$(MAKE) --no-print-directory BUILD=$(COV_DIR) CFLAGS="-O0 -g --coverage" test-c
+	gcovr --root . --filter 'src/' --print-summary $(COV_DIR)/obj
 
 clean:
 	rm -rf $(BUILD)
