@@ -25,7 +25,7 @@
 
 #include "qfilter/qfilter.h"
 
-#define RUNS 5
+#define RUNS    5
 #define RATE_HZ 120.0
 
 /* non-default chains measured as well, if their family is registered */
@@ -104,7 +104,8 @@ static void make_stream(qf_sample *s, long n)
         r[1] = 0.5 * sin(0.9 * t + 1.0) + 0.2 * sin(5.3 * t + 2.0) + 0.04 * sin(11.0 * t);
         r[2] = 0.4 * sin(1.7 * t + 2.0) + 0.15 * sin(3.1 * t + 0.3) + 0.03 * sin(9.7 * t);
         const double noise = 0.2 * 3.14159265358979 / 180.0;
-        for (int k = 0; k < 3; k++) r[k] += noise * gauss(&rng);
+        for (int k = 0; k < 3; k++)
+            r[k] += noise * gauss(&rng);
         double a = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
         double k = a > 1e-12 ? sin(0.5 * a) / a : 0.5;
         s[i].t_ns = (int64_t)(t * 1e9) + (int64_t)((uniform(&rng) - 0.5) * 1e6);
@@ -176,7 +177,8 @@ static int cmd_count(long n, int index)
 static int cmd_time(long n, const char *ir_file, const char *json_file)
 {
     double ir[MAX_CONFIGS];
-    for (int i = 0; i < n_configs; i++) ir[i] = -1.0;
+    for (int i = 0; i < n_configs; i++)
+        ir[i] = -1.0;
     if (ir_file) {
         FILE *fp = fopen(ir_file, "r");
         int idx;
@@ -189,7 +191,8 @@ static int cmd_time(long n, const char *ir_file, const char *json_file)
     double ns[MAX_CONFIGS], checksum = 0.0;
     for (int i = 0; i < n_configs; i++) {
         double t[RUNS];
-        for (int r = 0; r < RUNS; r++) t[r] = run_once(&configs[i], s, n, &checksum);
+        for (int r = 0; r < RUNS; r++)
+            t[r] = run_once(&configs[i], s, n, &checksum);
         qsort(t, RUNS, sizeof t[0], cmp_double);
         ns[i] = t[RUNS / 2];
     }
@@ -198,9 +201,12 @@ static int cmd_time(long n, const char *ir_file, const char *json_file)
     printf("%-28s %14s %11s %15s\n", "filter", "instr/step", "ns/sample", "instance bytes");
     for (int i = 0; i < n_configs; i++) {
         char irs[32];
-        if (ir[i] >= 0.0) snprintf(irs, sizeof irs, "%.1f", ir[i]);
-        else snprintf(irs, sizeof irs, "-");
-        printf("%-28s %14s %11.1f %15zu\n", configs[i].text, irs, ns[i], instance_bytes(&configs[i]));
+        if (ir[i] >= 0.0)
+            snprintf(irs, sizeof irs, "%.1f", ir[i]);
+        else
+            snprintf(irs, sizeof irs, "-");
+        printf("%-28s %14s %11.1f %15zu\n", configs[i].text, irs, ns[i],
+               instance_bytes(&configs[i]));
     }
     printf("(%ld samples at %.0f Hz, median of %d runs; instructions: callgrind, mean over the "
            "callgrind run; checksum %.3f)\n",
@@ -216,8 +222,10 @@ static int cmd_time(long n, const char *ir_file, const char *json_file)
         for (int i = 0; i < n_configs; i++) {
             fprintf(fp, "    {\"filter\": \"%s\", \"step\": \"%s\", ", configs[i].text,
                     family_step[configs[i].config.family]);
-            if (ir[i] >= 0.0) fprintf(fp, "\"instructions_per_step\": %.2f, ", ir[i]);
-            else fprintf(fp, "\"instructions_per_step\": null, ");
+            if (ir[i] >= 0.0)
+                fprintf(fp, "\"instructions_per_step\": %.2f, ", ir[i]);
+            else
+                fprintf(fp, "\"instructions_per_step\": null, ");
             fprintf(fp, "\"ns_per_sample\": %.2f, \"instance_bytes\": %zu}%s\n", ns[i],
                     instance_bytes(&configs[i]), i + 1 < n_configs ? "," : "");
         }
@@ -241,13 +249,20 @@ int main(int argc, char **argv)
     int index = -1, mode = 0;
     const char *ir_file = NULL, *json_file = NULL;
     for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--list")) mode = 'l';
-        else if (!strcmp(argv[i], "--count") && i + 1 < argc) mode = 'c', n = atol(argv[++i]);
-        else if (!strcmp(argv[i], "--time") && i + 1 < argc) mode = 't', n = atol(argv[++i]);
-        else if (!strcmp(argv[i], "--config") && i + 1 < argc) index = atoi(argv[++i]);
-        else if (!strcmp(argv[i], "--ir") && i + 1 < argc) ir_file = argv[++i];
-        else if (!strcmp(argv[i], "--json") && i + 1 < argc) json_file = argv[++i];
-        else usage();
+        if (!strcmp(argv[i], "--list"))
+            mode = 'l';
+        else if (!strcmp(argv[i], "--count") && i + 1 < argc)
+            mode = 'c', n = atol(argv[++i]);
+        else if (!strcmp(argv[i], "--time") && i + 1 < argc)
+            mode = 't', n = atol(argv[++i]);
+        else if (!strcmp(argv[i], "--config") && i + 1 < argc)
+            index = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--ir") && i + 1 < argc)
+            ir_file = argv[++i];
+        else if (!strcmp(argv[i], "--json") && i + 1 < argc)
+            json_file = argv[++i];
+        else
+            usage();
     }
     if (mode == 'l') return cmd_list();
     if (n <= 0) usage();
