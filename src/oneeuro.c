@@ -25,8 +25,12 @@
  */
 const qf_oneeuro_settings qf_oneeuro_defaults = {1.0f, 30.0f, 1.0f, 500.0f, QF_GUARD_DEFAULTS_INIT};
 
-/* Largest accepted cutoff: keeps 2π f dt finite for any admitted dt. */
+/* Largest accepted cutoff: finite and far beyond any sample rate. */
 #define QFI_MAX_CUTOFF_HZ 1.0e30f
+/* Cap of r = 2π f dt in alpha: above it alpha rounds to 1 in float anyway,
+ * and the cap turns an overflowing r (huge beta·speed, dt of days) into 1
+ * instead of inf/inf. */
+#define QFI_ALPHA_RATIO_CAP 1.0e30f
 /* Velocities are clamped to this magnitude per component (m/s or rad/s):
  * their squared norm then stays finite, so the adaptive cutoff does. Real
  * motion is many orders of magnitude below; only absurd inputs (positions
@@ -69,15 +73,15 @@ void qf_oneeuro_reset(qf_oneeuro *f)
     f->v_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
 }
 
-/* alpha(f) = 1/(1 + 1/(2π f dt)) (Casiez et al. 2012, eq. 4 with
- * tau = 1/(2π f)), written as r/(1 + r) with r = 2π f dt: no division by
- * zero for r -> 0, and r is capped so that r -> inf gives 1, not inf/inf. The
+/* alpha(f) = 1/(1 + 1/(2π f dt)) (Casiez et al. 2012: smoothing factor of
+ * a first-order low-pass with time constant 1/(2π f)), written as r/(1 + r) with r = 2π f dt: no
+ * division by zero for r -> 0, and r is capped so that r -> inf gives 1, not inf/inf. The
  * comparison also maps a NaN r to the cap (r cannot be NaN for validated
  * settings; this is the second line of defence). */
 static inline float qfi_alpha(float two_pi_dt, float cutoff_hz)
 {
     float r = two_pi_dt * cutoff_hz;
-    r = r < QFI_MAX_CUTOFF_HZ ? r : QFI_MAX_CUTOFF_HZ;
+    r = r < QFI_ALPHA_RATIO_CAP ? r : QFI_ALPHA_RATIO_CAP;
     return r / (1.0f + r);
 }
 
