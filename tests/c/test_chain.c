@@ -12,7 +12,8 @@
 static qf_sample motion(int i)
 {
     double t = i * 0.01;
-    qf_quat q = tu_axis_angle(sin(0.7 * t), 1.0, 0.3 * cos(1.3 * t), 0.8 * sin(2.0 * t) + 0.002 * sin(97.0 * i));
+    qf_quat q = tu_axis_angle(sin(0.7 * t), 1.0, 0.3 * cos(1.3 * t),
+                              0.8 * sin(2.0 * t) + 0.002 * sin(97.0 * i));
     qf_sample s = tu_sample((int64_t)i * 10000000, q);
     s.p.x = (float)(0.1 * sin(t));
     s.p.y = (float)(0.05 * cos(t));
@@ -62,13 +63,36 @@ static void test_bad_samples_leave_no_trace(void **state)
                     qf_sample bad = s; /* same timestamp: a repeat */
                     qf_status expect = QF_REJECT_TIME;
                     switch (kind) {
-                    case 0: break;
-                    case 1: bad.t_ns -= 5000000; break;
-                    case 2: bad.t_ns += 1; bad.q.y = NAN; expect = QF_REJECT_NONFINITE; break;
-                    case 3: bad.t_ns += 1; bad.q.w = INFINITY; expect = QF_REJECT_NONFINITE; break;
-                    case 4: bad.t_ns += 1; bad.q = (qf_quat){0, 0, 0, 0}; expect = QF_REJECT_ZERO; break;
-                    case 5: bad.t_ns += 1; bad.q.w *= 3.0f; expect = QF_REJECT_NONUNIT; break;
-                    case 6: bad.t_ns += 1; bad.flags |= QF_SAMPLE_LOST; expect = QF_REJECT_LOST; break;
+                    case 0:
+                        break;
+                    case 1:
+                        bad.t_ns -= 5000000;
+                        break;
+                    case 2:
+                        bad.t_ns += 1;
+                        bad.q.y = NAN;
+                        expect = QF_REJECT_NONFINITE;
+                        break;
+                    case 3:
+                        bad.t_ns += 1;
+                        bad.q.w = INFINITY;
+                        expect = QF_REJECT_NONFINITE;
+                        break;
+                    case 4:
+                        bad.t_ns += 1;
+                        bad.q = (qf_quat){0, 0, 0, 0};
+                        expect = QF_REJECT_ZERO;
+                        break;
+                    case 5:
+                        bad.t_ns += 1;
+                        bad.q.w *= 3.0f;
+                        expect = QF_REJECT_NONUNIT;
+                        break;
+                    case 6:
+                        bad.t_ns += 1;
+                        bad.flags |= QF_SAMPLE_LOST;
+                        expect = QF_REJECT_LOST;
+                        break;
                     }
                     qf_pose held;
                     assert_int_equal(qf_chain_step(&dirty, &bad, &held), expect);
@@ -139,8 +163,9 @@ static void test_registry_and_parse_errors(void **state)
     assert_memory_equal(&c, &before, sizeof c); /* unchanged on error */
     assert_int_equal(qf_config_parse(&c, "none predict=abc", &err), QF_ERR_PARAM);
     assert_int_equal(qf_config_parse(&c, "predict=1 none", &err), QF_ERR_PARAM);
-    assert_int_equal(qf_config_parse(&c, "# settings file\nnone\npredict=0.5 # half a sample\n"
-                                         "trace=3\ntrace_weights=uniform max_gap_ms=100\n",
+    assert_int_equal(qf_config_parse(&c,
+                                     "# settings file\nnone\npredict=0.5 # half a sample\n"
+                                     "trace=3\ntrace_weights=uniform max_gap_ms=100\n",
                                      &err),
                      QF_OK);
     assert_int_equal(c.predict, 1);
