@@ -28,8 +28,8 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
             libcmocka-dev pkg-config python3-venv
 
-.PHONY: all lib test test-c test-asan test-clang test-py test-install deps venv bench demo \
-        sizes install uninstall clean lint coverage format help
+.PHONY: all lib test test-c test-asan test-clang test-py deps venv bench demo sizes \
+        install uninstall clean lint coverage format help
 
 all: lib
 
@@ -88,24 +88,7 @@ venv: $(VENV)/.stamp
 test-py: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m pytest -q tests/py
 
-# ---- everything ------------------------------------------------------------
-deps:
-	@missing=""; for p in $(DEB_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
-	if [ -n "$$missing" ]; then \
-	  echo "installing:$$missing"; \
-	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
-	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
-	fi
-
-test: deps
-	$(MAKE) --no-print-directory lib
-	$(MAKE) --no-print-directory test-clang
-	$(MAKE) --no-print-directory test-c
-	$(MAKE) --no-print-directory test-asan
-	$(MAKE) --no-print-directory test-install
-	$(MAKE) --no-print-directory test-py
-	sh tests/readme_example.sh $(BUILD)/readme
-	@echo "all tests passed"
+.PHONY: test-install
 
 # ---- benchmark, sizes ------------------------------------------------------
 # The benchmark links the library as users do (static, -O2); see
@@ -177,6 +160,25 @@ coverage:
 	@find $(COV_DIR) -name '*.gcda' -delete 2>/dev/null || true
 	$(MAKE) --no-print-directory BUILD=$(COV_DIR) CFLAGS="-O0 -g --coverage" test-c
 	gcovr --root . --filter 'src/' --print-summary $(COV_DIR)/obj
+
+# ---- everything ------------------------------------------------------------
+deps:
+	@missing=""; for p in $(DEB_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+
+test: deps
+	$(MAKE) --no-print-directory lib
+	$(MAKE) --no-print-directory test-install
+	$(MAKE) --no-print-directory test-clang
+	$(MAKE) --no-print-directory test-c
+	$(MAKE) --no-print-directory test-asan
+	$(MAKE) --no-print-directory test-py
+	sh tests/readme_example.sh $(BUILD)/readme
+	@echo "all tests passed"
 
 clean:
 	rm -rf $(BUILD)

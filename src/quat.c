@@ -14,8 +14,7 @@ qf_status qf_quat_normalize(qf_quat q, qf_quat *out)
 {
     if (!out) return QF_ERR_NULL;
     *out = QF_QUAT_IDENTITY;
-    if (!(isfinite(q.w) && isfinite(q.x) && isfinite(q.y) && isfinite(q.z)))
-        return QF_REJECT_NONFINITE;
+    if (!(isfinite(q.w) && isfinite(q.x) && isfinite(q.y) && isfinite(q.z))) return QF_REJECT_NONFINITE;
     /* scale first so huge or tiny components neither overflow nor underflow */
     float m = fmaxf(fmaxf(fabsf(q.w), fabsf(q.x)), fmaxf(fabsf(q.y), fabsf(q.z)));
     if (m < 1e-12f) return QF_REJECT_ZERO;

@@ -10,7 +10,7 @@
 
 #include "qfilter/quat.h"
 
-#define QFI_PI      3.14159265358979323846f
+#define QFI_PI 3.14159265358979323846f
 #define QFI_HALF_PI 1.57079632679489662f
 
 static inline qf_quat qfi_quat(float w, float x, float y, float z)
@@ -32,15 +32,9 @@ static inline qf_vec3 qfi_vec3(float x, float y, float z)
     return v;
 }
 
-static inline float qfi_dot(qf_quat a, qf_quat b)
-{
-    return a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z;
-}
+static inline float qfi_dot(qf_quat a, qf_quat b) { return a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z; }
 
-static inline qf_quat qfi_scale(qf_quat q, float s)
-{
-    return qfi_quat(q.w * s, q.x * s, q.y * s, q.z * s);
-}
+static inline qf_quat qfi_scale(qf_quat q, float s) { return qfi_quat(q.w * s, q.x * s, q.y * s, q.z * s); }
 
 static inline qf_quat qfi_conj(qf_quat q) { return qfi_quat(q.w, -q.x, -q.y, -q.z); }
 
@@ -61,18 +55,9 @@ static inline qf_quat qfi_between(qf_quat a, qf_quat b)
                     a.w * b.z - a.x * b.y + a.y * b.x - a.z * b.w);
 }
 
-static inline qf_vec3 qfi_v3_scale(qf_vec3 v, float s)
-{
-    return qfi_vec3(v.x * s, v.y * s, v.z * s);
-}
-static inline qf_vec3 qfi_v3_add(qf_vec3 a, qf_vec3 b)
-{
-    return qfi_vec3(a.x + b.x, a.y + b.y, a.z + b.z);
-}
-static inline qf_vec3 qfi_v3_sub(qf_vec3 a, qf_vec3 b)
-{
-    return qfi_vec3(a.x - b.x, a.y - b.y, a.z - b.z);
-}
+static inline qf_vec3 qfi_v3_scale(qf_vec3 v, float s) { return qfi_vec3(v.x * s, v.y * s, v.z * s); }
+static inline qf_vec3 qfi_v3_add(qf_vec3 a, qf_vec3 b) { return qfi_vec3(a.x + b.x, a.y + b.y, a.z + b.z); }
+static inline qf_vec3 qfi_v3_sub(qf_vec3 a, qf_vec3 b) { return qfi_vec3(a.x - b.x, a.y - b.y, a.z - b.z); }
 /* a + s*b */
 static inline qf_vec3 qfi_v3_madd(qf_vec3 a, float s, qf_vec3 b)
 {
@@ -82,10 +67,7 @@ static inline float qfi_v3_dot(qf_vec3 a, qf_vec3 b) { return a.x * b.x + a.y * 
 
 /* Unit-length scaling for a quaternion known to be finite and not tiny
  * (filters call it on renormalisation of well-conditioned sums). */
-static inline qf_quat qfi_normalize_fast(qf_quat q)
-{
-    return qfi_scale(q, 1.0f / sqrtf(qfi_dot(q, q)));
-}
+static inline qf_quat qfi_normalize_fast(qf_quat q) { return qfi_scale(q, 1.0f / sqrtf(qfi_dot(q, q))); }
 
 /* Half-angle log of a unit quaternion (shortest rotation). */
 static inline qf_vec3 qfi_log(qf_quat q)

@@ -36,15 +36,15 @@ extern const qf_spfir_settings qf_spfir_defaults;
 
 typedef struct qf_spfir {
     qf_guard guard;
-    int L, R;                       /* past and future taps */
-    float a[QF_MAX_TAPS];           /* normalised kernel (positions) */
-    float b[QF_MAX_TAPS];           /* offset mask b[-L..R-1] (eq. 3.10) */
+    int L, R;                     /* past and future taps */
+    float a[QF_MAX_TAPS];         /* normalised kernel (positions) */
+    float b[QF_MAX_TAPS];         /* offset mask b[-L..R-1] (eq. 3.10) */
     qf_vec3 omega[2 * QF_MAX_TAPS]; /* displacement history (implementation-defined layout) */
-    qf_quat q[2 * QF_MAX_TAPS];     /* orientation history */
-    qf_vec3 p[2 * QF_MAX_TAPS];     /* position history */
+    qf_quat q[2 * QF_MAX_TAPS];   /* orientation history */
+    qf_vec3 p[2 * QF_MAX_TAPS];   /* position history */
     int head;
-    int count;    /* accepted samples since (re)start, saturating */
-    qf_pose last; /* previous output, repeated on rejection */
+    int count;                    /* accepted samples since (re)start, saturating */
+    qf_pose last;                 /* previous output, repeated on rejection */
 } qf_spfir;
 
 qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings);
