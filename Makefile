@@ -88,6 +88,31 @@ venv: $(VENV)/.stamp
 test-py: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m pytest -q tests/py
 
+# ---- everything ------------------------------------------------------------
+deps:
+	@missing=""; for p in $(DEB_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+
+test: deps
+	$(MAKE) --no-print-directory lib
+	$(MAKE) --no-print-directory test-install
+	$(MAKE) --no-print-directory test-clang
+	$(MAKE) --no-print-directory test-c
+	$(MAKE) --no-print-directory test-asan
+	$(MAKE) --no-print-directory test-py
+	sh tests/readme_example.sh $(BUILD)/readme
+	@echo "all tests passed"
+
+clean:
+	rm -rf $(BUILD)
+
+distclean: clean
+	rm -rf $(VENV)
+
 .PHONY: test-install
 
 # ---- benchmark, sizes ------------------------------------------------------
@@ -160,28 +185,3 @@ coverage:
 	@find $(COV_DIR) -name '*.gcda' -delete 2>/dev/null || true
 	$(MAKE) --no-print-directory BUILD=$(COV_DIR) CFLAGS="-O0 -g --coverage" test-c
 	gcovr --root . --filter 'src/' --print-summary $(COV_DIR)/obj
-
-# ---- everything ------------------------------------------------------------
-deps:
-	@missing=""; for p in $(DEB_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
-	if [ -n "$$missing" ]; then \
-	  echo "installing:$$missing"; \
-	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
-	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
-	fi
-
-test: deps
-	$(MAKE) --no-print-directory lib
-	$(MAKE) --no-print-directory test-install
-	$(MAKE) --no-print-directory test-clang
-	$(MAKE) --no-print-directory test-c
-	$(MAKE) --no-print-directory test-asan
-	$(MAKE) --no-print-directory test-py
-	sh tests/readme_example.sh $(BUILD)/readme
-	@echo "all tests passed"
-
-clean:
-	rm -rf $(BUILD)
-
-distclean: clean
-	rm -rf $(VENV)
