@@ -180,8 +180,9 @@ lint:
 	clang-tidy --quiet $(LIB_SRC) -- $(WARN) -fno-math-errno -Iinclude -Isrc
 	@echo "lint clean"
 
+# line coverage of src/ by the C tests; below 90 % fails
 COV_DIR := $(BUILD)/coverage
 coverage:
 	@find $(COV_DIR) -name '*.gcda' -delete 2>/dev/null || true
 	$(MAKE) --no-print-directory BUILD=$(COV_DIR) CFLAGS="-O0 -g --coverage" test-c
-	gcovr --root . --filter 'src/' --print-summary $(COV_DIR)/obj
+	gcovr --root . --filter 'src/' --print-summary --fail-under-line 90 $(COV_DIR)/obj
