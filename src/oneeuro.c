@@ -2,6 +2,7 @@
 
 #include <float.h>
 
+#include "guard_inline.h"
 #include "parse.h"
 #include "quat_inline.h"
 
@@ -66,7 +67,6 @@ void qf_oneeuro_reset(qf_oneeuro *f)
     if (!f) return;
     qf_guard_reset(&f->guard);
     f->position_live = 0;
-    f->t_prev_ns = 0;
     f->q_hat = QF_QUAT_IDENTITY;
     f->omega_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
     f->p_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
@@ -92,29 +92,28 @@ static inline float qfi_clamp(float v, float limit)
     return v > -limit ? v : -limit;
 }
 
-static void restart(qf_oneeuro *f, const qf_sample *s)
+static void restart(qf_oneeuro *f, qf_quat q, qf_vec3 p)
 {
-    f->q_hat = s->q;
+    f->q_hat = q;
     f->omega_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
-    /* a restart without a position keeps showing the last one seen (as the
-     * guard hands it over), like every other family */
-    f->p_hat = s->p;
+    /* without a position since the restart the guard hands over zero, the
+     * "no position yet" output of every family */
+    f->p_hat = p;
     f->v_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
     f->position_live = f->guard.has_position;
 }
 
-static void step_position(qf_oneeuro *f, const qf_sample *s, float inv_dt, float two_pi_dt,
-                          float alpha_d)
+static void step_position(qf_oneeuro *f, qf_vec3 p, float inv_dt, float two_pi_dt, float alpha_d)
 {
     if (!f->position_live) { /* first position since the (re)start: p̂ = p_s, v̂ = 0 */
-        f->p_hat = s->p;
+        f->p_hat = p;
         f->v_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
         f->position_live = 1;
         return;
     }
     /* p − p̂ overflows only for positions near FLT_MAX; clamped, the update
      * below stays finite and p̂ + a (p − p̂) keeps p̂ exact when p = p̂ */
-    qf_vec3 d = qfi_v3_sub(s->p, f->p_hat);
+    qf_vec3 d = qfi_v3_sub(p, f->p_hat);
     d = qfi_vec3(qfi_clamp(d.x, FLT_MAX), qfi_clamp(d.y, FLT_MAX), qfi_clamp(d.z, FLT_MAX));
     qf_vec3 v =
         qfi_vec3(qfi_clamp(d.x * inv_dt, QFI_MAX_SPEED), qfi_clamp(d.y * inv_dt, QFI_MAX_SPEED),
@@ -128,17 +127,25 @@ static void step_position(qf_oneeuro *f, const qf_sample *s, float inv_dt, float
 qf_status qf_oneeuro_step(qf_oneeuro *f, const qf_sample *in, qf_pose *out)
 {
     if (!f || !in || !out) return QF_ERR_NULL;
-    qf_sample s;
-    qf_status st = qf_guard_admit(&f->guard, in, &s);
+    /* the time of the previous accepted sample, before the guard moves on */
+    const int64_t t_prev = f->guard.t_prev_ns;
+    qf_quat q;
+    qf_vec3 p;
+    qf_status st = qfi_guard_admit(&f->guard, in, &q, &p);
+    if (st > QF_RESET_GAP) { /* QF_REJECT_*: the previous output (stable values, types.h) */
+        out->q = f->q_hat;
+        out->p = f->p_hat;
+        return st;
+    }
     if (st == QF_OK) {
         /* the guard admits only t > t_prev: dt > 0. Unsigned difference: no
          * overflow for any pair of int64 timestamps. */
-        float dt = (float)((uint64_t)s.t_ns - (uint64_t)f->t_prev_ns) * 1e-9f;
+        float dt = (float)((uint64_t)in->t_ns - (uint64_t)t_prev) * 1e-9f;
         float inv_dt = 1.0f / dt;
         float two_pi_dt = 2.0f * QFI_PI * dt;
         float alpha_d = qfi_alpha(two_pi_dt, f->d_cutoff_hz);
         /* one log serves both the velocity and the slerp */
-        qf_vec3 half = qfi_log(qfi_between(f->q_hat, s.q));
+        qf_vec3 half = qfi_log(qfi_between(f->q_hat, q));
         /* ω = 2 log(q̂⁻¹ q)/dt: |half| <= π/2 and dt >= 1 ns keep it finite */
         qf_vec3 omega = qfi_v3_scale(half, 2.0f * inv_dt);
         f->omega_hat = qfi_v3_madd(f->omega_hat, alpha_d, qfi_v3_sub(omega, f->omega_hat));
@@ -147,11 +154,9 @@ qf_status qf_oneeuro_step(qf_oneeuro *f, const qf_sample *in, qf_pose *out)
         /* slerp(q̂, q, a) = q̂ exp(a log(q̂⁻¹ q)); renormalised so rounding
          * cannot drift the output off the unit sphere over long runs */
         f->q_hat = qfi_normalize_fast(qfi_mul(f->q_hat, qfi_exp(qfi_v3_scale(half, a))));
-        if (f->guard.has_position) step_position(f, &s, inv_dt, two_pi_dt, alpha_d);
-        f->t_prev_ns = s.t_ns;
-    } else if (st == QF_WARMUP || st == QF_RESET_JUMP || st == QF_RESET_GAP) {
-        restart(f, &s);
-        f->t_prev_ns = s.t_ns;
+        if (f->guard.has_position) step_position(f, p, inv_dt, two_pi_dt, alpha_d);
+    } else { /* start (QF_WARMUP) or QF_RESET_* */
+        restart(f, q, p);
         if (st == QF_WARMUP) st = QF_OK; /* warm-up length 1 */
     }
     out->q = f->q_hat;
