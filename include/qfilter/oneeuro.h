@@ -50,7 +50,6 @@ typedef struct qf_oneeuro {
     qf_guard guard;
     float min_cutoff_hz, beta, d_cutoff_hz, beta_position; /* validated settings */
     int position_live; /* p_hat/v_hat hold a position track since the (re)start */
-    int64_t t_prev_ns; /* time of the last accepted sample */
     qf_quat q_hat;     /* filtered orientation (the output) */
     qf_vec3 omega_hat; /* smoothed angular velocity, rad/s, body frame */
     qf_vec3 p_hat;     /* filtered position (the output) */
