@@ -14,9 +14,6 @@ What the package does (read from its source) and how it maps to ours:
     backward timestamp silently keeps the old rate (where qfilter rejects
     the sample). The package works in float64, qfilter in float32.
 """
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 from OneEuroFilter import OneEuroFilter
@@ -115,8 +112,7 @@ def test_repeated_timestamp_rejected_not_poisoning():
     np.testing.assert_array_equal(out, clean)
 
 
-HEAD_CSV = (Path(os.environ.get("QFILTER_SHARED", SHARED))
-            / "datasets/vr_head_trajectory/optitrack_head_vr_gameplay_example0.csv")
+HEAD_CSV = SHARED / "datasets/vr_head_trajectory/optitrack_head_vr_gameplay_example0.csv"
 
 
 def _head_recording(rows):
