@@ -1,10 +1,19 @@
 #include "qfilter/predict.h"
 
-#include "quat_inline.h"
+#include "lane4.h"
+#include "quat_fast.h"
 
 const qf_predict_settings qf_predict_defaults = {1.0f, 5, QF_TRACE_BINOMIAL};
 
 #define QF_MAX_TAU 64.0f
+
+/* qf_status_is_* of status.c, inlined: three calls a step saved */
+static inline int status_is_error(qf_status s) { return s == QF_ERR_NULL || s == QF_ERR_PARAM; }
+static inline int status_is_reject(qf_status s)
+{
+    return s >= QF_REJECT_NONFINITE && s <= QF_REJECT_LOST;
+}
+static inline int status_is_reset(qf_status s) { return s == QF_RESET_JUMP || s == QF_RESET_GAP; }
 
 qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings)
 {
@@ -28,6 +37,10 @@ qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings)
         sum += p->w[k];
     for (int k = 0; k < n; k++)
         p->w[k] /= sum;
+    for (int k = 0; k < QF_MAX_TRACE; k++) {
+        float w = k < n ? p->w[k] : 0.0f;
+        p->w4[k] = qfi_lane4(w, w, w, w);
+    }
     qf_predict_reset(p);
     return QF_OK;
 }
@@ -36,13 +49,13 @@ void qf_predict_reset(qf_predict *p)
 {
     if (!p) return;
     for (int k = 0; k < 2 * QF_MAX_TRACE; k++)
-        p->v[k] = p->dp[k] = qfi_vec3(0.0f, 0.0f, 0.0f);
+        p->v[k] = p->dp[k] = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
     p->head = 0;
     p->count = 0;
     p->started = 0;
     p->q_last = QF_QUAT_IDENTITY;
     p->p_last = qfi_vec3(0.0f, 0.0f, 0.0f);
-    p->vbar = p->dbar = qfi_vec3(0.0f, 0.0f, 0.0f);
+    p->vbar = p->dbar = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
     p->last.q = QF_QUAT_IDENTITY;
     p->last.p = p->p_last;
 }
@@ -50,21 +63,21 @@ void qf_predict_reset(qf_predict *p)
 static qf_pose extrapolate(const qf_predict *p, float tau)
 {
     qf_pose out;
-    out.q = qfi_mul(p->q_last, qfi_exp(qfi_v3_scale(p->vbar, tau)));
-    out.p = qfi_v3_madd(p->p_last, tau, p->dbar);
+    out.q = qfi_mul(p->q_last, qfi_exp_small(qfi_v3_scale(qfi_vec3_lane4(p->vbar), tau)));
+    out.p = qfi_v3_madd(p->p_last, tau, qfi_vec3_lane4(p->dbar));
     return out;
 }
 
 qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, qf_pose *out)
 {
     if (!p || !in || !out) return QF_ERR_NULL;
-    if (qf_status_is_error(upstream)) return upstream;
-    if (qf_status_is_reject(upstream)) {
+    if (status_is_error(upstream)) return upstream;
+    if (status_is_reject(upstream)) {
         *out = p->last;
         return upstream;
     }
     int n = p->settings.trace;
-    if (!p->started || qf_status_is_reset(upstream)) {
+    if (!p->started || status_is_reset(upstream)) {
         qf_predict_reset(p);
         p->started = 1;
         p->q_last = in->q;
@@ -73,22 +86,17 @@ qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, 
         /* append the newest displacement of the filtered signal: the ring
          * holds each entry twice so the trace is contiguous (oldest at
          * head + 1, newest at head + n) */
-        qf_vec3 v = qfi_log(qfi_between(p->q_last, in->q));
-        qf_vec3 d = qfi_v3_sub(in->p, p->p_last);
+        qf_lane4 v = qfi_lane4_vec3(qfi_log_small(qfi_between(p->q_last, in->q)));
+        qf_lane4 d = qfi_lane4_vec3(qfi_v3_sub(in->p, p->p_last));
         p->head = p->head + 1 == n ? 0 : p->head + 1;
         p->v[p->head] = p->v[p->head + n] = v;
         p->dp[p->head] = p->dp[p->head + n] = d;
         p->q_last = in->q;
         p->p_last = in->p;
         if (p->count < n) p->count++;
-        qf_vec3 vbar = qfi_vec3(0.0f, 0.0f, 0.0f), dbar = vbar;
-        const qf_vec3 *vw = &p->v[p->head + 1], *dw = &p->dp[p->head + 1];
-        for (int k = 0; k < n; k++) {
-            vbar = qfi_v3_madd(vbar, p->w[k], vw[k]);
-            dbar = qfi_v3_madd(dbar, p->w[k], dw[k]);
-        }
-        p->vbar = vbar;
-        p->dbar = dbar;
+        /* all four lanes are stored, so compilers keep the sums 4-wide */
+        p->vbar = qfi_lane4_weighted_sum(p->w4, &p->v[p->head + 1], n);
+        p->dbar = qfi_lane4_weighted_sum(p->w4, &p->dp[p->head + 1], n);
     }
     p->last = extrapolate(p, p->settings.tau);
     *out = p->last;
