@@ -24,8 +24,10 @@
 /* one include per family of families.def */
 #include "qfilter/none.h"
 #include "qfilter/des.h"
+#include "qfilter/epfir.h"
 #include "qfilter/kalman.h"
 #include "qfilter/oneeuro.h"
+#include "qfilter/spfir.h"
 #include "qfilter/predict.h"
 
 #ifdef __cplusplus
