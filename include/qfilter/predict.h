@@ -34,17 +34,17 @@ extern const qf_predict_settings qf_predict_defaults;
 
 typedef struct qf_predict {
     qf_predict_settings settings;
-    float w[QF_MAX_TRACE];          /* weights, oldest first */
-    qf_lane4 w4[QF_MAX_TRACE];      /* the weights in every lane */
-    qf_lane4 v[2 * QF_MAX_TRACE];   /* displacement history (layout internal) */
-    qf_lane4 dp[2 * QF_MAX_TRACE];  /* position displacement history */
+    float w[QF_MAX_TRACE];         /* weights, oldest first */
+    qf_lane4 w4[QF_MAX_TRACE];     /* the weights in every lane */
+    qf_lane4 v[2 * QF_MAX_TRACE];  /* displacement history (layout internal) */
+    qf_lane4 dp[2 * QF_MAX_TRACE]; /* position displacement history */
     int head;
     int count;
     int started;
-    qf_quat q_last;                 /* last filtered input */
+    qf_quat q_last; /* last filtered input */
     qf_vec3 p_last;
-    qf_lane4 vbar, dbar;            /* current weighted means (x, y, z, 0) */
-    qf_pose last;                   /* last output */
+    qf_lane4 vbar, dbar; /* current weighted means (x, y, z, 0) */
+    qf_pose last;        /* last output */
 } qf_predict;
 
 qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings);
