@@ -4,7 +4,7 @@
 
 #include "guard_inline.h"
 #include "parse.h"
-#include "quat_inline.h"
+#include "quat_fast.h"
 
 /*
  * Defaults. Casiez et al. tune the 1€ filter in two steps: beta = 0 and
@@ -144,8 +144,10 @@ qf_status qf_oneeuro_step(qf_oneeuro *f, const qf_sample *in, qf_pose *out)
         float inv_dt = 1.0f / dt;
         float two_pi_dt = 2.0f * QFI_PI * dt;
         float alpha_d = qfi_alpha(two_pi_dt, f->d_cutoff_hz);
-        /* one log serves both the velocity and the slerp */
-        qf_vec3 half = qfi_log(qfi_between(f->q_hat, q));
+        /* one log serves both the velocity and the slerp; the lag q̂⁻¹ q is
+         * a small rotation in ordinary motion, where the polynomial kernels
+         * of quat_fast.h apply (they fall back to qfi_log/qfi_exp beyond) */
+        qf_vec3 half = qfi_log_small(qfi_between(f->q_hat, q));
         /* ω = 2 log(q̂⁻¹ q)/dt: |half| <= π/2 and dt >= 1 ns keep it finite */
         qf_vec3 omega = qfi_v3_scale(half, 2.0f * inv_dt);
         f->omega_hat = qfi_v3_madd(f->omega_hat, alpha_d, qfi_v3_sub(omega, f->omega_hat));
@@ -153,7 +155,7 @@ qf_status qf_oneeuro_step(qf_oneeuro *f, const qf_sample *in, qf_pose *out)
         float a = qfi_alpha(two_pi_dt, f->min_cutoff_hz + f->beta * speed);
         /* slerp(q̂, q, a) = q̂ exp(a log(q̂⁻¹ q)); renormalised so rounding
          * cannot drift the output off the unit sphere over long runs */
-        f->q_hat = qfi_normalize_fast(qfi_mul(f->q_hat, qfi_exp(qfi_v3_scale(half, a))));
+        f->q_hat = qfi_normalize_fast(qfi_mul(f->q_hat, qfi_exp_small(qfi_v3_scale(half, a))));
         if (f->guard.has_position) step_position(f, p, inv_dt, two_pi_dt, alpha_d);
     } else { /* start (QF_WARMUP) or QF_RESET_* */
         restart(f, q, p);
