@@ -186,3 +186,8 @@ coverage:
 	@find $(COV_DIR) -name '*.gcda' -delete 2>/dev/null || true
 	$(MAKE) --no-print-directory BUILD=$(COV_DIR) CFLAGS="-O0 -g --coverage" test-c
 	gcovr --root . --filter 'src/' --print-summary --fail-under-line 90 $(COV_DIR)/obj
+
+# The SLP vectoriser packs the scalar quaternion algebra of the 1€ step into
+# shuffles: gcc 12 -O2 gives 413 instructions a step with it, 341 without
+# (make bench); the other families gain from it, so this is per file.
+$(BUILD)/obj/oneeuro.o: QF_CFLAGS += -fno-tree-slp-vectorize
