@@ -101,6 +101,7 @@ deps:
 
 test: deps
 	$(MAKE) --no-print-directory lib
+	$(MAKE) --no-print-directory test-install
 	$(MAKE) --no-print-directory test-clang
 	$(MAKE) --no-print-directory test-c
 	$(MAKE) --no-print-directory test-asan
@@ -116,3 +117,82 @@ clean:
 
 distclean: clean
 	rm -rf $(VENV)
+
+.PHONY: test-install
+
+# ---- benchmark, sizes ------------------------------------------------------
+# The benchmark links the library as users do (static, -O2); see
+# tests/bench/run_bench.sh for what is measured and how.
+BENCH_DIR := $(BUILD)/bench
+$(BENCH_DIR):
+	mkdir -p $@
+
+$(BENCH_DIR)/bench: tests/bench/bench.c $(BUILD)/libqfilter.a | $(BENCH_DIR)
+	$(CC) $(WARN) -O2 -fno-math-errno -Iinclude $< -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+
+bench: $(BENCH_DIR)/bench
+	tests/bench/run_bench.sh $(BENCH_DIR)/bench $(BENCH_DIR)
+
+$(BENCH_DIR)/sizes: tests/bench/sizes.c $(BUILD)/libqfilter.a | $(BENCH_DIR)
+	$(CC) $(WARN) -O2 -Iinclude $< -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+
+# Frames from the -fstack-usage files of the library build; call edges from
+# gcc's -fcallgraph-info (a separate gcc-only compile, so clang builds of the
+# library are unaffected) to add up the deepest call chain below each step.
+CI_DIR := $(BUILD)/callgraph
+sizes: lib $(BENCH_DIR)/sizes
+	@$(BENCH_DIR)/sizes
+	@mkdir -p $(CI_DIR)
+	@if $(CC) --version 2>/dev/null | grep -q 'Free Software Foundation'; then \
+	  for f in $(LIB_SRC); do \
+	    $(CC) $(QF_CFLAGS) -fPIC -fcallgraph-info=su -c $$f -o $(CI_DIR)/$$(basename $$f .c).o || exit 1; \
+	  done; fi
+	@$(PYTHON) tests/bench/stack_depth.py $(BUILD)/obj $(CI_DIR)
+
+# ---- install ---------------------------------------------------------------
+VERSION := 0.1.0
+# qfilter.pc is generated at install time: it names the PREFIX of this install.
+install: lib
+	install -d $(DESTDIR)$(PREFIX)/include/qfilter $(DESTDIR)$(PREFIX)/lib/pkgconfig
+	install -m 644 include/qfilter/*.h include/qfilter/families.def $(DESTDIR)$(PREFIX)/include/qfilter/
+	install -m 644 $(BUILD)/libqfilter.a $(DESTDIR)$(PREFIX)/lib/libqfilter.a
+	install -m 755 $(BUILD)/libqfilter.so $(DESTDIR)$(PREFIX)/lib/libqfilter.so
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' qfilter.pc.in \
+	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc
+
+uninstall:
+	rm -f $(addprefix $(DESTDIR)$(PREFIX)/include/qfilter/,$(notdir $(wildcard include/qfilter/*.h)) families.def)
+	-rmdir $(DESTDIR)$(PREFIX)/include/qfilter 2>/dev/null
+	rm -f $(DESTDIR)$(PREFIX)/lib/libqfilter.a $(DESTDIR)$(PREFIX)/lib/libqfilter.so \
+	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc
+
+# install into a temporary prefix, build a program with pkg-config, run it, uninstall
+test-install: lib
+	tests/install_check.sh "$(MAKE)" "$(CC)"
+
+# ---- lint, coverage ----------------------------------------------------------
+LINT_FILES := $(wildcard src/*.c src/*.h include/qfilter/*.h tests/c/*.c tests/c/*.h tests/bench/*.c)
+# cppcheck: missingIncludeSystem (it does not need libc headers to check our
+# code), unusedFunction (public API used only by callers outside src/),
+# unmatchedSuppression (the list is shared by all files), checkersReport
+# (an informational message of newer versions).
+CPPCHECK_SUPPRESS := --suppress=missingIncludeSystem --suppress=unusedFunction \
+                     --suppress=unmatchedSuppression --suppress=checkersReport
+lint:
+	clang-format --dry-run --Werror $(LINT_FILES)
+	cppcheck --quiet --enable=warning,performance,portability --error-exitcode=1 --std=c99 \
+	  --inline-suppr $(CPPCHECK_SUPPRESS) -Iinclude -Isrc src
+	clang-tidy --quiet $(LIB_SRC) -- $(WARN) -fno-math-errno -Iinclude -Isrc
+	@echo "lint clean"
+
+# line coverage of src/ by the C tests; below 90 % fails
+COV_DIR := $(BUILD)/coverage
+coverage:
+	@find $(COV_DIR) -name '*.gcda' -delete 2>/dev/null || true
+	$(MAKE) --no-print-directory BUILD=$(COV_DIR) CFLAGS="-O0 -g --coverage" test-c
+	gcovr --root . --filter 'src/' --print-summary --fail-under-line 90 $(COV_DIR)/obj
+
+# The SLP vectoriser packs the scalar quaternion algebra of the 1€ step into
+# shuffles: gcc 12 -O2 gives 413 instructions a step with it, 341 without
+# (make bench); the other families gain from it, so this is per file.
+$(BUILD)/obj/oneeuro.o: QF_CFLAGS += -fno-tree-slp-vectorize

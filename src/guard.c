@@ -39,7 +39,8 @@ void qf_guard_reset(qf_guard *g)
 
 qf_status qfi_guard_classify(qf_quat q, float n2)
 {
-    if (!(isfinite(q.w) && isfinite(q.x) && isfinite(q.y) && isfinite(q.z))) return QF_REJECT_NONFINITE;
+    if (!(isfinite(q.w) && isfinite(q.x) && isfinite(q.y) && isfinite(q.z)))
+        return QF_REJECT_NONFINITE;
     if (n2 < 1e-12f) return QF_REJECT_ZERO;
     return QF_REJECT_NONUNIT; /* includes finite components whose norm overflows */
 }
