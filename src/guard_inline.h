@@ -9,6 +9,9 @@
 #include "qfilter/guard.h"
 #include "quat_inline.h"
 
+/* Rejections as a cheap test for the filters' hot paths. */
+#define QFI_IS_REJECT(st) ((st) >= QF_REJECT_NONFINITE && (st) <= QF_REJECT_LOST)
+
 /* Slow path: why a squared norm failed the range test (guard.c). */
 qf_status qfi_guard_classify(qf_quat q, float n2);
 
@@ -22,7 +25,13 @@ static inline qf_status qfi_guard_admit(qf_guard *g, const qf_sample *in, qf_qua
     const float w = in->q.w, x = in->q.x, y = in->q.y, z = in->q.z;
     const float n2 = w * w + x * x + y * y + z * z;
     /* one range test covers NaN and Inf too: n2 is then NaN or Inf */
-    if (!(n2 >= g->norm2_lo && n2 <= g->norm2_hi)) return qfi_guard_classify(in->q, n2);
+    if (!(n2 >= g->norm2_lo && n2 <= g->norm2_hi)) {
+        /* classify only ever rejects; saying so here lets compilers and
+         * analysers (clang-tidy) see that *q and *p are written whenever the
+         * status accepts */
+        const qf_status why = qfi_guard_classify(in->q, n2);
+        return QFI_IS_REJECT(why) ? why : QF_REJECT_NONUNIT;
+    }
     const int has_p = (flags & QF_SAMPLE_POSITION) != 0;
     /* x*0 is 0 for finite x and NaN for NaN/Inf */
     if (has_p && !(in->p.x * 0.0f + in->p.y * 0.0f + in->p.z * 0.0f == 0.0f))
@@ -60,12 +69,11 @@ static inline qf_status qfi_guard_admit(qf_guard *g, const qf_sample *in, qf_qua
     }
     /* a sample without position repeats the last one, so position filters
      * run on every accepted sample once any position was seen */
-    if (g->has_position) *p = g->p_prev;
-    else *p = qfi_vec3(0.0f, 0.0f, 0.0f);
+    if (g->has_position)
+        *p = g->p_prev;
+    else
+        *p = qfi_vec3(0.0f, 0.0f, 0.0f);
     return st;
 }
-
-/* Rejections as a cheap test for the filters' hot paths. */
-#define QFI_IS_REJECT(st) ((st) >= QF_REJECT_NONFINITE && (st) <= QF_REJECT_LOST)
 
 #endif

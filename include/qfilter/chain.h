@@ -24,7 +24,10 @@
 /* one include per family of families.def */
 #include "qfilter/none.h"
 #include "qfilter/des.h"
+#include "qfilter/epfir.h"
 #include "qfilter/kalman.h"
+#include "qfilter/oneeuro.h"
+#include "qfilter/spfir.h"
 #include "qfilter/predict.h"
 
 #ifdef __cplusplus
@@ -45,8 +48,8 @@ typedef struct qf_config {
 #include "qfilter/families.def"
 #undef QF_FAMILY
     } s;
-    qf_guard_settings guard;  /* copied into the family's settings at init */
-    int predict;              /* 1: run the predictor after the smoother */
+    qf_guard_settings guard; /* copied into the family's settings at init */
+    int predict;             /* 1: run the predictor after the smoother */
     qf_predict_settings predictor;
 } qf_config;
 
