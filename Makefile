@@ -88,6 +88,22 @@ venv: $(VENV)/.stamp
 test-py: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m pytest -q tests/py
 
+# ---- golden results of the float64 reference, and the check against them --
+# `make golden` rewrites captures/golden/*.csv from captures/*.pss and
+# captures/golden/settings.txt; `make check` runs the C chain (binding, and
+# build/qf-replay when built) against them; `make check-datasets` compares
+# the C chain with the reference over every CSV in ../shared/datasets.
+.PHONY: golden check check-datasets
+
+golden: venv
+	$(VPY) -m qfilter.golden
+
+check: lib venv
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check
+
+check-datasets: lib venv
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check --datasets
+
 # ---- everything ------------------------------------------------------------
 deps:
 	@missing=""; for p in $(DEB_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \

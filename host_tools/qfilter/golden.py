@@ -1,0 +1,284 @@
+"""qf-golden: golden results of the float64 reference (qfilter.reference)
+for every bundled capture and every settings line of the golden list.
+
+    qf-golden [--captures captures] [--out captures/golden]
+              [--settings captures/golden/settings.txt] [--budget-kb N]
+
+For each capture captures/*.pss (device 0) and each line "NAME SETTINGS..."
+of settings.txt it writes <out>/<capture>__<NAME>.csv in qf-replay's output
+layout: header t,qw,qx,qy,qz,status (+px,py,pz when the capture has
+positions), t in seconds with exactly 9 decimals, components with %.9g,
+status as qf_status_str(). The first line is a '#' comment recording the
+capture and the settings text the file was made with.
+
+To keep captures/ under 1 MB, a golden file may keep only every k-th row
+(k is the same for all files and chosen from --budget-kb), plus every row
+whose status is not ok and the row before it (so resets, rejections and
+repeated times are always checked). The rows kept are in input order;
+qf-check runs the whole capture and compares at the kept rows.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import dataclass
+from decimal import ROUND_HALF_UP, Decimal
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from qfilter import reference as ref
+
+ROOT = Path(__file__).resolve().parents[2]
+CAPTURES = ROOT / "captures"
+GOLDEN = CAPTURES / "golden"
+SETTINGS = GOLDEN / "settings.txt"
+SIZE_LIMIT = 1_000_000  # bytes of captures/ in all
+
+STATUS_NAMES = {
+    0: "ok", 1: "warmup", 2: "reset_jump", 3: "reset_gap", 4: "reject_nonfinite",
+    5: "reject_zero", 6: "reject_nonunit", 7: "reject_time", 8: "reject_lost",
+    16: "err_null", 17: "err_param",
+}
+STATUS_CODES = {v: k for k, v in STATUS_NAMES.items()}
+
+
+# ---- settings list -----------------------------------------------------------
+def read_settings(path=SETTINGS):
+    """[(name, settings_text)] from lines "NAME SETTINGS..."; '#' comments."""
+    out = []
+    for line in Path(path).read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        name, _, text = line.partition(" ")
+        if not text.strip():
+            raise ValueError(f"{path}: line {line!r} has no settings")
+        if "__" in name or "/" in name:
+            raise ValueError(f"{path}: bad name {name!r}")
+        out.append((name, text.strip()))
+    names = [n for n, _ in out]
+    if len(set(names)) != len(names):
+        raise ValueError(f"{path}: duplicate names")
+    return out
+
+
+# ---- captures ---------------------------------------------------------------
+def parse_seconds(s: str) -> int:
+    """Decimal seconds to int64 ns exactly (half away from zero below 1 ns),
+    like the C capture reader; never through a float."""
+    d = Decimal(s.strip()) * 1_000_000_000
+    if not d.is_finite():
+        raise ValueError(f"time {s!r}")
+    sign = -1 if d < 0 else 1
+    return sign * int(abs(d).quantize(Decimal(1), rounding=ROUND_HALF_UP))
+
+
+def _f32(values):
+    """Text to float32 as the C reader does (strtod, then (float))."""
+    return np.array([float(v) for v in values], dtype=np.float64).astype(np.float32).astype(np.float64)
+
+
+@dataclass
+class Capture:
+    name: str
+    t_ns: np.ndarray
+    q: np.ndarray  # (N, 4) float32 values as recorded (NaN dropouts)
+    p: Optional[np.ndarray]  # (N, 3) or None
+
+
+def read_capture(path, device: int = 0) -> Capture:
+    """A PSS text capture (thesis table 4.2: "t : x y z ((w] x y z) ...") or
+    a CSV with t,qw,qx,qy,qz[,px,py,pz] (t in seconds)."""
+    path = Path(path)
+    lines = [ln.rstrip("\r") for ln in path.read_text().splitlines()]
+    lines = [ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")]
+    t, q, p = [], [], []
+    if lines and lines[0].startswith("t,"):
+        head = [h.strip() for h in lines[0].split(",")]
+        col = {h: i for i, h in enumerate(head)}
+        has_p = all(k in col for k in ("px", "py", "pz"))
+        for ln in lines[1:]:
+            f = [x.strip() for x in ln.split(",")]
+            t.append(parse_seconds(f[col["t"]]))
+            q.append([f[col[k]] for k in ("qw", "qx", "qy", "qz")])
+            if has_p:
+                p.append([f[col[k]] for k in ("px", "py", "pz")])
+    else:
+        has_p = True
+        for ln in lines:
+            ts, _, rest = ln.partition(":")
+            toks = rest.replace("((", " ").replace("]", " ").replace(")", " ").split()
+            if len(toks) % 7:
+                raise ValueError(f"{path}: malformed PSS line {ln!r}")
+            dev = toks[7 * device : 7 * device + 7]
+            if len(dev) != 7:
+                raise ValueError(f"{path}: no device {device}")
+            t.append(parse_seconds(ts))
+            p.append(dev[0:3])
+            q.append(dev[3:7])
+    return Capture(
+        path.stem,
+        np.array(t, dtype=np.int64),
+        _f32(np.ravel(q)).reshape(-1, 4),
+        _f32(np.ravel(p)).reshape(-1, 3) if has_p else None,
+    )
+
+
+def write_pss(path, t_ns, q, p):
+    """A one-device PSS capture at the thesis precision (t 0.1 ms, positions
+    1 mm, quaternion 1e-6), for tests and synthetic captures."""
+    with open(path, "w") as f:
+        for ti, qi, pi in zip(t_ns, q, p):
+            f.write(
+                f"{ti / 1e9:.4f} : {pi[0]:.3f} {pi[1]:.3f} {pi[2]:.3f} "
+                f"(({qi[0]:.6f}] {qi[1]:.6f} {qi[2]:.6f} {qi[3]:.6f})\n"
+            )
+
+
+# ---- output CSV (qf-replay's layout) ------------------------------------------
+def format_time(t_ns: int) -> str:
+    mag = abs(int(t_ns))
+    return f"{'-' if t_ns < 0 else ''}{mag // 1_000_000_000}.{mag % 1_000_000_000:09d}"
+
+
+def _g9(x: float) -> str:
+    s = f"{x:.9g}"
+    return "0" if s == "-0" else s
+
+
+def format_rows(t_ns, status, q, p, keep=None):
+    rows = []
+    idx = range(len(t_ns)) if keep is None else np.flatnonzero(keep)
+    for i in idx:
+        cells = [format_time(t_ns[i])] + [_g9(v) for v in q[i]] + [STATUS_NAMES[int(status[i])]]
+        if p is not None:
+            cells += [_g9(v) for v in p[i]]
+        rows.append(",".join(cells))
+    return rows
+
+
+def header(has_p: bool) -> str:
+    return "t,qw,qx,qy,qz,status" + (",px,py,pz" if has_p else "")
+
+
+@dataclass
+class Output:
+    t_ns: np.ndarray
+    status: np.ndarray
+    q: np.ndarray
+    p: Optional[np.ndarray]
+    comment: str = ""
+
+
+def read_output(path) -> Output:
+    """A golden file or qf-replay's output (status by name or code)."""
+    comment = ""
+    rows = []
+    for ln in Path(path).read_text().splitlines():
+        if ln.startswith("#"):
+            comment += ln[1:].strip()
+            continue
+        if ln.startswith("t,"):
+            head = ln.split(",")
+            continue
+        if ln.strip():
+            rows.append(ln.split(","))
+    col = {h: i for i, h in enumerate(head)}
+    has_p = "px" in col
+    t = np.array([parse_seconds(r[col["t"]]) for r in rows], dtype=np.int64)
+    st = np.array(
+        [STATUS_CODES[r[col["status"]]] if r[col["status"]] in STATUS_CODES else int(r[col["status"]]) for r in rows],
+        dtype=np.int32,
+    )
+    q = np.array([[float(r[col[k]]) for k in ("qw", "qx", "qy", "qz")] for r in rows]).reshape(-1, 4)
+    p = np.array([[float(r[col[k]]) for k in ("px", "py", "pz")] for r in rows]).reshape(-1, 3) if has_p else None
+    return Output(t, st, q, p, comment)
+
+
+def keep_mask(status, stride: int):
+    """Every stride-th row, the last one, every row not ok and its predecessor."""
+    n = len(status)
+    keep = np.arange(n) % stride == 0
+    special = status != ref.OK
+    keep |= special
+    keep[:-1] |= special[1:]
+    if n:
+        keep[-1] = True
+    return keep
+
+
+def comment_line(capture: str, settings: str) -> str:
+    return f"# qf-golden reference: capture={capture} device=0 settings={settings}"
+
+
+def golden_path(out_dir, capture: str, name: str) -> Path:
+    return Path(out_dir) / f"{capture}__{name}.csv"
+
+
+def make_golden(captures, settings, out_dir, budget_bytes):
+    """Write every golden file; returns {path: bytes}."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    results = []
+    for cap in captures:
+        for name, text in settings:
+            st, q, p = ref.run(text, cap.t_ns, cap.q, cap.p)
+            results.append((cap, name, text, st, q, p if cap.p is not None else None))
+    stride = 1
+    while True:
+        texts = {}
+        for cap, name, text, st, q, p in results:
+            rows = format_rows(cap.t_ns, st, q, p, keep_mask(st, stride))
+            texts[golden_path(out_dir, cap.name, name)] = (
+                "\n".join([comment_line(cap.name, text), header(p is not None)] + rows) + "\n"
+            )
+        total = sum(len(s) for s in texts.values())
+        if total <= budget_bytes or stride > 10_000:
+            break
+        stride = max(stride + 1, math.ceil(stride * total / budget_bytes))
+    for old in out_dir.glob("*__*.csv"):
+        if old not in texts:
+            old.unlink()
+    for path, s in texts.items():
+        path.write_text(s)
+    return {path: len(s) for path, s in texts.items()}, stride
+
+
+def find_captures(directory=CAPTURES, device: int = 0):
+    return [read_capture(path, device) for path in sorted(Path(directory).glob("*.pss"))]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="qf-golden", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--captures", default=str(CAPTURES), help="directory of *.pss captures")
+    ap.add_argument("--out", default=None, help="output directory (default CAPTURES/golden)")
+    ap.add_argument("--settings", default=None, help="settings list (default OUT/settings.txt)")
+    ap.add_argument("--budget-kb", type=float, default=None,
+                    help="size budget of the golden files (default: 1 MB minus the captures, minus 5%%)")
+    a = ap.parse_args(argv)
+    out = Path(a.out) if a.out else Path(a.captures) / "golden"
+    settings = read_settings(a.settings or out / "settings.txt")
+    captures = find_captures(a.captures)
+    if not captures:
+        print(f"qf-golden: no *.pss capture in {a.captures}", file=sys.stderr)
+        return 1
+    if a.budget_kb is not None:
+        budget = int(a.budget_kb * 1000)
+    else:
+        cap_bytes = sum(f.stat().st_size for f in Path(a.captures).rglob("*") if f.is_file()
+                        and not (f.parent == out and f.name.endswith(".csv") and "__" in f.name))
+        budget = int(0.95 * SIZE_LIMIT) - cap_bytes
+        if budget < 50_000:
+            print(f"qf-golden: captures already take {cap_bytes} bytes; no room under 1 MB", file=sys.stderr)
+            return 1
+    sizes, stride = make_golden(captures, settings, out, budget)
+    print(f"qf-golden: {len(sizes)} files, {sum(sizes.values())} bytes, row stride {stride} "
+          f"(plus all non-ok rows), {len(captures)} captures x {len(settings)} settings -> {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
