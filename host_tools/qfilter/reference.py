@@ -150,8 +150,8 @@ def asymmetric_kernel(k: int):
     1.5k, renormalised. The original centre (index 0.75k, rounded up when
     not integral) stays the centre, so L = ceil(3k/4) past taps and
     R = k - L future taps. Returns (kernel, R)."""
-    if k < 2 or k % 2:
-        raise SettingsError("asymmetric=K needs K even, K >= 2")
+    if k < 2 or k % 2 or 3 * k // 2 + 1 > 33:
+        raise SettingsError("asymmetric=K needs K even, 2 <= K <= 20")
     full = binomial_kernel(3 * k // 2)
     a = full[: k + 1]
     past = -(-3 * k // 4)
@@ -170,16 +170,16 @@ class Config:
     trace_weights: str = "binomial"
 
 
-# Family defaults: documented in docs/filters.md and the family headers.
-# des/kalman/oneeuro defaults were not fixed when this was written; golden
-# settings always spell them out.
+# Family defaults as documented in docs/filters.md and the family headers
+# (spfir.h/epfir.h, des.h, kalman.h, oneeuro.h). The golden settings spell
+# every value out anyway, so golden files do not depend on these.
 DEFAULTS = {
     "none": {},
     "spfir": {"kernel": binomial_kernel(4), "future": -1},
     "epfir": {"kernel": binomial_kernel(4), "future": -1},
-    "des": {"alpha": _f32(0.5), "tau": 0.0, "interp": "slerp"},
+    "des": {"alpha": _f32(0.3), "tau": 1.0, "interp": "slerp"},
     "kalman": {"model": "cv", "process": _f32(1e-3), "measure": _f32(1e-1), "tau": 0.0},
-    "oneeuro": {"min_cutoff": 1.0, "beta": 0.0, "d_cutoff": 1.0, "beta_position": 0.0},
+    "oneeuro": {"min_cutoff": 1.0, "beta": 30.0, "d_cutoff": 1.0, "beta_position": 500.0},
 }
 
 
@@ -193,8 +193,11 @@ def _set_family_key(c: Config, key: str, value: str) -> None:
             s["kernel"] = a
         elif key == "future":
             s["future"] = _parse_int(value)
-        elif key == "binomial":
-            s["kernel"] = binomial_kernel(_parse_int(value))
+        elif key == "binomial":  # symmetric binomial: also resets future to -1
+            order = _parse_int(value)
+            if not 0 <= order <= 32:
+                raise SettingsError("binomial order outside 0..QF_MAX_TAPS-1")
+            s["kernel"], s["future"] = binomial_kernel(order), -1
         elif key == "asymmetric":
             s["kernel"], s["future"] = asymmetric_kernel(_parse_int(value))
         else:
@@ -278,7 +281,7 @@ def _validate(c: Config) -> None:
     if c.family in ("spfir", "epfir"):
         a = s["kernel"]
         total = float(np.sum(a))
-        if total == 0 or not math.isfinite(total):
+        if not math.isfinite(total) or abs(total) <= 1e-6 * float(np.sum(np.abs(a))):
             raise SettingsError("kernel sums to zero")
         n = len(a)
         future = (n - 1) // 2 if s["future"] == -1 else s["future"]
@@ -288,7 +291,7 @@ def _validate(c: Config) -> None:
         if not 0 < s["alpha"] < 1 or not 0 <= s["tau"] <= 64:
             raise SettingsError("des alpha/tau out of range")
     elif c.family == "kalman":
-        if not s["process"] > 0 or not s["measure"] > 0 or not 0 <= s["tau"] <= 64:
+        if not (1e-12 <= s["process"] <= 1e12 and 1e-12 <= s["measure"] <= 1e12 and 0 <= s["tau"] <= 64):
             raise SettingsError("kalman noise/tau out of range")
     elif c.family == "oneeuro":
         if not s["min_cutoff"] > 0 or s["beta"] < 0 or not s["d_cutoff"] > 0 or s["beta_position"] < 0:
@@ -385,6 +388,11 @@ def guard(c: Config, t_ns, q, p=None, flags=None) -> Guarded:
 
 
 # ---- smoothers, one segment (accepted samples since a (re)start) ------------
+# Each takes the segment's times t (n,), sign-aligned unit q (n, 4) and
+# positions p (n, 3) with k0 the index of the first sample carrying one
+# (None: no positions). A position stream starting after the (re)start is
+# filtered as if it started there (docs/filters.md). Each returns
+# (q_out, p_out with zeros before k0, warm-up length W).
 def _fir_taps(c: Config):
     a = np.asarray(c.fam["kernel"], dtype=np.float64)
     a = a / a.sum()
@@ -404,7 +412,20 @@ def _windows(x, n):
     return np.lib.stride_tricks.sliding_window_view(x, n, axis=0).transpose(0, 2, 1)
 
 
-def spfir_segment(c, t, q, p):
+def _positions(p, k0, fn):
+    """fn over the position stream p[k0:], zeros before k0."""
+    out = np.zeros_like(p)
+    if k0 is not None:
+        out[k0:] = fn(p[k0:])
+    return out
+
+
+def _fir_positions(a, p, k0):
+    n = len(a)
+    return _positions(p, k0, lambda s: np.einsum("m,imd->id", a, _windows(_padded(s, n - 1), n)))
+
+
+def spfir_segment(c, t, q, p, k0):
     """Lee-Shin offset filtering in its p-signal form (eq. 3.4, 3.8):
     p_j = p_0 + sum log(q_k^-1 q_{k+1}), H(q_c) = q_c exp(sum a_m (p_{c+m} - p_c)).
     (The C library uses the equivalent b-mask form, eq. 3.10-3.12.)"""
@@ -417,11 +438,10 @@ def spfir_segment(c, t, q, p):
     centre = win[:, L, :]
     gain = np.einsum("m,imd->id", a, win - centre[:, None, :])
     q_out = qmul(qq[L : L + len(q)], qexp(gain))
-    p_out = np.einsum("m,imd->id", a, _windows(_padded(p, n - 1), n))
-    return q_out, p_out, n
+    return q_out, _fir_positions(a, p, k0), n
 
 
-def epfir_segment(c, t, q, p):
+def epfir_segment(c, t, q, p, k0):
     """normalise(sum a_m q_{c+m}) over the sign-aligned window; centre
     sample when the sum is degenerate."""
     a, L, R = _fir_taps(c)
@@ -430,9 +450,9 @@ def epfir_segment(c, t, q, p):
     s = np.einsum("m,imd->id", a, _windows(qq, n))
     norm = np.linalg.norm(s, axis=1)
     centre = qq[L : L + len(q)]
-    q_out = np.where((norm < 1e-6)[:, None], centre, s / np.where(norm < 1e-6, 1.0, norm)[:, None])
-    p_out = np.einsum("m,imd->id", a, _windows(_padded(p, n - 1), n))
-    return q_out, p_out, n
+    bad = norm < 1e-6
+    q_out = np.where(bad[:, None], centre, s / np.where(bad, 1.0, norm)[:, None])
+    return q_out, _fir_positions(a, p, k0), n
 
 
 def _exp_smooth(x, alpha):
@@ -446,7 +466,7 @@ def _exp_smooth(x, alpha):
     return out
 
 
-def des_segment(c, t, q, p):
+def des_segment(c, t, q, p, k0):
     """Double exponential smoothing, thesis eq. 4.7 (norm, not ceiling, and
     tau >= 0; see docs/filters.md)."""
     alpha, tau, interp = c.fam["alpha"], c.fam["tau"], c.fam["interp"]
@@ -465,22 +485,30 @@ def des_segment(c, t, q, p):
     bad = (n_lo < 1e-6) | (n_hi < 1e-6)
     q_lo = a_lo / np.where(bad, 1.0, n_lo)[:, None]
     q_hi = a_hi / np.where(bad, 1.0, n_hi)[:, None]
-    if interp == "slerp":
+    if rho == 0:
+        out = q_lo
+    elif interp == "slerp":
         out = qmul(q_lo, qexp(rho * qlog(qbetween(q_lo, q_hi))))
     else:
-        out = qnormalize((1.0 - rho) * q_lo + rho * q_hi)
+        mix = (1.0 - rho) * q_lo + rho * q_hi
+        n_mix = np.linalg.norm(mix, axis=1)
+        bad |= n_mix < 1e-6
+        out = mix / np.where(bad, 1.0, n_mix)[:, None]
     out = np.where(bad[:, None], q, out)
-    Sp = _exp_smooth(p, alpha)
-    Sp2 = _exp_smooth(Sp, alpha)
-    p_out = (2.0 + tau * k) * Sp - (1.0 + tau * k) * Sp2
-    return out, p_out, 1
+
+    def pos(s):
+        Sp = _exp_smooth(s, alpha)
+        return (2.0 + tau * k) * Sp - (1.0 + tau * k) * _exp_smooth(Sp, alpha)
+
+    return out, _positions(p, k0, pos), 1
 
 
 def _kalman_run(z, model, process, measure):
     """Full-matrix Kalman filter, thesis eq. 4.3-4.6: state (q, v[, a]) of
     d components each, A as eq. 4.4 prints it (q += v, v += a, no 1/2),
     H selects q, Q = process*I, R = measure*I. Start x = (z_0, 0, 0),
-    P = measure*I, no update on the start sample. Returns the states."""
+    P = measure*I, no update on the start sample. Returns the states and
+    the gain matrices K_i (K_0 = 0)."""
     n, d = z.shape
     orders = 2 if model == "cv" else 3
     T = np.eye(orders) + np.eye(orders, k=1)
@@ -494,6 +522,7 @@ def _kalman_run(z, model, process, measure):
     x[:d] = z[0]
     P = measure * np.eye(m)
     states = np.empty((n, m))
+    gains = np.zeros((n, m, d))
     states[0] = x
     I = np.eye(m)
     for i in range(1, n):
@@ -504,62 +533,88 @@ def _kalman_run(z, model, process, measure):
         x = x + K @ (z[i] - H @ x)
         P = (I - K @ H) @ P
         states[i] = x
-    return states
+        gains[i] = K
+    return states, gains
 
 
-def kalman_segment(c, t, q, p):
+def _kalman_positions(p, gains, orders):
+    """Positions with the orientation filter's gains ("same gains"): the
+    noise is isotropic, so every component shares the gain column
+    K[q, v, a rows of component 0, column 0]. Starts at (p, 0, 0)."""
+    n = len(p)
+    T = np.eye(orders) + np.eye(orders, k=1)
+    k = gains[:, [4 * j for j in range(orders)], 0]  # (n, orders)
+    x = np.zeros((orders, 3))
+    x[0] = p[0]
+    out = np.empty((n, orders, 3))
+    out[0] = x
+    for i in range(1, n):
+        x = T @ x
+        x = x + np.outer(k[i], p[i] - x[0])
+        out[i] = x
+    return out
+
+
+def kalman_segment(c, t, q, p, k0):
     s = c.fam
     tau = s["tau"]
-
-    def extrapolate(states, d):
-        y = states[:, :d] + tau * states[:, d : 2 * d]
-        if s["model"] == "ca":
-            y = y + tau * (tau - 1.0) / 2.0 * states[:, 2 * d : 3 * d]
-        return y
-
-    yq = extrapolate(_kalman_run(q, s["model"], s["process"], s["measure"]), 4)
-    norm = np.linalg.norm(yq, axis=1)
+    orders = 2 if s["model"] == "cv" else 3
+    states, gains = _kalman_run(q, s["model"], s["process"], s["measure"])
+    y = states[:, :4] + tau * states[:, 4:8]
+    if orders == 3:
+        y = y + tau * (tau - 1.0) / 2.0 * states[:, 8:12]
+    norm = np.linalg.norm(y, axis=1)
     bad = norm < 1e-6
-    q_out = np.where(bad[:, None], q, yq / np.where(bad, 1.0, norm)[:, None])
-    p_out = extrapolate(_kalman_run(p, s["model"], s["process"], s["measure"]), 3)
+    q_out = np.where(bad[:, None], q, y / np.where(bad, 1.0, norm)[:, None])
+    p_out = np.zeros_like(p)
+    if k0 is not None:
+        xs = _kalman_positions(p[k0:], gains[k0:], orders)
+        yp = xs[:, 0] + tau * xs[:, 1]
+        if orders == 3:
+            yp = yp + tau * (tau - 1.0) / 2.0 * xs[:, 2]
+        p_out[k0:] = yp
     return q_out, p_out, 1
 
 
-def oneeuro_segment(c, t, q, p):
+def _one_euro_alpha(f, dt):
+    return 1.0 / (1.0 + 1.0 / (2.0 * math.pi * f * dt))
+
+
+def oneeuro_segment(c, t, q, p, k0):
     """1€ filter on SO(3) as docs/filters.md states it (slerp towards the
-    input by alpha(f_c), cut-off driven by the filtered full-angle speed)."""
+    input by alpha(f_c), cut-off driven by the filtered full-angle speed);
+    positions: the linear 1€ with beta_position."""
     s = c.fam
     mc, beta, dc, beta_p = s["min_cutoff"], s["beta"], s["d_cutoff"], s["beta_position"]
-
-    def alpha(f, dt):
-        return 1.0 / (1.0 + 1.0 / (2.0 * math.pi * f * dt))
-
     n = len(q)
     q_out = np.empty((n, 4))
-    p_out = np.empty((n, 3))
     qh = q[0].copy()
     wh = np.zeros(3)
-    ph = p[0].copy()
-    vh = np.zeros(3)
     q_out[0] = qh
-    p_out[0] = ph
     for i in range(1, n):
         dt = (int(t[i]) - int(t[i - 1])) * 1e-9
         delta = qlog(qbetween(qh, q[i]))
         w = 2.0 * delta / dt
-        wh = wh + alpha(dc, dt) * (w - wh)
+        wh = wh + _one_euro_alpha(dc, dt) * (w - wh)
         fc = mc + beta * float(np.linalg.norm(wh))
-        qh = qmul(qh, qexp(alpha(fc, dt) * delta))
-        v = (p[i] - ph) / dt
-        vh = vh + alpha(dc, dt) * (v - vh)
-        fcp = mc + beta_p * float(np.linalg.norm(vh))
-        ph = ph + alpha(fcp, dt) * (p[i] - ph)
+        qh = qmul(qh, qexp(_one_euro_alpha(fc, dt) * delta))
         q_out[i] = qh
-        p_out[i] = ph
+    p_out = np.zeros_like(p)
+    if k0 is not None:
+        ph = p[k0].copy()
+        vh = np.zeros(3)
+        p_out[k0] = ph
+        for i in range(k0 + 1, n):
+            dt = (int(t[i]) - int(t[i - 1])) * 1e-9
+            v = (p[i] - ph) / dt
+            vh = vh + _one_euro_alpha(dc, dt) * (v - vh)
+            fcp = mc + beta_p * float(np.linalg.norm(vh))
+            ph = ph + _one_euro_alpha(fcp, dt) * (p[i] - ph)
+            p_out[i] = ph
     return q_out, p_out, 1
 
 
-def none_segment(c, t, q, p):
+def none_segment(c, t, q, p, k0):
     return q.copy(), p.copy(), 1
 
 
@@ -580,19 +635,24 @@ def trace_weights(n: int, kind: str) -> np.ndarray:
     return binomial_kernel(n - 1)
 
 
-def predict_segment(c, fq, fp):
+def predict_segment(c, fq, fp, k0):
     """f_i exp(tau vbar_i), vbar_i the weighted mean of the last n
     displacements v_j = log(f_{j-1}^-1 f_j) (oldest first; zero before the
-    restart). Positions f_p + tau * dbar."""
+    restart). Positions f_p + tau * dbar, displacements counted from the
+    first filtered position on."""
     n, tau = c.trace, c.predict
     w = trace_weights(n, c.trace_weights)
     v = np.zeros((len(fq) + n - 1, 3))
     v[n:] = qlog_short(qbetween(fq[:-1], fq[1:]))
     d = np.zeros((len(fq) + n - 1, 3))
-    d[n:] = fp[1:] - fp[:-1]
+    if k0 is not None:
+        d[n + k0 :] = fp[k0 + 1 :] - fp[k0:-1]
     vbar = np.einsum("k,ikd->id", w, _windows(v, n))
     dbar = np.einsum("k,ikd->id", w, _windows(d, n))
-    return qmul(fq, qexp(tau * vbar)), fp + tau * dbar
+    p_out = fp + tau * dbar
+    if k0 is not None:
+        p_out[:k0] = 0.0
+    return qmul(fq, qexp(tau * vbar)), p_out
 
 
 # ---- the chain --------------------------------------------------------------
@@ -618,17 +678,17 @@ def run(settings_text, t_ns, q, p=None, flags=None):
         seg = SEGMENT[c.family]
         for b0, b1 in zip(bounds[:-1], bounds[1:]):
             ii = idx[b0:b1]
-            fq, fp, W = seg(c, t_ns[ii], g.q[ii], g.p[ii])
+            hp = np.flatnonzero(g.has_p[ii])
+            k0 = int(hp[0]) if len(hp) else None
+            fq, fp, W = seg(c, t_ns[ii], g.q[ii], g.p[ii], k0)
             count = np.arange(1, len(ii) + 1)
             st = g.status[ii].copy()
             st[1:] = np.where(count[1:] < W, WARMUP, OK)
             if st[0] == WARMUP and W <= 1:
                 st[0] = OK  # a start with nothing to warm up is plain ok
             if c.predict is not None:
-                fq, fp = predict_segment(c, fq, fp)
+                fq, fp = predict_segment(c, fq, fp, k0)
                 st = np.where((st == OK) & (count <= c.trace), WARMUP, st)
-            # positions stay zero until the (re)started segment has seen one
-            fp = np.where(g.has_p[ii][:, None], fp, 0.0)
             status[ii] = st
             q_out[ii] = fq
             p_out[ii] = fp
