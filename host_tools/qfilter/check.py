@@ -217,7 +217,7 @@ def summarise(results, out=sys.stdout) -> bool:
     by = {}
     for r in results:
         by.setdefault((r.name, r.engine), []).append(r)
-    print(f"{'filter':<18} {'engine':<9} {'n':>3} {'max dev deg':>12} {'worst source':<48} "
+    print(f"{'filter':<18} {'engine':<9} {'n':>3} {'max dev deg':>12} {'worst source':<58} "
           f"{'status diff':>11} {'max |dp|':>9}", file=out)
     ok = True
     for (name, engine), rs in by.items():
@@ -232,7 +232,7 @@ def summarise(results, out=sys.stdout) -> bool:
         flag = "" if not any(r.failed for r in rs) else "  FAIL"
         ok &= not flag
         if worst is not None:
-            print(f"{name:<18} {engine:<9} {len(compared):>3} {worst.max_deg:>12.3g} {worst.source:<48} "
+            print(f"{name:<18} {engine:<9} {len(compared):>3} {worst.max_deg:>12.3g} {worst.source:<58} "
                   f"{mism:>11d} {mpos:>9.2g}{flag}", file=out)
         for r in rs:
             if r.error:

@@ -383,7 +383,7 @@ def guard(c: Config, t_ns, q, p=None, flags=None) -> Guarded:
         accepted[i] = True
         qc[i] = qi
         has_p[i] = seg_has_p
-        pc[i] = p_prev if seg_has_p else 0.0
+        pc[i] = p_prev  # last position seen (zero if none yet)
     return Guarded(status, accepted, restart, qc, pc, has_p)
 
 
@@ -413,8 +413,9 @@ def _windows(x, n):
 
 
 def _positions(p, k0, fn):
-    """fn over the position stream p[k0:], zeros before k0."""
-    out = np.zeros_like(p)
+    """fn over the position stream p[k0:]; before k0 the guard's held
+    position (the last one seen before the restart, or zero) passes."""
+    out = p.copy()
     if k0 is not None:
         out[k0:] = fn(p[k0:])
     return out
@@ -566,7 +567,7 @@ def kalman_segment(c, t, q, p, k0):
     norm = np.linalg.norm(y, axis=1)
     bad = norm < 1e-6
     q_out = np.where(bad[:, None], q, y / np.where(bad, 1.0, norm)[:, None])
-    p_out = np.zeros_like(p)
+    p_out = p.copy()
     if k0 is not None:
         xs = _kalman_positions(p[k0:], gains[k0:], orders)
         yp = xs[:, 0] + tau * xs[:, 1]
@@ -599,7 +600,7 @@ def oneeuro_segment(c, t, q, p, k0):
         fc = mc + beta * float(np.linalg.norm(wh))
         qh = qmul(qh, qexp(_one_euro_alpha(fc, dt) * delta))
         q_out[i] = qh
-    p_out = np.zeros_like(p)
+    p_out = p.copy()
     if k0 is not None:
         ph = p[k0].copy()
         vh = np.zeros(3)
@@ -638,21 +639,17 @@ def trace_weights(n: int, kind: str) -> np.ndarray:
 def predict_segment(c, fq, fp, k0):
     """f_i exp(tau vbar_i), vbar_i the weighted mean of the last n
     displacements v_j = log(f_{j-1}^-1 f_j) (oldest first; zero before the
-    restart). Positions f_p + tau * dbar, displacements counted from the
-    first filtered position on."""
+    restart). Positions f_p + tau * dbar over the position outputs (a held
+    position before a late position start included)."""
     n, tau = c.trace, c.predict
     w = trace_weights(n, c.trace_weights)
     v = np.zeros((len(fq) + n - 1, 3))
     v[n:] = qlog_short(qbetween(fq[:-1], fq[1:]))
     d = np.zeros((len(fq) + n - 1, 3))
-    if k0 is not None:
-        d[n + k0 :] = fp[k0 + 1 :] - fp[k0:-1]
+    d[n:] = fp[1:] - fp[:-1]
     vbar = np.einsum("k,ikd->id", w, _windows(v, n))
     dbar = np.einsum("k,ikd->id", w, _windows(d, n))
-    p_out = fp + tau * dbar
-    if k0 is not None:
-        p_out[:k0] = 0.0
-    return qmul(fq, qexp(tau * vbar)), p_out
+    return qmul(fq, qexp(tau * vbar)), fp + tau * dbar
 
 
 # ---- the chain --------------------------------------------------------------

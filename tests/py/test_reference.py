@@ -376,6 +376,18 @@ C_SETTINGS = [
     "kalman model=cv process=0.001 measure=0.05 tau=0",
     "kalman model=ca process=0.0005 measure=0.05 tau=1.5",
     "oneeuro min_cutoff=1 beta=0.5 d_cutoff=1 beta_position=0",
+    "oneeuro min_cutoff=2 beta=0.1 d_cutoff=1 beta_position=1 predict=1 trace=4",
+    # the documented defaults of each family
+    "spfir",
+    "epfir",
+    "des",
+    "kalman",
+    "oneeuro",
+    "spfir binomial=2",
+    "epfir kernel=1,2,3,4",  # even length, symmetric default: L = R + 1
+    "spfir asymmetric=8 predict=0.5 trace=2",
+    "des alpha=0.2 tau=3 interp=lerp",
+    "none max_jump=0.5 max_gap_ms=40 unit_tolerance=0.25",
 ]
 
 
@@ -409,3 +421,24 @@ def test_reference_agrees_with_c_library(settings):
     dev = np.max(ref.angle_deg(q_r, q_c))
     assert dev < 1e-3, f"largest angular deviation {dev:.3g} deg"
     assert np.max(np.abs(p_r - p_c)) < 1e-5
+
+
+@pytest.mark.parametrize("settings", [s for s in C_SETTINGS if "predict" not in s] + ["spfir predict=1 trace=3"])
+def test_late_position_start_agrees_with_c_library(settings):
+    """Positions that appear only some samples after the (re)start, and
+    samples without a position afterwards (they repeat the last)."""
+    ch = c_chain(settings)
+    t, q, p = hard_sequence(n=500, seed=5)
+    flags = np.full(len(t), ref.SAMPLE_POSITION, dtype=np.uint32)
+    flags[:25] = 0  # first position at sample 25
+    flags[300:310] = 0  # after the jump reset at 300: positions from 310
+    flags[120:125] = 0  # missing positions later in a segment: repeated
+    st_r, q_r, p_r = ref.run(settings, t, q, p, flags)
+    rows = [ch.step(t[i], q[i], p[i] if flags[i] else None) for i in range(len(t))]
+    st_c = np.array([r[0] for r in rows])
+    q_c = np.array([r[1] for r in rows])
+    p_c = np.array([r[2] for r in rows])
+    assert np.array_equal(st_r, st_c)
+    assert np.max(ref.angle_deg(q_r, q_c)) < 1e-3
+    bad = np.flatnonzero(np.any(np.abs(p_r - p_c) > 1e-5, axis=1))
+    assert len(bad) == 0, f"positions differ from row {bad[:5]}: ref {p_r[bad[:2]]} C {p_c[bad[:2]]}"
