@@ -86,17 +86,30 @@ def family_registered(settings: str) -> bool:
         return False
 
 
+_REPLAY_FAMILIES = {}
+
+
+def replay_registered(binary, settings: str) -> bool:
+    """The family is in `qf-replay --list-filters` (the tool may be built
+    from another tree than the binding's library)."""
+    key = str(binary)
+    if key not in _REPLAY_FAMILIES:
+        out = subprocess.run([key, "--list-filters"], capture_output=True, text=True, timeout=30)
+        _REPLAY_FAMILIES[key] = set(out.stdout.split()) if out.returncode == 0 else set()
+    return settings.split()[0] in _REPLAY_FAMILIES[key]
+
+
 def run_binding(settings, t_ns, q, p):
     return _binding().Chain(settings).run(t_ns, q, p)
 
 
-def run_replay(binary, settings, capture_path):
-    """build/qf-replay --config SETTINGS CAPTURE, parsed."""
+def run_replay(binary, settings, capture_path, device=0):
+    """build/qf-replay --config SETTINGS --device N CAPTURE, parsed."""
     with tempfile.NamedTemporaryFile("w", suffix=".txt", delete=False) as f:
         f.write(settings + "\n")
         cfg = f.name
     try:
-        out = subprocess.run([str(binary), "--config", cfg, str(capture_path)],
+        out = subprocess.run([str(binary), "--config", cfg, "--device", str(device), str(capture_path)],
                              capture_output=True, text=True, timeout=120)
     finally:
         os.unlink(cfg)
@@ -158,18 +171,19 @@ def check_golden(captures_dir=gd.CAPTURES, golden_dir=None, settings_file=None, 
                     res.error = f"missing {path.name}: run `make golden`"
                     continue
                 gold = gd.read_output(path)
-                if gold.comment != gd.comment_line(cap.name, text)[1:].strip():
+                if gold.comment != gd.comment_line(cap.name, cap.device, text)[1:].strip():
                     res.error = f"stale {path.name} (made with other settings): run `make golden`"
                     continue
-                if not family_registered(text):
-                    res.skipped = f"family {text.split()[0]!r} not registered in this C build"
+                registered = family_registered(text) if engine == "binding" else replay_registered(replay, text)
+                if not registered:
+                    res.skipped = f"family {text.split()[0]!r} not registered in this C build ({engine})"
                     continue
                 try:
                     if engine == "binding":
                         st, q, p = run_binding(text, cap.t_ns, cap.q, cap.p)
                         t_full = cap.t_ns
                     else:
-                        st, q, p, t_full = run_replay(replay, text, cap_path)
+                        st, q, p, t_full = run_replay(replay, text, cap_path, cap.device)
                     idx = match_rows(t_full, gold.t_ns)
                 except (ValueError, RuntimeError) as e:
                     res.error = str(e)
@@ -190,7 +204,7 @@ def window(cap: gd.Capture, max_rows: Optional[int]) -> gd.Capture:
         return cap
     a = (n - max_rows) // 2
     sl = slice(a, a + max_rows)
-    return gd.Capture(cap.name, cap.t_ns[sl], cap.q[sl], None if cap.p is None else cap.p[sl])
+    return gd.Capture(cap.name, cap.t_ns[sl], cap.q[sl], None if cap.p is None else cap.p[sl], cap.device)
 
 
 def check_datasets(directory=DATASETS, settings_file=gd.SETTINGS, max_rows=None, files=None):

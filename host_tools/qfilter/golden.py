@@ -4,7 +4,7 @@ for every bundled capture and every settings line of the golden list.
     qf-golden [--captures captures] [--out captures/golden]
               [--settings captures/golden/settings.txt] [--budget-kb N]
 
-For each capture captures/*.pss (device 0) and each line "NAME SETTINGS..."
+For each capture captures/*.pss (its last device, golden_device()) and each line "NAME SETTINGS..."
 of settings.txt it writes <out>/<capture>__<NAME>.csv in qf-replay's output
 layout: header t,qw,qx,qy,qz,status (+px,py,pz when the capture has
 positions), t in seconds with exactly 9 decimals, components with %.9g,
@@ -76,55 +76,37 @@ def parse_seconds(s: str) -> int:
     return sign * int(abs(d).quantize(Decimal(1), rounding=ROUND_HALF_UP))
 
 
-def _f32(values):
-    """Text to float32 as the C reader does (strtod, then (float))."""
-    return np.array([float(v) for v in values], dtype=np.float64).astype(np.float32).astype(np.float64)
-
-
 @dataclass
 class Capture:
     name: str
     t_ns: np.ndarray
     q: np.ndarray  # (N, 4) float32 values as recorded (NaN dropouts)
     p: Optional[np.ndarray]  # (N, 3) or None
+    device: int = 0
 
 
-def read_capture(path, device: int = 0) -> Capture:
-    """A PSS text capture (thesis table 4.2: "t : x y z ((w] x y z) ...") or
-    a CSV with t,qw,qx,qy,qz[,px,py,pz] (t in seconds)."""
+def golden_device(ndev: int) -> int:
+    """The device a golden file follows: the last one of a multi-device
+    capture (the bundled synthetic captures hold a still device 0 and the
+    moving device 1, like the thesis's sessions)."""
+    return max(ndev - 1, 0)
+
+
+def read_capture(path, device: Optional[int] = None) -> Capture:
+    """A PSS text capture (thesis table 4.2) or a CSV t,qw,qx,qy,qz[,px,py,pz]
+    (t in seconds), read by qfilter.capture with the C reader's rules;
+    values rounded to float32 as the C reader stores them. device None:
+    golden_device()."""
+    from qfilter import capture as qc
+
     path = Path(path)
-    lines = [ln.rstrip("\r") for ln in path.read_text().splitlines()]
-    lines = [ln for ln in lines if ln.strip() and not ln.lstrip().startswith("#")]
-    t, q, p = [], [], []
-    if lines and lines[0].startswith("t,"):
-        head = [h.strip() for h in lines[0].split(",")]
-        col = {h: i for i, h in enumerate(head)}
-        has_p = all(k in col for k in ("px", "py", "pz"))
-        for ln in lines[1:]:
-            f = [x.strip() for x in ln.split(",")]
-            t.append(parse_seconds(f[col["t"]]))
-            q.append([f[col[k]] for k in ("qw", "qx", "qy", "qz")])
-            if has_p:
-                p.append([f[col[k]] for k in ("px", "py", "pz")])
-    else:
-        has_p = True
-        for ln in lines:
-            ts, _, rest = ln.partition(":")
-            toks = rest.replace("((", " ").replace("]", " ").replace(")", " ").split()
-            if len(toks) % 7:
-                raise ValueError(f"{path}: malformed PSS line {ln!r}")
-            dev = toks[7 * device : 7 * device + 7]
-            if len(dev) != 7:
-                raise ValueError(f"{path}: no device {device}")
-            t.append(parse_seconds(ts))
-            p.append(dev[0:3])
-            q.append(dev[3:7])
-    return Capture(
-        path.stem,
-        np.array(t, dtype=np.int64),
-        _f32(np.ravel(q)).reshape(-1, 4),
-        _f32(np.ravel(p)).reshape(-1, 3) if has_p else None,
-    )
+    c = qc.read(path)
+    dev = golden_device(c.ndev) if device is None else device
+    if not 0 <= dev < c.ndev:
+        raise ValueError(f"{path}: no device {dev} (has {c.ndev})")
+    q = c.q[:, dev, :].astype(np.float32).astype(np.float64)
+    p = None if c.p is None else c.p[:, dev, :].astype(np.float32).astype(np.float64)
+    return Capture(path.stem, np.asarray(c.t_ns, dtype=np.int64), q, p, dev)
 
 
 def write_pss(path, t_ns, q, p):
@@ -210,8 +192,8 @@ def keep_mask(status, stride: int):
     return keep
 
 
-def comment_line(capture: str, settings: str) -> str:
-    return f"# qf-golden reference: capture={capture} device=0 settings={settings}"
+def comment_line(capture: str, device: int, settings: str) -> str:
+    return f"# qf-golden reference: capture={capture} device={device} settings={settings}"
 
 
 def golden_path(out_dir, capture: str, name: str) -> Path:
@@ -233,7 +215,7 @@ def make_golden(captures, settings, out_dir, budget_bytes):
         for cap, name, text, st, q, p in results:
             rows = format_rows(cap.t_ns, st, q, p, keep_mask(st, stride))
             texts[golden_path(out_dir, cap.name, name)] = (
-                "\n".join([comment_line(cap.name, text), header(p is not None)] + rows) + "\n"
+                "\n".join([comment_line(cap.name, cap.device, text), header(p is not None)] + rows) + "\n"
             )
         total = sum(len(s) for s in texts.values())
         if total <= budget_bytes or stride > 10_000:
@@ -247,8 +229,8 @@ def make_golden(captures, settings, out_dir, budget_bytes):
     return {path: len(s) for path, s in texts.items()}, stride
 
 
-def find_captures(directory=CAPTURES, device: int = 0):
-    return [read_capture(path, device) for path in sorted(Path(directory).glob("*.pss"))]
+def find_captures(directory=CAPTURES):
+    return [read_capture(path) for path in sorted(Path(directory).glob("*.pss"))]
 
 
 def main(argv=None) -> int:

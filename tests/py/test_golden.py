@@ -54,8 +54,9 @@ def test_capture_readers_pss_and_csv(tmp_path):
     pss.write_text("# comment\n21.0001 : -0.193 -0.185 0.044 ((0.085335] -0.699060 -0.705084 -0.083000)"
                    " 0.054 -0.187 0.051 ((0.374793] 0.002215 -0.927106 -0.000763)\n"
                    "21.0640 : nan nan nan ((nan] nan nan nan) 1 2 3 ((1] 0 0 0)\n")
-    c0 = gd.read_capture(pss)
-    c1 = gd.read_capture(pss, device=1)
+    c0 = gd.read_capture(pss, device=0)
+    c1 = gd.read_capture(pss)  # golden default: the last device
+    assert c1.device == 1
     assert list(c0.t_ns) == [21_000_100_000, 21_064_000_000]
     np.testing.assert_array_equal(c0.q[0], np.float32([0.085335, -0.699060, -0.705084, -0.083000]))
     np.testing.assert_array_equal(c0.p[0], np.float32([-0.193, -0.185, 0.044]))
