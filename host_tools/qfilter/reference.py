@@ -383,7 +383,7 @@ def guard(c: Config, t_ns, q, p=None, flags=None) -> Guarded:
         accepted[i] = True
         qc[i] = qi
         has_p[i] = seg_has_p
-        pc[i] = p_prev  # last position seen (zero if none yet)
+        pc[i] = p_prev if seg_has_p else 0.0  # zero until this segment saw one
     return Guarded(status, accepted, restart, qc, pc, has_p)
 
 
@@ -413,8 +413,7 @@ def _windows(x, n):
 
 
 def _positions(p, k0, fn):
-    """fn over the position stream p[k0:]; before k0 the guard's held
-    position (the last one seen before the restart, or zero) passes."""
+    """fn over the position stream p[k0:]; zero before k0."""
     out = p.copy()
     if k0 is not None:
         out[k0:] = fn(p[k0:])
@@ -639,8 +638,8 @@ def trace_weights(n: int, kind: str) -> np.ndarray:
 def predict_segment(c, fq, fp, k0):
     """f_i exp(tau vbar_i), vbar_i the weighted mean of the last n
     displacements v_j = log(f_{j-1}^-1 f_j) (oldest first; zero before the
-    restart). Positions f_p + tau * dbar over the position outputs (a held
-    position before a late position start included)."""
+    restart). Positions f_p + tau * dbar over the position outputs (the
+    zero before a late position start included, as the C predictor does)."""
     n, tau = c.trace, c.predict
     w = trace_weights(n, c.trace_weights)
     v = np.zeros((len(fq) + n - 1, 3))
