@@ -137,8 +137,9 @@ def test_datasets_reference_matches_c_library():
     files = ck.dataset_files()
     if not files:
         pytest.skip(f"no datasets in {ck.DATASETS}")
-    # every file, at most 800 contiguous rows each, to stay well inside 60 s
-    results = ck.check_datasets(files=files, max_rows=800)
+    # every file, at most 500 contiguous rows each (from the middle), to stay
+    # fast; `make check-datasets` runs every row
+    results = ck.check_datasets(files=files, max_rows=500)
     sources = {r.source for r in results}
     assert len(sources) == len(files)
     compared = [r for r in results if not r.skipped]
