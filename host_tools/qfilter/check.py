@@ -171,8 +171,9 @@ def check_golden(captures_dir=gd.CAPTURES, golden_dir=None, settings_file=None, 
                     res.error = f"missing {path.name}: run `make golden`"
                     continue
                 gold = gd.read_output(path)
-                if gold.comment != gd.comment_line(cap.name, cap.device, text)[1:].strip():
-                    res.error = f"stale {path.name} (made with other settings): run `make golden`"
+                if gold.comment != gd.comment_line(cap, text)[1:].strip():
+                    res.error = (f"stale {path.name} (made from another capture, device or settings): "
+                                 "run `make golden`")
                     continue
                 registered = family_registered(text) if engine == "binding" else replay_registered(replay, text)
                 if not registered:

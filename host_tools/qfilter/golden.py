@@ -9,7 +9,8 @@ of settings.txt it writes <out>/<capture>__<NAME>.csv in qf-replay's output
 layout: header t,qw,qx,qy,qz,status (+px,py,pz when the capture has
 positions), t in seconds with exactly 9 decimals, components with %.9g,
 status as qf_status_str(). The first line is a '#' comment recording the
-capture and the settings text the file was made with.
+capture (name and content hash), the device and the settings text the file
+was made with.
 
 To keep captures/ under 1 MB, a golden file may keep only every k-th row
 (k is the same for all files and chosen from --budget-kb), plus every row
@@ -20,6 +21,7 @@ qf-check runs the whole capture and compares at the kept rows.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import math
 import sys
 from dataclasses import dataclass
@@ -83,6 +85,7 @@ class Capture:
     q: np.ndarray  # (N, 4) float32 values as recorded (NaN dropouts)
     p: Optional[np.ndarray]  # (N, 3) or None
     device: int = 0
+    digest: str = ""  # first 16 hex digits of the file's SHA-256
 
 
 def golden_device(ndev: int) -> int:
@@ -106,7 +109,8 @@ def read_capture(path, device: Optional[int] = None) -> Capture:
         raise ValueError(f"{path}: no device {dev} (has {c.ndev})")
     q = c.q[:, dev, :].astype(np.float32).astype(np.float64)
     p = None if c.p is None else c.p[:, dev, :].astype(np.float32).astype(np.float64)
-    return Capture(path.stem, np.asarray(c.t_ns, dtype=np.int64), q, p, dev)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    return Capture(path.stem, np.asarray(c.t_ns, dtype=np.int64), q, p, dev, digest)
 
 
 def write_pss(path, t_ns, q, p):
@@ -192,8 +196,11 @@ def keep_mask(status, stride: int):
     return keep
 
 
-def comment_line(capture: str, device: int, settings: str) -> str:
-    return f"# qf-golden reference: capture={capture} device={device} settings={settings}"
+def comment_line(cap: Capture, settings: str) -> str:
+    """Provenance of a golden file: capture (and its content hash), device,
+    settings. qf-check calls a golden file stale when this differs."""
+    return (f"# qf-golden reference: capture={cap.name} sha256={cap.digest} device={cap.device} "
+            f"settings={settings}")
 
 
 def golden_path(out_dir, capture: str, name: str) -> Path:
@@ -215,7 +222,7 @@ def make_golden(captures, settings, out_dir, budget_bytes):
         for cap, name, text, st, q, p in results:
             rows = format_rows(cap.t_ns, st, q, p, keep_mask(st, stride))
             texts[golden_path(out_dir, cap.name, name)] = (
-                "\n".join([comment_line(cap.name, cap.device, text), header(p is not None)] + rows) + "\n"
+                "\n".join([comment_line(cap, text), header(p is not None)] + rows) + "\n"
             )
         total = sum(len(s) for s in texts.values())
         if total <= budget_bytes or stride > 10_000:

@@ -120,6 +120,12 @@ def test_check_passes_on_fresh_golden_and_catches_corruption(capdir):
     (capdir / "golden" / "settings.txt").write_text("none none max_gap_ms=100\n")
     res = ck.check_golden(capdir, replay=None)[0]
     assert res.failed and "stale" in res.error
+    # the capture changed after the golden files were made: stale too
+    (capdir / "golden" / "settings.txt").write_text(gd.SETTINGS.read_text())
+    gd.main(["--captures", str(capdir)])
+    with open(capdir / "synthetic.pss", "a") as f:
+        f.write("99.0000 : 0 0 0 ((1] 0 0 0)\n")
+    assert all("stale" in r.error for r in ck.check_golden(capdir, replay=None))
 
 
 def test_bundled_captures_match_golden():
