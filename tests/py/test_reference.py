@@ -442,3 +442,38 @@ def test_late_position_start_agrees_with_c_library(settings):
     assert np.max(ref.angle_deg(q_r, q_c)) < 1e-3
     bad = np.flatnonzero(np.any(np.abs(p_r - p_c) > 1e-5, axis=1))
     assert len(bad) == 0, f"positions differ from row {bad[:5]}: ref {p_r[bad[:2]]} C {p_c[bad[:2]]}"
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [
+        "spfir kernel=1,-1",
+        "spfir kernel=1,2,1 future=3",
+        "spfir asymmetric=3",
+        "spfir asymmetric=22",
+        "spfir binomial=33",
+        "epfir kernel=1,nan",
+        "des alpha=1",
+        "des alpha=0",
+        "des tau=65",
+        "des interp=cubic",
+        "kalman model=cj",
+        "kalman process=0",
+        "kalman measure=1e13",
+        "oneeuro min_cutoff=0",
+        "oneeuro beta=-1",
+        "none predict=65",
+        "none trace=0 predict=1",
+        "none unit_tolerance=1",
+        "none max_jump=3.2",
+        "none foo=1",
+        "spfir spfir",
+    ],
+)
+def test_reference_refuses_what_the_c_parser_refuses(settings):
+    qb = pytest.importorskip("qfilter.binding")
+    c_chain(settings.split()[0])  # skips families not registered in this build
+    with pytest.raises(qb.QfError):
+        qb.Chain(settings)
+    with pytest.raises(ref.SettingsError):
+        ref.parse(settings)
