@@ -425,16 +425,21 @@ def test_reference_agrees_with_c_library(settings):
 
 @pytest.mark.parametrize("settings", [s for s in C_SETTINGS if "predict" not in s] + ["spfir predict=1 trace=3"])
 def test_late_position_start_agrees_with_c_library(settings):
-    """Positions that appear only some samples after the (re)start, and
-    samples without a position afterwards (they repeat the last)."""
+    """Positions that appear only some samples after the (re)start, samples
+    without a position afterwards (they repeat the last), lost samples."""
     ch = c_chain(settings)
     t, q, p = hard_sequence(n=500, seed=5)
     flags = np.full(len(t), ref.SAMPLE_POSITION, dtype=np.uint32)
     flags[:25] = 0  # first position at sample 25
     flags[300:310] = 0  # after the jump reset at 300: positions from 310
     flags[120:125] = 0  # missing positions later in a segment: repeated
+    flags[[70, 71, 400]] |= ref.SAMPLE_LOST  # the tracker says: lost
     st_r, q_r, p_r = ref.run(settings, t, q, p, flags)
-    rows = [ch.step(t[i], q[i], p[i] if flags[i] else None) for i in range(len(t))]
+    rows = [
+        ch.step(t[i], q[i], p[i] if flags[i] & ref.SAMPLE_POSITION else None, int(flags[i] & ref.SAMPLE_LOST))
+        for i in range(len(t))
+    ]
+    assert st_r[70] == st_r[400] == ref.REJECT_LOST
     st_c = np.array([r[0] for r in rows])
     q_c = np.array([r[1] for r in rows])
     p_c = np.array([r[2] for r in rows])
