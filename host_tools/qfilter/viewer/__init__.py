@@ -1,0 +1,136 @@
+"""qf-view: watch the filters work (the thesis's MoVis, §3.2).
+
+    qf-view [VIEW OPTIONS] CAPTURE [QF-REPLAY OPTIONS]   # play a capture
+    qf-view --live udp:PORT                              # poses arriving over UDP
+    qf-view --export DIR CAPTURE [QF-REPLAY OPTIONS]     # PNG frames + GIF (matplotlib)
+
+Replay mode serves a local page (http://127.0.0.1:8765/ by default) that
+plays the capture as three cubes side by side: raw, filtered, filtered +
+predicted (see session.py for what each stream is), with play/pause,
+speed, a time scrubber, each stream's status and strip charts of the
+angular error between the streams and against the ground truth
+(``X.truth.csv`` beside ``X.pss``). QF-REPLAY OPTIONS are build/qf-replay's
+(``--filter``, ``--config FILE``, ``--kernel``, ``--predict``, ``--set``,
+``--device``, ...; docs/captures.md); the page can change them too.
+
+The page exposes ``window.qfView`` for scripts and tests:
+``orientations()`` (the quaternion each cube is drawn with), ``seek(t)``,
+``time()``, ``play()``, ``pause()``, ``setSpeed(x)``, ``statuses()``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from .session import VALUE_OPTIONS, SessionError, build_session
+
+ROOT = Path(__file__).resolve().parents[3]
+VIEW_OPTIONS = {"--host", "--port", "--build", "--live", "--export", "--start", "--duration",
+                "--fps", "--format-out"}
+VIEW_FLAGS = {"-h", "--help"}
+
+
+def default_build() -> Path:
+    return Path(os.environ.get("QF_BUILD") or ROOT / "build")
+
+
+def split_argv(argv):
+    """(view options dict, capture or None, qf-replay args); SystemExit(2) on a bad one.
+    Hand-split rather than argparse: qf-replay values such as '-0.5' or
+    'max_jump=1' must pass through untouched and in order."""
+    view = {}
+    capture = None
+    replay = []
+    i = 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg in VIEW_FLAGS:
+            print(__doc__)
+            raise SystemExit(0)
+        if arg in VIEW_OPTIONS or arg in VALUE_OPTIONS:
+            if i + 1 >= len(argv):
+                raise SystemExit(f"qf-view: option {arg} needs a value")
+            if arg in VIEW_OPTIONS:
+                view[arg] = argv[i + 1]
+            else:
+                replay += [arg, argv[i + 1]]
+            i += 2
+            continue
+        if arg.startswith("--"):
+            raise SystemExit(f"qf-view: unknown option {arg!r} (qf-view --help)")
+        if capture is not None:
+            raise SystemExit(f"qf-view: more than one capture ({capture}, {arg})")
+        capture = arg
+        i += 1
+    return view, capture, replay
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    view, capture, replay_args = split_argv(argv)
+    build = Path(view.get("--build") or default_build())
+    replay = build / "qf-replay"
+    host = view.get("--host", "127.0.0.1")
+    try:
+        port = int(view.get("--port", "8765"))
+    except ValueError:
+        raise SystemExit("qf-view: --port must be an integer")
+
+    from . import server
+
+    if "--live" in view:
+        if capture is not None or replay_args:
+            raise SystemExit("qf-view: --live takes no capture or qf-replay options")
+        from .live import LiveRelay, parse_endpoint
+        try:
+            udp_host, udp_port = parse_endpoint(view["--live"])
+            relay = LiveRelay(udp_host, udp_port).start()
+        except (ValueError, OSError) as err:
+            raise SystemExit(f"qf-view: {err}")
+        state = server.ViewerState(relay=relay, live_spec=view["--live"])
+        listen = "udp:%s:%d" % relay.address[:2]
+    else:
+        if capture is None:
+            raise SystemExit("qf-view: no capture given (qf-view --help)")
+        capture_path = Path(capture)
+
+        def build_fn(args):
+            return build_session(replay, capture_path, args)
+
+        if "--export" in view:
+            from .export import export
+            try:
+                session = build_fn(replay_args)
+                files = export(session, Path(view["--export"]),
+                               start=float(view.get("--start", "nan")),
+                               duration=float(view.get("--duration", "6")),
+                               fps=float(view.get("--fps", "10")),
+                               movie=view.get("--format-out", "gif"))
+            except (SessionError, ValueError) as err:
+                raise SystemExit(f"qf-view: {err}")
+            for f in files:
+                print(f)
+            return 0
+        state = server.ViewerState(build=build_fn)
+        try:
+            state.load(replay_args)
+        except SessionError as err:
+            raise SystemExit(f"qf-view: {err}")
+        listen = ""
+
+    def ready(address):
+        h, p = address[:2]
+        extra = f" (live: {listen})" if listen else ""
+        print(f"qf-view: serving http://{h}:{p}/{extra}", flush=True)
+
+    try:
+        server.serve(state, host, port, ready)
+    except OSError as err:
+        raise SystemExit(f"qf-view: {host}:{port}: {err.strerror}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
