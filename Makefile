@@ -27,7 +27,7 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 # Debian packages the build and tests need; `make deps` installs missing ones.
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
             libcmocka-dev pkg-config python3-venv libclang-rt-14-dev \
-            gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+            gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm chromium
 
 .PHONY: all lib tools captures fuzz-capture test test-c test-asan test-clang test-py deps venv bench demo sizes \
         install uninstall clean lint coverage format help
@@ -40,6 +40,8 @@ help:
 	@echo "make captures  regenerate the bundled synthetic captures (qf-synth, seeded)"
 	@echo "make fuzz-capture  fuzz the capture reader (FUZZ_ARGS=-max_total_time=60)"
 	@echo "make test      build and run every test (installs what is missing)"
+	@echo "make view      qf-view: play VIEW_CAPTURE as cubes in the browser (VIEW_ARGS=qf-replay options)"
+	@echo "make view-export  PNG frames + GIF of qf-view in $(BUILD)/viewer/export (for reports)"
 	@echo "make bench     instruction counts (callgrind) and ns/sample per filter"
 	@echo "make sizes     bytes per filter instance, deepest stack per step"
 	@echo "make firmware  Cortex-M0+/M3/M4F/M7 builds (build/fw/); make profile runs them in QEMU"
@@ -130,6 +132,18 @@ captures: venv
 
 demo: tools venv
 	$(VPY) -m qfilter.demo --build $(BUILD) captures/synth_default.pss
+
+# ---- qf-view (host_tools/qfilter/viewer, docs/viewer.md) ------------------------
+VIEW_CAPTURE ?= captures/synth_short.pss
+VIEW_ARGS    ?= --device 1 --filter spfir --predict 2
+VIEW_EXPORT  := $(BUILD)/viewer/export
+.PHONY: view view-export
+
+view: tools venv
+	$(VENV)/bin/qf-view --build $(BUILD) $(VIEW_CAPTURE) $(VIEW_ARGS)
+
+view-export: tools venv
+	$(VENV)/bin/qf-view --build $(BUILD) --export $(VIEW_EXPORT) $(VIEW_CAPTURE) $(VIEW_ARGS)
 
 # ---- Python (binding, oracles) --------------------------------------------
 $(VENV)/.stamp: host_tools/pyproject.toml

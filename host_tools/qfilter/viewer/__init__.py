@@ -1,7 +1,7 @@
 """qf-view: watch the filters work (the thesis's MoVis, §3.2).
 
     qf-view [VIEW OPTIONS] CAPTURE [QF-REPLAY OPTIONS]   # play a capture
-    qf-view --live udp:PORT                              # poses arriving over UDP
+    qf-view --live udp:[HOST:]PORT [--device N]          # poses arriving over UDP
     qf-view --export DIR CAPTURE [QF-REPLAY OPTIONS]     # PNG frames + GIF (matplotlib)
 
 Replay mode serves a local page (http://127.0.0.1:8765/ by default) that
@@ -81,12 +81,18 @@ def main(argv=None) -> int:
     from . import server
 
     if "--live" in view:
-        if capture is not None or replay_args:
-            raise SystemExit("qf-view: --live takes no capture or qf-replay options")
+        device = None
+        if len(replay_args) == 2 and replay_args[0] == "--device":
+            try:
+                device = int(replay_args[1])
+            except ValueError:
+                raise SystemExit("qf-view: --device must be an integer")
+        elif capture is not None or replay_args:
+            raise SystemExit("qf-view: --live takes no capture and no qf-replay options but --device")
         from .live import LiveRelay, parse_endpoint
         try:
             udp_host, udp_port = parse_endpoint(view["--live"])
-            relay = LiveRelay(udp_host, udp_port).start()
+            relay = LiveRelay(udp_host, udp_port, device).start()
         except (ValueError, OSError) as err:
             raise SystemExit(f"qf-view: {err}")
         state = server.ViewerState(relay=relay, live_spec=view["--live"])

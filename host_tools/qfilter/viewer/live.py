@@ -16,6 +16,16 @@ belongs to:
 * lines starting with ``#`` or ``t,`` (a CSV header) and blank lines are
   skipped; a malformed line is counted in ``/api/live/stats`` and dropped.
 
+A datagram that contains a ``0x00`` byte is read instead as the bridge's
+binary wire format (version 1, ``docs/wire-format.md`` on the ``bridge``
+branch: 48-byte little-endian pose frames, CRC-32C, each COBS-encoded and
+ended by ``0x00``; one or more whole frames a datagram): a frame with the
+``FILTERED`` flag goes to the ``filtered`` cube, a tracker frame to
+``raw``; frames of other devices than the followed one (``--device N``,
+default: the first device seen) are counted and skipped; frames failing
+a check (COBS, length, CRC, version, reserved flags) are counted as
+malformed.
+
 Each client has a bounded queue (LIVE_QUEUE poses); a slow page loses the
 oldest poses, never blocks the relay. ``/api/live/latest`` returns the last
 pose of each stream as JSON (for scripts and tests).
@@ -27,11 +37,87 @@ import json
 import math
 import queue
 import socket
+import struct
 import threading
 from typing import Dict, List, Optional, Tuple
 
 LIVE_QUEUE = 2048
 LIVE_STREAMS = ("raw", "filtered", "predicted")
+
+
+# qf_status values of include/qfilter/types.h ("stable: they appear in files and on the wire")
+STATUS_NAMES = {
+    0: "ok", 1: "warmup", 2: "reset_jump", 3: "reset_gap", 4: "reject_nonfinite",
+    5: "reject_zero", 6: "reject_nonunit", 7: "reject_time", 8: "reject_lost",
+    16: "err_null", 17: "err_param",
+}
+WIRE_VERSION = 1
+WIRE_FRAME = struct.Struct("<BBBBIq3f4fI")  # version device flags status seq t_ns p q crc
+FLAG_VALID, FLAG_POSITION, FLAG_FILTERED = 1, 2, 4
+
+
+def _crc32c_table():
+    table = []
+    for n in range(256):
+        c = n
+        for _ in range(8):
+            c = (c >> 1) ^ 0x82F63B78 if c & 1 else c >> 1
+        table.append(c)
+    return table
+
+
+_CRC32C = _crc32c_table()
+
+
+def crc32c(data: bytes) -> int:
+    """CRC-32C (Castagnoli; reflected 0x82F63B78, init and xorout 0xFFFFFFFF)."""
+    c = 0xFFFFFFFF
+    for b in data:
+        c = _CRC32C[(c ^ b) & 0xFF] ^ (c >> 8)
+    return c ^ 0xFFFFFFFF
+
+
+def cobs_decode(block: bytes) -> bytes:
+    """One COBS block (without its 0x00 delimiter) -> the frame; ValueError if malformed."""
+    out = bytearray()
+    i = 0
+    while i < len(block):
+        code = block[i]
+        if code == 0:
+            raise ValueError("0x00 inside a COBS block")
+        end = i + code
+        if end > len(block):
+            raise ValueError("COBS block shorter than its code promises")
+        out += block[i + 1:end]
+        i = end
+        if code < 0xFF and i < len(block):  # a code below 0xFF stands for a zero byte
+            out.append(0)
+    return bytes(out)
+
+
+def decode_wire_frame(frame: bytes) -> dict:
+    """One 48-byte pose frame -> pose dict; ValueError with the failed check."""
+    if len(frame) != WIRE_FRAME.size:
+        raise ValueError(f"frame of {len(frame)} bytes, not {WIRE_FRAME.size}")
+    version, device, flags, status, seq, t_ns, px, py, pz, qw, qx, qy, qz, crc = \
+        WIRE_FRAME.unpack(frame)
+    if crc != crc32c(frame[:44]):
+        raise ValueError("CRC-32C mismatch")
+    if version != WIRE_VERSION:
+        raise ValueError(f"wire version {version}")
+    if flags & ~(FLAG_VALID | FLAG_POSITION | FLAG_FILTERED):
+        raise ValueError("reserved flags set")
+    q = [qw, qx, qy, qz]
+    filtered = bool(flags & FLAG_FILTERED)
+    if not filtered and not flags & FLAG_VALID:
+        name = "reject_lost"
+    else:
+        name = STATUS_NAMES.get(status, f"status_{status}") if filtered else "ok"
+    pose = {"stream": "filtered" if filtered else "raw", "t": t_ns * 1e-9, "q": q,
+            "status": name, "device": device, "seq": seq}
+    if flags & FLAG_POSITION:
+        pose["p"] = [px, py, pz]
+    return pose
 
 
 def parse_endpoint(spec: str) -> Tuple[str, int]:
@@ -74,7 +160,8 @@ def parse_line(line: str) -> Optional[dict]:
 class LiveRelay:
     """Receives UDP datagrams on a thread and fans poses out to subscribers."""
 
-    def __init__(self, host: str, port: int):
+    def __init__(self, host: str, port: int, device: Optional[int] = None):
+        self.device = device  # wire frames: the device followed (None: the first seen)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((host, port))
         self.sock.settimeout(0.2)
@@ -82,7 +169,8 @@ class LiveRelay:
         self._lock = threading.Lock()
         self._clients: List[queue.Queue] = []
         self.latest: Dict[str, dict] = {}
-        self.stats = {"datagrams": 0, "poses": 0, "malformed": 0, "last_error": ""}
+        self.stats = {"datagrams": 0, "poses": 0, "malformed": 0, "other_devices": 0,
+                      "last_error": ""}
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="qf-view-udp", daemon=True)
 
@@ -122,20 +210,47 @@ class LiveRelay:
                     except queue.Empty:
                         pass
 
+    def _malformed(self, what: str) -> None:
+        with self._lock:
+            self.stats["malformed"] += 1
+            self.stats["last_error"] = what
+
     def feed(self, data: bytes) -> None:
-        """Parses one datagram and publishes its poses."""
+        """Parses one datagram (wire frames if it holds a 0x00, else text) and
+        publishes its poses."""
         with self._lock:
             self.stats["datagrams"] += 1
+        if b"\x00" in data:
+            return self._feed_wire(data)
         for line in data.decode("utf-8", "replace").splitlines():
             try:
                 pose = parse_line(line)
             except ValueError as err:
-                with self._lock:
-                    self.stats["malformed"] += 1
-                    self.stats["last_error"] = f"{line[:80]!r}: {err}"
+                self._malformed(f"{line[:80]!r}: {err}")
                 continue
             if pose is not None:
                 self.publish(pose)
+
+    def _feed_wire(self, data: bytes) -> None:
+        # a datagram holds whole frames, each ended by 0x00; empty blocks are idle fill
+        for block in data.split(b"\x00"):
+            if not block:
+                continue
+            try:
+                pose = decode_wire_frame(cobs_decode(block))
+            except ValueError as err:
+                self._malformed(f"wire frame: {err}")
+                continue
+            if not all(math.isfinite(v) for v in pose["q"]) or not any(pose["q"]):
+                self._malformed("wire frame: no finite orientation")
+                continue
+            if self.device is None:
+                self.device = pose["device"]
+            if pose["device"] != self.device:
+                with self._lock:
+                    self.stats["other_devices"] += 1
+                continue
+            self.publish(pose)
 
     def _run(self) -> None:
         while not self._stop.is_set():

@@ -65,7 +65,7 @@
     ctx.font = `${font}px "DejaVu Sans", sans-serif`;
     const rowH = 6 * dpr;
     const padL = 40 * dpr, padR = 16 * dpr, padT = 20 * dpr;
-    const padB = 18 * dpr + statusRows.length * (rowH + 4 * dpr);
+    const padB = 22 * dpr + statusRows.length * (rowH + 3 * dpr);
     const pw = W - padL - padR, ph = H - padT - padB;
     const x = (t) => padL + ((t - left) / (right - left)) * pw;
     let vmax = 0;
@@ -108,7 +108,7 @@
     ctx.restore();
     // status rows: a tick for every sample that is not "ok"
     statusRows.forEach((row, r) => {
-      const top = padT + ph + 4 * dpr + r * (rowH + 4 * dpr);
+      const top = padT + ph + 7 * dpr + r * (rowH + 3 * dpr);
       ctx.fillStyle = "#eef1f5"; ctx.fillRect(padL, top, pw, rowH);
       for (let i = 0; i < row.t.length; i++) {
         if (row.t[i] < left || row.t[i] > right) continue;
