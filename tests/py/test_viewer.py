@@ -72,7 +72,8 @@ def start_viewer(*args):
     env = dict(os.environ, PYTHONPATH=str(ROOT / "host_tools"))
     proc = subprocess.Popen([sys.executable, "-m", "qfilter.viewer", "--port", "0",
                              "--build", str(BUILD), *map(str, args)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            cwd=ROOT)
     ready, _, _ = select.select([proc.stdout], [], [], 20)
     line = proc.stdout.readline() if ready else ""
     if not line.startswith("qf-view: serving "):
@@ -95,7 +96,9 @@ def chromium():
 
 @pytest.fixture(scope="module")
 def viewer():
-    proc, url, _ = start_viewer(SHORT, "--device", "1", "--filter", "spfir", "--predict", "2")
+    # relative to the repository (cwd): the page shows the path as a user would type it
+    proc, url, _ = start_viewer(SHORT.relative_to(ROOT), "--device", "1", "--filter", "spfir",
+                                "--predict", "2")
     yield url
     stop(proc)
 

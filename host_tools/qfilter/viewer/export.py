@@ -154,6 +154,12 @@ def export(session: Session, outdir: Path, start: float = float("nan"), duration
     cursor = chart_ax.axvline(times[0], color="#1d2430", linewidth=1.0)
     suptitle = fig.suptitle("", x=0.07, y=0.975, ha="left", fontsize=10)
     filtered_args = " ".join(session.stream("filtered").args)
+    predicted_args = session.stream("predicted").args
+    filtered_pairs = set(zip(session.stream("filtered").args[::2], session.stream("filtered").args[1::2]))
+    extra = [f"{o} {v}" for o, v in zip(predicted_args[::2], predicted_args[1::2])
+             if (o, v) not in filtered_pairs and o != "--config"]
+    titles = dict(TITLES, predicted=f"{TITLES['predicted']} ({' '.join(extra)})" if extra
+                  else TITLES["predicted"])
 
     files: List[Path] = []
     writer = None
@@ -174,7 +180,7 @@ def export(session: Session, outdir: Path, start: float = float("nan"), duration
         for ax, name in zip(cube_axes, STREAMS):
             st = session.stream(name)
             draw_cube(ax, st.q[i], ghost)
-            ax.set_title(f"{TITLES[name]}   [{st.status[i]}]", fontsize=10)
+            ax.set_title(f"{titles[name]}   [{st.status[i]}]", fontsize=10)
         cursor.set_xdata([time, time])
         suptitle.set_text(f"{session.capture.name} · device {session.device} · "
                           f"qf-replay {filtered_args} · t = {time:.3f} s")

@@ -225,13 +225,13 @@
     }
     state.playing = true;
     state.lastFrame = 0;
-    $("play").textContent = "⏸";
+    $("play").textContent = "Pause";
     requestAnimationFrame(frame);
   }
 
   function pause() {
     state.playing = false;
-    $("play").textContent = "▶";
+    $("play").textContent = "Play";
   }
 
   async function applySettings(args) {
@@ -246,7 +246,8 @@
   // ---- live mode -------------------------------------------------------------
   function startLive(info) {
     document.body.classList.add("live");
-    $("source").textContent = `live: poses from ${info.endpoint} (one CSV row a line: [stream,]t,qw,qx,qy,qz[,status])`;
+    $("source").textContent = `live: poses from ${info.endpoint} ` +
+      "(qfilter wire frames, or text rows [stream,]t,qw,qx,qy,qz[,status])";
     $("chart-truth-box").style.display = "none";
     document.querySelector(".charts").style.gridTemplateColumns = "1fr";
     for (const st of STREAMS) $("args-" + st).textContent = "waiting for poses…";
@@ -269,7 +270,7 @@
       renderLive();
     };
     state.playing = true;
-    $("play").textContent = "⏸";
+    $("play").textContent = "Pause";
   }
 
   function renderLive() {
@@ -293,7 +294,7 @@
   $("play").addEventListener("click", () => {
     if (state.mode === "live") {
       state.playing = !state.playing;
-      $("play").textContent = state.playing ? "⏸" : "▶";
+      $("play").textContent = state.playing ? "Pause" : "Play";
       return;
     }
     state.playing ? pause() : play();
