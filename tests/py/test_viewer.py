@@ -281,9 +281,11 @@ def test_config_predictor_goes_to_the_predicted_stream_only(tmp_path):
     # no predictor named anywhere: the viewer predicts 2 samples for the third cube
     s2 = build_session(REPLAY, SHORT, ["--device", "1", "--filter", "des"])
     assert s2.stream("predicted").args[-2:] == ["--predict", "2"]
-    # device 0 is held still: its truth is the constant pose of the truth file's header
+    # device 0 is held still: its truth is the constant pose of the truth file's header,
+    # and the raw stream is off it by the simulator's 0.2 deg RMS noise (docs/captures.md)
     s0 = build_session(REPLAY, SHORT, ["--filter", "none"])
-    assert s0.truth is not None and float(np.nanmax(s0.errors()["raw ↔ truth"])) < 2.0
+    rms = float(np.sqrt(np.nanmean(s0.errors()["raw ↔ truth"] ** 2)))
+    assert s0.truth is not None and 0.17 < rms < 0.23
 
 
 def test_server_rejects_bad_settings_and_paths():

@@ -234,8 +234,7 @@ _STILL_DEVICE = re.compile(r"#\s*device (\d+) \(held still\): q=([^ ]+)")
 
 def load_truth(capture: Path, device: int, t_ns: np.ndarray):
     """(truth (N,4) or None, note) for the capture's device."""
-    path = capture.with_name(capture.name[: -len(capture.suffix)] + ".truth.csv") \
-        if capture.suffix else capture.with_name(capture.name + ".truth.csv")
+    path = capture.with_name(capture.stem + ".truth.csv")
     if not path.exists():
         return None, f"no ground truth ({path.name} not found)"
     header = [ln for ln in path.read_text().splitlines()[:20] if ln.startswith("#")]

@@ -310,7 +310,8 @@
   $("apply").addEventListener("click", () => applySettings($("replay-args").value));
   $("replay-args").addEventListener("keydown", (e) => { if (e.key === "Enter") applySettings(e.target.value); });
   document.addEventListener("keydown", (e) => {
-    if (e.target.tagName === "INPUT" && e.target.type === "text") return;
+    // a focused control (text field, scrubber, button, select) handles its own keys
+    if (["INPUT", "BUTTON", "SELECT"].includes(e.target.tagName)) return;
     const s = state.session;
     if (e.key === " ") { e.preventDefault(); $("play").click(); }
     else if (s && e.key === "ArrowRight") seek(s.t[Math.min(state.index + 1, s.t.length - 1)]);
@@ -330,7 +331,11 @@
     playing: () => state.playing,
     time: () => state.time,
     index: () => state.index,
-    setSpeed: (x) => { state.speed = x; },
+    setSpeed: (x) => {
+      state.speed = x;
+      const option = [...$("speed").options].find((o) => parseFloat(o.value) === x);
+      if (option) $("speed").value = option.value;
+    },
     applySettings,
     liveCount: () => (state.live ? state.live.count : 0),
   };
