@@ -391,3 +391,20 @@ def test_page_rotation_matrix_against_scipy(chromium, viewer):
         assert back[0] >= 0
         np.testing.assert_allclose(back, unit if unit[0] > 0 or back[1:] @ unit[1:] > 0 else -unit,
                                    atol=1e-12)
+
+
+def test_command_line_split():
+    from qfilter.viewer import split_argv
+
+    view, capture, replay_args = split_argv(
+        ["--port", "0", "captures/x.pss", "--device", "1", "--set", "max_jump=-1", "--alpha", "0.3",
+         "--export", "out", "--fps", "5"])
+    assert view == {"--port": "0", "--export": "out", "--fps": "5"}
+    assert capture == "captures/x.pss"
+    assert replay_args == ["--device", "1", "--set", "max_jump=-1", "--alpha", "0.3"]
+    for bad, message in [(["--bogus", "1", "x.pss"], "unknown option '--bogus'"),
+                         (["x.pss", "--alpha"], "option --alpha needs a value"),
+                         (["a.pss", "b.pss"], "more than one capture")]:
+        with pytest.raises(SystemExit) as err:
+            split_argv(bad)
+        assert message in str(err.value)
