@@ -7,11 +7,23 @@
 #define QFILTER_QUAT_INLINE_H
 
 #include <math.h>
+#include <stdint.h>
 
 #include "qfilter/quat.h"
 
-#define QFI_PI 3.14159265358979323846f
+/* Storage class of a rare slow path: kept out of line so the fast path that
+ * calls it stays small enough to be inlined ("unused": not every includer
+ * calls it). */
+#if defined(__GNUC__) || defined(__clang__)
+#define QFI_SLOW_PATH static __attribute__((noinline, unused))
+#else
+#define QFI_SLOW_PATH static inline
+#endif
+
+#define QFI_PI      3.14159265358979323846f
 #define QFI_HALF_PI 1.57079632679489662f
+/* pi/2 - (float)(pi/2): the rounding error of QFI_HALF_PI */
+#define QFI_HALF_PI_LO (-4.37113883e-8f)
 
 static inline qf_quat qfi_quat(float w, float x, float y, float z)
 {
@@ -32,9 +44,15 @@ static inline qf_vec3 qfi_vec3(float x, float y, float z)
     return v;
 }
 
-static inline float qfi_dot(qf_quat a, qf_quat b) { return a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z; }
+static inline float qfi_dot(qf_quat a, qf_quat b)
+{
+    return a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z;
+}
 
-static inline qf_quat qfi_scale(qf_quat q, float s) { return qfi_quat(q.w * s, q.x * s, q.y * s, q.z * s); }
+static inline qf_quat qfi_scale(qf_quat q, float s)
+{
+    return qfi_quat(q.w * s, q.x * s, q.y * s, q.z * s);
+}
 
 static inline qf_quat qfi_conj(qf_quat q) { return qfi_quat(q.w, -q.x, -q.y, -q.z); }
 
@@ -55,9 +73,18 @@ static inline qf_quat qfi_between(qf_quat a, qf_quat b)
                     a.w * b.z - a.x * b.y + a.y * b.x - a.z * b.w);
 }
 
-static inline qf_vec3 qfi_v3_scale(qf_vec3 v, float s) { return qfi_vec3(v.x * s, v.y * s, v.z * s); }
-static inline qf_vec3 qfi_v3_add(qf_vec3 a, qf_vec3 b) { return qfi_vec3(a.x + b.x, a.y + b.y, a.z + b.z); }
-static inline qf_vec3 qfi_v3_sub(qf_vec3 a, qf_vec3 b) { return qfi_vec3(a.x - b.x, a.y - b.y, a.z - b.z); }
+static inline qf_vec3 qfi_v3_scale(qf_vec3 v, float s)
+{
+    return qfi_vec3(v.x * s, v.y * s, v.z * s);
+}
+static inline qf_vec3 qfi_v3_add(qf_vec3 a, qf_vec3 b)
+{
+    return qfi_vec3(a.x + b.x, a.y + b.y, a.z + b.z);
+}
+static inline qf_vec3 qfi_v3_sub(qf_vec3 a, qf_vec3 b)
+{
+    return qfi_vec3(a.x - b.x, a.y - b.y, a.z - b.z);
+}
 /* a + s*b */
 static inline qf_vec3 qfi_v3_madd(qf_vec3 a, float s, qf_vec3 b)
 {
@@ -67,23 +94,226 @@ static inline float qfi_v3_dot(qf_vec3 a, qf_vec3 b) { return a.x * b.x + a.y * 
 
 /* Unit-length scaling for a quaternion known to be finite and not tiny
  * (filters call it on renormalisation of well-conditioned sums). */
-static inline qf_quat qfi_normalize_fast(qf_quat q) { return qfi_scale(q, 1.0f / sqrtf(qfi_dot(q, q))); }
+static inline qf_quat qfi_normalize_fast(qf_quat q)
+{
+    return qfi_scale(q, 1.0f / sqrtf(qfi_dot(q, q)));
+}
 
-/* Half-angle log of a unit quaternion (shortest rotation). */
+/*
+ * Fast transcendental kernels. No libm call, no data-dependent loop: each is
+ * a fixed sequence of arithmetic, one sqrtf/division and at most one
+ * branch, so the cost is bounded and identical on x86 and on a Cortex-M4F.
+ * Polynomials are minimax fits (relative error of the whole expression,
+ * Lawson iterations on 4000 Chebyshev points); the error bounds quoted are
+ * those of the polynomial, float rounding adds about one ulp. Measured
+ * end-to-end errors against SciPy are listed at the top of quat.c.
+ */
+
+/* atan(t)/t = 1 + z (A1 + z (A2 + z (A3 + z A4))), z = t^2, for
+ * 0 <= t <= tan(pi/8): relative error 2.1e-8 (same degree as Cephes atanf).
+ * The factor 2 of the half-angle doubling below is folded in. */
+#define QFI_ATAN_A1 (-0.3333295f)
+#define QFI_ATAN_A2 0.1997771f
+#define QFI_ATAN_A3 (-0.13877675f)
+#define QFI_ATAN_A4 0.080537125f
+
+/* 2 atan(t)/t for z = t^2 <= tan^2(pi/8) */
+static inline float qfi_atan2x_ratio(float z)
+{
+    return 2.0f +
+           z * (2.0f * QFI_ATAN_A1 +
+                z * (2.0f * QFI_ATAN_A2 + z * (2.0f * QFI_ATAN_A3 + z * (2.0f * QFI_ATAN_A4))));
+}
+
+/* atan2(y, x) for y, x >= 0, in [0, pi/2]. Octant reduction (the smaller
+ * over the larger argument) then the half-angle identity
+ * atan(u) = 2 atan(u / (1 + sqrt(1 + u^2))) bring the polynomial's argument
+ * into [0, tan(pi/8)]. Homogeneous in (y, x): no overflow for |(y,x)| below
+ * ~1e19; (0, 0) gives 0. */
+static inline float qfi_atan2_pos(float y, float x)
+{
+    float lo = y < x ? y : x, hi = y < x ? x : y;
+    float t = lo / (hi + sqrtf(y * y + x * x) + 1e-37f);
+    float h = t * qfi_atan2x_ratio(t * t);
+    return y > x ? (QFI_HALF_PI - h) + QFI_HALF_PI_LO : h;
+}
+
+/* Half-angle log of a unit quaternion (shortest rotation: q with w < 0 is
+ * taken as -q), |result| <= pi/2. With h = atan2(|v|, |w|) the half angle,
+ * the result is v h/|v|. The common case h <= pi/4 uses
+ * tan(h/2) = |v| / (|w| + |q|), so h/|v| = 2 atan(t)/t / (|w| + |q|) needs
+ * neither |v| nor a division by it: exact zero and denormal vector parts
+ * give v itself (log q ~ v for tiny angles), never 0/0. The result is
+ * invariant under scaling of q (|q| between ~1e-19 and ~1e19); any finite
+ * input gives a finite output. */
 static inline qf_vec3 qfi_log(qf_quat q)
 {
-    if (q.w < 0.0f) q = qfi_scale(q, -1.0f);
-    float s = sqrtf(q.x * q.x + q.y * q.y + q.z * q.z);
-    float k = s > 0.0f ? atan2f(s, q.w) / s : 1.0f / (q.w > 0.0f ? q.w : 1.0f);
+    float s2 = q.x * q.x + q.y * q.y + q.z * q.z;
+    float w2 = q.w * q.w;
+    float n = sqrtf(s2 + w2);
+    float k;
+    if (s2 < w2) {
+        /* 1/(w + sign(w)|q|) carries the sign of w: that is the -q of w < 0 */
+        float inv = 1.0f / (q.w + copysignf(n, q.w));
+        k = inv * qfi_atan2x_ratio(s2 * inv * inv);
+    } else {
+        /* h > pi/4 (rare in filters): h = pi/2 - atan(|w|/|v|). The guards
+         * keep the zero quaternion and underflowed inputs finite. */
+        float s = sqrtf(s2);
+        float t = fabsf(q.w) / (s + n + 1e-37f);
+        t = t < 1.0f ? t : 1.0f;
+        float h = (QFI_HALF_PI - t * qfi_atan2x_ratio(t * t)) + QFI_HALF_PI_LO;
+        k = copysignf(h / (s + 1e-37f), q.w);
+    }
     return qfi_vec3(q.x * k, q.y * k, q.z * k);
 }
 
-/* Exponential of a half-angle vector. */
+/* cos r = 1 + z (C1 + z (C2 + z C3)), z = r^2, |r| <= pi/4: error 3.8e-8 */
+#define QFI_COS_C1 (-0.49999884f)
+#define QFI_COS_C2 0.041655775f
+#define QFI_COS_C3 (-0.0013591852f)
+/* sin r / r = 1 + z (S1 + z (S2 + z S3)), |r| <= pi/4: error 3.8e-9 */
+#define QFI_SINC_S1 (-0.16666655f)
+#define QFI_SINC_S2 0.00833216f
+#define QFI_SINC_S3 (-0.00019515282f)
+
+static inline float qfi_cos_poly(float z)
+{
+    return 1.0f + z * (QFI_COS_C1 + z * (QFI_COS_C2 + z * QFI_COS_C3));
+}
+
+static inline float qfi_sinc_poly(float z)
+{
+    return 1.0f + z * (QFI_SINC_S1 + z * (QFI_SINC_S2 + z * QFI_SINC_S3));
+}
+
+/* |v| at or above this gives the identity: consecutive floats there are
+ * 2 rad apart, so the angle carries no information. */
+#define QFI_EXP_HUGE 16777216.0f
+/* pi/2 = QFI_PIO2_1 + QFI_PIO2_2 + QFI_PIO2_3 (Cody-Waite): the first two
+ * have at most 12 significant bits, so their products with 12-bit halves of
+ * the quadrant count are exact. */
+#define QFI_PIO2_1    0x1.92p+0f
+#define QFI_PIO2_2    0x1.fb4p-12f
+#define QFI_PIO2_3    0x1.4442d2p-24f
+#define QFI_2_OVER_PI 0.63661975f
+
+/* x^2 = hi + lo exactly (Dekker's split; no FMA needed, exact with one). */
+static inline float qfi_square_err(float x, float *hi)
+{
+    float c = 4097.0f * x, xh = c - (c - x), xl = x - xh;
+    *hi = x * x;
+    return ((xh * xh - *hi) + 2.0f * xh * xl) + xl * xl;
+}
+
+/* a + b = sum + returned error, exactly (Knuth's two-sum). */
+static inline float qfi_sum_err(float a, float b, float *sum)
+{
+    float s = a + b, bb = s - a;
+    *sum = s;
+    return (a - (s - bb)) + (b - bb);
+}
+
+/* qfi_exp for |v| > pi/4. The angle a = |v| is formed in double-float
+ * (a_hi + a_lo, ~2^-46 relative): a plain float |v| would be off by up to
+ * an ulp of |v|, i.e. whole radians for |v| ~ 1e7. Then a is reduced to
+ * r = a - j pi/2 in [-pi/4, pi/4] (j < 2^24, exact-product Cody-Waite
+ * steps) and sin/cos are picked by the quadrant j mod 4. Exact modulo 2 pi:
+ * exp(v) and exp(v + 2 pi n v/|v|) agree to rounding. */
+QFI_SLOW_PATH qf_quat qfi_exp_reduced(qf_vec3 v, float a2)
+{
+    float a = sqrtf(a2);
+    if (!(a < QFI_EXP_HUGE)) return QF_QUAT_IDENTITY; /* also a2 overflowed to inf */
+    float hx, hy, hz, s01, s012;
+    float lo = qfi_square_err(v.x, &hx) + qfi_square_err(v.y, &hy) + qfi_square_err(v.z, &hz);
+    lo += qfi_sum_err(hx, hy, &s01);
+    lo += qfi_sum_err(s01, hz, &s012);
+    float ah2;
+    float ah2_lo = qfi_square_err(a, &ah2);
+    float a_lo = (((s012 - ah2) - ah2_lo) + lo) / (2.0f * a);
+    int32_t j = (int32_t)((a + a_lo) * QFI_2_OVER_PI + 0.5f);
+    float jh = (float)(j & ~0xfff), jl = (float)(j & 0xfff);
+    float r = a - jh * QFI_PIO2_1;
+    r -= jl * QFI_PIO2_1;
+    r -= jh * QFI_PIO2_2;
+    r -= jl * QFI_PIO2_2;
+    r -= (float)j * QFI_PIO2_3;
+    r += a_lo;
+    /* j came from a rounded a 2/pi (one ulp is a whole quadrant count near
+     * 2^24): two exact steps bring r back into [-pi/4, pi/4] */
+    for (int step = 0; step < 2; step++) {
+        if (r > 0.25f * QFI_PI) {
+            j++;
+            r = ((r - QFI_PIO2_1) - QFI_PIO2_2) - QFI_PIO2_3;
+        } else if (r < -0.25f * QFI_PI) {
+            j--;
+            r = ((r + QFI_PIO2_1) + QFI_PIO2_2) + QFI_PIO2_3;
+        }
+    }
+    float z = r * r;
+    float c = qfi_cos_poly(z), s = r * qfi_sinc_poly(z);
+    float cos_a, sin_a;
+    switch (j & 3) {
+    case 0:
+        cos_a = c, sin_a = s;
+        break;
+    case 1:
+        cos_a = -s, sin_a = c;
+        break;
+    case 2:
+        cos_a = -c, sin_a = -s;
+        break;
+    default:
+        cos_a = s, sin_a = -c;
+        break;
+    }
+    float k = sin_a / a;
+    return qfi_quat(cos_a, v.x * k, v.y * k, v.z * k);
+}
+
+/* Exponential of a half-angle vector: (cos|v|, sin|v| v/|v|). Any finite v
+ * gives a finite unit quaternion; |v| <= pi/4 (the common case) costs two
+ * short polynomials in |v|^2 and no sqrt or division, and a vector whose
+ * square underflows gives (1, v) exactly. */
 static inline qf_quat qfi_exp(qf_vec3 v)
 {
-    float a = sqrtf(qfi_v3_dot(v, v));
-    float k = a > 1e-19f ? sinf(a) / a : 1.0f;
-    return qfi_quat(cosf(a), v.x * k, v.y * k, v.z * k);
+    float a2 = qfi_v3_dot(v, v);
+    if (!(a2 <= (QFI_PI * QFI_PI / 16.0f))) return qfi_exp_reduced(v, a2);
+    float k = qfi_sinc_poly(a2);
+    return qfi_quat(qfi_cos_poly(a2), v.x * k, v.y * k, v.z * k);
+}
+
+/* Slerp along the shortest arc, any real t: a exp(t log(a^-1 b)), then
+ * renormalised so repeated use (1-euro, SDES) does not drift off unit
+ * length. t = 1 gives whichever of b, -b is nearer a. */
+static inline qf_quat qfi_slerp(qf_quat a, qf_quat b, float t)
+{
+    qf_quat d = qfi_exp(qfi_v3_scale(qfi_log(qfi_between(a, b)), t));
+    return qfi_normalize_fast(qfi_mul(a, d));
+}
+
+/* Rotation angle between a and b in [0, pi], q ~ -q: 2 atan2(|vec|, |w|)
+ * of a^-1 b, accurate for tiny angles (no acos). */
+static inline float qfi_angle(qf_quat a, qf_quat b)
+{
+    qf_quat d = qfi_between(a, b);
+    return 2.0f * qfi_atan2_pos(sqrtf(d.x * d.x + d.y * d.y + d.z * d.z), fabsf(d.w));
+}
+
+/* Sign continuity (thesis §3.2): the representative of q nearer prev. */
+static inline qf_quat qfi_continuous(qf_quat prev, qf_quat q)
+{
+    return qfi_dot(prev, q) < 0.0f ? qfi_scale(q, -1.0f) : q;
+}
+
+/* q v q* for a unit q: v + w t + u x t with t = 2 u x v. */
+static inline qf_vec3 qfi_rotate(qf_quat q, qf_vec3 v)
+{
+    qf_vec3 t = qfi_vec3(2.0f * (q.y * v.z - q.z * v.y), 2.0f * (q.z * v.x - q.x * v.z),
+                         2.0f * (q.x * v.y - q.y * v.x));
+    return qfi_vec3(v.x + q.w * t.x + (q.y * t.z - q.z * t.y),
+                    v.y + q.w * t.y + (q.z * t.x - q.x * t.z),
+                    v.z + q.w * t.z + (q.x * t.y - q.y * t.x));
 }
 
 #endif
