@@ -124,12 +124,21 @@ qf_status qf_quat_from_matrix(const float *m, int row_stride, qf_quat *out)
     /* Columns orthonormal within the tolerance (Gram matrix near I) and a
      * proper rotation (det > 0, not a reflection). Huge entries overflow to
      * inf here and fail the test, so later arithmetic is safe. */
+    float gram_diag[3];
     for (int i = 0; i < 3; i++)
         for (int j = i; j < 3; j++) {
             float g = r[0][i] * r[0][j] + r[1][i] * r[1][j] + r[2][i] * r[2][j];
+            if (i == j) gram_diag[i] = g;
             if (!(fabsf(g - (i == j ? 1.0f : 0.0f)) <= QF_MATRIX_TOLERANCE))
                 return QF_REJECT_NONUNIT;
         }
+    /* Remove a uniform scale (mean column length) so that Shepperd's
+     * formulas, which mix the diagonal with the constant 1, see a rotation:
+     * a matrix that is s R gives exactly the quaternion of R. */
+    float inv_scale = 1.0f / sqrtf((gram_diag[0] + gram_diag[1] + gram_diag[2]) / 3.0f);
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            r[i][j] *= inv_scale;
     float det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) -
                 r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
                 r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);

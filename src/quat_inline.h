@@ -163,7 +163,8 @@ static inline qf_vec3 qfi_log(qf_quat q)
         float t = fabsf(q.w) / (s + n + 1e-37f);
         t = t < 1.0f ? t : 1.0f;
         float h = (QFI_HALF_PI - t * qfi_atan2x_ratio(t * t)) + QFI_HALF_PI_LO;
-        k = copysignf(h / (s + 1e-37f), q.w);
+        k = h / (s + 1e-37f);
+        k = q.w < 0.0f ? -k : k; /* not copysign: w = -0 keeps +v */
     }
     return qfi_vec3(q.x * k, q.y * k, q.z * k);
 }
