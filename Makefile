@@ -85,8 +85,14 @@ $(VENV)/.stamp: host_tools/pyproject.toml
 
 venv: $(VENV)/.stamp
 
-test-py: lib venv
-	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m pytest -q tests/py
+# Test-only array shim over the public API (tests/c/tool_batch.c) for the
+# 10^6-point oracle tests; linked against the library objects, not installed.
+$(BUILD)/libqf_batch.so: tests/c/tool_batch.c $(LIB_OBJ)
+	$(CC) $(QF_CFLAGS) -fPIC -shared -o $@ $< $(LIB_OBJ) $(LDLIBS)
+
+test-py: lib venv $(BUILD)/libqf_batch.so
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) QF_BATCH_LIB=$(abspath $(BUILD)/libqf_batch.so) \
+	  $(VPY) -m pytest -q tests/py
 
 # ---- everything ------------------------------------------------------------
 deps:

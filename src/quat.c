@@ -97,14 +97,34 @@ qf_quat qf_quat_continuous(qf_quat prev, qf_quat q)
     return qfi_continuous(prev, q);
 }
 
-/* Rotates by q/|q| (any scale); an invalid q (NaN/Inf/zero) leaves v
+/* 2/|q|^2 for a finite q, rescaling it only when |q|^2 would leave the
+ * float range (a rescale costs a rounding of every component); 0 for a
+ * NaN/Inf or zero q. */
+static float two_over_norm2(qf_quat *q)
+{
+    if (!finite4(*q)) return 0.0f;
+    float n2 = qfi_dot(*q, *q);
+    if (!(n2 > 1e-30f && n2 < 1e30f)) {
+        if (!prescale(q)) return 0.0f;
+        n2 = qfi_dot(*q, *q);
+    }
+    return 2.0f / n2;
+}
+
+/* Rotates by q/|q| (any scale) without normalising q first: with
+ * s = 2/|q|^2 and t = s (u x v), q v q* / |q|^2 = v + w t + u x t, one
+ * rounding fewer than normalising. An invalid q (NaN/Inf/zero) leaves v
  * unchanged, a NaN/Inf in v gives the zero vector. */
 qf_vec3 qf_quat_rotate(qf_quat q, qf_vec3 v)
 {
     if (!finite3(v)) return qfi_vec3(0.0f, 0.0f, 0.0f);
-    qf_quat u;
-    if (qf_quat_normalize(q, &u) != QF_OK) return v;
-    return qfi_rotate(u, v);
+    float s = two_over_norm2(&q);
+    if (s == 0.0f) return v;
+    qf_vec3 t = qfi_vec3(s * (q.y * v.z - q.z * v.y), s * (q.z * v.x - q.x * v.z),
+                         s * (q.x * v.y - q.y * v.x));
+    return qfi_vec3(v.x + q.w * t.x + (q.y * t.z - q.z * t.y),
+                    v.y + q.w * t.y + (q.z * t.x - q.x * t.z),
+                    v.z + q.w * t.z + (q.x * t.y - q.y * t.x));
 }
 
 #define QF_MATRIX_TOLERANCE 1e-2f
@@ -179,10 +199,8 @@ qf_status qf_quat_from_matrix(const float *m, int row_stride, qf_quat *out)
 void qf_quat_to_matrix(qf_quat q, float m[9])
 {
     if (!m) return;
-    float n2 = 0.0f;
-    if (prescale(&q)) n2 = qfi_dot(q, q);
-    if (!(n2 > 0.0f)) q = QF_QUAT_IDENTITY, n2 = 1.0f;
-    float s = 2.0f / n2;
+    float s = two_over_norm2(&q);
+    if (s == 0.0f) q = QF_QUAT_IDENTITY, s = 2.0f;
     float xx = s * q.x * q.x, yy = s * q.y * q.y, zz = s * q.z * q.z;
     float xy = s * q.x * q.y, xz = s * q.x * q.z, yz = s * q.y * q.z;
     float wx = s * q.w * q.x, wy = s * q.w * q.y, wz = s * q.w * q.z;

@@ -71,6 +71,12 @@ _sig("qf_quat_norm", C.c_float, Quat)
 _sig("qf_quat_normalize", C.c_int, Quat, C.POINTER(Quat))
 _sig("qf_quat_log", Vec3, Quat)
 _sig("qf_quat_exp", Quat, Vec3)
+_sig("qf_quat_slerp", Quat, Quat, Quat, C.c_float)
+_sig("qf_quat_angle", C.c_float, Quat, Quat)
+_sig("qf_quat_continuous", Quat, Quat, Quat)
+_sig("qf_quat_rotate", Vec3, Quat, Vec3)
+_sig("qf_quat_from_matrix", C.c_int, C.POINTER(C.c_float), C.c_int, C.POINTER(Quat))
+_sig("qf_quat_to_matrix", None, Quat, C.POINTER(C.c_float))
 _sig("qf_chain_sizeof", C.c_size_t)
 _sig("qf_config_defaults", C.c_int, C.c_void_p, C.c_int)
 _sig("qf_config_parse", C.c_int, C.c_void_p, C.c_char_p, C.POINTER(C.c_size_t))
@@ -92,6 +98,57 @@ def quat(a) -> Quat:
 def vec3(a) -> Vec3:
     a = [float(v) for v in a]
     return Vec3(*a)
+
+
+# Quaternion maths, one point per call (scalar-first arrays, float64 out).
+# For bulk work use the filters; the tests use the test-only batch shim.
+def quat_mul(a, b) -> np.ndarray:
+    return lib.qf_quat_mul(quat(a), quat(b)).to_np()
+
+
+def quat_log(q) -> np.ndarray:
+    """Half-angle vector of the shortest rotation, |result| <= pi/2."""
+    return lib.qf_quat_log(quat(q)).to_np()
+
+
+def quat_exp(v) -> np.ndarray:
+    return lib.qf_quat_exp(vec3(v)).to_np()
+
+
+def quat_slerp(a, b, t: float) -> np.ndarray:
+    return lib.qf_quat_slerp(quat(a), quat(b), float(t)).to_np()
+
+
+def quat_angle(a, b) -> float:
+    """Rotation angle between a and b in radians, [0, pi]."""
+    return float(lib.qf_quat_angle(quat(a), quat(b)))
+
+
+def quat_continuous(prev, q) -> np.ndarray:
+    return lib.qf_quat_continuous(quat(prev), quat(q)).to_np()
+
+
+def quat_rotate(q, v) -> np.ndarray:
+    return lib.qf_quat_rotate(quat(q), vec3(v)).to_np()
+
+
+def quat_to_matrix(q) -> np.ndarray:
+    """Row-major 3x3 rotation matrix."""
+    m = (C.c_float * 9)()
+    lib.qf_quat_to_matrix(quat(q), m)
+    return np.array(m, dtype=np.float64).reshape(3, 3)
+
+
+def quat_from_matrix(m):
+    """m: 3x3, 3x4 or 4x4 (rotation in the top-left block).
+    Returns (status name, q with w >= 0)."""
+    m = np.asarray(m, dtype=np.float32)
+    if m.ndim != 2 or m.shape[0] < 3 or m.shape[1] not in (3, 4):
+        raise ValueError("expected a 3x3, 3x4 or 4x4 matrix")
+    m = np.ascontiguousarray(m)
+    out = Quat()
+    st = lib.qf_quat_from_matrix(m.ctypes.data_as(C.POINTER(C.c_float)), m.shape[1], C.byref(out))
+    return status_str(st), out.to_np()
 
 
 class QfError(ValueError):
