@@ -220,11 +220,15 @@ static inline float qfi_sum_err(float a, float b, float *sum)
  * an ulp of |v|, i.e. whole radians for |v| ~ 1e7. Then a is reduced to
  * r = a - j pi/2 in [-pi/4, pi/4] (j < 2^24, exact-product Cody-Waite
  * steps) and sin/cos are picked by the quadrant j mod 4. Exact modulo 2 pi:
- * exp(v) and exp(v + 2 pi n v/|v|) agree to rounding. */
-QFI_SLOW_PATH qf_quat qfi_exp_reduced(qf_vec3 v, float a2)
+ * exp(v) and exp(v + 2 pi n v/|v|) agree to rounding. Returns cos a and
+ * stores sin a / a, the factor of v. */
+QFI_SLOW_PATH float qfi_exp_reduced(qf_vec3 v, float a2, float *sinc_out)
 {
     float a = sqrtf(a2);
-    if (!(a < QFI_EXP_HUGE)) return QF_QUAT_IDENTITY; /* also a2 overflowed to inf */
+    if (!(a < QFI_EXP_HUGE)) { /* also a2 overflowed to inf: the identity */
+        *sinc_out = 0.0f;
+        return 1.0f;
+    }
     float hx, hy, hz, s01, s012;
     float lo = qfi_square_err(v.x, &hx) + qfi_square_err(v.y, &hy) + qfi_square_err(v.z, &hz);
     lo += qfi_sum_err(hx, hy, &s01);
@@ -268,8 +272,8 @@ QFI_SLOW_PATH qf_quat qfi_exp_reduced(qf_vec3 v, float a2)
         cos_a = s, sin_a = -c;
         break;
     }
-    float k = sin_a / a;
-    return qfi_quat(cos_a, v.x * k, v.y * k, v.z * k);
+    *sinc_out = sin_a / a;
+    return cos_a;
 }
 
 /* Exponential of a half-angle vector: (cos|v|, sin|v| v/|v|). Any finite v
@@ -279,9 +283,14 @@ QFI_SLOW_PATH qf_quat qfi_exp_reduced(qf_vec3 v, float a2)
 static inline qf_quat qfi_exp(qf_vec3 v)
 {
     float a2 = qfi_v3_dot(v, v);
-    if (!(a2 <= (QFI_PI * QFI_PI / 16.0f))) return qfi_exp_reduced(v, a2);
-    float k = qfi_sinc_poly(a2);
-    return qfi_quat(qfi_cos_poly(a2), v.x * k, v.y * k, v.z * k);
+    float c, k;
+    if (a2 <= (QFI_PI * QFI_PI / 16.0f)) {
+        c = qfi_cos_poly(a2);
+        k = qfi_sinc_poly(a2);
+    } else {
+        c = qfi_exp_reduced(v, a2, &k);
+    }
+    return qfi_quat(c, v.x * k, v.y * k, v.z * k);
 }
 
 /* Slerp along the shortest arc, any real t: a exp(t log(a^-1 b)), then

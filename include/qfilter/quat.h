@@ -31,22 +31,36 @@ float qf_quat_norm(qf_quat q);
 qf_status qf_quat_normalize(qf_quat q, qf_quat *out);
 
 /* Logarithm of a unit quaternion: the half-angle vector (theta/2)·n of the
- * shortest rotation (q with w < 0 is taken as -q), |result| <= pi/2. */
+ * shortest rotation (q with w < 0 is taken as -q), |result| <= pi/2. Any
+ * scale of q gives the log of q/|q|; NaN/Inf or zero gives the zero vector.
+ * Tiny vector parts (down to denormals) come out to full relative
+ * precision: log q = v there. */
 qf_vec3 qf_quat_log(qf_quat q);
-/* Exponential of a half-angle vector v: (cos|v|, sin|v| v/|v|). Any finite
- * v; |v| below ~1e-19 gives the identity direction exactly. */
+/* Exponential of a half-angle vector v: (cos|v|, sin|v| v/|v|), always a
+ * finite unit quaternion. Exact modulo 2 pi for |v| < 2^24 (the angle is
+ * reduced in double-float); |v| >= 2^24, where consecutive floats are 2 rad
+ * apart and the angle carries no information, gives the identity, as does
+ * NaN/Inf. A v whose square underflows gives (1, v) exactly. */
 qf_quat qf_quat_exp(qf_vec3 v);
 /* Spherical interpolation along the shortest arc, t in any real (t outside
- * [0,1] extrapolates). slerp(a,b,t) = a exp(t log(a^-1 b)). */
+ * [0,1] extrapolates). slerp(a,b,t) = a exp(t log(a^-1 b)), renormalised;
+ * t = 1 gives whichever of b, -b is nearer a. Inputs are normalised first;
+ * an invalid a (NaN/Inf/zero) gives the identity, an invalid b or a
+ * non-finite t gives a. */
 qf_quat qf_quat_slerp(qf_quat a, qf_quat b, float t);
 
 /* Rotation angle (radians, [0, pi]) between two unit quaternions, q and -q
- * counted as one rotation. */
+ * counted as one rotation: 2 atan2(|vec(a^-1 b)|, |w|), relative accuracy
+ * 2e-7 down to 1e-18 rad (acos of the dot product would give 0 below
+ * ~3e-4 rad). Scale invariant; an invalid input (NaN/Inf/zero) gives pi. */
 float qf_quat_angle(qf_quat a, qf_quat b);
 /* Sign continuity (thesis §3.2): -q if |q - prev|^2 > 2 (i.e. dot < 0),
- * else q. Same rotation, nearest representative. */
+ * else q. Same rotation, nearest representative. A NaN/Inf in q gives the
+ * identity. */
 qf_quat qf_quat_continuous(qf_quat prev, qf_quat q);
-/* Rotate a vector: q v q*. */
+/* Rotate a vector: q v q* / |q|^2 (so any scale of q works). An invalid q
+ * (NaN/Inf/zero) leaves v unchanged; a NaN/Inf in v gives the zero
+ * vector. */
 qf_vec3 qf_quat_rotate(qf_quat q, qf_vec3 v);
 
 /* Rotation matrix -> unit quaternion with w >= 0. m points at the first
@@ -55,9 +69,13 @@ qf_vec3 qf_quat_rotate(qf_quat q, qf_vec3 v);
  * homogeneous matrix. Robust for every rotation including 180 degrees
  * (Shepperd's largest-pivot method). NaN/Inf gives QF_REJECT_NONFINITE; a
  * matrix that is not close to a rotation (columns off unit length or
- * orthogonality by more than 1e-2, or det < 0) gives QF_REJECT_NONUNIT. */
+ * orthogonality by more than 1e-2, or det < 0) gives QF_REJECT_NONUNIT;
+ * *out is then the identity. NULL m/out: QF_ERR_NULL; row_stride other than
+ * 3 or 4: QF_ERR_PARAM. A uniformly scaled rotation s R (within the
+ * tolerance) gives exactly the quaternion of R. */
 qf_status qf_quat_from_matrix(const float *m, int row_stride, qf_quat *out);
-/* Unit quaternion -> row-major 3x3 rotation matrix m[9]. */
+/* Unit quaternion -> row-major 3x3 rotation matrix m[9] (the matrix of
+ * q/|q| for any scale; NaN/Inf or zero q gives the identity matrix). */
 void qf_quat_to_matrix(qf_quat q, float m[9]);
 
 #ifdef __cplusplus

@@ -291,21 +291,27 @@ def edge_matrices():
 
 
 def test_from_matrix_vs_scipy():
-    mats = np.concatenate([edge_matrices(), R.random(N, random_state=7).as_matrix()])
-    m32 = f32(mats)
+    rots = R.concatenate([R.from_matrix(edge_matrices()), R.random(N, random_state=7)])
+    m32 = f32(rots.as_matrix())
     st, got = c_from_matrix(m32.reshape(-1, 9), 3)
     assert np.all(st == 0)
     assert np.all(got[:, 0] >= 0)
-    ref = wxyz(R.from_matrix(m32.astype(np.float64)))  # SciPy projects to the nearest rotation
-    assert record("from_matrix", sign_free_err(got, ref), len(mats)) < 1e-6
+    # against the generating rotations (includes the float32 rounding of
+    # the matrix entries) ...
+    assert record("from_matrix (vs generating q)", sign_free_err(got, wxyz(rots)), len(rots)) < 1e-6
+    # ... and against SciPy's from_matrix of the very float32 matrices
+    # (slow in SciPy: a subset, edge cases first)
+    k = 100000
+    ref = wxyz(R.from_matrix(m32[:k].astype(np.float64)))
+    assert record("from_matrix (vs SciPy from_matrix)", sign_free_err(got[:k], ref), k) < 5e-7
     # 3x4 [R | t] blocks give the same quaternions
     m34 = np.concatenate([m32, RNG.normal(size=(len(m32), 3, 1)) * 100], axis=2)
     st4, got4 = c_from_matrix(m34.reshape(-1, 12), 4)
     assert np.all(st4 == 0) and np.array_equal(got4, got)
     # round trip through to_matrix
     back = c_to_matrix(got)
-    assert record("to_matrix(from_matrix(m)) - m", np.abs(back - m32).reshape(len(mats), 9).max(axis=1),
-                  len(mats)) < 1e-6
+    assert record("to_matrix(from_matrix(m)) - m", np.abs(back - m32).reshape(len(rots), 9).max(axis=1),
+                  len(rots)) < 1e-6
 
 
 def test_from_matrix_rejects():
