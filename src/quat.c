@@ -4,10 +4,36 @@
  * The wrappers add what a library boundary needs: validation of arbitrary
  * input (NaN/Inf, zero, any scale) so no output is ever NaN.
  *
- * Accuracy of the kernels (max abs error against a double-precision libm
- * reference evaluated on the same float inputs, 4e6 points per function):
- * log 2.8e-7 rad (near half angle pi/2; 1 - 2 ulp of the output), exp
- * 2.9e-7 per component for |v| up to 1.6e7, unit-norm error 2.2e-7.
+ * Measured accuracy (tests/py/test_quat_oracle.py, `pytest -s` prints it):
+ * max abs error against SciPy Rotation in float64 on the same float32
+ * inputs, 10^6 random + edge-case points each (tiny angles down to
+ * denormals, w ~ 0, 180-degree axes, |v| up to 1.6e7, t in [-1, 2]):
+ *   log                         3.1e-7 rad  (worst near half angle pi/2)
+ *   exp                         2.0e-7      (unit-norm error 1.8e-7)
+ *   log(exp v) - v, |v| < pi/2  3.0e-7
+ *   slerp                       4.3e-7 (1 + |t|) rad of rotation
+ *   angle                       5.5e-7 rad; relative 2.2e-7 for 1e-18..1e-3
+ *   mul                         1.3e-7
+ *   rotate                      5.1e-7 |v|
+ *   to_matrix                   4.6e-7
+ *   from_matrix                 1.8e-7 (incl. the float32 matrix rounding)
+ * tests/c/test_quat.c checks the same bounds against double libm (2e4
+ * points per function); a 4e6-point sweep of the kernels against double
+ * libm gave log 2.8e-7, exp 2.9e-7 over every |v| < 2^24.
+ *
+ * Cost, x86-64 instructions per call of the kernel on the common path
+ * (half angle <= pi/4), gcc 12.2 / clang 14 -O2, counted with
+ *   LD_BIND_NOW=1 valgrind --tool=callgrind --toggle-collect=drv_log ./drv
+ * on a driver whose noinline drv_log(const qf_quat *q, qf_vec3 *out)
+ * { *out = qfi_log(*q); } (likewise for the others) includes the loads and
+ * stores a filter pays, not a by-value struct ABI:
+ *   qfi_log    48 / 47   (the arithmetic itself: 33, one sqrtf, one div)
+ *   qfi_exp    42 / 36   (arithmetic 25: two degree-3 polynomials)
+ *   qfi_slerp 185 / 184  (between, log, exp, mul, renormalise)
+ *   qfi_angle  87 / 94
+ * Rare paths: log with half angle > pi/4 60 / 60, exp with |v| > pi/4
+ * 214 / 196 (double-float |v| and Cody-Waite reduction). The libm versions
+ * they replace (atan2f; sinf + cosf) cost 158 / 169 and 87 / 83.
  */
 #include "qfilter/quat.h"
 
