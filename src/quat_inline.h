@@ -100,9 +100,10 @@ static inline qf_quat qfi_normalize_fast(qf_quat q)
 }
 
 /*
- * Fast transcendental kernels. No libm call, no data-dependent loop: each is
- * a fixed sequence of arithmetic, one sqrtf/division and at most one
- * branch, so the cost is bounded and identical on x86 and on a Cortex-M4F.
+ * Fast transcendental kernels. No libm call (sqrtf is one instruction on
+ * x86 and on a Cortex-M4F), no data-dependent loop: each is a fixed
+ * sequence of arithmetic and a few branches, so the cost is bounded and
+ * the same on both.
  * Polynomials are minimax fits (relative error of the whole expression,
  * Lawson iterations on 4000 Chebyshev points); the error bounds quoted are
  * those of the polynomial, float rounding adds about one ulp. Measured
@@ -138,8 +139,9 @@ static inline float qfi_atan2_pos(float y, float x)
     return y > x ? (QFI_HALF_PI - h) + QFI_HALF_PI_LO : h;
 }
 
-/* Half-angle log of a unit quaternion (shortest rotation: q with w < 0 is
- * taken as -q), |result| <= pi/2. With h = atan2(|v|, |w|) the half angle,
+/* Half-angle log of a unit quaternion, the inverse of the exponential map
+ * (thesis eq. 2.15), for the shortest rotation (q with w < 0 is taken as
+ * -q), |result| <= pi/2. With h = atan2(|v|, |w|) the half angle,
  * the result is v h/|v|. The common case h <= pi/4 uses
  * tan(h/2) = |v| / (|w| + |q|), so h/|v| = 2 atan(t)/t / (|w| + |q|) needs
  * neither |v| nor a division by it: exact zero and denormal vector parts
@@ -276,7 +278,8 @@ QFI_SLOW_PATH float qfi_exp_reduced(qf_vec3 v, float a2, float *sinc_out)
     return cos_a;
 }
 
-/* Exponential of a half-angle vector: (cos|v|, sin|v| v/|v|). Any finite v
+/* Exponential of a half-angle vector (thesis eq. 2.15 with w = 0):
+ * (cos|v|, sin|v| v/|v|). Any finite v
  * gives a finite unit quaternion; |v| <= pi/4 (the common case) costs two
  * short polynomials in |v|^2 and no sqrt or division, and a vector whose
  * square underflows gives (1, v) exactly. */
@@ -293,7 +296,8 @@ static inline qf_quat qfi_exp(qf_vec3 v)
     return qfi_quat(c, v.x * k, v.y * k, v.z * k);
 }
 
-/* Slerp along the shortest arc, any real t: a exp(t log(a^-1 b)), then
+/* Slerp along the shortest arc (thesis eq. 1.1), any real t:
+ * a exp(t log(a^-1 b)), then
  * renormalised so repeated use (1-euro, SDES) does not drift off unit
  * length. t = 1 gives whichever of b, -b is nearer a. */
 static inline qf_quat qfi_slerp(qf_quat a, qf_quat b, float t)
@@ -316,7 +320,9 @@ static inline qf_quat qfi_continuous(qf_quat prev, qf_quat q)
     return qfi_dot(prev, q) < 0.0f ? qfi_scale(q, -1.0f) : q;
 }
 
-/* q v q* for a unit q: v + w t + u x t with t = 2 u x v. */
+/* q (0, v) q^-1 for a unit q (thesis §2.3), expanded to
+ * v + w t + u x t with t = 2 u x v: 18 multiplications instead of two
+ * quaternion products. */
 static inline qf_vec3 qfi_rotate(qf_quat q, qf_vec3 v)
 {
     qf_vec3 t = qfi_vec3(2.0f * (q.y * v.z - q.z * v.y), 2.0f * (q.z * v.x - q.x * v.z),
