@@ -9,35 +9,138 @@
  * inputs, 10^6 random + edge-case points each (tiny angles down to
  * denormals, w ~ 0, 180-degree axes, |v| up to 1.6e7, t in [-1, 2]):
  *   log                         3.1e-7 rad  (worst near half angle pi/2)
- *   exp                         2.0e-7      (unit-norm error 1.8e-7)
- *   log(exp v) - v, |v| < pi/2  3.0e-7
- *   slerp                       4.3e-7 (1 + |t|) rad of rotation
- *   angle                       5.5e-7 rad; relative 2.2e-7 for 1e-18..1e-3
+ *   exp                         2.3e-7      (unit-norm error 2.1e-7)
+ *   log(exp v) - v, |v| < pi/2  2.4e-7
+ *   slerp                       5.0e-7 (1 + |t|) rad of rotation
+ *   angle                       5.8e-7 rad; relative 2.0e-7 for 1e-18..1e-3
  *   mul                         1.3e-7
- *   rotate                      5.1e-7 |v|
- *   to_matrix                   4.6e-7
+ *   rotate                      5.6e-7 |v|
+ *   to_matrix                   4.5e-7
  *   from_matrix                 1.8e-7 (incl. the float32 matrix rounding)
  * tests/c/test_quat.c checks the same bounds against double libm (2e4
  * points per function); a 4e6-point sweep of the kernels against double
  * libm gave log 2.8e-7, exp 2.9e-7 over every |v| < 2^24.
  *
- * Cost, x86-64 instructions per call of the kernel on the common path
- * (half angle <= pi/4), gcc 12.2 / clang 14 -O2, counted with
+ * Cost, x86-64 instructions per call of the kernel, gcc 12.2 / clang 14
+ * -O2, counted with
  *   LD_BIND_NOW=1 valgrind --tool=callgrind --toggle-collect=drv_log ./drv
  * on a driver whose noinline drv_log(const qf_quat *q, qf_vec3 *out)
  * { *out = qfi_log(*q); } (likewise for the others) includes the loads and
- * stores a filter pays, not a by-value struct ABI:
+ * stores a filter pays, not a by-value struct ABI. Common path (half angle
+ * or |v| <= pi/4):
  *   qfi_log    48 / 47   (the arithmetic itself: 33, one sqrtf, one div)
- *   qfi_exp    42 / 36   (arithmetic 25: two degree-3 polynomials)
- *   qfi_slerp 185 / 184  (between, log, exp, mul, renormalise)
+ *   qfi_exp    45 / 36   (arithmetic 25: two degree-3 polynomials)
+ *   qfi_slerp 188 / 184  (between, log, exp, mul, renormalise)
  *   qfi_angle  87 / 94
- * Rare paths: log with half angle > pi/4 60 / 60, exp with |v| > pi/4
- * 214 / 196 (double-float |v| and Cody-Waite reduction). The libm versions
- * they replace (atan2f; sinf + cosf) cost 158 / 169 and 87 / 83.
+ * Rare paths: log with half angle > pi/4 60 / 60; exp with pi/4 < |v| < 2
+ * 73 / 69, with |v| >= 2 225 / 199 (double-float |v| and Cody-Waite
+ * reduction). The libm versions they replace (atan2f; sinf + cosf) cost
+ * 158 / 169 and 87 / 83. On the Cortex-M firmware (make test-firmware) the
+ * kernels also make every target bit-exact with the host build.
  */
 #include "qfilter/quat.h"
 
 #include "quat_inline.h"
+
+/* |v| at or above this gives the identity: consecutive floats there are
+ * 2 rad apart, so the angle carries no information. */
+#define QF_EXP_HUGE 16777216.0f
+/* pi/2 = QF_PIO2_1 + QF_PIO2_2 + QF_PIO2_3 (Cody-Waite): the first two
+ * have at most 12 significant bits, so their products with 12-bit halves of
+ * the quadrant count are exact. */
+#define QF_PIO2_1      0x1.92p+0f
+#define QF_PIO2_2      0x1.fb4p-12f
+#define QF_PIO2_3      0x1.4442d2p-24f
+#define QF_TWO_OVER_PI 0.63661975f
+
+/* x^2 = hi + lo exactly (Dekker's split; no FMA needed, exact with one). */
+static float square_err(float x, float *hi)
+{
+    float c = 4097.0f * x, xh = c - (c - x), xl = x - xh;
+    *hi = x * x;
+    return ((xh * xh - *hi) + 2.0f * xh * xl) + xl * xl;
+}
+
+/* a + b = sum + returned error, exactly (Knuth's two-sum). */
+static float sum_err(float a, float b, float *sum)
+{
+    float s = a + b, bb = s - a;
+    *sum = s;
+    return (a - (s - bb)) + (b - bb);
+}
+
+/* qfi_exp for |v| > pi/4 (declared in quat_inline.h). The angle a = |v| is formed in double-float
+ * (a_hi + a_lo, ~2^-46 relative): a plain float |v| would be off by up to
+ * an ulp of |v|, i.e. whole radians for |v| ~ 1e7. Then a is reduced to
+ * r = a - j pi/2 in [-pi/4, pi/4] (j < 2^24, exact-product Cody-Waite
+ * steps) and sin/cos are picked by the quadrant j mod 4. Exact modulo 2 pi:
+ * exp(v) and exp(v + 2 pi n v/|v|) agree to rounding. Returns cos a and
+ * stores sin a / a, the factor of v. */
+float qfi_exp_wide(qf_vec3 v, float a2, float *sinc_out)
+{
+    float a = sqrtf(a2);
+    if (a < 2.0f) {
+        /* Quadrant 1 only (the half-angle vectors of rotations below 229
+         * degrees, which is where slerp, the predictor and the filters'
+         * rare large steps land): r = a - pi/2, the first step exact
+         * (Sterbenz). Here the float |v| is good enough (its rounding adds
+         * < 3e-8 to the error), and this path costs a fifth of the general
+         * one on soft-float cores. */
+        float r = (a - QF_PIO2_1) - (QF_PIO2_2 + QF_PIO2_3);
+        float z = r * r;
+        *sinc_out = qfi_cos_poly(z) / a;
+        return -r * qfi_sinc_poly(z);
+    }
+    if (!(a < QF_EXP_HUGE)) { /* also a2 overflowed to inf: the identity */
+        *sinc_out = 0.0f;
+        return 1.0f;
+    }
+    float hx, hy, hz, s01, s012;
+    float lo = square_err(v.x, &hx) + square_err(v.y, &hy) + square_err(v.z, &hz);
+    lo += sum_err(hx, hy, &s01);
+    lo += sum_err(s01, hz, &s012);
+    float ah2;
+    float ah2_lo = square_err(a, &ah2);
+    float a_lo = (((s012 - ah2) - ah2_lo) + lo) / (2.0f * a);
+    int32_t j = (int32_t)((a + a_lo) * QF_TWO_OVER_PI + 0.5f);
+    float jh = (float)(j & ~0xfff), jl = (float)(j & 0xfff);
+    float r = a - jh * QF_PIO2_1;
+    r -= jl * QF_PIO2_1;
+    r -= jh * QF_PIO2_2;
+    r -= jl * QF_PIO2_2;
+    r -= (float)j * QF_PIO2_3;
+    r += a_lo;
+    /* j came from a rounded a 2/pi (one ulp is a whole quadrant count near
+     * 2^24): two exact steps bring r back into [-pi/4, pi/4] */
+    for (int step = 0; step < 2; step++) {
+        if (r > 0.25f * QFI_PI) {
+            j++;
+            r = ((r - QF_PIO2_1) - QF_PIO2_2) - QF_PIO2_3;
+        } else if (r < -0.25f * QFI_PI) {
+            j--;
+            r = ((r + QF_PIO2_1) + QF_PIO2_2) + QF_PIO2_3;
+        }
+    }
+    float z = r * r;
+    float c = qfi_cos_poly(z), s = r * qfi_sinc_poly(z);
+    float cos_a, sin_a;
+    switch (j & 3) {
+    case 0:
+        cos_a = c, sin_a = s;
+        break;
+    case 1:
+        cos_a = -s, sin_a = c;
+        break;
+    case 2:
+        cos_a = -c, sin_a = -s;
+        break;
+    default:
+        cos_a = s, sin_a = -c;
+        break;
+    }
+    *sinc_out = sin_a / a;
+    return cos_a;
+}
 
 qf_quat qf_quat_mul(qf_quat a, qf_quat b) { return qfi_mul(a, b); }
 qf_quat qf_quat_conj(qf_quat q) { return qfi_conj(q); }

@@ -11,15 +11,6 @@
 
 #include "qfilter/quat.h"
 
-/* Storage class of a rare slow path: kept out of line so the fast path that
- * calls it stays small enough to be inlined ("unused": not every includer
- * calls it). */
-#if defined(__GNUC__) || defined(__clang__)
-#define QFI_SLOW_PATH static __attribute__((noinline, unused))
-#else
-#define QFI_SLOW_PATH static inline
-#endif
-
 #define QFI_PI      3.14159265358979323846f
 #define QFI_HALF_PI 1.57079632679489662f
 /* pi/2 - (float)(pi/2): the rounding error of QFI_HALF_PI */
@@ -139,6 +130,12 @@ static inline float qfi_atan2_pos(float y, float x)
     return y > x ? (QFI_HALF_PI - h) + QFI_HALF_PI_LO : h;
 }
 
+/* Out-of-line slow path of qfi_exp, defined once in quat.c: rare and long,
+ * so every inlined caller only carries the fast path and a call.
+ * qfi_exp for |v|^2 = a2 > (pi/4)^2 (or NaN): returns cos |v| and stores
+ * sin |v| / |v|, the factor of v. */
+float qfi_exp_wide(qf_vec3 v, float a2, float *sinc_out);
+
 /* Half-angle log of a unit quaternion, the inverse of the exponential map
  * (thesis eq. 2.15), for the shortest rotation (q with w < 0 is taken as
  * -q), |result| <= pi/2. With h = atan2(|v|, |w|) the half angle,
@@ -190,94 +187,6 @@ static inline float qfi_sinc_poly(float z)
     return 1.0f + z * (QFI_SINC_S1 + z * (QFI_SINC_S2 + z * QFI_SINC_S3));
 }
 
-/* |v| at or above this gives the identity: consecutive floats there are
- * 2 rad apart, so the angle carries no information. */
-#define QFI_EXP_HUGE 16777216.0f
-/* pi/2 = QFI_PIO2_1 + QFI_PIO2_2 + QFI_PIO2_3 (Cody-Waite): the first two
- * have at most 12 significant bits, so their products with 12-bit halves of
- * the quadrant count are exact. */
-#define QFI_PIO2_1    0x1.92p+0f
-#define QFI_PIO2_2    0x1.fb4p-12f
-#define QFI_PIO2_3    0x1.4442d2p-24f
-#define QFI_2_OVER_PI 0.63661975f
-
-/* x^2 = hi + lo exactly (Dekker's split; no FMA needed, exact with one). */
-static inline float qfi_square_err(float x, float *hi)
-{
-    float c = 4097.0f * x, xh = c - (c - x), xl = x - xh;
-    *hi = x * x;
-    return ((xh * xh - *hi) + 2.0f * xh * xl) + xl * xl;
-}
-
-/* a + b = sum + returned error, exactly (Knuth's two-sum). */
-static inline float qfi_sum_err(float a, float b, float *sum)
-{
-    float s = a + b, bb = s - a;
-    *sum = s;
-    return (a - (s - bb)) + (b - bb);
-}
-
-/* qfi_exp for |v| > pi/4. The angle a = |v| is formed in double-float
- * (a_hi + a_lo, ~2^-46 relative): a plain float |v| would be off by up to
- * an ulp of |v|, i.e. whole radians for |v| ~ 1e7. Then a is reduced to
- * r = a - j pi/2 in [-pi/4, pi/4] (j < 2^24, exact-product Cody-Waite
- * steps) and sin/cos are picked by the quadrant j mod 4. Exact modulo 2 pi:
- * exp(v) and exp(v + 2 pi n v/|v|) agree to rounding. Returns cos a and
- * stores sin a / a, the factor of v. */
-QFI_SLOW_PATH float qfi_exp_reduced(qf_vec3 v, float a2, float *sinc_out)
-{
-    float a = sqrtf(a2);
-    if (!(a < QFI_EXP_HUGE)) { /* also a2 overflowed to inf: the identity */
-        *sinc_out = 0.0f;
-        return 1.0f;
-    }
-    float hx, hy, hz, s01, s012;
-    float lo = qfi_square_err(v.x, &hx) + qfi_square_err(v.y, &hy) + qfi_square_err(v.z, &hz);
-    lo += qfi_sum_err(hx, hy, &s01);
-    lo += qfi_sum_err(s01, hz, &s012);
-    float ah2;
-    float ah2_lo = qfi_square_err(a, &ah2);
-    float a_lo = (((s012 - ah2) - ah2_lo) + lo) / (2.0f * a);
-    int32_t j = (int32_t)((a + a_lo) * QFI_2_OVER_PI + 0.5f);
-    float jh = (float)(j & ~0xfff), jl = (float)(j & 0xfff);
-    float r = a - jh * QFI_PIO2_1;
-    r -= jl * QFI_PIO2_1;
-    r -= jh * QFI_PIO2_2;
-    r -= jl * QFI_PIO2_2;
-    r -= (float)j * QFI_PIO2_3;
-    r += a_lo;
-    /* j came from a rounded a 2/pi (one ulp is a whole quadrant count near
-     * 2^24): two exact steps bring r back into [-pi/4, pi/4] */
-    for (int step = 0; step < 2; step++) {
-        if (r > 0.25f * QFI_PI) {
-            j++;
-            r = ((r - QFI_PIO2_1) - QFI_PIO2_2) - QFI_PIO2_3;
-        } else if (r < -0.25f * QFI_PI) {
-            j--;
-            r = ((r + QFI_PIO2_1) + QFI_PIO2_2) + QFI_PIO2_3;
-        }
-    }
-    float z = r * r;
-    float c = qfi_cos_poly(z), s = r * qfi_sinc_poly(z);
-    float cos_a, sin_a;
-    switch (j & 3) {
-    case 0:
-        cos_a = c, sin_a = s;
-        break;
-    case 1:
-        cos_a = -s, sin_a = c;
-        break;
-    case 2:
-        cos_a = -c, sin_a = -s;
-        break;
-    default:
-        cos_a = s, sin_a = -c;
-        break;
-    }
-    *sinc_out = sin_a / a;
-    return cos_a;
-}
-
 /* Exponential of a half-angle vector (thesis eq. 2.15 with w = 0):
  * (cos|v|, sin|v| v/|v|). Any finite v
  * gives a finite unit quaternion; |v| <= pi/4 (the common case) costs two
@@ -291,7 +200,7 @@ static inline qf_quat qfi_exp(qf_vec3 v)
         c = qfi_cos_poly(a2);
         k = qfi_sinc_poly(a2);
     } else {
-        c = qfi_exp_reduced(v, a2, &k);
+        c = qfi_exp_wide(v, a2, &k);
     }
     return qfi_quat(c, v.x * k, v.y * k, v.z * k);
 }

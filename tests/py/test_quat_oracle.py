@@ -166,13 +166,14 @@ def test_log_vs_rotvec():
 
 
 def random_vecs(n):
-    """Half-angle vectors: |v| log-uniform over 1e-40..1.6e7 (the fast path
-    |v| <= pi/4, the reduced path and far out) plus zero and the quadrant
-    boundaries k pi/2."""
+    """Half-angle vectors: a quarter with |v| in the fast path (<= pi/4), a
+    quarter in pi/4..pi, the rest log-uniform over 1e-40..1.6e7, plus zero
+    and the quadrant boundaries k pi/2."""
     length = 10.0 ** RNG.uniform(-40, 7.2, n)
     length[: n // 4] = RNG.uniform(0, np.pi / 4, n // 4)
+    length[n // 4 : n // 2] = RNG.uniform(np.pi / 4, np.pi, n // 4)  # one-quadrant path and beyond
     k = np.arange(1, 1001)
-    length[n // 4 : n // 4 + 3000] = np.concatenate([k * np.pi / 2, k * np.pi / 2 + 1e-4, k * np.pi / 2 - 1e-4])
+    length[n // 2 : n // 2 + 3000] = np.concatenate([k * np.pi / 2, k * np.pi / 2 + 1e-4, k * np.pi / 2 - 1e-4])
     v = unit_rows(n, 3) * length[:, None]
     v[-1] = 0
     return f32(v)
@@ -228,8 +229,11 @@ def test_slerp_vs_rotvec_composition():
     ra, rb = scipy_rot(a), scipy_rot(b)
     ref = ra * R.from_rotvec(t.astype(np.float64)[:, None] * (ra.inv() * rb).as_rotvec())
     rot_err = (scipy_rot(got).inv() * ref).magnitude()
-    # a rotation error of e rad from float rounding grows with |t| along the arc
-    bound = 5e-7 * (1 + np.abs(t))
+    # Error budget from the parts: the rotation angle is twice the quaternion
+    # half angle, so rotation error <= 2 (|t| e_log + e_exp + e_mul + e_norm)
+    # with e_log ~ 3.1e-7, e_exp ~ 2.3e-7, e_mul ~ 1.3e-7 (tests above):
+    # ~ 6.2e-7 |t| + 7e-7 rad.
+    bound = 7e-7 * (1 + np.abs(t))
     ERRORS["slerp (rotation error / (1+|t|))"] = (float((rot_err / (1 + np.abs(t))).max()), N)
     assert np.all(rot_err < bound)
     # also against SciPy's own Slerp, on t in [0, 1]
@@ -247,7 +251,8 @@ def test_angle_vs_relative_rotvec():
     a, b = f32(unit_rows(N, 4)), random_quats(N)
     got = c_angle(a, b).astype(np.float64)
     ref = (scipy_rot(a).inv() * scipy_rot(b)).magnitude()
-    assert record("angle", np.abs(got - ref), N) < 6e-7
+    # 2 x (atan2 error ~2.2e-7 + rounding of a^-1 b ~1.3e-7)
+    assert record("angle", np.abs(got - ref), N) < 7e-7
     # tiny relative rotations (1e-18 .. 1e-3 rad): relative accuracy, which
     # acos(|dot|) cannot give (it returns 0 below ~3e-4 rad in float). The
     # pairs are a and a d with a in {1, i, j, k}, so the float32 product is
