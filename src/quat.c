@@ -273,7 +273,7 @@ qf_status qf_quat_from_matrix(const float *m, int row_stride, qf_quat *out)
     /* Columns orthonormal within the tolerance (Gram matrix near I) and a
      * proper rotation (det > 0, not a reflection). Huge entries overflow to
      * inf here and fail the test, so later arithmetic is safe. */
-    float gram_diag[3];
+    float gram_diag[3] = {0.0f, 0.0f, 0.0f};
     for (int i = 0; i < 3; i++)
         for (int j = i; j < 3; j++) {
             float g = r[0][i] * r[0][j] + r[1][i] * r[1][j] + r[2][i] * r[2][j];
