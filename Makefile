@@ -140,9 +140,14 @@ $(VENV)/.stamp: host_tools/pyproject.toml
 
 venv: $(VENV)/.stamp
 
-test-py: lib tools venv
+# Test-only array shim over the public API (tests/c/tool_batch.c) for the
+# 10^6-point oracle tests; linked against the library objects, not installed.
+$(BUILD)/libqf_batch.so: tests/c/tool_batch.c $(LIB_OBJ)
+	$(CC) $(QF_CFLAGS) -fPIC -shared -o $@ $< $(LIB_OBJ) $(LDLIBS)
+
+test-py: lib tools venv $(BUILD)/libqf_batch.so
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) QF_BUILD=$(abspath $(BUILD)) \
-	  $(VPY) -m pytest -q tests/py
+	  QF_BATCH_LIB=$(abspath $(BUILD)/libqf_batch.so) $(VPY) -m pytest -q tests/py
 
 # ---- golden results of the float64 reference, and the check against them --
 # `make golden` rewrites captures/golden/*.csv from captures/*.pss and
