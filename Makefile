@@ -88,6 +88,9 @@ venv: $(VENV)/.stamp
 test-py: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m pytest -q tests/py
 
+# ---- port/: wire codec, bridge, tracker simulator, fuzz targets --------------
+include port/port.mk
+
 # ---- everything ------------------------------------------------------------
 deps:
 	@missing=""; for p in $(DEB_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -103,6 +106,7 @@ test: deps
 	$(MAKE) --no-print-directory test-c
 	$(MAKE) --no-print-directory test-asan
 	$(MAKE) --no-print-directory test-py
+	$(MAKE) --no-print-directory test-port
 	@echo "all tests passed"
 
 clean:

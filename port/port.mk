@@ -1,0 +1,61 @@
+# port/: the wire codec (port/wire, pure), the POSIX links and tools
+# (port/posix) and their tests. Included by the top-level Makefile.
+
+WIRE_SRC      := $(sort $(wildcard port/wire/*.c))
+WIRE_HDR      := $(wildcard port/wire/*.h)
+WIRE_OBJ      := $(WIRE_SRC:port/wire/%.c=$(BUILD)/wire/%.o)
+WIRE_ASAN_OBJ := $(WIRE_SRC:port/wire/%.c=$(ASAN_DIR)/wire/%.o)
+PORT_INC      := -Iport/wire
+
+$(BUILD)/wire/%.o: port/wire/%.c $(WIRE_HDR) $(wildcard include/qfilter/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(QF_CFLAGS) $(PORT_INC) -c $< -o $@
+
+$(ASAN_DIR)/wire/%.o: port/wire/%.c $(WIRE_HDR) $(wildcard include/qfilter/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(PORT_INC) -c $< -o $@
+
+# test_wire links the codec as well as the library.
+$(BUILD)/tests/test_wire: tests/c/test_wire.c tests/c/testutil.h $(WIRE_OBJ) $(BUILD)/libqfilter.a | $(BUILD)/tests
+	$(CC) $(QF_CFLAGS) $(PORT_INC) -Wno-unused-parameter $< -o $@ $(WIRE_OBJ) $(BUILD)/libqfilter.a -lcmocka $(LDLIBS)
+
+$(ASAN_DIR)/tests/test_wire: tests/c/test_wire.c tests/c/testutil.h $(WIRE_ASAN_OBJ) $(ASAN_OBJ) | $(ASAN_DIR)/tests
+	$(CC) $(WARN) $(ASAN_FLAGS) -Wno-unused-parameter -fno-math-errno -Iinclude -Isrc $(PORT_INC) $< -o $@ $(WIRE_ASAN_OBJ) $(ASAN_OBJ) -lcmocka $(LDLIBS)
+
+# ---- libFuzzer targets (clang) ---------------------------------------------------
+# tests/fuzz/fuzz_<target>.c; seeds and any crash inputs found are kept in
+# tests/fuzz/corpus/<target>/ (read-only for the runs; new units go to
+# $(BUILD)/fuzz/corpus-<target>). `make test` runs FUZZ_RUNS executions
+# each, `make fuzz` FUZZ_LONG_RUNS.
+FUZZ_CC        ?= clang
+FUZZ_RUNS      ?= 50000
+FUZZ_LONG_RUNS ?= 2000000
+FUZZ_SRC       := $(sort $(wildcard tests/fuzz/fuzz_*.c))
+FUZZ_BIN       := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
+FUZZ_FLAGS     := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+
+$(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(WIRE_SRC) $(WIRE_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(WARN) $(FUZZ_FLAGS) -Iinclude $(PORT_INC) $< $(WIRE_SRC) -o $@
+
+define fuzz_run
+	@set -e; for b in $(FUZZ_BIN); do t=$${b##*/fuzz_}; \
+	  mkdir -p $(BUILD)/fuzz/corpus-$$t tests/fuzz/corpus/$$t; \
+	  echo "== fuzz $$t ($(1) runs)"; \
+	  $$b -runs=$(1) -seed=1 -max_len=2048 -artifact_prefix=tests/fuzz/corpus/$$t/ \
+	      $(BUILD)/fuzz/corpus-$$t tests/fuzz/corpus/$$t >$(BUILD)/fuzz/$$t.log 2>&1 \
+	    || { tail -n 40 $(BUILD)/fuzz/$$t.log; exit 1; }; \
+	  grep -E '^Done' $(BUILD)/fuzz/$$t.log; \
+	done
+endef
+
+.PHONY: test-fuzz fuzz
+test-fuzz: $(FUZZ_BIN)
+	$(call fuzz_run,$(FUZZ_RUNS))
+
+fuzz: $(FUZZ_BIN)
+	$(call fuzz_run,$(FUZZ_LONG_RUNS))
+
+# ---- everything under port/ that `make test` runs -------------------------------
+.PHONY: test-port
+test-port: test-fuzz

@@ -1,0 +1,172 @@
+/* COBS framing and the streaming frame decoder (wire.h). */
+#include "wire.h"
+
+size_t qf_cobs_encode(const uint8_t *in, size_t n, uint8_t *out, size_t cap)
+{
+    if ((!in && n) || !out || cap == 0) return 0;
+    size_t code_at = 0, o = 1;
+    uint8_t code = 1;
+    for (size_t i = 0; i < n; i++) {
+        if (in[i] == 0) {
+            out[code_at] = code;
+            code = 1;
+            code_at = o++;
+            if (o > cap) return 0;
+            continue;
+        }
+        if (o >= cap) return 0;
+        out[o++] = in[i];
+        code++;
+        /* A full block of 254 data bytes has no implied zero: start a new
+         * block, unless the input ends here (then the block is complete). */
+        if (code == 0xFF && i + 1 < n) {
+            out[code_at] = code;
+            code = 1;
+            code_at = o++;
+            if (o > cap) return 0;
+        }
+    }
+    out[code_at] = code;
+    return o;
+}
+
+long qf_cobs_decode(const uint8_t *in, size_t n, uint8_t *out, size_t cap)
+{
+    if ((!in && n) || (!out && cap)) return -1;
+    size_t i = 0, o = 0;
+    while (i < n) {
+        uint8_t code = in[i++];
+        if (code == 0) return -1;
+        if (i + (size_t)(code - 1) > n) return -1;
+        for (uint8_t k = 1; k < code; k++) {
+            if (in[i] == 0 || o >= cap) return -1;
+            out[o++] = in[i++];
+        }
+        if (code != 0xFF && i < n) {
+            if (o >= cap) return -1;
+            out[o++] = 0;
+        }
+    }
+    return (long)o;
+}
+
+size_t qf_wire_encode_serial(const qf_wire_pose *pose, uint8_t *out, size_t cap)
+{
+    uint8_t frame[QF_WIRE_FRAME_SIZE];
+    if (!out || qf_wire_encode(pose, frame, sizeof frame) != QF_WIRE_OK) return 0;
+    if (cap < 2) return 0;
+    size_t n = qf_cobs_encode(frame, sizeof frame, out, cap - 1);
+    if (n == 0) return 0;
+    out[n] = 0;
+    return n + 1;
+}
+
+void qf_wire_stream_init(qf_wire_stream *s)
+{
+    if (!s) return;
+    s->len = 0;
+    s->block = 0;
+    s->zero_pending = 0;
+    s->started = 0;
+    s->discard = 0;
+    s->why = QF_WIRE_OK;
+    s->stats = (qf_wire_stream_stats){0};
+}
+
+static void frame_restart(qf_wire_stream *s)
+{
+    s->len = 0;
+    s->block = 0;
+    s->zero_pending = 0;
+    s->started = 0;
+    s->discard = 0;
+    s->why = QF_WIRE_OK;
+}
+
+static void count_bad(qf_wire_stream *s, qf_wire_result why)
+{
+    switch (why) {
+    case QF_WIRE_ERR_CRC:
+        s->stats.crc_errors++;
+        break;
+    case QF_WIRE_ERR_SHORT:
+    case QF_WIRE_ERR_LONG:
+        s->stats.length_errors++;
+        break;
+    case QF_WIRE_ERR_VERSION:
+    case QF_WIRE_ERR_FLAGS:
+        s->stats.format_errors++;
+        break;
+    case QF_WIRE_ERR_COBS:
+        s->stats.cobs_errors++;
+        break;
+    case QF_WIRE_OK:
+        s->stats.oversize++;
+        break; /* discarded without a decode error */
+    case QF_WIRE_ERR_NULL:
+        break;
+    }
+    s->stats.resyncs++;
+}
+
+static void append(qf_wire_stream *s, uint8_t b)
+{
+    if (s->len >= sizeof s->buf) {
+        s->discard = 1; /* counted as oversize at the delimiter */
+        return;
+    }
+    s->buf[s->len++] = b;
+}
+
+/* Delimiter: finish the current frame. Returns 1 if *pose was decoded. */
+static int end_frame(qf_wire_stream *s, qf_wire_pose *pose)
+{
+    int got = 0;
+    if (!s->started) return 0; /* 0x00 0x00: an empty frame is idle fill */
+    if (s->discard) {
+        count_bad(s, s->why);
+    } else if (s->block != 0) {
+        count_bad(s, QF_WIRE_ERR_COBS); /* the block promised more bytes */
+    } else {
+        qf_wire_result r = qf_wire_decode(s->buf, s->len, pose);
+        if (r == QF_WIRE_OK) {
+            s->stats.frames++;
+            got = 1;
+        } else {
+            count_bad(s, r);
+        }
+    }
+    frame_restart(s);
+    return got;
+}
+
+int qf_wire_stream_feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_t *used,
+                        qf_wire_pose *pose)
+{
+    size_t i = 0;
+    int got = 0;
+    if (!s || !pose || (!data && n)) {
+        if (used) *used = 0;
+        return 0;
+    }
+    while (i < n && !got) {
+        uint8_t b = data[i++];
+        s->stats.bytes++;
+        if (b == 0) {
+            got = end_frame(s, pose);
+            continue;
+        }
+        s->started = 1;
+        if (s->discard) continue;
+        if (s->block == 0) { /* a code byte */
+            if (s->zero_pending) append(s, 0);
+            s->block = (unsigned)b - 1u;
+            s->zero_pending = b != 0xFF;
+        } else {
+            append(s, b);
+            s->block--;
+        }
+    }
+    if (used) *used = i;
+    return got;
+}

@@ -1,0 +1,75 @@
+/* libFuzzer target: COBS and the streaming frame decoder. The input is fed
+ * in chunks whose sizes come from the first byte; the decoded poses must not
+ * depend on the chunking, every decoded pose must survive a re-encode, the
+ * counters must add up, and COBS decode/encode must be inverse. */
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "wire.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+#define MAX_POSES 512
+
+static size_t run(const uint8_t *d, size_t n, size_t chunk, qf_wire_pose *got, qf_wire_stream *s)
+{
+    size_t k = 0;
+    qf_wire_stream_init(s);
+    for (size_t off = 0; off < n;) {
+        size_t len = n - off < chunk ? n - off : chunk;
+        while (len) {
+            size_t used = 0;
+            qf_wire_pose p;
+            if (qf_wire_stream_feed(s, d + off, len, &used, &p)) {
+                if (k < MAX_POSES) got[k] = p;
+                k++;
+            }
+            if (used == 0 || used > len) abort();
+            off += used;
+            len -= used;
+        }
+    }
+    return k;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    static qf_wire_pose a[MAX_POSES], b[MAX_POSES];
+    if (size == 0) return 0;
+    size_t chunk = (size_t)data[0] % 61 + 1;
+    data++, size--;
+    qf_wire_stream s1, s2;
+    size_t ka = run(data, size, size ? size : 1, a, &s1);
+    size_t kb = run(data, size, chunk, b, &s2);
+    if (ka != kb || memcmp(&s1.stats, &s2.stats, sizeof s1.stats) != 0) abort();
+    size_t m = ka < MAX_POSES ? ka : MAX_POSES;
+    for (size_t i = 0; i < m; i++) {
+        if (memcmp(&a[i], &b[i], sizeof a[i]) != 0) abort();
+        uint8_t ser[QF_WIRE_SERIAL_MAX];
+        if (qf_wire_encode_serial(&a[i], ser, sizeof ser) == 0) abort();
+    }
+    size_t zeros = 0;
+    for (size_t i = 0; i < size; i++)
+        zeros += data[i] == 0;
+    if (s1.stats.bytes != size || s1.stats.frames != ka) abort();
+    if (s1.stats.frames + s1.stats.resyncs > zeros) abort();
+    if (s1.stats.crc_errors + s1.stats.length_errors + s1.stats.format_errors +
+            s1.stats.cobs_errors + s1.stats.oversize !=
+        s1.stats.resyncs)
+        abort();
+    /* plain COBS: decode(encode(x)) == x; encode(decode(y)) decodes to decode(y) */
+    static uint8_t enc[4096 + 32], dec[4096], dec2[4096];
+    size_t n = size < 4096 ? size : 4096;
+    size_t e = qf_cobs_encode(data, n, enc, sizeof enc);
+    if (e == 0 || e > n + QF_COBS_MAX_OVERHEAD(n) + 1 || memchr(enc, 0, e)) abort();
+    if (qf_cobs_decode(enc, e, dec, sizeof dec) != (long)n || memcmp(dec, data, n) != 0) abort();
+    long d = qf_cobs_decode(data, n, dec, sizeof dec);
+    if (d >= 0) {
+        e = qf_cobs_encode(dec, (size_t)d, enc, sizeof enc);
+        if (e == 0 || qf_cobs_decode(enc, e, dec2, sizeof dec2) != d ||
+            memcmp(dec, dec2, (size_t)d) != 0)
+            abort();
+    }
+    return 0;
+}
