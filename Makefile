@@ -91,8 +91,12 @@ $(BUILD)/host/capture.o: $(HOST_DIR)/capture.c $(HOST_HDR) include/qfilter/types
 	@mkdir -p $(dir $@)
 	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -c $< -o $@
 
-$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/libqfilter.a
-	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+$(BUILD)/host/pose_csv.o: $(HOST_DIR)/pose_csv.c $(HOST_DIR)/pose_csv.h include/qfilter/types.h
+	@mkdir -p $(dir $@)
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -c $< -o $@
+
+$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o $(BUILD)/libqfilter.a
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
 
 $(BUILD)/qfc-dump: $(HOST_DIR)/qfc_dump.c $(BUILD)/host/capture.o
 	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(LDLIBS)

@@ -59,3 +59,21 @@ fuzz: $(FUZZ_BIN)
 # ---- everything under port/ that `make test` runs -------------------------------
 .PHONY: test-port
 test-port: test-fuzz
+
+# ---- POSIX bridge and tracker simulator --------------------------------------------
+POSIX_INC  := $(PORT_INC) -Iport/posix -Ihost_tools/c
+POSIX_HDR  := $(wildcard port/posix/*.h) $(WIRE_HDR) host_tools/c/capture.h host_tools/c/pose_csv.h
+POSIX_DEPS := $(BUILD)/posix/link.o $(WIRE_OBJ) $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o
+
+$(BUILD)/posix/%.o: port/posix/%.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(QF_CFLAGS) $(POSIX_INC) -c $< -o $@
+
+$(BUILD)/qf-bridge: $(BUILD)/posix/qf_bridge.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
+	$(CC) $^ -o $@ $(LDLIBS)
+
+$(BUILD)/qf-tracker-sim: $(BUILD)/posix/qf_tracker_sim.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
+	$(CC) $^ -o $@ $(LDLIBS)
+
+BRIDGE_TOOLS := $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim
+tools: $(BRIDGE_TOOLS)

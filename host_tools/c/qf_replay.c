@@ -24,6 +24,7 @@
 #include <string.h>
 
 #include "capture.h"
+#include "pose_csv.h"
 #include "qfilter/qfilter.h"
 
 #define CONFIG_MAX 65536 /* bytes of a --config file */
@@ -104,12 +105,6 @@ static int read_config(const char *path, char *buf, size_t cap, char *msg, size_
         return -1;
     }
     return 0;
-}
-
-static void print_time(int64_t t_ns)
-{
-    uint64_t mag = t_ns < 0 ? (uint64_t)0 - (uint64_t)t_ns : (uint64_t)t_ns;
-    printf("%s%" PRIu64 ".%09" PRIu64, t_ns < 0 ? "-" : "", mag / 1000000000u, mag % 1000000000u);
 }
 
 /* The settings requested on the command line, applied in order. */
@@ -260,7 +255,7 @@ int main(int argc, char **argv)
         }
         has_p = rec.dev[device].has_p;
     }
-    fputs(has_p ? "t,qw,qx,qy,qz,status,px,py,pz\n" : "t,qw,qx,qy,qz,status\n", stdout);
+    qfo_csv_header(stdout, has_p);
     for (; got > 0; got = qfc_next(&reader, &rec)) {
         qf_sample in;
         in.t_ns = rec.t_ns;
@@ -273,11 +268,7 @@ int main(int argc, char **argv)
             qfc_close(&reader);
             return die(1, "filter error %s", qf_status_str(st), NULL);
         }
-        print_time(rec.t_ns);
-        printf(",%.9g,%.9g,%.9g,%.9g,%s", (double)out.q.w, (double)out.q.x, (double)out.q.y,
-               (double)out.q.z, qf_status_str(st));
-        if (has_p) printf(",%.9g,%.9g,%.9g", (double)out.p.x, (double)out.p.y, (double)out.p.z);
-        putchar('\n');
+        qfo_csv_row(stdout, rec.t_ns, &out, st, has_p);
     }
     qfc_close(&reader);
     if (got < 0) {

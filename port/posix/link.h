@@ -1,0 +1,106 @@
+/*
+ * Links of the host bridge: one interface over every transport, so the
+ * bridge's event loop never knows which one it drives. A link moves whole
+ * poses (qf_wire_pose); its framing lives inside it:
+ *
+ *   kind        spec                     framing in / out
+ *   serial      serial:PATH[,BAUD]       COBS byte stream (termios raw, 8N1)
+ *   udp         udp:HOST:PORT (out)      one COBS frame + 0x00 per datagram
+ *               udp:[HOST:]PORT (in)     datagrams fed to the COBS stream decoder
+ *   stdout      stdout                   out: qf-replay's CSV (pose_csv.h);
+ *                                        raw COBS bytes with stdout:raw
+ *   file        file:CAPTURE             in: capture reader (capture.h), one pose
+ *                                        per device per record, seq = record index
+ *
+ * The later SocketCAN link (can:IFACE, frames through port/wire/can.h's
+ * reassembler) and libusb link (usb:VID:PID, bulk IN/OUT carrying the COBS
+ * stream) slot in as further kinds: each supplies open/close, a pollable
+ * fd, read_pose and write_pose, and the down/retry life cycle below is common.
+ *
+ * Life cycle: qfl_open(); while up, qfl_read_pose()/qfl_write_pose(); when
+ * either reports the link down (device unplugged, pty master closed, EIO),
+ * the caller calls qfl_down() and later qfl_retry() until it is up again,
+ * with exponential backoff from QFL_BACKOFF_MIN_NS to the link's
+ * backoff_max_ns. Nothing here allocates.
+ */
+#ifndef QF_POSIX_LINK_H
+#define QF_POSIX_LINK_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+
+#include "capture.h"
+#include "wire.h"
+
+#define QFL_BACKOFF_MIN_NS 20000000LL   /* 20 ms */
+#define QFL_BACKOFF_MAX_NS 1000000000LL /* 1 s default cap */
+#define QFL_OUT_BUF        16384        /* bytes queued for a slow serial port */
+#define QFL_IN_BUF         4096
+
+typedef enum { QFL_SERIAL, QFL_UDP, QFL_STDOUT, QFL_FILE } qfl_kind;
+
+typedef struct qfl_link_stats {
+    uint64_t opens;         /* successful opens (1 + reconnects) */
+    uint64_t open_failures; /* failed attempts */
+    uint64_t downs;         /* times the link went away */
+    uint64_t bytes_in, bytes_out;
+    uint64_t dropped_out; /* output frames dropped (link down or full) */
+} qfl_link_stats;
+
+typedef struct qfl_link {
+    qfl_kind kind;
+    int output; /* 1: used for output */
+    char path[512];
+    char host[256];
+    char port[16];
+    int baud;
+    int raw; /* stdout:raw */
+    int fd;  /* -1 while down */
+    int is_up;
+    int64_t retry_at_ns, backoff_ns, backoff_max_ns;
+    /* byte-stream input */
+    qf_wire_stream stream;
+    uint8_t in[QFL_IN_BUF];
+    size_t in_len, in_pos;
+    /* queued output bytes */
+    uint8_t out[QFL_OUT_BUF];
+    size_t out_len;
+    /* file input */
+    qfc_reader reader;
+    qfc_record rec;
+    int rec_next_dev; /* next device of rec to emit; rec.ndev when used up */
+    uint32_t rec_index;
+    /* stdout CSV */
+    FILE *csv;
+    int csv_device; /* device printed (-1: all) */
+    int csv_started, csv_has_p;
+    qfl_link_stats stats;
+    char err[640];
+} qfl_link;
+
+/* Parse a spec (table above). Returns 0, or -1 with l->err set. */
+int qfl_parse(qfl_link *l, const char *spec, int output);
+/* Open; 0 up, -1 failed (l->err says why; the caller may qfl_down()). */
+int qfl_open(qfl_link *l);
+void qfl_close(qfl_link *l);
+/* fd to poll (POLLIN for input; POLLOUT while qfl_pending() for output),
+ * -1 if none (down, or a file, which is always ready). */
+int qfl_poll_fd(const qfl_link *l);
+size_t qfl_pending(const qfl_link *l);
+/* Next input pose: 1 got one, 0 none available now, -1 link down,
+ * -2 end of input (file). */
+int qfl_read_pose(qfl_link *l, qf_wire_pose *pose);
+/* Queue and send one output pose: 0 sent or queued, 1 dropped (full or
+ * down: counted), -1 link went down now. */
+int qfl_write_pose(qfl_link *l, const qf_wire_pose *pose);
+/* Push queued bytes: 0 ok, -1 link down. Also flushes CSV. */
+int qfl_flush(qfl_link *l);
+/* Mark down: close and schedule a retry with backoff. */
+void qfl_down(qfl_link *l, int64_t now_ns);
+/* If down and due, try to open. Returns 1 if up (was or is now). */
+int qfl_retry(qfl_link *l, int64_t now_ns);
+/* CLOCK_MONOTONIC in ns. */
+int64_t qfl_now_ns(void);
+
+#endif
