@@ -118,7 +118,9 @@ static int open_serial(qfl_link *l)
     }
     cfmakeraw(&t); /* 8N1, no echo, no line editing, no CR/LF mapping */
     t.c_cflag |= CLOCAL | CREAD;
-    t.c_cc[VMIN] = 0;
+    /* VMIN 1: with O_NONBLOCK an empty port reads as EAGAIN, so a read of 0
+     * bytes means hang-up (VMIN 0 would return 0 for "no data" too) */
+    t.c_cc[VMIN] = 1;
     t.c_cc[VTIME] = 0;
     cfsetispeed(&t, sp);
     cfsetospeed(&t, sp);
