@@ -75,5 +75,14 @@ $(BUILD)/qf-bridge: $(BUILD)/posix/qf_bridge.o $(POSIX_DEPS) $(BUILD)/libqfilter
 $(BUILD)/qf-tracker-sim: $(BUILD)/posix/qf_tracker_sim.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
 	$(CC) $^ -o $@ $(LDLIBS)
 
-BRIDGE_TOOLS := $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim
+BRIDGE_TOOLS := $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-bridge-bench
 tools: $(BRIDGE_TOOLS)
+
+$(BUILD)/qf-bridge-bench: $(BUILD)/posix/qf_bridge_bench.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
+	$(CC) $^ -o $@ -lutil $(LDLIBS)
+
+# Latency, throughput and CPU cost at 16 devices x 1 kHz (figures, no assertions).
+.PHONY: bench-bridge
+bench-bridge: $(BUILD)/qf-bridge $(BUILD)/qf-bridge-bench
+	$(BUILD)/qf-bridge-bench --transport pty --bridge $(BUILD)/qf-bridge -- --filter none predict=2 trace=3
+	$(BUILD)/qf-bridge-bench --transport udp --bridge $(BUILD)/qf-bridge -- --filter none predict=2 trace=3
