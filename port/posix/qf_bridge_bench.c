@@ -77,7 +77,7 @@ int main(int argc, char **argv)
     int devices = 16, rate = 1000;
     double seconds = 2.0;
     int first_setting = argc;
-    for (int i = 1; i < argc; i++) {
+    for (int i = 1; i < argc; i += 2) { /* --option VALUE pairs */
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : "";
         if (!strcmp(a, "--")) {
             first_setting = i + 1;
@@ -98,7 +98,6 @@ int main(int argc, char **argv)
                             "[--rate-hz R] [--seconds S] [--bridge PATH] [-- settings]\n");
             return 2;
         }
-        i++;
     }
     int udp = !strcmp(transport, "udp");
     if (devices < 1 || devices > 255 || rate < 1 || rate > 100000 || !(seconds > 0)) return 2;
