@@ -86,3 +86,29 @@ $(BUILD)/qf-bridge-bench: $(BUILD)/posix/qf_bridge_bench.o $(POSIX_DEPS) $(BUILD
 bench-bridge: $(BUILD)/qf-bridge $(BUILD)/qf-bridge-bench
 	$(BUILD)/qf-bridge-bench --transport pty --bridge $(BUILD)/qf-bridge -- --filter none predict=2 trace=3
 	$(BUILD)/qf-bridge-bench --transport udp --bridge $(BUILD)/qf-bridge -- --filter none predict=2 trace=3
+
+# ---- the bridge and simulator under ASan+UBSan, through the same pty tests -----------
+ASAN_POSIX_DEPS := $(ASAN_DIR)/posix/link.o $(WIRE_ASAN_OBJ) $(ASAN_DIR)/host/capture.o \
+                   $(ASAN_DIR)/host/pose_csv.o $(ASAN_OBJ)
+
+$(ASAN_DIR)/posix/%.o: port/posix/%.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(POSIX_INC) -c $< -o $@
+
+$(ASAN_DIR)/host/pose_csv.o: host_tools/c/pose_csv.c host_tools/c/pose_csv.h include/qfilter/types.h
+	@mkdir -p $(@D)
+	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude -Ihost_tools/c -c $< -o $@
+
+$(ASAN_DIR)/qf-bridge: $(ASAN_DIR)/posix/qf_bridge.o $(ASAN_POSIX_DEPS)
+	$(CC) $(ASAN_FLAGS) $^ -o $@ $(LDLIBS)
+
+$(ASAN_DIR)/qf-tracker-sim: $(ASAN_DIR)/posix/qf_tracker_sim.o $(ASAN_POSIX_DEPS)
+	$(CC) $(ASAN_FLAGS) $^ -o $@ $(LDLIBS)
+
+.PHONY: test-port-asan
+test-port-asan: $(ASAN_DIR)/qf-bridge $(ASAN_DIR)/qf-tracker-sim $(BUILD)/qf-replay venv
+	@echo "== qf-bridge, qf-tracker-sim under ASan+UBSan (tests/py/test_bridge.py)"
+	QF_BUILD=$(abspath $(BUILD)) QF_BRIDGE_BUILD=$(abspath $(ASAN_DIR)) \
+	  $(VPY) -m pytest -q tests/py/test_bridge.py
+
+test-port: test-port-asan

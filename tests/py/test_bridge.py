@@ -14,6 +14,7 @@ import math
 import os
 import re
 import signal
+import socket
 import subprocess
 import threading
 import time
@@ -24,8 +25,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = Path(os.environ.get("QF_BUILD", ROOT / "build"))
-BRIDGE = BUILD / "qf-bridge"
-SIM = BUILD / "qf-tracker-sim"
+# QF_BRIDGE_BUILD: where qf-bridge and qf-tracker-sim come from (make test-port-asan points
+# it at the sanitizer build); qf-replay, the reference, always comes from QF_BUILD.
+TOOLS = Path(os.environ.get("QF_BRIDGE_BUILD", BUILD))
+BRIDGE = TOOLS / "qf-bridge"
+SIM = TOOLS / "qf-tracker-sim"
 REPLAY = BUILD / "qf-replay"
 FRAME_BYTES = 50  # COBS(48-byte frame) + 0x00: always 50 (no block boundary inside)
 
@@ -271,6 +275,8 @@ def test_port_vanishes_and_returns(capture, tmp_path):
     try:
         pty.write(wire[:cut])
         assert br.wait_for(lambda b: b.rows() == n // 2 + 1)
+        br.proc.send_signal(signal.SIGUSR1)  # statistics on demand, the bridge runs on
+        assert br.wait_for(lambda b: b.saw(f"stats frames_in={n // 2} "))
         pty.close()  # the device is unplugged: the bridge sees EIO / hang-up
         assert br.wait_for(lambda b: b.saw("input down"))
         time.sleep(0.3)  # a few failed reopen attempts against the dead path
@@ -284,6 +290,25 @@ def test_port_vanishes_and_returns(capture, tmp_path):
         pty.close()
     assert out == replay(cap, STATEFUL)
     assert st["in_reconnects"] == 1 and st["lost"] == 0
+
+
+def test_udp_loopback_equals_replay(capture):
+    cap, n = capture
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    br = Bridge(["--in", f"udp:127.0.0.1:{port}", "--out", "stdout", "--filter", "none",
+                 *STATEFUL])
+    try:
+        assert br.wait_for(lambda b: b.saw("input up")), "".join(br.err)
+        # the capture's own pace (1 kHz): no burst can overflow the socket buffer
+        subprocess.run([str(SIM), str(cap), "--out", f"udp:127.0.0.1:{port}", "--rate",
+                        "realtime"], check=True, capture_output=True)
+        assert br.wait_for(lambda b: b.rows() == n + 1), br.rows()
+    finally:
+        out, st = br.stop()
+    assert out == replay(cap, STATEFUL)
+    assert st["frames_in"] == n and st["resyncs"] == 0
 
 
 def test_bad_usage_and_help():
