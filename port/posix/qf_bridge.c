@@ -7,7 +7,8 @@
  *             [--device N|all] [--retry-max-ms MS]
  *
  * Every input frame is decoded (port/wire), checked (sequence number per
- * device: duplicates and late frames are dropped and counted), filtered by
+ * device: duplicates and late frames are dropped and counted; a count far
+ * behind means the sender restarted, and restarts the chain), filtered by
  * that device's own qf_chain (created on first sight, up to
  * QFB_MAX_DEVICES) and re-emitted with the same device and sequence number,
  * its qf_status in the status byte. Rejected samples are counted and go out
@@ -37,9 +38,13 @@
 #ifndef QFB_MAX_DEVICES
 #define QFB_MAX_DEVICES 32 /* filter chains held at once */
 #endif
-#define CONFIG_MAX   65536
-#define HIST_BUCKETS 1024
-#define FILE_BATCH   256 /* poses per loop turn when reading a capture */
+/* A frame at most this many sequence numbers behind the last one is late
+ * (dropped as stale); further behind, the sender restarted (power cycle,
+ * firmware reset): its chain restarts on the new stream. */
+#define QFB_REORDER_WINDOW 1024u
+#define CONFIG_MAX         65536
+#define HIST_BUCKETS       1024
+#define FILE_BATCH         256 /* poses per loop turn when reading a capture */
 
 typedef struct device {
     uint8_t id;
@@ -58,7 +63,8 @@ typedef struct bridge {
     device dev[QFB_MAX_DEVICES];
     int ndev;
     int16_t slot_of[256]; /* device id -> index in dev[], -1 if none */
-    uint64_t frames_in, frames_out, lost, duplicates, stale, rejected, filter_errors, devices_over;
+    uint64_t frames_in, frames_out, lost, duplicates, stale, seq_restarts, rejected, filter_errors,
+        devices_over;
     hist proc;
 } bridge;
 
@@ -117,15 +123,15 @@ static void print_stats(const bridge *b)
     const qf_wire_stream_stats *s = &b->in.stream.stats;
     fprintf(stderr,
             "qf-bridge: stats frames_in=%" PRIu64 " frames_out=%" PRIu64 " devices=%d"
-            " lost=%" PRIu64 " duplicates=%" PRIu64 " stale=%" PRIu64 " rejected=%" PRIu64
-            " filter_errors=%" PRIu64 " devices_over=%" PRIu64 " crc_errors=%" PRIu64
-            " length_errors=%" PRIu64 " format_errors=%" PRIu64 " cobs_errors=%" PRIu64
-            " oversize=%" PRIu64 " resyncs=%" PRIu64 " bytes_in=%" PRIu64 " in_reconnects=%" PRIu64
-            " out_reconnects=%" PRIu64 " out_dropped=%" PRIu64 " proc_ns_p50=%" PRIu64
-            " proc_ns_p99=%" PRIu64 " proc_ns_max=%" PRIu64 "\n",
-            b->frames_in, b->frames_out, b->ndev, b->lost, b->duplicates, b->stale, b->rejected,
-            b->filter_errors, b->devices_over, s->crc_errors, s->length_errors, s->format_errors,
-            s->cobs_errors, s->oversize, s->resyncs, b->in.stats.bytes_in,
+            " lost=%" PRIu64 " duplicates=%" PRIu64 " stale=%" PRIu64 " seq_restarts=%" PRIu64
+            " rejected=%" PRIu64 " filter_errors=%" PRIu64 " devices_over=%" PRIu64
+            " crc_errors=%" PRIu64 " length_errors=%" PRIu64 " format_errors=%" PRIu64
+            " cobs_errors=%" PRIu64 " oversize=%" PRIu64 " resyncs=%" PRIu64 " bytes_in=%" PRIu64
+            " in_reconnects=%" PRIu64 " out_reconnects=%" PRIu64 " out_dropped=%" PRIu64
+            " proc_ns_p50=%" PRIu64 " proc_ns_p99=%" PRIu64 " proc_ns_max=%" PRIu64 "\n",
+            b->frames_in, b->frames_out, b->ndev, b->lost, b->duplicates, b->stale, b->seq_restarts,
+            b->rejected, b->filter_errors, b->devices_over, s->crc_errors, s->length_errors,
+            s->format_errors, s->cobs_errors, s->oversize, s->resyncs, b->in.stats.bytes_in,
             b->in.stats.opens ? b->in.stats.opens - 1 : 0,
             b->out.stats.opens ? b->out.stats.opens - 1 : 0, b->out.stats.dropped_out,
             hist_quantile(&b->proc, 0.5), hist_quantile(&b->proc, 0.99), b->proc.max);
@@ -162,11 +168,16 @@ static int process(bridge *b, const qf_wire_pose *in, int64_t t_read)
             b->duplicates++;
             return 0;
         }
-        if (step > 0x80000000u) { /* older than the last one: too late to use */
-            b->stale++;
+        if (step > 0x80000000u && d->last_seq - in->seq <= QFB_REORDER_WINDOW) {
+            b->stale++; /* a little older than the last one: too late to use */
             return 0;
         }
-        b->lost += step - 1u;
+        if (step > 0x80000000u) { /* far behind: the sender restarted its count */
+            b->seq_restarts++;
+            qf_chain_reset(&d->chain);
+        } else {
+            b->lost += step - 1u;
+        }
     }
     d->last_seq = in->seq;
     qf_sample s;

@@ -292,6 +292,34 @@ def test_port_vanishes_and_returns(capture, tmp_path):
     assert st["in_reconnects"] == 1 and st["lost"] == 0
 
 
+def test_tracker_restart_restarts_the_chain(capture, tmp_path):
+    """The same capture twice: the second run's sequence numbers and times start
+    over, as after a tracker power cycle. The bridge must restart that device's
+    chain, so both halves equal replay; nothing is dropped as stale."""
+    cap, n = capture
+    wire, _ = sim_bytes(cap)
+    pty, br = start_bridge(tmp_path, STATEFUL)
+    try:
+        pty.write(wire + wire)
+        assert br.wait_for(lambda b: b.rows() == 2 * n + 1), br.rows()
+    finally:
+        out, st = br.stop()
+        pty.close()
+    want = replay(cap, STATEFUL)
+    header, body = want.split(b"\n", 1)
+    assert out == header + b"\n" + body + body
+    assert st["seq_restarts"] == 1 and st["stale"] == 0 and st["lost"] == 0
+
+
+def test_config_file_equals_options(capture, tmp_path):
+    cap, _ = capture
+    conf = tmp_path / "chain.conf"
+    conf.write_text("# the stateful chain as a file\nnone\npredict=2\ntrace=3\n")
+    got = subprocess.run([str(BRIDGE), "--in", f"file:{cap}", "--out", "stdout", "--config",
+                          str(conf)], check=True, capture_output=True)
+    assert got.stdout == replay(cap, STATEFUL)
+
+
 def test_udp_loopback_equals_replay(capture):
     cap, n = capture
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
