@@ -26,7 +26,8 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 
 # Debian packages the build and tests need; `make deps` installs missing ones.
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
-            libcmocka-dev pkg-config python3-venv
+            libcmocka-dev pkg-config python3-venv \
+            gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 
 .PHONY: all lib tools captures fuzz-capture test test-c test-asan test-clang test-py deps venv bench demo sizes \
         install uninstall clean lint coverage format help
@@ -41,6 +42,7 @@ help:
 	@echo "make test      build and run every test (installs what is missing)"
 	@echo "make bench     instruction counts (callgrind) and ns/sample per filter"
 	@echo "make sizes     bytes per filter instance, deepest stack per step"
+	@echo "make firmware  Cortex-M0+/M3/M4F/M7 builds (build/fw/); make profile runs them in QEMU"
 	@echo "make lint      clang-format check, cppcheck, clang-tidy"
 	@echo "make coverage  line coverage of src/ (gcovr)"
 	@echo "make install   PREFIX=$(PREFIX): headers, libqfilter.a/.so, qfilter.pc"
@@ -60,7 +62,7 @@ $(BUILD)/obj $(BUILD)/tests $(ASAN_DIR)/obj $(ASAN_DIR)/tests:
 	mkdir -p $@
 
 # ---- C tests (cmocka) ----------------------------------------------------
-$(BUILD)/tests/%: tests/c/%.c tests/c/testutil.h $(BUILD)/libqfilter.a | $(BUILD)/tests
+$(BUILD)/tests/%: tests/c/%.c $(wildcard tests/c/*.h) $(BUILD)/libqfilter.a | $(BUILD)/tests
 	$(CC) $(QF_CFLAGS) -Wno-unused-parameter $< -o $@ $(BUILD)/libqfilter.a -lcmocka $(LDLIBS)
 
 test-c: $(TEST_BIN)
@@ -69,7 +71,7 @@ test-c: $(TEST_BIN)
 $(ASAN_DIR)/obj/%.o: src/%.c $(wildcard include/qfilter/*.h src/*.h) | $(ASAN_DIR)/obj
 	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude -Isrc -c $< -o $@
 
-$(ASAN_DIR)/tests/%: tests/c/%.c tests/c/testutil.h $(ASAN_OBJ) | $(ASAN_DIR)/tests
+$(ASAN_DIR)/tests/%: tests/c/%.c $(wildcard tests/c/*.h) $(ASAN_OBJ) | $(ASAN_DIR)/tests
 	$(CC) $(WARN) $(ASAN_FLAGS) -Wno-unused-parameter -fno-math-errno -Iinclude -Isrc $< -o $@ $(ASAN_OBJ) -lcmocka $(LDLIBS)
 
 test-asan: $(ASAN_BIN)
@@ -166,8 +168,11 @@ test: deps
 	$(MAKE) --no-print-directory fuzz-capture FUZZ_ARGS="-runs=20000"
 	$(MAKE) --no-print-directory test-py
 	sh tests/readme_example.sh $(BUILD)/readme
+	$(MAKE) --no-print-directory test-firmware
 	$(MAKE) --no-print-directory test-port
 	@echo "all tests passed"
+
+include port/cortex-m/firmware.mk
 
 clean:
 	rm -rf $(BUILD)
