@@ -40,6 +40,22 @@ pytestmark = pytest.mark.skipif(
 
 # a stateful chain: the identity smoother plus the velocity-extrapolation predictor
 STATEFUL = ["predict=2", "trace=3"]
+# one chain per registered family (those not built yet are skipped)
+CHAINS = {
+    "none": ["predict=2", "trace=3"],
+    "spfir": ["kernel=1,4,6,4,1", "predict=1", "trace=3"],
+    "epfir": ["kernel=1,2,1"],
+    "des": ["alpha=0.3", "tau=1"],
+    "kalman": ["model=cv", "process=0.001", "measure=0.1"],
+    "oneeuro": ["min_cutoff=1", "beta=0.5"],
+}
+
+
+def families():
+    if not REPLAY.exists():
+        return set()
+    out = subprocess.run([str(REPLAY), "--list-filters"], capture_output=True, text=True)
+    return set(out.stdout.split())
 
 
 def write_capture(path, n=3000, dropouts=(700, 701, 1500)):
@@ -66,9 +82,10 @@ def capture(tmp_path_factory):
     return p, n
 
 
-def replay(cap, settings=()):
+def replay(cap, settings=(), family="none"):
     args = [a for s in settings for a in ("--set", s)]
-    out = subprocess.run([str(REPLAY), *args, str(cap)], check=True, capture_output=True)
+    out = subprocess.run([str(REPLAY), "--filter", family, *args, str(cap)], check=True,
+                         capture_output=True)
     return out.stdout
 
 
@@ -149,10 +166,10 @@ def stats(lines):
     return {k: int(v) for k, v in re.findall(r"(\w+)=(\d+)", last)}
 
 
-def start_bridge(tmp_path, settings=()):
+def start_bridge(tmp_path, settings=(), family="none"):
     link = tmp_path / "ttyTRACKER"
     pty = Pty(link)
-    br = Bridge(["--in", f"serial:{link},921600", "--out", "stdout", "--filter", "none",
+    br = Bridge(["--in", f"serial:{link},921600", "--out", "stdout", "--filter", family,
                  "--retry-max-ms", "100", *settings])
     assert br.wait_for(lambda b: b.saw("input up")), "".join(br.err)
     return pty, br
@@ -173,12 +190,15 @@ def read_fault_log(path):
     return faults
 
 
-def test_file_input_equals_replay(capture):
+@pytest.mark.parametrize("family", sorted(CHAINS))
+def test_file_input_equals_replay(capture, family):
     cap, n = capture
-    for settings in ((), STATEFUL):
-        want = replay(cap, settings)
+    if family not in families():
+        pytest.skip(f"{family} not registered in this build")
+    for settings in ((), CHAINS[family]):
+        want = replay(cap, settings, family)
         got = subprocess.run([str(BRIDGE), "--in", f"file:{cap}", "--out", "stdout",
-                              "--filter", "none", *settings], check=True, capture_output=True)
+                              "--filter", family, *settings], check=True, capture_output=True)
         assert got.stdout == want
         st = stats(got.stderr.decode().splitlines())
         assert st["frames_in"] == n and st["frames_out"] == n
@@ -186,9 +206,12 @@ def test_file_input_equals_replay(capture):
     assert b"nan" not in want.lower()
 
 
-def test_sim_over_pty_is_bit_identical(capture, tmp_path):
+@pytest.mark.parametrize("family", sorted(CHAINS))
+def test_sim_over_pty_is_bit_identical(capture, tmp_path, family):
     cap, n = capture
-    pty, br = start_bridge(tmp_path, STATEFUL)
+    if family not in families():
+        pytest.skip(f"{family} not registered in this build")
+    pty, br = start_bridge(tmp_path, CHAINS[family], family)
     try:
         sim = subprocess.run([str(SIM), str(cap), "--out", "stdout", "--rate", "max"],
                              stdout=pty.master, stderr=subprocess.PIPE, check=True)
@@ -197,7 +220,7 @@ def test_sim_over_pty_is_bit_identical(capture, tmp_path):
     finally:
         out, st = br.stop()
         pty.close()
-    assert out == replay(cap, STATEFUL)
+    assert out == replay(cap, CHAINS[family], family)
     assert st["frames_in"] == n and st["lost"] == 0 and st["resyncs"] == 0
     assert st["in_reconnects"] == 0
     assert st["proc_ns_max"] >= st["proc_ns_p99"] >= st["proc_ns_p50"] > 0
