@@ -198,7 +198,7 @@ int main(int argc, char **argv)
             out_spec = v;
         } else if (!strcmp(a, "--rate")) {
             realtime = !strcmp(v, "realtime");
-            bad = !realtime && strcmp(v, "max");
+            bad = !realtime && strcmp(v, "max") != 0;
         } else if (!strcmp(a, "--bit-errors")) {
             bad = parse_prob(v, &s.p_bit);
         } else if (!strcmp(a, "--drop-bytes")) {

@@ -21,7 +21,7 @@ size_t qf_can_fragment(const qf_wire_pose *pose, uint16_t base, qf_can_frame *ou
         out[k].id = qf_can_id(base, pose->device, pose->seq, k);
         out[k].fd = 0;
         out[k].len = QF_CAN_FRAG_BYTES;
-        memcpy(out[k].data, frame + k * QF_CAN_FRAG_BYTES, QF_CAN_FRAG_BYTES);
+        memcpy(out[k].data, frame + (size_t)k * QF_CAN_FRAG_BYTES, QF_CAN_FRAG_BYTES);
     }
     return QF_CAN_FRAGMENTS;
 }
@@ -124,7 +124,7 @@ int qf_can_reasm_push(qf_can_reasm *r, const qf_can_frame *f, qf_wire_pose *pose
     uint8_t bit = (uint8_t)(1u << k);
     if (s->mask & bit) r->stats.duplicates++; /* keep the newest copy */
     s->mask |= bit;
-    memcpy(s->buf + k * QF_CAN_FRAG_BYTES, f->data, QF_CAN_FRAG_BYTES);
+    memcpy(s->buf + (size_t)k * QF_CAN_FRAG_BYTES, f->data, QF_CAN_FRAG_BYTES);
     if (s->mask != ALL_FRAGMENTS) return 0;
     s->used = 0;
     return finish(r, s->buf, device, seq8, pose);
