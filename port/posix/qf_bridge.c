@@ -44,7 +44,9 @@
 #define QFB_REORDER_WINDOW 1024u
 #define CONFIG_MAX         65536
 #define HIST_BUCKETS       1024
-#define FILE_BATCH         256 /* poses per loop turn when reading a capture */
+/* poses per loop turn when reading a capture: their serial bytes fit in
+ * the half of the output queue that back-pressure keeps free */
+#define FILE_BATCH 64
 
 typedef struct device {
     uint8_t id;
@@ -384,7 +386,10 @@ int main(int argc, char **argv)
             stats_requested = 0;
             print_stats(&b);
         }
-        int file_in = b.in.kind == QFL_FILE && b.in.is_up;
+        /* A capture has no deadline: rather than drop output the port does not
+         * take yet, stop reading until the queue drains (back-pressure). */
+        int file_in = b.in.kind == QFL_FILE && b.in.is_up &&
+                      !(b.out.is_up && qfl_pending(&b.out) > QFL_OUT_BUF / 2);
         if (file_in) {
             int r = drain_input(&b, FILE_BATCH);
             if (r == -2) break; /* end of the capture */
@@ -431,6 +436,12 @@ int main(int argc, char **argv)
                 qfl_down(&b.out, qfl_now_ns());
             }
         }
+    }
+    /* hand the queued output to the port before closing it (bounded wait) */
+    for (int64_t until = qfl_now_ns() + 2000000000LL;
+         b.out.is_up && qfl_pending(&b.out) && qfl_now_ns() < until;) {
+        struct pollfd po = {qfl_poll_fd(&b.out), POLLOUT, 0};
+        if (poll(&po, 1, 50) > 0 && qfl_flush(&b.out) != 0) break;
     }
     qfl_flush(&b.out);
     if (b.out.csv && !b.out.csv_started) qfo_csv_header(b.out.csv, 0); /* as qf-replay does */

@@ -13,8 +13,10 @@ cost nothing when no bytes were in flight.
 import math
 import os
 import re
+import select
 import signal
 import socket
+import struct
 import subprocess
 import threading
 import time
@@ -360,6 +362,74 @@ def test_udp_loopback_equals_replay(capture):
         out, st = br.stop()
     assert out == replay(cap, STATEFUL)
     assert st["frames_in"] == n and st["resyncs"] == 0
+
+
+# ---- an independent decoder of the wire format (docs/wire-format.md) ----------------------
+def crc32c(data):
+    """Bitwise CRC-32C (reflected 0x82F63B78, init/xorout 0xFFFFFFFF)."""
+    crc = 0xFFFFFFFF
+    for b in data:
+        crc ^= b
+        for _ in range(8):
+            crc = (crc >> 1) ^ (0x82F63B78 if crc & 1 else 0)
+    return crc ^ 0xFFFFFFFF
+
+
+def cobs_decode(block):
+    out, i = bytearray(), 0
+    while i < len(block):
+        code = block[i]
+        out += block[i + 1:i + code]
+        i += code
+        if code != 0xFF and i < len(block):
+            out.append(0)
+    return bytes(out)
+
+
+STATUS_NAMES = ["ok", "warmup", "reset_jump", "reset_gap", "reject_nonfinite", "reject_zero",
+                "reject_nonunit", "reject_time", "reject_lost"]
+
+
+def test_crc32c_oracle_check_value():
+    assert crc32c(b"123456789") == 0xE3069283
+
+
+def test_serial_output_frames_carry_replay_values(capture, tmp_path):
+    """--out serial: every output frame decodes (CRC-32C, COBS) to replay's row:
+    same float32 bits, the status byte naming replay's status, FILTERED|VALID|POSITION,
+    the input's sequence number."""
+    cap, n = capture
+    out_pty = Pty(tmp_path / "ttyCONSUMER")
+    try:
+        proc = subprocess.Popen([str(BRIDGE), "--in", f"file:{cap}", "--out",
+                                 f"serial:{tmp_path / 'ttyCONSUMER'},921600", "--filter",
+                                 "none", *STATEFUL], stderr=subprocess.PIPE)
+        data = bytearray()
+        while len(data) < n * FRAME_BYTES:  # a slow consumer: the bridge must wait for it
+            ready, _, _ = select.select([out_pty.master], [], [], 10)
+            assert ready, "bridge output stalled"
+            data += os.read(out_pty.master, 997)
+            time.sleep(0.0005)
+        _, err = proc.communicate(timeout=10)
+        assert proc.returncode == 0, err
+        assert b"out_dropped=0" in err
+    finally:
+        out_pty.close()
+    frames = [cobs_decode(f) for f in bytes(data).split(b"\0") if f]
+    rows = replay(cap, STATEFUL).decode().splitlines()[1:]
+    assert len(frames) == n == len(rows)
+    for i, (f, row) in enumerate(zip(frames, rows)):
+        assert len(f) == 48 and struct.unpack_from("<I", f, 44)[0] == crc32c(f[:44])
+        ver, dev, flags, status, seq, t_ns = struct.unpack_from("<BBBBIq", f, 0)
+        p = struct.unpack_from("<3f", f, 16)
+        q = struct.unpack_from("<4f", f, 28)
+        cols = row.split(",")
+        assert (ver, dev, flags, seq) == (1, 0, 0x07, i)
+        assert STATUS_NAMES[status] == cols[5]
+        assert f"{t_ns // 10**9}.{t_ns % 10**9:09d}" == cols[0]
+        want_q = struct.unpack("<4f", struct.pack("<4f", *map(float, cols[1:5])))
+        want_p = struct.unpack("<3f", struct.pack("<3f", *map(float, cols[6:9])))
+        assert q == want_q and p == want_p
 
 
 def test_bad_usage_and_help():
