@@ -104,6 +104,12 @@ class Pty:
         os.symlink(os.ttyname(self.slave), tmp)
         os.replace(tmp, self.link)  # atomic re-point
 
+    def write_paced(self, data, chunk=25 * FRAME_BYTES, pause=0.001):
+        """Like a tracker: bursts with pauses, so a live consumer can keep up."""
+        for i in range(0, len(data), chunk):
+            self.write(data[i:i + chunk])
+            time.sleep(pause)
+
     def write(self, data):
         view = memoryview(data)
         while view:
@@ -430,6 +436,53 @@ def test_serial_output_frames_carry_replay_values(capture, tmp_path):
         want_q = struct.unpack("<4f", struct.pack("<4f", *map(float, cols[1:5])))
         want_p = struct.unpack("<3f", struct.pack("<3f", *map(float, cols[6:9])))
         assert q == want_q and p == want_p
+
+
+def read_frames(fd, count, timeout=20.0):
+    """Read `count` COBS frames from fd; returns their decoded bytes."""
+    data, end = bytearray(), time.monotonic() + timeout
+    while data.count(0) < count and time.monotonic() < end:
+        ready, _, _ = select.select([fd], [], [], 0.2)
+        if ready:
+            data += os.read(fd, 65536)
+    return [cobs_decode(f) for f in bytes(data).split(b"\0") if f]
+
+
+def test_output_port_vanishes_and_returns(capture, tmp_path):
+    """The consumer's serial port goes away: the bridge notices on the next write,
+    keeps reading its input, reopens the same path when it is back, and carries on
+    with the following frames (the ones produced while it was down are lost)."""
+    cap, n = capture
+    wire, _ = sim_bytes(cap)
+    half = n // 2
+    frame = lambda k: wire[1 + k * FRAME_BYTES:1 + (k + 1) * FRAME_BYTES]
+    pin, pout = Pty(tmp_path / "ttyIN"), Pty(tmp_path / "ttyOUT")
+    br = Bridge(["--in", f"serial:{tmp_path / 'ttyIN'}", "--out",
+                 f"serial:{tmp_path / 'ttyOUT'}", "--filter", "none", "--retry-max-ms", "100"])
+    try:
+        assert br.wait_for(lambda b: b.saw("input up")), "".join(br.err)
+        writer = threading.Thread(target=pin.write_paced, args=(wire[:1 + half * FRAME_BYTES],))
+        writer.start()  # live input: the consumer must read while the tracker sends
+        first = read_frames(pout.master, half)
+        writer.join()
+        assert [struct.unpack_from("<I", f, 4)[0] for f in first] == list(range(half))
+        pout.close()
+        pin.write(frame(half))  # this output hits the vanished port
+        assert br.wait_for(lambda b: b.saw("output down")), "".join(br.err)
+        pout = Pty(tmp_path / "ttyOUT")
+        assert br.wait_for(lambda b: b.saw("output up")), "".join(br.err)
+        writer = threading.Thread(target=pin.write_paced, args=(wire[1 + (half + 1) * FRAME_BYTES:],))
+        writer.start()
+        rest = read_frames(pout.master, n - half - 1)
+        writer.join()
+        assert [struct.unpack_from("<I", f, 4)[0] for f in rest] == list(range(half + 1, n))
+        assert all(struct.unpack_from("<I", f, 44)[0] == crc32c(f[:44]) for f in rest)
+    finally:
+        _, st = br.stop()
+        pin.close()
+        pout.close()
+    assert st["out_reconnects"] == 1 and st["in_reconnects"] == 0
+    assert st["frames_in"] == n and st["frames_out"] == n - 1
 
 
 def test_bad_usage_and_help():
