@@ -112,3 +112,14 @@ test-port-asan: $(ASAN_DIR)/qf-bridge $(ASAN_DIR)/qf-tracker-sim $(BUILD)/qf-rep
 	  $(VPY) -m pytest -q tests/py/test_bridge.py
 
 test-port: test-port-asan
+
+# ---- lint of port/ (part of `make lint`) ------------------------------------------
+PORT_LINT_FILES := $(wildcard port/wire/*.c port/wire/*.h port/posix/*.c port/posix/*.h)
+.PHONY: lint-port
+lint-port:
+	clang-format --dry-run --Werror $(PORT_LINT_FILES)
+	cppcheck --quiet --enable=warning,performance,portability --error-exitcode=1 --std=c99 \
+	  --suppress=missingIncludeSystem --suppress=unusedFunction --suppress=unmatchedSuppression \
+	  --suppress=checkersReport -Iinclude -Iport/wire -Iport/posix -Ihost_tools/c port/wire port/posix
+	clang-tidy --quiet $(WIRE_SRC) -- $(WARN) -fno-math-errno -Iinclude -Iport/wire
+lint: lint-port
