@@ -93,8 +93,12 @@ $(BUILD)/host/capture.o: $(HOST_DIR)/capture.c $(HOST_HDR) include/qfilter/types
 	@mkdir -p $(dir $@)
 	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -c $< -o $@
 
-$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/libqfilter.a
-	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+$(BUILD)/host/pose_csv.o: $(HOST_DIR)/pose_csv.c $(HOST_DIR)/pose_csv.h include/qfilter/types.h
+	@mkdir -p $(dir $@)
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -c $< -o $@
+
+$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o $(BUILD)/libqfilter.a
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
 
 $(BUILD)/qfc-dump: $(HOST_DIR)/qfc_dump.c $(BUILD)/host/capture.o
 	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(LDLIBS)
@@ -165,6 +169,9 @@ check: lib venv
 check-datasets: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check --datasets
 
+# ---- port/: wire codec, bridge, tracker simulator, fuzz targets --------------
+include port/port.mk
+
 # ---- everything ------------------------------------------------------------
 deps:
 	@missing=""; for p in $(DEB_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
@@ -184,6 +191,7 @@ test: deps
 	$(MAKE) --no-print-directory test-py
 	sh tests/readme_example.sh $(BUILD)/readme
 	$(MAKE) --no-print-directory test-firmware
+	$(MAKE) --no-print-directory test-port
 	@echo "all tests passed"
 
 include port/cortex-m/firmware.mk
