@@ -1,7 +1,8 @@
 """`make demo`: replay a bundled capture through every registered filter family.
 
-For each family (as listed by ``qf-replay --list-filters``, i.e. the
-registry include/qfilter/families.def) with its default settings, device 1
+For each entry of captures/golden/settings.txt (every family at its
+defaults, then symmetric/asymmetric/predictive variants; a family of
+``qf-replay --list-filters`` missing there runs at its defaults), device 1
 (the moving one) of the capture is replayed with build/qf-replay and
 compared with the simulator's ground truth (``PREFIX.truth.csv`` beside the
 capture):
@@ -26,6 +27,8 @@ capture):
 from __future__ import annotations
 
 import argparse
+import os
+import tempfile
 import subprocess
 import sys
 from pathlib import Path
@@ -102,6 +105,19 @@ def golden_deviation(golden_dir: Path, stem: str, family: str, t_ns, q):
     return float(np.max(angle_deg(q[idx], gold.q[:, 0])))
 
 
+def read_settings(path: Path):
+    """(name, settings text) pairs of a golden settings file; [] if absent."""
+    if not path.exists():
+        return []
+    entries = []
+    for line in path.read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line:
+            name, _, text = line.partition(" ")
+            entries.append((name, text.strip()))
+    return entries
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="qf-demo", description=__doc__.splitlines()[0])
     ap.add_argument("capture", type=Path)
@@ -127,11 +143,19 @@ def main(argv=None) -> int:
     # the settling after a turn does not count as "held still"
     pad = np.pad(speed, 15, mode="edge")
     slow = np.max([pad[k:k + len(speed)] for k in range(31)], axis=0) < 0.1
-    print(f"{'filter':<10} {'rms err (deg)':>13} {'rms slow (deg)':>14} {'lag (samples)':>13} "
+    print(f"{'filter':<16} {'rms err (deg)':>13} {'rms slow (deg)':>14} {'lag (samples)':>13} "
           f"{'lag (ms)':>9} {'max dev. golden (deg)':>22}")
-    for fam in families:
-        t_ns, q, status = run_replay(replay, args.capture, ["--filter", fam,
-                                                            "--device", str(args.device)])
+    entries = read_settings(golden_dir / "settings.txt")
+    names = {name for name, _ in entries}
+    entries += [(fam, fam) for fam in families if fam not in names]
+    for fam, settings in entries:
+        with tempfile.NamedTemporaryFile("w", suffix=".cfg", delete=False) as cfg:
+            cfg.write(settings + "\n")
+        try:
+            t_ns, q, status = run_replay(replay, args.capture, ["--config", cfg.name,
+                                                                "--device", str(args.device)])
+        finally:
+            os.unlink(cfg.name)
         if not np.array_equal(t_ns, truth.t_ns):
             raise RuntimeError(f"{fam}: output rows do not match the truth file")
         ok = np.array([s == "ok" for s in status])
@@ -142,7 +166,7 @@ def main(argv=None) -> int:
         dev_s = "n/a" if dev is None else f"{dev:.2e}"
         if abs(lag) < 0.005:
             lag = 0.0  # print 0.00, not -0.00
-        print(f"{fam:<10} {err:>13.3f} {err_slow:>14.3f} {lag:>13.2f} {lag * mean_dt_ms:>9.1f} "
+        print(f"{fam:<16} {err:>13.3f} {err_slow:>14.3f} {lag:>13.2f} {lag * mean_dt_ms:>9.1f} "
               f"{dev_s:>22}")
     return 0
 
