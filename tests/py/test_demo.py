@@ -75,7 +75,9 @@ def test_demo_prints_a_row_per_registered_family():
                          capture_output=True, text=True, cwd=ROOT / "host_tools")
     assert res.returncode == 0, res.stderr
     rows = {ln.split()[0]: ln.split() for ln in res.stdout.splitlines()[2:]}
-    assert list(rows) == families
+    assert list(rows)[: len(families)] == families  # every family first, at its defaults
+    assert "spfir_sym_pred" in rows and "kalman_cv_pred" in rows  # then the golden variants
+    assert float(rows["spfir_sym_pred"][3]) < float(rows["spfir_sym"][3])  # prediction cuts lag
     none = rows["none"]
     assert abs(float(none[1]) - 0.2) < 0.03  # the raw stream: the simulator's 0.2 deg noise
     assert abs(float(none[3])) < 0.05  # and no lag
