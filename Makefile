@@ -95,8 +95,12 @@ $(BUILD)/host/capture.o: $(HOST_DIR)/capture.c $(HOST_HDR) include/qfilter/types
 	@mkdir -p $(dir $@)
 	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -c $< -o $@
 
-$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/libqfilter.a
-	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+$(BUILD)/host/pose_csv.o: $(HOST_DIR)/pose_csv.c $(HOST_DIR)/pose_csv.h include/qfilter/types.h
+	@mkdir -p $(dir $@)
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -c $< -o $@
+
+$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o $(BUILD)/libqfilter.a
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
 
 $(BUILD)/qfc-dump: $(HOST_DIR)/qfc_dump.c $(BUILD)/host/capture.o
 	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(LDLIBS)
@@ -154,9 +158,14 @@ $(VENV)/.stamp: host_tools/pyproject.toml
 
 venv: $(VENV)/.stamp
 
-test-py: lib tools venv
+# Test-only array shim over the public API (tests/c/tool_batch.c) for the
+# 10^6-point oracle tests; linked against the library objects, not installed.
+$(BUILD)/libqf_batch.so: tests/c/tool_batch.c $(LIB_OBJ)
+	$(CC) $(QF_CFLAGS) -fPIC -shared -o $@ $< $(LIB_OBJ) $(LDLIBS)
+
+test-py: lib tools venv $(BUILD)/libqf_batch.so
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) QF_BUILD=$(abspath $(BUILD)) \
-	  $(VPY) -m pytest -q tests/py
+	  QF_BATCH_LIB=$(abspath $(BUILD)/libqf_batch.so) $(VPY) -m pytest -q tests/py
 
 # ---- golden results of the float64 reference, and the check against them --
 # `make golden` rewrites captures/golden/*.csv from captures/*.pss and
@@ -173,6 +182,9 @@ check: lib venv
 
 check-datasets: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check --datasets
+
+# ---- port/: wire codec, bridge, tracker simulator, fuzz targets --------------
+include port/port.mk
 
 # ---- everything ------------------------------------------------------------
 deps:
@@ -193,6 +205,7 @@ test: deps
 	$(MAKE) --no-print-directory test-py
 	sh tests/readme_example.sh $(BUILD)/readme
 	$(MAKE) --no-print-directory test-firmware
+	$(MAKE) --no-print-directory test-port
 	@echo "all tests passed"
 
 include port/cortex-m/firmware.mk
