@@ -15,6 +15,7 @@ import socket
 import struct
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -30,6 +31,8 @@ from qfilter.viewer.session import angle_deg, build_session, parse_replay_csv, s
 
 BUILD = Path(os.environ.get("QF_BUILD", ROOT / "build"))
 REPLAY = BUILD / "qf-replay"
+BRIDGE = BUILD / "qf-bridge"
+TRACKER_SIM = BUILD / "qf-tracker-sim"
 SHORT = ROOT / "captures" / "synth_short.pss"
 SCREENSHOT = BUILD / "viewer" / "screenshot.png"
 TOL_DEG = 0.01
@@ -408,3 +411,63 @@ def test_command_line_split():
         with pytest.raises(SystemExit) as err:
             split_argv(bad)
         assert message in str(err.value)
+
+
+def read_events(url, count, out, timeout=20):
+    """Collects `count` Server-Sent-Events poses from url into out (a list)."""
+    with urllib.request.urlopen(url, timeout=timeout) as res:
+        while len(out) < count:
+            line = res.readline().decode()
+            if not line:
+                return
+            if line.startswith("data: "):
+                out.append(json.loads(line[6:]))
+
+
+@needs_chromium
+def test_live_mode_with_the_bridge(chromium, tmp_path):
+    """qf-tracker-sim (real-time pace) -> qf-bridge -> UDP -> qf-view -> page: every
+    filtered pose of device 1 equals qf-replay's row on the same capture."""
+    capture = tmp_path / "first60.pss"
+    capture.write_text("".join(SHORT.read_text().splitlines(keepends=True)[:61]))
+    res = subprocess.run([str(REPLAY), "--device", "1", "--filter", "spfir", str(capture)],
+                         capture_output=True, text=True, check=True)
+    t_ref, q_ref, s_ref = parse_replay_csv(res.stdout)
+    viewer, url, line = start_viewer("--live", "udp:127.0.0.1:0", "--device", "1")
+    bridge = None
+    try:
+        view_port = int(line.rsplit(":", 1)[1].rstrip(")\n"))
+        load(chromium, url)
+        events = []
+        reader = threading.Thread(target=read_events, args=(url + "api/live", len(t_ref), events))
+        reader.start()
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            probe.bind(("127.0.0.1", 0))
+            bridge_port = probe.getsockname()[1]
+        bridge = subprocess.Popen([str(BRIDGE), "--in", f"udp:127.0.0.1:{bridge_port}",
+                                   "--out", f"udp:127.0.0.1:{view_port}", "--filter", "spfir"],
+                                  stderr=subprocess.PIPE, text=True)
+        ready, _, _ = select.select([bridge.stderr], [], [], 10)
+        assert ready and "input up" in bridge.stderr.readline()
+        subprocess.run([str(TRACKER_SIM), "--rate", "realtime", "--out",
+                        f"udp:127.0.0.1:{bridge_port}", str(capture)], check=True,
+                       capture_output=True, timeout=30)
+        reader.join(timeout=10)
+        assert len(events) == len(t_ref)
+        assert [round(e["t"] * 1e9) for e in events] == t_ref.tolist()
+        np.testing.assert_array_equal(np.array([e["q"] for e in events], dtype=np.float32),
+                                      q_ref.astype(np.float32))  # the float32 bits of qf-replay
+        assert [e["status"] for e in events] == s_ref
+        chromium.wait_for(f"window.qfView.liveCount() >= {len(t_ref)}", timeout=10)
+        check_cubes(chromium.evaluate("window.qfView.orientations()"), {"filtered": q_ref[-1]},
+                    "bridge")
+        assert chromium.evaluate("window.qfView.statuses()")["filtered"] == s_ref[-1]
+        with urllib.request.urlopen(url + "api/live/latest", timeout=5) as r:
+            stats = json.load(r)["stats"]
+        assert stats["poses"] == len(t_ref) and stats["other_devices"] == len(t_ref)
+        assert stats["malformed"] == 0
+    finally:
+        if bridge is not None:
+            bridge.terminate()
+            bridge.wait(timeout=5)
+        stop(viewer)

@@ -3,32 +3,30 @@
 ``qf-view --live udp:PORT`` (or ``udp:HOST:PORT``; HOST defaults to
 127.0.0.1) binds a UDP socket and relays every pose it receives to the
 pages connected to ``/api/live`` (an EventSource stream, one JSON object a
-pose). The bridge's own wire format is not on main yet; until the lead
-connects it, a datagram carries **text, one pose a line**, in qf-replay's
-row format (docs/captures.md), optionally prefixed by the stream it
-belongs to:
+pose). A datagram is one of two things:
 
-    [STREAM,]t,qw,qx,qy,qz[,status[,px,py,pz]]
+* **qfilter wire frames**, if it contains a ``0x00`` byte: what
+  ``qf-bridge --out udp:HOST:PORT`` sends (version 1 of docs/wire-format.md:
+  48-byte little-endian pose frames with CRC-32C, each COBS-encoded and
+  ended by ``0x00``; one or more whole frames a datagram). A frame with the
+  ``FILTERED`` flag goes to the ``filtered`` cube, a tracker frame to
+  ``raw``; frames of other devices than the followed one (``--device N``,
+  default: the first device seen) are counted and skipped; frames failing
+  a check (COBS, length, CRC, version, reserved flags) are counted as
+  malformed.
+* **text, one pose a line**, in qf-replay's row format (docs/captures.md),
+  optionally prefixed by the stream it belongs to (for scripts)::
 
-* ``STREAM`` is ``raw``, ``filtered`` or ``predicted`` (default
-  ``filtered``: what the bridge sends);
-* ``t`` in seconds; ``status`` a ``qf_status_str`` name (default ``ok``);
-* lines starting with ``#`` or ``t,`` (a CSV header) and blank lines are
-  skipped; a malformed line is counted in ``/api/live/stats`` and dropped.
+      [STREAM,]t,qw,qx,qy,qz[,status[,px,py,pz]]
 
-A datagram that contains a ``0x00`` byte is read instead as the bridge's
-binary wire format (version 1, ``docs/wire-format.md`` on the ``bridge``
-branch: 48-byte little-endian pose frames, CRC-32C, each COBS-encoded and
-ended by ``0x00``; one or more whole frames a datagram): a frame with the
-``FILTERED`` flag goes to the ``filtered`` cube, a tracker frame to
-``raw``; frames of other devices than the followed one (``--device N``,
-default: the first device seen) are counted and skipped; frames failing
-a check (COBS, length, CRC, version, reserved flags) are counted as
-malformed.
+  ``STREAM`` is ``raw``, ``filtered`` or ``predicted`` (default
+  ``filtered``); ``t`` in seconds; ``status`` a ``qf_status_str`` name
+  (default ``ok``); lines starting with ``#`` or ``t,`` (a CSV header) and
+  blank lines are skipped; a malformed line is counted and dropped.
 
 Each client has a bounded queue (LIVE_QUEUE poses); a slow page loses the
 oldest poses, never blocks the relay. ``/api/live/latest`` returns the last
-pose of each stream as JSON (for scripts and tests).
+pose of each stream and the counters as JSON (for scripts and tests).
 """
 
 from __future__ import annotations
@@ -42,6 +40,7 @@ import threading
 from typing import Dict, List, Optional, Tuple
 
 LIVE_QUEUE = 2048
+RCVBUF_BYTES = 4 << 20
 LIVE_STREAMS = ("raw", "filtered", "predicted")
 
 
@@ -163,6 +162,9 @@ class LiveRelay:
     def __init__(self, host: str, port: int, device: Optional[int] = None):
         self.device = device  # wire frames: the device followed (None: the first seen)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        # room for bursts (a bridge replaying a file sends as fast as it can); the kernel
+        # caps the request at net.core.rmem_max
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RCVBUF_BYTES)
         self.sock.bind((host, port))
         self.sock.settimeout(0.2)
         self.address = self.sock.getsockname()
