@@ -180,11 +180,11 @@
       if (st.name !== "raw") $("args-" + st.name).textContent = "qf-replay " + st.args.join(" ");
     }
     $("truth-note").textContent = s.truth_note ? "· " + s.truth_note : "";
-    $("chart-truth-box").style.opacity = s.truth ? "1" : "0.5";
-    if (!s.truth) {
-      const c = $("chart-truth");
-      c.getContext("2d").clearRect(0, 0, c.width, c.height);
-    }
+    // without a truth the chart of the streams takes the whole width
+    $("chart-truth-box").style.display = s.truth ? "" : "none";
+    document.querySelector(".controls .ghost").style.display = s.truth ? "" : "none";
+    document.querySelector(".charts").style.gridTemplateColumns = s.truth ? "1fr 1fr" : "1fr";
+    if (!s.truth) $("source").textContent += " · " + s.truth_note;
     $("replay-args").value = (s.replay_args || []).map((a) => (/[\s"']/.test(a) ? JSON.stringify(a) : a)).join(" ");
   }
 
