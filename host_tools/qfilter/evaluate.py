@@ -1,0 +1,310 @@
+"""`qf-eval`: the thesis's filter evaluation (§5.1) of one filter on one capture.
+
+The filter is the C library's (through the binding, with the settings text of
+``qf-replay``); this module only measures:
+
+* **noise reduction %** (§5.1.1, its ten steps): the observed gain
+  G_f = P_f/P_m of the angular-velocity spectra of filtered and unfiltered data
+  (Welch, as in the design), clipped at 1 (G_fsupp); squared differences to the
+  constraint bands (gain 1 on [0, ω_slope], 0 on [ω_zero, π]); between the bands
+  only the excess over the line joining them counts; the RMS over all
+  frequencies is ε_f, and p_f = 100·(1 − ε_f/ε_id) with ε_id the same error of
+  the identity filter (G = 1): 0 % for the identity, 100 % for a filter whose
+  gain is the target.
+* **lag** (§5.1.2): the integer shift s minimising the mean squared rotation angle
+  between filtered[i] and unfiltered[i − s], refined by the vertex of the
+  parabola through the minimum and its neighbours; in samples, negative for
+  filters that run ahead (prediction).
+* **overshoot** (§5.1.3): the RMS rotation angle (degrees) between the filtered
+  signal and the "ideal" signal: the unfiltered capture filtered off-line by a
+  non-causal high-order filter designed from the derived gain (a Parks–McClellan
+  fit of order 32 to the constraints, run through the library's spfir and
+  shifted back by its 16-sample delay).
+* **truth_rms_deg**: the RMS rotation angle to the ground truth, when given.
+
+All statistics use the samples whose status is ``ok`` (warm-up, resets and
+rejected samples excluded).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+from . import capture as qc
+from . import design as qd
+
+IDEAL_ORDER = 32  # QF_MAX_TAPS - 1: the highest order the library's spfir runs
+STATUS_OK = 0
+REJECT_MIN = 4  # statuses 4..8 are reject_*
+LAG_SHIFTS = range(-20, 41)
+
+# qf-replay's options -> chain keys (host_tools/c/qf_replay.c)
+REPLAY_OPTIONS = {
+    "--kernel": "kernel", "--future": "future", "--predict": "predict", "--trace": "trace",
+    "--trace-weights": "trace_weights", "--alpha": "alpha", "--tau": "tau",
+    "--interp": "interp", "--model": "model", "--process": "process", "--measure": "measure",
+    "--min-cutoff": "min_cutoff", "--beta": "beta", "--d-cutoff": "d_cutoff",
+}
+
+
+def _binding():
+    from . import binding
+
+    return binding
+
+
+def run_chain(settings: str, t_ns: np.ndarray, q: np.ndarray):
+    """The C chain over one stream: (status (N,), q_out (N,4))."""
+    qb = _binding()
+    st, qo, _ = qb.Chain(settings).run(t_ns, q)
+    return st, qo
+
+
+# ---- metric primitives (pure numpy, tested on known answers) ---------------------
+def angle_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Rotation angle between quaternion rows (q ~ −q), radians, accurate when small."""
+    rel = qd._qmul(a * np.array([1.0, -1, -1, -1]), b)
+    s = np.linalg.norm(rel[..., 1:], axis=-1)
+    return 2.0 * np.arctan2(s, np.abs(rel[..., 0]))
+
+
+def gain_error(omega: np.ndarray, g_f: np.ndarray, cons: qd.Constraints) -> float:
+    """Steps 5–9 of §5.1.1: ε_f, the RMS error of the clipped gain against the
+    constraints (in-band: squared difference; between bands: squared excess over
+    the line joining the band edges)."""
+    g = np.minimum(g_f, 1.0)  # step 5
+    band1 = omega <= cons.omega_slope
+    band2 = omega >= cons.omega_zero
+    between = ~band1 & ~band2
+    line = cons.target(omega)
+    d = np.zeros_like(g)
+    d[band1] = (g[band1] - 1.0) ** 2  # step 6
+    d[band2] = g[band2] ** 2
+    d[between] = np.maximum(g[between] - line[between], 0.0) ** 2  # step 7
+    return float(np.sqrt(np.mean(d)))  # steps 8, 9
+
+
+def noise_reduction_from_gain(omega, g_f, cons: qd.Constraints) -> float:
+    """Step 10: 100·(1 − ε_f/ε_id)."""
+    e_id = gain_error(omega, np.ones_like(omega), cons)
+    if e_id <= 0:
+        return 0.0
+    return 100.0 * (1.0 - gain_error(omega, g_f, cons) / e_id)
+
+
+def lag_samples(out_q: np.ndarray, ref_q: np.ndarray, mask: np.ndarray,
+                shifts: Sequence[int] = LAG_SHIFTS, ref_valid: Optional[np.ndarray] = None
+                ) -> float:
+    """§5.1.2: argmin over s of mean angle²(out[i], ref[i − s]) over the i of `mask`
+    whose ref[i − s] is a recorded sample (`ref_valid`; a held dropout would bias
+    one side), refined by the vertex of the parabola through the minimum and its
+    two neighbours."""
+    shifts = list(shifts)
+    n = len(out_q)
+    if ref_valid is None:
+        ref_valid = np.ones(n, dtype=bool)
+    idx = np.arange(max(max(shifts), 0), n + min(min(shifts), 0))
+    idx = idx[mask[idx]]
+    if len(idx) == 0:
+        return float("nan")
+    ms = []
+    for s in shifts:
+        sel = idx[ref_valid[idx - s]]
+        ms.append(np.mean(angle_rad(out_q[sel], ref_q[sel - s]) ** 2))
+    ms = np.array(ms)
+    k = int(np.argmin(ms))
+    lag = float(shifts[k])
+    if 0 < k < len(ms) - 1:
+        denom = ms[k - 1] - 2 * ms[k] + ms[k + 1]
+        if denom > 0:
+            lag += 0.5 * (ms[k - 1] - ms[k + 1]) / denom
+    return lag
+
+
+def rms_deg(a, b, mask) -> float:
+    if not np.any(mask):
+        return float("nan")
+    return float(np.degrees(np.sqrt(np.mean(angle_rad(a[mask], b[mask]) ** 2))))
+
+
+# ---- the evaluation context of one capture ----------------------------------------
+@dataclass
+class Evaluator:
+    """Everything one capture needs, computed once; `evaluate(settings)` per filter."""
+
+    t_ns: np.ndarray
+    q: np.ndarray  # as recorded (NaN at dropouts): what the chain is fed
+    constraints: qd.Constraints
+    segment: int = qd.DEFAULT_SEGMENT
+    truth: Optional[np.ndarray] = None  # (N,4) aligned with t_ns, or None
+
+    def __post_init__(self):
+        self.valid = np.all(np.isfinite(self.q), axis=1)
+        self.q_held = qd.hold_valid(self.q)  # the unfiltered reference, sign-continuous
+        self.omega, self.p_m = self._spectrum(self.q_held)
+        self.ideal_kernel = qd.remez_constrained(IDEAL_ORDER, self.constraints)
+        st, qi = run_chain(self.kernel_settings(self.ideal_kernel), self.t_ns, self.q)
+        delay = IDEAL_ORDER // 2
+        # non-causal: the output for sample c appears at c + delay
+        self.ideal = np.full_like(qi, np.nan)
+        self.ideal[:-delay] = qi[delay:]
+        self.ideal_ok = np.zeros(len(qi), dtype=bool)
+        self.ideal_ok[:-delay] = st[delay:] == STATUS_OK
+        if self.truth is not None:
+            self.truth = qd.sign_continuous(self.truth / np.linalg.norm(self.truth, axis=1,
+                                                                      keepdims=True))
+
+    @staticmethod
+    def kernel_settings(kernel) -> str:
+        return "spfir kernel=" + ",".join(f"{v:.9g}" for v in kernel)
+
+    def _spectrum(self, q: np.ndarray):
+        """Angular-velocity spectrum over the rows where the input was valid."""
+        return qd.velocity_spectrum(self.t_ns[self.valid], q[self.valid], self.segment)
+
+    def metrics(self, status: np.ndarray, out_q: np.ndarray) -> dict:
+        ok = (status == STATUS_OK) & self.valid
+        _, p_f = self._spectrum(out_q)
+        g_f = p_f / np.maximum(self.p_m, 1e-300)
+        res = {
+            "noise_reduction_pct": noise_reduction_from_gain(self.omega, g_f, self.constraints),
+            "lag_samples": lag_samples(out_q, self.q_held, ok, ref_valid=self.valid),
+            "overshoot_deg": rms_deg(out_q, np.nan_to_num(self.ideal), ok & self.ideal_ok),
+        }
+        if self.truth is not None:
+            res["truth_rms_deg"] = rms_deg(out_q, self.truth, ok)
+        return res
+
+    def evaluate(self, settings: str) -> dict:
+        status, out_q = run_chain(settings, self.t_ns, self.q)
+        return self.metrics(status, out_q)
+
+
+def align_truth(t_ns: np.ndarray, truth: qc.Capture, tol_ns: int = 500_000) -> np.ndarray:
+    """Truth rows at the capture's times (nearest within tol_ns; error otherwise)."""
+    tt = truth.t_ns
+    j = np.clip(np.searchsorted(tt, t_ns), 1, len(tt) - 1)
+    j = np.where(np.abs(tt[j - 1] - t_ns) <= np.abs(tt[j] - t_ns), j - 1, j)
+    if np.any(np.abs(tt[j] - t_ns) > tol_ns):
+        raise ValueError("the truth file has no sample at some capture times")
+    return truth.q[j, 0]
+
+
+def residual_noise(t_ns: np.ndarray, q: np.ndarray, truth: np.ndarray) -> qd.Stream:
+    """truth⁻¹·measured: a noise-only stream at the capture's times (when the truth
+    is known, the spectrum of the noise is that of this residual)."""
+    qh = qd.hold_valid(q)
+    tr = truth / np.linalg.norm(truth, axis=1, keepdims=True)
+    return qd.Stream(t_ns, qd._qmul(tr * np.array([1.0, -1, -1, -1]), qh), "residual")
+
+
+# ---- CLI ---------------------------------------------------------------------------
+def settings_from_options(family: Optional[str], config_text: Optional[str],
+                          options: Sequence[tuple]) -> str:
+    """qf-replay's order: the family's defaults, the --config text, the options."""
+    parts = []
+    body = "\n".join(ln for ln in (config_text or "").splitlines()
+                     if not ln.lstrip().startswith("#"))
+    first = body.split()
+    names = _binding_family_names()
+    if config_text is not None and first and first[0] in names:
+        if family and family != first[0]:
+            raise ValueError(f"--filter {family} conflicts with the family named in --config")
+        parts.append(config_text)
+    else:
+        parts.append(family or "none")
+        if config_text:
+            parts.append(config_text)
+    parts += [f"{k}={v}" for k, v in options]
+    return "\n".join(parts)
+
+
+def _binding_family_names():
+    return ("none", "spfir", "epfir", "des", "kalman", "oneeuro")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="qf-eval", description="Evaluate one filter on one capture (thesis §5.1): noise "
+        "reduction %, lag (samples), overshoot (deg), RMS error to ground truth (deg).")
+    ap.add_argument("capture", type=Path)
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--device", type=int, default=0, help="device of a multi-device PSS")
+    ap.add_argument("--format", default="auto", choices=["auto", "pss", "csv"])
+    ap.add_argument("--filter", default=None, help="filter family (default none)")
+    ap.add_argument("--config", type=Path, default=None, help="settings file (qf_config_parse)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    for opt in REPLAY_OPTIONS:
+        ap.add_argument(opt, dest="opt_" + REPLAY_OPTIONS[opt], default=None, metavar="VALUE")
+    ap.add_argument("--truth", type=Path, default=None, help="ground-truth CSV capture")
+    g = ap.add_argument_group("gain model (one of; default: the truth residual)")
+    g.add_argument("--design", type=Path, default=None, help="PREFIX.json written by qf-design")
+    g.add_argument("--noise", action="append", default=[], metavar="CAPTURE",
+                   help="noise-only capture (PATH or PATH:DEVICE); repeatable")
+    ap.add_argument("--segment", type=int, default=qd.DEFAULT_SEGMENT, help="Welch segment")
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = build_parser()
+    # options in command-line order, as qf-replay applies them
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = ap.parse_args(argv)
+    ordered = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        name, eq, val = a.partition("=")
+        if name in REPLAY_OPTIONS or name == "--set":
+            if not eq:
+                i += 1
+                val = argv[i] if i < len(argv) else ""
+            if name == "--set":
+                k, sep, v = val.partition("=")
+                if not sep:
+                    ap.error(f"--set needs KEY=VALUE, not {val!r}")
+                ordered.append((k, v))
+            else:
+                ordered.append((REPLAY_OPTIONS[name], val))
+        i += 1
+    try:
+        config_text = args.config.read_text() if args.config else None
+        settings = settings_from_options(args.filter, config_text, ordered)
+        cap = qc.read(args.capture, args.format)
+        if args.device >= cap.ndev:
+            raise ValueError(f"--device {args.device}: the capture has {cap.ndev} devices")
+        t_ns, q = cap.t_ns, cap.q[:, args.device]
+        truth = align_truth(t_ns, qc.read(args.truth, "csv")) if args.truth else None
+        if args.design:
+            cons = qd.Constraints.from_dict(json.loads(args.design.read_text())["constraints"])
+        else:
+            if args.noise:
+                noises = [qd.load_stream(s) for s in args.noise]
+            elif truth is not None:
+                noises = [residual_noise(t_ns, q, truth)]
+            else:
+                raise ValueError("need --design, --noise or --truth for the gain model")
+            cons = qd.design([qd.Stream(t_ns, q, "capture")], noises, 4, args.segment
+                             ).constraints
+        ev = Evaluator(t_ns, q, cons, args.segment, truth)
+        res = ev.evaluate(settings)
+    except (ValueError, OSError, qc.CaptureError) as e:
+        print(f"qf-eval: {e}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(res))
+    else:
+        print(f"settings: {' '.join(settings.split())}")
+        for k, v in res.items():
+            print(f"{k:>20}: {v:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
