@@ -30,12 +30,14 @@ DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrin
             gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 
 .PHONY: all lib tools captures fuzz-capture test test-c test-asan test-clang test-py deps venv bench demo sizes \
-        install uninstall clean lint coverage format help
+        install uninstall clean lint coverage format help report
 
 all: lib tools
 
 help:
 	@echo "make demo      run the main job on the bundled default capture"
+	@echo "make report    design + sweeps + ranked tables/plots on every data condition (report/;"
+	@echo "               REPORT_ARGS=--full for the thesis grids)"
 	@echo "make tools     build/qf-replay and build/qfc-dump (host tools)"
 	@echo "make captures  regenerate the bundled synthetic captures (qf-synth, seeded)"
 	@echo "make fuzz-capture  fuzz the capture reader (FUZZ_ARGS=-max_total_time=60)"
@@ -130,6 +132,12 @@ captures: venv
 
 demo: tools venv
 	$(VPY) -m qfilter.demo --build $(BUILD) captures/synth_default.pss
+
+# qf-design + qf-eval sweeps on the bundled captures and ../shared/datasets
+# (docs/tuning.md); coarse grids, about a minute on 2 cores; REPORT_ARGS=--full
+report: lib venv
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.report --out report \
+	  --bench $(BUILD)/bench/bench.json $(REPORT_ARGS)
 
 # ---- Python (binding, oracles) --------------------------------------------
 $(VENV)/.stamp: host_tools/pyproject.toml

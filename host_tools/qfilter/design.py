@@ -121,18 +121,22 @@ def _qlog(q):
     return q[..., 1:] * k[..., None]
 
 
-def angular_velocity(t_ns: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Full-angle angular velocity per axis, 2·log(q_j⁻¹ q_{j+1})/Δt (rad/s), (N−1, 3)."""
+def angular_velocity(t_ns: np.ndarray, q: np.ndarray, mean_interval: bool = False
+                     ) -> np.ndarray:
+    """Full-angle angular velocity per axis, 2·log(q_j⁻¹ q_{j+1})/Δt_j (rad/s), (N−1, 3).
+    mean_interval: divide by the mean Δt instead (the displacement per sample)."""
     q = hold_valid(q)
     rel = _qmul(q[:-1] * np.array([1.0, -1, -1, -1]), q[1:])
     dt = np.diff(np.asarray(t_ns, dtype=np.int64)) * 1e-9
+    if mean_interval:
+        dt = np.full_like(dt, np.mean(dt))
     return 2.0 * _qlog(rel) / dt[:, None]
 
 
-def velocity_spectrum(t_ns, q, segment: int = DEFAULT_SEGMENT):
+def velocity_spectrum(t_ns, q, segment: int = DEFAULT_SEGMENT, mean_interval: bool = False):
     """Welch power spectrum of the angular velocity, summed over the three axes.
     Returns (omega in rad/sample 0..π, power)."""
-    v = angular_velocity(t_ns, q)
+    v = angular_velocity(t_ns, q, mean_interval)
     nper = min(segment, len(v))
     om, p = signal.welch(v, fs=2 * np.pi, nperseg=nper, axis=0, detrend="constant")
     return om, p.sum(axis=1)
@@ -242,6 +246,19 @@ def constrained_fit(order: int, cons: Constraints):
     h = signal.firwin2(order + 1, [0.0, pass_edge, cons.omega_zero, math.pi], [1, 1, 0, 0],
                        fs=2 * math.pi)
     return h, "firwin2"
+
+
+def target_fit(order: int, cons: Constraints) -> np.ndarray:
+    """A least-squares fit (scipy.signal.firls, even order) to the whole piecewise-
+    linear target, the line between the bands included: the "ideal" filter of
+    §5.1.3 (Parks–McClellan leaves the transition free, where a high-order fit
+    may overshoot the line the noise-reduction measure penalises)."""
+    if order % 2:
+        raise ValueError("target_fit needs an even order (odd tap count)")
+    pass_edge = max(cons.omega_slope, 1e-3)
+    h = signal.firls(order + 1, [0.0, pass_edge, pass_edge, cons.omega_zero, cons.omega_zero,
+                                 math.pi], [1, 1, 1, 0, 0, 0], fs=2 * math.pi)
+    return _normalise(h)
 
 
 def remez_direct(order: int, omega: np.ndarray, gain: np.ndarray, nbands: int = 12) -> np.ndarray:

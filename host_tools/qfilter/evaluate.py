@@ -5,7 +5,7 @@ The filter is the C library's (through the binding, with the settings text of
 
 * **noise reduction %** (§5.1.1, its ten steps): the observed gain
   G_f = P_f/P_m of the angular-velocity spectra of filtered and unfiltered data
-  (Welch, as in the design), clipped at 1 (G_fsupp); squared differences to the
+  (Welch, as in the design; displacements per sample over the mean interval), clipped at 1 (G_fsupp); squared differences to the
   constraint bands (gain 1 on [0, ω_slope], 0 on [ω_zero, π]); between the bands
   only the excess over the line joining them counts; the RMS over all
   frequencies is ε_f, and p_f = 100·(1 − ε_f/ε_id) with ε_id the same error of
@@ -17,9 +17,9 @@ The filter is the C library's (through the binding, with the settings text of
   filters that run ahead (prediction).
 * **overshoot** (§5.1.3): the RMS rotation angle (degrees) between the filtered
   signal and the "ideal" signal: the unfiltered capture filtered off-line by a
-  non-causal high-order filter designed from the derived gain (a Parks–McClellan
-  fit of order 32 to the constraints, run through the library's spfir and
-  shifted back by its 16-sample delay).
+  non-causal high-order filter designed from the derived gain (a least-squares
+  fit of order 32 to the piecewise-linear target of the constraints, run through
+  the library's spfir and shifted back by its 16-sample delay).
 * **truth_rms_deg**: the RMS rotation angle to the ground truth, when given.
 
 All statistics use the samples whose status is ``ok`` (warm-up, resets and
@@ -148,14 +148,19 @@ class Evaluator:
         self.valid = np.all(np.isfinite(self.q), axis=1)
         self.q_held = qd.hold_valid(self.q)  # the unfiltered reference, sign-continuous
         self.omega, self.p_m = self._spectrum(self.q_held)
-        self.ideal_kernel = qd.remez_constrained(IDEAL_ORDER, self.constraints)
-        st, qi = run_chain(self.kernel_settings(self.ideal_kernel), self.t_ns, self.q)
+        self.ideal_kernel = qd.target_fit(IDEAL_ORDER, self.constraints)
+        # non-causal: the output for sample c appears delay samples later. The shift
+        # counts accepted samples, so the ideal runs over the recorded rows only
+        # (a dropout row in between would shift rows against samples).
+        rows = np.nonzero(self.valid)[0]
+        st, qi = run_chain(self.kernel_settings(self.ideal_kernel), self.t_ns[rows],
+                           self.q[rows])
         delay = IDEAL_ORDER // 2
-        # non-causal: the output for sample c appears at c + delay
-        self.ideal = np.full_like(qi, np.nan)
-        self.ideal[:-delay] = qi[delay:]
-        self.ideal_ok = np.zeros(len(qi), dtype=bool)
-        self.ideal_ok[:-delay] = st[delay:] == STATUS_OK
+        self.ideal = np.full((len(self.q), 4), np.nan)
+        self.ideal_ok = np.zeros(len(self.q), dtype=bool)
+        if len(rows) > delay:
+            self.ideal[rows[:-delay]] = qi[delay:]
+            self.ideal_ok[rows[:-delay]] = st[delay:] == STATUS_OK
         if self.truth is not None:
             self.truth = qd.sign_continuous(self.truth / np.linalg.norm(self.truth, axis=1,
                                                                       keepdims=True))
@@ -165,8 +170,14 @@ class Evaluator:
         return "spfir kernel=" + ",".join(f"{v:.9g}" for v in kernel)
 
     def _spectrum(self, q: np.ndarray):
-        """Angular-velocity spectrum over the rows where the input was valid."""
-        return qd.velocity_spectrum(self.t_ns[self.valid], q[self.valid], self.segment)
+        """Angular-velocity spectrum over the rows where the input was valid, the
+        displacements divided by the mean interval: the filters act per sample, and a
+        division by each jittering Δt_j would modulate the filtered signal with the
+        clock's jitter (broadband power no per-sample filter removes: with the
+        synthetic 25–40 Hz clock the ideal filter's observed gain would exceed 1 at
+        high frequencies and score 26 % instead of 99.8 %)."""
+        return qd.velocity_spectrum(self.t_ns[self.valid], q[self.valid], self.segment,
+                                    mean_interval=True)
 
     def metrics(self, status: np.ndarray, out_q: np.ndarray) -> dict:
         ok = (status == STATUS_OK) & self.valid

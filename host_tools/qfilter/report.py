@@ -1,0 +1,439 @@
+"""`make report` / `qf-report`: design, sweep and rank every filter family on every
+data condition, and write report/ (Markdown + CSV tables, JSON, PNG plots).
+
+Data conditions (each: signal+noise capture(s), noise-only capture(s), the
+capture evaluated, ground truth if there is one):
+
+* ``synth``: the bundled captures/synth_default.pss (qf-synth, thesis-like
+  tracker): device 1 moved (signal+noise), device 0 held still (noise only),
+  truth from synth_default.truth.csv.
+* ``broad``: BROAD optical rest segments (noise only) and motion segments
+  (signal+noise), 285.7 Hz; the slow-rotation motion onset is evaluated. No
+  ground truth (the optical stream is the measurement).
+* ``head30_0.3``, ``head30_1``, ``head60_0.3``, ``head60_1``: the OptiTrack head
+  trajectory (120 Hz, VR gameplay) slerp-resampled to 30 or 60 Hz, plus seeded
+  white tangent-space noise of 0.3° or 1° RMS rotation angle (σ = RMS/√3 per
+  axis, flat spectrum); the clean resampled motion is the ground truth. The
+  noise-only capture is a still orientation with independent noise of the same
+  kind at the same times.
+
+Ranking: by ground-truth RMS error where there is ground truth, else by noise
+reduction; "at lag ≤ 0" keeps the settings whose lag (§5.1.2) is ≤ 0 samples.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from . import capture as qc
+from . import design as qd
+from . import sweep as qs
+from .synth import noisy
+
+ROOT = Path(__file__).resolve().parents[2]
+SEED = 20240614
+HEAD_FILE = "vr_head_trajectory/optitrack_head_vr_gameplay_example0.csv"
+BROAD_SIGNAL = ["broad/broad_02_slow_rotation_B_motion_onset.csv",
+                "broad/broad_12_slow_translation_C_motion.csv"]
+BROAD_NOISE = ["broad/broad_02_slow_rotation_B_rest.csv",
+               "broad/broad_06_fast_rotation_A_rest_dropouts.csv"]
+FAMILY_ORDER = ["PFIR-sym", "PFIR-asym", "EPFIR-sym", "PDES", "KF-A", "KF+A", "PKF-A", "1€",
+                "P1€", "none"]
+METRICS = ["noise_reduction_pct", "lag_samples", "overshoot_deg", "truth_rms_deg"]
+
+CREDITS = """\
+## Data credits
+
+* **BROAD** – Berlin Robust Orientation Estimation Assessment Dataset, D. Laidig, M. Caruso,
+  A. Cereatti, T. Seel, *BROAD—A Benchmark for Robust Inertial Orientation Estimation*,
+  Data 6(7):72, 2021, https://doi.org/10.3390/data6070072, https://github.com/dlaidig/broad,
+  licensed CC BY 4.0. Data recorded by Kai Brands and converted by Daniel Laidig. Changes:
+  excerpts cut, converted from HDF5/MAT to CSV, values rounded to 10 significant digits,
+  position column dropped (by the dataset collection in ../shared/datasets); here only read.
+* **VR head trajectory** – A. Banaszczyk, M. Łysakowski, M. R. Nowicki, P. Skrzypczyński,
+  S. K. Tadeja, *How Accurate is the Positioning in VR? Using Motion Capture and Robotics to
+  Compare Positioning Capabilities of Popular VR Headsets*, IEEE ISMAR-Adjunct 2024,
+  pp. 79–86, doi:10.1109/ISMAR-Adjunct64951.2024.00027 (arXiv:2412.06116),
+  https://github.com/AdamBanaszczyk/head_trajectory, MIT license, Copyright (c) 2025 Adam
+  Banaszczyk. Used here: the OptiTrack head trajectory (example 0), resampled to 30/60 Hz with
+  synthetic noise added (the files are not copied).
+"""
+
+
+# ---- data conditions ----------------------------------------------------------------
+def _stream(cap: qc.Capture, dev: int, name: str) -> qd.Stream:
+    return qd.Stream(cap.t_ns.copy(), cap.q[:, dev].copy(), name)
+
+
+def resample(t_ns: np.ndarray, q: np.ndarray, rate_hz: float):
+    """Slerp onto a uniform grid at rate_hz: (t_ns, q (M,4) w-first)."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    t = (t_ns - t_ns[0]) * 1e-9
+    rot = Rotation.from_quat(qd.sign_continuous(qd.hold_valid(q))[:, [1, 2, 3, 0]])
+    period_ns = int(round(1e9 / rate_hz))
+    tn = np.arange(0, int((t[-1]) * 1e9) + 1, period_ns, dtype=np.int64)
+    out = Slerp(t, rot)(tn * 1e-9).as_quat()[:, [3, 0, 1, 2]]
+    return t_ns[0] + tn, qd.sign_continuous(out)
+
+
+def conditions(shared: Path, names: Optional[List[str]] = None) -> Dict[str, dict]:
+    """name -> {signals, noises, eval (Stream), truth (N,4) or None, description}."""
+    out: Dict[str, dict] = {}
+    cap = qc.read(ROOT / "captures" / "synth_default.pss")
+    truth = qc.read(ROOT / "captures" / "synth_default.truth.csv", "csv")
+    sig = _stream(cap, 1, "synth_default.pss:1")
+    out["synth"] = dict(signals=[sig], noises=[_stream(cap, 0, "synth_default.pss:0")],
+                        eval=sig, truth=truth.q[:, 0],
+                        description="bundled qf-synth capture (0.2° white noise, 25–40 Hz), "
+                                    "device 1 moved, device 0 still, simulator truth")
+    ds = shared / "datasets"
+    if all((ds / f).is_file() for f in BROAD_SIGNAL + BROAD_NOISE):
+        sigs = [_stream(qc.read(ds / f), 0, Path(f).name) for f in BROAD_SIGNAL]
+        out["broad"] = dict(signals=sigs, noises=[_stream(qc.read(ds / f), 0, Path(f).name)
+                                                  for f in BROAD_NOISE],
+                            eval=sigs[0], truth=None,
+                            description="BROAD optical, 285.7 Hz: rest = noise only, motion "
+                                        "= signal+noise; evaluated on the slow-rotation onset; "
+                                        "no ground truth")
+    if (ds / HEAD_FILE).is_file():
+        head = qc.read(ds / HEAD_FILE)
+        for rate in (30, 60):
+            t_ns, clean = resample(head.t_ns, head.q[:, 0], rate)
+            for k, deg in enumerate((0.3, 1.0)):
+                rng = np.random.default_rng(SEED + 10 * rate + k)
+                meas = noisy(clean, deg, rng)
+                still = noisy(np.tile(clean[0], (len(clean), 1)), deg, rng)
+                name = f"head{rate}_{deg:g}"
+                s = qd.Stream(t_ns, meas, f"{name} motion")
+                out[name] = dict(signals=[s], noises=[qd.Stream(t_ns, still, f"{name} still")],
+                                 eval=s, truth=clean,
+                                 description=f"OptiTrack VR head motion resampled to {rate} Hz "
+                                             f"+ seeded white tangent noise {deg:g}° RMS; clean "
+                                             f"motion = truth")
+    if names:
+        out = {k: v for k, v in out.items() if k in names}
+    return out
+
+
+# ---- tables -------------------------------------------------------------------------
+def _key(row: dict, has_truth: bool):
+    if has_truth:
+        return row["truth_rms_deg"]
+    return -row["noise_reduction_pct"]
+
+
+def best_per_family(rows: List[dict], has_truth: bool, max_lag: Optional[float] = 0.0):
+    best = {}
+    for r in rows:
+        if max_lag is not None and not r["lag_samples"] <= max_lag:
+            continue
+        f = r["family"]
+        if f not in best or _key(r, has_truth) < _key(best[f], has_truth):
+            best[f] = r
+    return [best[f] for f in FAMILY_ORDER if f in best]
+
+
+def table_51(rows: List[dict]):
+    """Table 5.1's three row groups for the predictive families: best noise reduction
+    at a lag just below zero (−0.5 < lag ≤ 0); closest to 84 % with ≈1° overshoot;
+    best noise reduction with heavy prediction (lag ≤ −1)."""
+    out = []
+    fams = ["PFIR-sym", "PFIR-asym", "PDES", "PKF-A", "P1€"]
+    groups = [
+        ("lag just below 0", lambda r: -0.5 < r["lag_samples"] <= 0,
+         lambda r: -r["noise_reduction_pct"]),
+        ("≈84 % and ≈1°", lambda r: r["lag_samples"] <= 0,
+         lambda r: abs(r["noise_reduction_pct"] - 84) / 5 + abs(r["overshoot_deg"] - 1.0)),
+        ("heavy prediction (lag ≤ −1)", lambda r: r["lag_samples"] <= -1,
+         lambda r: -r["noise_reduction_pct"]),
+    ]
+    for gname, sel, key in groups:
+        for f in fams:
+            cand = [r for r in rows if r["family"] == f and sel(r)]
+            out.append((gname, f, min(cand, key=key) if cand else None))
+    return out
+
+
+def _fmt_row(r: dict, has_truth: bool, cost: Dict[str, float]) -> List[str]:
+    vals = [r["family"], f"{r['lag_samples']:.2f}", f"{r['noise_reduction_pct']:.1f}",
+            f"{r['overshoot_deg']:.3f}"]
+    vals.append(f"{r['truth_rms_deg']:.3f}" if has_truth else "–")
+    vals.append(f"{cost[r['family']]:.0f}" if r["family"] in cost else "–")
+    vals.append(f"`{r['settings']}`")
+    return vals
+
+
+HEAD = ["filter", "lag (samples)", "noise reduction (%)", "overshoot (deg)", "truth RMS (deg)",
+        "cost (ns/sample)", "settings"]
+
+
+def markdown(header, body) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(b) + " |" for b in body]
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(path: Path, header, body) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows([[c.strip("`") for c in b] for b in body])
+
+
+# ---- plots --------------------------------------------------------------------------
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def heatmap(rows: List[dict], family: str, has_truth: bool, path: Path) -> bool:
+    """Figs 5.4–5.7: noise reduction, lag, overshoot (and truth error) over the grid."""
+    rs = [r for r in rows if r["family"] == family]
+    if not rs:
+        return False
+    plt = _plt()
+    p1 = sorted({r["p1"] for r in rs})
+    p2 = sorted({r["p2"] for r in rs})
+    if len(p1) < 2 or len(p2) < 2:
+        return False
+    mets = METRICS if has_truth else METRICS[:3]
+    titles = {"noise_reduction_pct": "noise reduction (%)", "lag_samples": "lag (samples)",
+              "overshoot_deg": "overshoot (deg)", "truth_rms_deg": "truth RMS (deg)"}
+    fig, axes = plt.subplots(1, len(mets), figsize=(3.6 * len(mets), 3.3))
+    for ax, m in zip(axes, mets):
+        z = np.full((len(p2), len(p1)), np.nan)
+        for r in rs:
+            z[p2.index(r["p2"]), p1.index(r["p1"])] = r[m]
+        im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis")
+        for (i, j), v in np.ndenumerate(z):
+            if np.isfinite(v) and len(p1) * len(p2) <= 64:
+                ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=6, color="w")
+        ax.set_xticks(range(len(p1)), [f"{v:.3g}" for v in p1], fontsize=6, rotation=45)
+        ax.set_yticks(range(len(p2)), [f"{v:.3g}" for v in p2], fontsize=6)
+        ax.set_xlabel(rs[0]["p1_name"], fontsize=8)
+        ax.set_ylabel(rs[0]["p2_name"], fontsize=8)
+        ax.set_title(titles[m], fontsize=8)
+        fig.colorbar(im, ax=ax, fraction=0.046)
+    fig.suptitle(f"{family}: {rs[0]['condition']} (lighter = higher)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
+
+
+def pareto(rows: List[dict], has_truth: bool, path: Path, region: bool = False) -> None:
+    """Fig 5.10 (all results) or 5.11 (lag < 0, noise reduction ≥ 70 %, overshoot ≤ 1.5°)."""
+    plt = _plt()
+    if region:
+        rows = [r for r in rows if r["lag_samples"] < 0 and r["noise_reduction_pct"] >= 70
+                and r["overshoot_deg"] <= 1.5]
+    pairs = [("lag_samples", "noise_reduction_pct"), ("lag_samples", "overshoot_deg"),
+             ("noise_reduction_pct", "overshoot_deg")]
+    if has_truth:
+        pairs.append(("lag_samples", "truth_rms_deg"))
+    fig, axes = plt.subplots(1, len(pairs), figsize=(3.8 * len(pairs), 3.4))
+    for ax, (x, y) in zip(axes, pairs):
+        for k, f in enumerate(FAMILY_ORDER):
+            rs = [r for r in rows if r["family"] == f]
+            if rs:
+                ax.scatter([r[x] for r in rs], [r[y] for r in rs], s=9, label=f,
+                           color=f"C{k}", marker="o" if "€" not in f else "x")
+        ax.set_xlabel(x, fontsize=8)
+        ax.set_ylabel(y, fontsize=8)
+        if y in ("overshoot_deg", "truth_rms_deg") and rows:
+            ax.set_yscale("log")
+    if rows:
+        axes[0].legend(fontsize=6)
+    cond = rows[0]["condition"] if rows else ""
+    fig.suptitle(("region lag<0, NR≥70 %, overshoot≤1.5°: " if region else "all results: ")
+                 + cond, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def sph_vs_eucl(rows: List[dict], path: Path) -> bool:
+    """Fig 5.9: RMS angle between Euclidean and spherical predictive FIR outputs, beside
+    their deviations from the ideal signal."""
+    rs = [r for r in rows if r["family"] == "EPFIR-sym" and "sph_eucl_diff_deg" in r]
+    if not rs:
+        return False
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    for k, s in enumerate(sorted({r["p1"] for r in rs})):
+        sel = sorted([r for r in rs if r["p1"] == s], key=lambda r: r["p2"])
+        tr = [r["p2"] for r in sel]
+        axes[0].plot(tr, [r["sph_eucl_diff_deg"] for r in sel], "o-", color=f"C{k}",
+                     label=f"predict {s:g}")
+        axes[1].plot(tr, [r["sph_overshoot_deg"] for r in sel], "o-", color=f"C{k}",
+                     label=f"spherical, predict {s:g}")
+        axes[1].plot(tr, [r["overshoot_deg"] for r in sel], "x--", color=f"C{k}")
+    axes[0].set_title("RMS angle spherical vs Euclidean (deg)", fontsize=8)
+    axes[1].set_title("deviation from the ideal (deg): o spherical, x Euclidean", fontsize=8)
+    for ax in axes:
+        ax.set_xlabel("trace length")
+        ax.set_yscale("log")
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return True
+
+
+# ---- the report ---------------------------------------------------------------------
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="qf-report", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path("report"))
+    ap.add_argument("--shared", type=Path, default=None,
+                    help="directory holding datasets/ (default: ../shared beside the checkout)")
+    ap.add_argument("--full", action="store_true", help="the thesis's sweep grids (slow)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--conditions", nargs="*", default=None, help="subset of conditions")
+    ap.add_argument("--bench", type=Path, default=ROOT / "build" / "bench" / "bench.json")
+    args = ap.parse_args(argv)
+    t0 = time.time()
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    shared = args.shared or next((b / "shared" for b in (ROOT.parent, ROOT.parents[1])
+                                  if (b / "shared" / "datasets").is_dir()), ROOT.parent / "shared")
+    conds = conditions(shared, args.conditions)
+    payload, jobs, designs = {}, [], {}
+    for name, c in conds.items():
+        d = out / name
+        d.mkdir(exist_ok=True)
+        des = qd.design(c["signals"], c["noises"], order=4, segment=qd.DEFAULT_SEGMENT,
+                        asymmetric=4)
+        designs[name] = des
+        qd.write_outputs(des, d / "design")
+        qd.plot_spectra(des, c["signals"], c["noises"], d / "spectra.png")
+        qd.plot_gains(des, d / "gains.png")
+        qd.plot_kernels(des, d / "kernels.png")
+        seg = [qd.design(c["signals"], c["noises"], 4, s, 4) for s in qd.SEGMENTS]
+        qd.plot_segments(seg, d / "segments.png")
+        c["segments"] = {s.segment: s.kernels["constrained"]["taps"] for s in seg}
+        ev = c["eval"]
+        payload[name] = dict(t_ns=ev.t_ns, q=ev.q, truth=c["truth"],
+                             constraints=des.constraints.to_dict(), segment=des.segment)
+        jobs += qs.grid(name, des.kernels, args.full)
+    # identical settings on one condition run once
+    unique = {}
+    for j in jobs:
+        unique.setdefault((j.condition, j.settings), j)
+    print(f"{len(conds)} conditions, {len(jobs)} settings ({len(unique)} distinct), "
+          f"{args.workers} workers", file=sys.stderr)
+    done = {(r["condition"], r["settings"]): r
+            for r in qs.run(list(unique.values()), payload, args.workers)}
+    rows = []
+    for j in jobs:
+        r = dict(done[(j.condition, j.settings)])
+        r.update(family=j.family, p1_name=j.p1_name, p1=float(j.p1), p2_name=j.p2_name,
+                 p2=float(j.p2))
+        rows.append(r)
+    cost = qs.load_costs(args.bench)
+    fields = ["condition", "family", "p1_name", "p1", "p2_name", "p2", "settings"] + METRICS + [
+        "sph_eucl_diff_deg", "sph_overshoot_deg", "cost_ns_per_sample"]
+    for r in rows:
+        r["cost_ns_per_sample"] = cost.get(r["family"])
+    with open(out / "sweep.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    (out / "sweep.json").write_text(json.dumps(rows, indent=0) + "\n")
+
+    md = ["# qfilter evaluation report\n",
+          "Generated by `make report` (`qf-report`%s) with the C library through the binding: "
+          "thesis §4.2 design and §5.1 metrics on every data condition. Noise reduction %% "
+          "saturates (most order-4 FIRs score high), so where ground truth exists the tables "
+          "rank by the RMS error to it and show the other metrics beside it; without ground "
+          "truth they rank by noise reduction. Lag in samples (negative = ahead), overshoot = "
+          "RMS deviation from the ideal non-causal order-32 filter (degrees). Cost: ns/sample "
+          "from build/bench/bench.json (`make bench`)%s.\n"
+          % (" --full" if args.full else ", coarse grids; `--full` for the thesis grids",
+             "" if cost else " — not present when this report was made")]
+    summary = []
+    for name, c in conds.items():
+        has_truth = c["truth"] is not None
+        rs = [r for r in rows if r["condition"] == name]
+        d = out / name
+        des = designs[name]
+        best0 = best_per_family(rs, has_truth, 0.0)
+        best_any = best_per_family(rs, has_truth, None)
+        body0 = [_fmt_row(r, has_truth, cost) for r in best0]
+        body_any = [_fmt_row(r, has_truth, cost) for r in best_any]
+        write_csv(d / "best_lag_le_0.csv", HEAD, body0)
+        write_csv(d / "best_any_lag.csv", HEAD, body_any)
+        t51 = table_51(rs)
+        body51 = [[g, f] + (["–"] * 5 if r is None else [
+            f"{r['lag_samples']:.2f}", f"{r['noise_reduction_pct']:.1f}",
+            f"{r['overshoot_deg']:.3f}", f"{r['p1']:g}", f"{r['p2']:g}"]) for g, f, r in t51]
+        h51 = ["group", "filter", "lag (samples)", "noise reduction (%)", "deviation (deg)",
+               "parameter 1", "parameter 2"]
+        write_csv(d / "table_5_1.csv", h51, body51)
+        figs = []
+        for fam in FAMILY_ORDER:
+            fn = f"heatmap_{fam.replace('€', 'euro').replace('+', 'p')}.png"
+            if heatmap(rs, fam, has_truth, d / fn):
+                figs.append(fn)
+        pareto(rs, has_truth, d / "pareto_all.png")
+        pareto(rs, has_truth, d / "pareto_region.png", region=True)
+        sve = sph_vs_eucl(rs, d / "sph_vs_eucl.png")
+        cons = des.constraints
+        sec = [f"\n## {name}\n", c["description"] + ".\n",
+               f"Design (Welch segment {des.segment}): −3 dB at ω = {cons.omega_cut:.3f}, gain 1 "
+               f"on [0, {cons.omega_slope:.3f}], gain 0 on [{cons.omega_zero:.3f}, π] rad/sample;"
+               f" order-4 constrained kernel `{' '.join(f'{v:.4f}' for v in des.kernels['constrained']['taps'])}`"
+               f" (settings: [{name}/design.settings]({name}/design.settings), header "
+               f"[{name}/design.h]({name}/design.h)). The segment length matters: "
+               + "; ".join(f"{s}: `{' '.join(f'{v:.3f}' for v in taps)}`"
+                           for s, taps in c["segments"].items()) + ".\n",
+               f"\nBest of each family at lag ≤ 0 (ranked by "
+               f"{'truth RMS' if has_truth else 'noise reduction'}):\n\n", markdown(HEAD, body0),
+               "\nBest of each family at any lag:\n\n", markdown(HEAD, body_any),
+               "\nIn the form of table 5.1:\n\n", markdown(h51, body51),
+               "\nPlots: " + ", ".join(f"[{p}]({name}/{p})" for p in
+                                       ["spectra.png", "gains.png", "kernels.png", "segments.png"]
+                                       + figs + ["pareto_all.png", "pareto_region.png"]
+                                       + (["sph_vs_eucl.png"] if sve else [])) + "\n"]
+        md += sec
+        thesis = [r for r in best0 if r["family"] not in ("1€", "P1€", "none")]
+        euro = [r for r in best0 if r["family"] in ("1€", "P1€")]
+        if thesis and euro:
+            bt = min(thesis, key=lambda r: _key(r, has_truth))
+            be = min(euro, key=lambda r: _key(r, has_truth))
+            summary.append((name, bt, be, has_truth))
+    md.append("\n## Where the thesis's filters beat the 1€ filter (lag ≤ 0)\n\n")
+    hs = ["condition", "best thesis filter", "its truth RMS / NR / overshoot", "best 1€ (± pred.)",
+          "its truth RMS / NR / overshoot", "winner"]
+    bs = []
+    for name, bt, be, ht in summary:
+        def m(r):
+            return (f"{r['truth_rms_deg']:.3f}° / " if ht else "– / ") + \
+                f"{r['noise_reduction_pct']:.1f} % / {r['overshoot_deg']:.3f}°"
+        win = bt["family"] if _key(bt, ht) < _key(be, ht) else be["family"]
+        bs.append([name, f"{bt['family']} `{bt['settings']}`", m(bt),
+                   f"{be['family']} `{be['settings']}`", m(be), win])
+    md.append(markdown(hs, bs))
+    write_csv(out / "summary.csv", hs, bs)
+    md.append("\n" + CREDITS)
+    md.append(f"\n(run time {time.time() - t0:.0f} s)\n")
+    (out / "README.md").write_text("".join(md))
+    print(f"wrote {out}/README.md ({time.time() - t0:.0f} s)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
