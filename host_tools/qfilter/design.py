@@ -426,7 +426,7 @@ def plot_spectra(des: Design, signals, noises, path: Path) -> None:
     for ax in axes[-1]:
         ax.set_xlabel("ω/π (rad/sample)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
@@ -455,7 +455,7 @@ def plot_gains(des: Design, path: Path) -> None:
     ax.legend(fontsize=8)
     ax.set_title(f"gain designs, Welch segment {des.segment}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
@@ -474,7 +474,7 @@ def plot_kernels(des: Design, path: Path) -> None:
     ax.set_ylabel("coefficient")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
@@ -496,7 +496,7 @@ def plot_segments(designs: Sequence[Design], path: Path) -> None:
     b.set_xlabel("tap")
     b.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
 
 

@@ -17,8 +17,8 @@ capture evaluated, ground truth if there is one):
   noise-only capture is a still orientation with independent noise of the same
   kind at the same times.
 
-Ranking: by ground-truth RMS error where there is ground truth, else by noise
-reduction; "at lag ≤ 0" keeps the settings whose lag (§5.1.2) is ≤ 0 samples.
+Ranking: by ground-truth RMS error where there is ground truth, else by the
+deviation from the ideal filter (overshoot, §5.1.3); "at lag ≤ 0" keeps the settings whose lag (§5.1.2) is ≤ 0 samples.
 """
 
 from __future__ import annotations
@@ -127,15 +127,21 @@ def conditions(shared: Path, names: Optional[List[str]] = None) -> Dict[str, dic
 
 # ---- tables -------------------------------------------------------------------------
 def _key(row: dict, has_truth: bool):
+    """Ground-truth error where there is one; else the deviation from the ideal
+    non-causal filter (§5.1.3), the nearest thing to a truth the capture has
+    (noise reduction alone saturates and favours heavy prediction)."""
     if has_truth:
         return row["truth_rms_deg"]
-    return -row["noise_reduction_pct"]
+    return row["overshoot_deg"]
+
+
+LAG_EPS = 0.005  # "lag <= 0" up to the printed precision (the identity measures 1e-16)
 
 
 def best_per_family(rows: List[dict], has_truth: bool, max_lag: Optional[float] = 0.0):
     best = {}
     for r in rows:
-        if max_lag is not None and not r["lag_samples"] <= max_lag:
+        if max_lag is not None and not r["lag_samples"] <= max_lag + LAG_EPS:
             continue
         f = r["family"]
         if f not in best or _key(r, has_truth) < _key(best[f], has_truth):
@@ -230,7 +236,7 @@ def heatmap(rows: List[dict], family: str, has_truth: bool, path: Path) -> bool:
         fig.colorbar(im, ax=ax, fraction=0.046)
     fig.suptitle(f"{family}: {rs[0]['condition']} (lighter = higher)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=80)
     plt.close(fig)
     return True
 
@@ -262,7 +268,7 @@ def pareto(rows: List[dict], has_truth: bool, path: Path, region: bool = False) 
     fig.suptitle(("region lag<0, NR≥70 %, overshoot≤1.5°: " if region else "all results: ")
                  + cond, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=80)
     plt.close(fig)
 
 
@@ -289,7 +295,7 @@ def sph_vs_eucl(rows: List[dict], path: Path) -> bool:
         ax.set_yscale("log")
         ax.legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=80)
     plt.close(fig)
     return True
 
@@ -359,7 +365,7 @@ def main(argv=None) -> int:
           "thesis §4.2 design and §5.1 metrics on every data condition. Noise reduction %% "
           "saturates (most order-4 FIRs score high), so where ground truth exists the tables "
           "rank by the RMS error to it and show the other metrics beside it; without ground "
-          "truth they rank by noise reduction. Lag in samples (negative = ahead), overshoot = "
+          "truth they rank by the deviation from the ideal filter (overshoot). Lag in samples (negative = ahead), overshoot = "
           "RMS deviation from the ideal non-causal order-32 filter (degrees). Cost: ns/sample "
           "from build/bench/bench.json (`make bench`)%s.\n"
           % (" --full" if args.full else ", coarse grids; `--full` for the thesis grids",
@@ -401,7 +407,7 @@ def main(argv=None) -> int:
                + "; ".join(f"{s}: `{' '.join(f'{v:.3f}' for v in taps)}`"
                            for s, taps in c["segments"].items()) + ".\n",
                f"\nBest of each family at lag ≤ 0 (ranked by "
-               f"{'truth RMS' if has_truth else 'noise reduction'}):\n\n", markdown(HEAD, body0),
+               f"{'truth RMS' if has_truth else 'deviation from the ideal (no ground truth)'}):\n\n", markdown(HEAD, body0),
                "\nBest of each family at any lag:\n\n", markdown(HEAD, body_any),
                "\nIn the form of table 5.1:\n\n", markdown(h51, body51),
                "\nPlots: " + ", ".join(f"[{p}]({name}/{p})" for p in
@@ -409,25 +415,50 @@ def main(argv=None) -> int:
                                        + figs + ["pareto_all.png", "pareto_region.png"]
                                        + (["sph_vs_eucl.png"] if sve else [])) + "\n"]
         md += sec
-        thesis = [r for r in best0 if r["family"] not in ("1€", "P1€", "none")]
-        euro = [r for r in best0 if r["family"] in ("1€", "P1€")]
-        if thesis and euro:
-            bt = min(thesis, key=lambda r: _key(r, has_truth))
-            be = min(euro, key=lambda r: _key(r, has_truth))
-            summary.append((name, bt, be, has_truth))
-    md.append("\n## Where the thesis's filters beat the 1€ filter (lag ≤ 0)\n\n")
-    hs = ["condition", "best thesis filter", "its truth RMS / NR / overshoot", "best 1€ (± pred.)",
-          "its truth RMS / NR / overshoot", "winner"]
-    bs = []
-    for name, bt, be, ht in summary:
-        def m(r):
-            return (f"{r['truth_rms_deg']:.3f}° / " if ht else "– / ") + \
-                f"{r['noise_reduction_pct']:.1f} % / {r['overshoot_deg']:.3f}°"
-        win = bt["family"] if _key(bt, ht) < _key(be, ht) else be["family"]
-        bs.append([name, f"{bt['family']} `{bt['settings']}`", m(bt),
-                   f"{be['family']} `{be['settings']}`", m(be), win])
-    md.append(markdown(hs, bs))
-    write_csv(out / "summary.csv", hs, bs)
+        for label, best in (("lag ≤ 0", best0), ("any lag", best_any)):
+            thesis = [r for r in best if r["family"] not in ("1€", "P1€", "none")]
+            euro = [r for r in best if r["family"] in ("1€", "P1€")]
+            raw = [r for r in best if r["family"] == "none"]
+            if thesis and euro:
+                bt = min(thesis, key=lambda r: _key(r, has_truth))
+                be = min(euro, key=lambda r: _key(r, has_truth))
+                summary.append((label, name, bt, be, raw[0] if raw else None, has_truth))
+    hs = ["condition", "best thesis filter", "its truth RMS / NR / overshoot / lag",
+          "best 1€ (± predictor)", "its truth RMS / NR / overshoot / lag", "winner",
+          "unfiltered truth RMS"]
+
+    def m(r, ht):
+        return (f"{r['truth_rms_deg']:.3f}° / " if ht else "– / ") + \
+            f"{r['noise_reduction_pct']:.1f} % / {r['overshoot_deg']:.3f}° / {r['lag_samples']:.2f}"
+
+    notes = []
+    for label in ("lag ≤ 0", "any lag"):
+        md.append(f"\n## Where the thesis's filters beat the 1€ filter ({label})\n\n")
+        bs = []
+        for lab, name, bt, be, raw, ht in summary:
+            if lab != label:
+                continue
+            win = bt["family"] if _key(bt, ht) < _key(be, ht) else be["family"]
+            raw_s = f"{raw['truth_rms_deg']:.3f}°" if (raw and ht) else "–"
+            bs.append([name, f"{bt['family']} `{bt['settings']}`", m(bt, ht),
+                       f"{be['family']} `{be['settings']}`", m(be, ht), win, raw_s])
+            crit = "truth RMS" if ht else "deviation from the ideal"
+            notes.append(f"* {name} ({label}, by {crit}): "
+                         + (f"the thesis's {bt['family']} beats the 1€ filter"
+                            if win == bt["family"] else f"the 1€ filter ({be['family']}) beats "
+                            f"the thesis's best, {bt['family']}")
+                         + (f"; unfiltered {raw['truth_rms_deg']:.3f}° vs "
+                            f"{min(bt['truth_rms_deg'], be['truth_rms_deg']):.3f}° filtered"
+                            if raw and ht else "")
+                         + (" — neither beats the unfiltered stream here"
+                            if raw and ht and raw["truth_rms_deg"] < min(
+                                bt["truth_rms_deg"], be["truth_rms_deg"]) else "")
+                         + f" (margin {abs(_key(bt, ht) - _key(be, ht)):.3f}°).")
+        md.append(markdown(hs, bs))
+        write_csv(out / f"summary_{'lag_le_0' if label == 'lag ≤ 0' else 'any_lag'}.csv", hs, bs)
+    md.append("\n### Closing note (generated)\n\n" + "\n".join(notes) + "\n\nMargins of a few "
+              "hundredths of a degree are within the grid's resolution: the coarse and the "
+              "`--full` grids can swap such winners.\n")
     md.append("\n" + CREDITS)
     md.append(f"\n(run time {time.time() - t0:.0f} s)\n")
     (out / "README.md").write_text("".join(md))
