@@ -157,10 +157,10 @@ def rescaled(omega_from, power_from, dt_from, omega_to, dt_to):
     return np.interp(omega_to * dt_from / dt_to, omega_from, power_from)
 
 
-def pair_gain(c: Stream, n: Stream, segment: int):
+def pair_gain(c: Stream, n: Stream, segment: int, mean_interval: bool = False):
     """Steps 1–4 of §4.2.2 for one pair: (omega, C, N on C's grid, G normalised)."""
-    om, pc = velocity_spectrum(c.t_ns, c.q, segment)
-    omn, pn = velocity_spectrum(n.t_ns, n.q, segment)
+    om, pc = velocity_spectrum(c.t_ns, c.q, segment, mean_interval)
+    omn, pn = velocity_spectrum(n.t_ns, n.q, segment, mean_interval)
     pn_on_c = rescaled(omn, pn, n.mean_dt, om, c.mean_dt)
     g = 1.0 - pn_on_c / np.maximum(pc, 1e-300)
     g = g - g.min()
@@ -306,6 +306,7 @@ class Design:
     kernels: dict  # name -> {"taps": [...], "future": R or -1}
     pairs: list = field(default_factory=list)  # per pair: names, C, N, G
     chosen: str = "constrained"
+    mean_interval: bool = False  # velocities over the mean Δt instead of each Δt_j
 
     def settings_text(self, name: Optional[str] = None) -> str:
         k = self.kernels[name or self.chosen]
@@ -317,6 +318,7 @@ class Design:
     def to_dict(self) -> dict:
         return {
             "segment": self.segment, "order": self.order, "chosen": self.chosen,
+            "mean_interval": self.mean_interval,
             "settings": self.settings_text(),
             "constraints": self.constraints.to_dict(),
             "kernels": self.kernels,
@@ -327,8 +329,8 @@ class Design:
 
 
 def design(signals: Sequence[Stream], noises: Sequence[Stream], order: int = 4,
-           segment: int = DEFAULT_SEGMENT, asymmetric: int = 4, chosen: str = "constrained"
-           ) -> Design:
+           segment: int = DEFAULT_SEGMENT, asymmetric: int = 4, chosen: str = "constrained",
+           mean_interval: bool = False) -> Design:
     """§4.2.2 on every (signal, noise) pair, averaged, refined, fitted."""
     if not signals or not noises:
         raise ValueError("design needs at least one signal+noise and one noise-only capture")
@@ -337,7 +339,7 @@ def design(signals: Sequence[Stream], noises: Sequence[Stream], order: int = 4,
     gains = []
     for c in signals:
         for n in noises:
-            om, pc, pn, g = pair_gain(c, n, segment)
+            om, pc, pn, g = pair_gain(c, n, segment, mean_interval)
             if omega is None:
                 omega = om
             # pairs from captures of other lengths: onto the first pair's grid
@@ -360,7 +362,7 @@ def design(signals: Sequence[Stream], noises: Sequence[Stream], order: int = 4,
         kernels["asymmetric_binomial"] = {"taps": b.tolist(), "future": rb}
     if chosen not in kernels:
         raise ValueError(f"unknown kernel {chosen!r} (one of {', '.join(kernels)})")
-    return Design(segment, order, omega, gain, cons, kernels, pairs, chosen)
+    return Design(segment, order, omega, gain, cons, kernels, pairs, chosen, mean_interval)
 
 
 def design_from_dict(d: dict) -> Design:
@@ -415,10 +417,14 @@ def plot_spectra(des: Design, signals, noises, path: Path) -> None:
     fig, axes = plt.subplots(len(streams), 2, figsize=(9, 2.2 * len(streams)), squeeze=False)
     for row, s in zip(axes, streams):
         om, p = interval_spectrum(s.t_ns, des.segment)
-        row[0].plot(om / np.pi, 10 * np.log10(np.maximum(p, 1e-300)), lw=1)
+        if np.max(p) > 0:
+            row[0].plot(om / np.pi, 10 * np.log10(np.maximum(p, np.max(p) * 1e-12)), lw=1)
+        else:
+            row[0].text(0.5, 0.5, "uniform sampling: ΔΔT = 0", ha="center", va="center",
+                        transform=row[0].transAxes)
         row[0].set_ylabel("dB")
         row[0].set_title(f"ΔΔT {s.name}", fontsize=8)
-        om, p = velocity_spectrum(s.t_ns, s.q, des.segment)
+        om, p = velocity_spectrum(s.t_ns, s.q, des.segment, des.mean_interval)
         row[1].plot(om / np.pi, 10 * np.log10(np.maximum(p, 1e-300)), lw=1,
                     color="C1" if id(s) in noise_ids else "C0")
         row[1].set_title(("V (noise only) " if id(s) in noise_ids else "V (signal+noise) ") + s.name,
@@ -521,6 +527,10 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("design"),
                     help="output prefix: PREFIX.json, PREFIX.settings, PREFIX.h (default design)")
     ap.add_argument("--plots", type=Path, default=None, help="directory for the PNG plots")
+    ap.add_argument("--mean-interval", action="store_true",
+                    help="divide displacements by the mean interval, not each Δt_j (with a "
+                         "jittering clock, Δt_j modulates the motion's velocity into broadband "
+                         "power the filters cannot remove, fig 4.7)")
     ap.add_argument("--compare-segments", action="store_true",
                     help="design with segments 128, 256, 512 and plot/print the difference")
     args = ap.parse_args(argv)
@@ -529,7 +539,8 @@ def main(argv=None) -> int:
     try:
         signals = [load_stream(s) for s in args.signal]
         noises = [load_stream(s) for s in args.noise]
-        des = design(signals, noises, args.order, args.segment, args.asymmetric, args.kernel)
+        des = design(signals, noises, args.order, args.segment, args.asymmetric, args.kernel,
+                     args.mean_interval)
     except (ValueError, qc.CaptureError, OSError) as e:
         print(f"qf-design: {e}", file=sys.stderr)
         return 1
@@ -548,7 +559,8 @@ def main(argv=None) -> int:
         plot_gains(des, args.plots / "gains.png")
         plot_kernels(des, args.plots / "kernels.png")
     if args.compare_segments:
-        designs = [design(signals, noises, args.order, s, args.asymmetric) for s in SEGMENTS]
+        designs = [design(signals, noises, args.order, s, args.asymmetric,
+                          mean_interval=args.mean_interval) for s in SEGMENTS]
         for d in designs:
             print(f"segment {d.segment:>4}: constrained "
                   + " ".join(f"{v:.4f}" for v in d.kernels["constrained"]["taps"])

@@ -16,7 +16,6 @@ from scipy.spatial.transform import Rotation
 
 from conftest import ROOT
 from qfilter import binding as qb
-from qfilter import capture as qc
 from qfilter import design as qd
 from qfilter import reference as ref
 
