@@ -272,7 +272,16 @@ def remez_direct(order: int, omega: np.ndarray, gain: np.ndarray, nbands: int = 
         sel = (omega >= lo) & (omega <= hi)
         bands += [lo + (gap if lo > 0 else 0.0), hi - (gap if hi < math.pi else 0.0)]
         desired.append(float(np.mean(gain[sel])) if np.any(sel) else 0.0)
-    h = signal.remez(order + 1, bands, desired, fs=2 * math.pi, maxiter=200)
+    try:
+        h = signal.remez(order + 1, bands, desired, fs=2 * math.pi, maxiter=200)
+        if np.all(np.isfinite(h)) and abs(np.sum(h)) > 1e-6:
+            return _normalise(h)
+    except ValueError:
+        pass
+    # no convergence: the least-squares fit to the same band values (odd tap count)
+    if (order + 1) % 2 == 0:
+        raise ValueError("the direct design did not converge (try an even order)")
+    h = signal.firls(order + 1, bands, np.repeat(desired, 2), fs=2 * math.pi)
     return _normalise(h)
 
 

@@ -10,6 +10,8 @@ capture evaluated, ground truth if there is one):
 * ``broad``: BROAD optical rest segments (noise only) and motion segments
   (signal+noise), 285.7 Hz; the slow-rotation motion onset is evaluated. No
   ground truth (the optical stream is the measurement).
+* ``quest2``, ``quest_pro``: Quest headset tracking against the UR5e robot reference
+  (datasets README §2b alignment); noise only = the headset while the robot is still.
 * ``head30_0.3``, ``head30_1``, ``head60_0.3``, ``head60_1``: the OptiTrack head
   trajectory (120 Hz, VR gameplay) slerp-resampled to 30 or 60 Hz, plus seeded
   white tangent-space noise of 0.3° or 1° RMS rotation angle (σ = RMS/√3 per
@@ -64,7 +66,8 @@ CREDITS = """\
   pp. 79–86, doi:10.1109/ISMAR-Adjunct64951.2024.00027 (arXiv:2412.06116),
   https://github.com/AdamBanaszczyk/head_trajectory, MIT license, Copyright (c) 2025 Adam
   Banaszczyk. Used here: the OptiTrack head trajectory (example 0), resampled to 30/60 Hz with
-  synthetic noise added (the files are not copied).
+  synthetic noise added, and the Quest 2 / Quest Pro headset streams with the UR5e robot
+  reference of trajectory 1 (the files are read, not copied).
 """
 
 
@@ -119,9 +122,61 @@ def conditions(shared: Path, names: Optional[List[str]] = None) -> Dict[str, dic
                                  description=f"OptiTrack VR head motion resampled to {rate} Hz "
                                              f"+ seeded white tangent noise {deg:g}° RMS; clean "
                                              f"motion = truth")
+    for dev, (still_s, rx) in QUEST.items():
+        if (ds / QUEST_DIR / f"{dev}_traj1_headset_unity_raw.csv").is_file():
+            out[dev] = quest_condition(ds / QUEST_DIR, dev, still_s, rx)
     if names:
         out = {k: v for k, v in out.items() if k in names}
     return out
+
+
+QUEST_DIR = "vr_head_trajectory"
+QUEST_END_S = 123.0  # the robot brakes hard at ~124-125 s (datasets README): cut before
+# still window after the first headset sample (the robot starts at 6.3 s / 4.9 s) and the
+# authors' hand-eye rotation tcp2unity (datasets README, section 2b)
+QUEST = {
+    "quest2": (6.0, [[-0.999505, -0.0153348, 0.0274682], [0.0277369, -0.0175974, 0.99946],
+                     [-0.0148431, 0.999728, 0.018014]]),
+    "quest_pro": (4.5, [[-0.999487, 0.0211027, 0.0240903], [0.0228977, -0.0550391, 0.998222],
+                        [0.0223911, 0.998261, 0.0545277]]),
+}
+
+
+def quest_condition(folder: Path, dev: str, still_s: float, rx) -> dict:
+    """The Quest headset stream in the robot TCP frame against the robot reference, by the
+    alignment recipe of ../shared/datasets/README.md §2b: mirror Unity's X axis, rotation
+    relative to the first headset sample, conjugated by the hand-eye rotation; the robot
+    pose relative to its value at that time, slerped to the headset times."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    head = qc.read(folder / f"{dev}_traj1_headset_unity_raw.csv")
+    robot = qc.read(folder / f"{dev}_traj1_robot_tcp.csv")
+    t_ns = head.t_ns
+    keep = (t_ns - t_ns[0]) * 1e-9 <= QUEST_END_S
+    keep &= (t_ns >= robot.t_ns[0]) & (t_ns <= robot.t_ns[-1])
+    t_ns = t_ns[keep]
+    u = Rotation.from_quat((head.q[keep, 0] * np.array([1, 1, -1, -1]))[:, [1, 2, 3, 0]])
+    r = Rotation.from_matrix(np.array(rx))
+    du = r * (u[0].inv() * u) * r.inv()
+    b = Rotation.from_quat(qd.sign_continuous(robot.q[:, 0])[:, [1, 2, 3, 0]])
+    bh = Slerp((robot.t_ns - robot.t_ns[0]) * 1e-9, b)((t_ns - robot.t_ns[0]) * 1e-9)
+    db = bh[0].inv() * bh
+    meas = qd.sign_continuous(du.as_quat()[:, [3, 0, 1, 2]])
+    truth = qd.sign_continuous(db.as_quat()[:, [3, 0, 1, 2]])
+    rel_s = (t_ns - t_ns[0]) * 1e-9
+    still = rel_s < still_s
+    moving = rel_s > still_s + 0.8
+    ev = qd.Stream(t_ns, meas, f"{dev} headset")
+    return dict(signals=[qd.Stream(t_ns[moving], meas[moving], f"{dev} moving")],
+                noises=[qd.Stream(t_ns[still], meas[still], f"{dev} still")],
+                eval=ev, truth=truth,
+                description=f"Meta {'Quest 2' if dev == 'quest2' else 'Quest Pro'} headset "
+                            f"tracking (~72 Hz, jittering Unity frame times) while a UR5e robot "
+                            f"replays a head trajectory; the robot TCP pose (30 Hz, slerped) is "
+                            f"the truth after the authors' frame alignment, so the truth error "
+                            f"includes their hand-eye and clock residual (median 0.27° / 0.43°); "
+                            f"noise only = the first {still_s:g} s (robot still), first "
+                            f"{QUEST_END_S:g} s evaluated (before the robot brakes)")
 
 
 # ---- tables -------------------------------------------------------------------------
