@@ -30,12 +30,14 @@ DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrin
             gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm chromium
 
 .PHONY: all lib tools captures fuzz-capture test test-c test-asan test-clang test-py deps venv bench demo sizes \
-        install uninstall clean lint coverage format help
+        install uninstall clean lint coverage format help report
 
 all: lib tools
 
 help:
 	@echo "make demo      run the main job on the bundled default capture"
+	@echo "make report    design + sweeps + ranked tables/plots on every data condition (report/;"
+	@echo "               REPORT_ARGS=--full for the thesis grids)"
 	@echo "make tools     build/qf-replay and build/qfc-dump (host tools)"
 	@echo "make captures  regenerate the bundled synthetic captures (qf-synth, seeded)"
 	@echo "make fuzz-capture  fuzz the capture reader (FUZZ_ARGS=-max_total_time=60)"
@@ -148,6 +150,14 @@ view: tools venv
 
 view-export: tools venv
 	$(VENV)/bin/qf-view --build $(BUILD) --export $(VIEW_EXPORT) $(VIEW_CAPTURE) $(VIEW_ARGS)
+
+# qf-design + qf-eval sweeps on the bundled captures and ../shared/datasets
+# (docs/tuning.md); coarse grids, a few minutes on 2 cores; REPORT_ARGS=--full.
+# The report also gets qf-view's still and animation (report/viewer/).
+report: lib tools venv
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.report --out report \
+	  --bench $(BUILD)/bench/bench.json $(REPORT_ARGS)
+	$(VENV)/bin/qf-view --build $(BUILD) --export report/viewer $(VIEW_CAPTURE) $(VIEW_ARGS)
 
 # ---- Python (binding, oracles) --------------------------------------------
 $(VENV)/.stamp: host_tools/pyproject.toml
