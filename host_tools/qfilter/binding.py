@@ -148,3 +148,104 @@ class Chain:
         for i in range(n):
             st[i], qs[i], ps[i] = self.step(t_ns[i], q[i], None if p is None else p[i])
         return st, qs, ps
+
+
+# ---- fixed-point build (include/qfilter/fx*.h) -------------------------------
+class FxQuat(C.Structure):
+    """Q1.30 components."""
+    _fields_ = [("w", C.c_int32), ("x", C.c_int32), ("y", C.c_int32), ("z", C.c_int32)]
+
+    def to_np(self) -> np.ndarray:
+        return np.array([self.w, self.x, self.y, self.z], dtype=np.float64) / 2.0**30
+
+
+class FxVec3(C.Structure):
+    """Q3.28 tangent vector."""
+    _fields_ = [("x", C.c_int32), ("y", C.c_int32), ("z", C.c_int32)]
+
+    def to_np(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.z], dtype=np.float64) / 2.0**28
+
+
+FX_ONE = 1 << 30
+FX_VEC_ONE = 1 << 28
+FX_TAU_ONE = 1 << 24
+
+_sig("qf_fx_quat_mul", FxQuat, FxQuat, FxQuat)
+_sig("qf_fx_quat_between", FxQuat, FxQuat, FxQuat)
+_sig("qf_fx_quat_normalise", C.c_int, FxQuat, C.POINTER(FxQuat))
+_sig("qf_fx_quat_log", FxVec3, FxQuat)
+_sig("qf_fx_quat_exp", FxQuat, FxVec3)
+_sig("qf_fx_quat_exp_scaled", FxQuat, FxVec3, C.c_int32)
+_sig("qf_fx_quat_from_wire16", FxQuat, C.POINTER(C.c_int16))
+_sig("qf_fx_family_supported", C.c_int, C.c_int)
+_sig("qf_fx_chain_sizeof", C.c_size_t)
+_sig("qf_fx_chain_init", C.c_int, C.c_void_p, C.c_void_p)
+_sig("qf_fx_chain_reset", None, C.c_void_p)
+_sig("qf_fx_chain_step_float", C.c_int, C.c_void_p, C.POINTER(Sample), C.POINTER(Pose))
+_sig("qf_fx_chain_run_float", C.c_int, C.c_void_p, C.POINTER(Sample), C.c_size_t,
+     C.POINTER(Pose), C.POINTER(C.c_int32))
+
+
+def fx_quat(a) -> FxQuat:
+    return FxQuat(*[int(round(float(v) * FX_ONE)) for v in a])
+
+
+def fx_vec3(a) -> FxVec3:
+    return FxVec3(*[int(round(float(v) * FX_VEC_ONE)) for v in a])
+
+
+class FxChain:
+    """The fixed-point chain (qf_fx_chain) built from the same settings text
+    as Chain: parsed by the float qf_config_parse, converted at init. Float
+    samples in and out (qf_fx_chain_step_float)."""
+
+    def __init__(self, settings: str = "none"):
+        self._cfg = (C.c_char * _CHAIN_SIZE)()
+        self._chain = (C.c_char * lib.qf_fx_chain_sizeof())()
+        err = C.c_size_t(0)
+        st = lib.qf_config_defaults(self._cfg, 0)
+        if st:
+            raise QfError(status_str(st))
+        st = lib.qf_config_parse(self._cfg, settings.encode(), C.byref(err))
+        if st:
+            raise QfError(f"bad settings at offset {err.value}: {settings!r} ({status_str(st)})")
+        st = lib.qf_fx_chain_init(self._chain, self._cfg)
+        if st:
+            raise QfError(f"fixed-point init failed: {status_str(st)}")
+        self.settings = settings
+
+    def reset(self) -> None:
+        lib.qf_fx_chain_reset(self._chain)
+
+    def step(self, t_ns: int, q, p=None, flags: int = 0):
+        s = Sample(int(t_ns), quat(q), vec3(p if p is not None else (0, 0, 0)), flags)
+        if p is not None:
+            s.flags |= SAMPLE_POSITION
+        out = Pose()
+        st = lib.qf_fx_chain_step_float(self._chain, C.byref(s), C.byref(out))
+        return st, out.q.to_np(), out.p.to_np()
+
+    def run(self, t_ns, q, p=None, flags=None):
+        """Whole arrays in one C call: t_ns (N,), q (N,4), p (N,3) or None,
+        flags (N,) or None. Returns (status (N,), q_out (N,4), p_out (N,3))."""
+        n = len(t_ns)
+        samples = (Sample * n)()
+        q = np.asarray(q, dtype=np.float64)
+        for i in range(n):
+            s = samples[i]
+            s.t_ns = int(t_ns[i])
+            s.q.w, s.q.x, s.q.y, s.q.z = (float(v) for v in q[i])
+            fl = 0 if flags is None else int(flags[i])
+            if p is not None:
+                s.p.x, s.p.y, s.p.z = (float(v) for v in p[i])
+                if flags is None:
+                    fl |= SAMPLE_POSITION
+            s.flags = fl
+        outs = (Pose * n)()
+        status = (C.c_int32 * n)()
+        st = lib.qf_fx_chain_run_float(self._chain, samples, n, outs, status)
+        if st:
+            raise QfError(status_str(st))
+        raw = np.frombuffer(outs, dtype=np.float32).reshape(n, 7).astype(np.float64)
+        return np.frombuffer(status, dtype=np.int32).copy(), raw[:, :4], raw[:, 4:7]

@@ -1,0 +1,49 @@
+/*
+ * Fixed-point Lee–Shin tangent-space FIR (qfilter/spfir.h, thesis eq.
+ * 3.10–3.12; semantics docs/filters.md). Settings and keys are the float
+ * family's (qf_spfir_settings, qf_spfir_set); init converts the normalised
+ * kernel a and the offset mask b to Q1.30. Kernels whose taps or mask
+ * entries reach |2|, with sum |a_m| > 3.99 or with sum |b_m| > 16 are
+ * QF_ERR_PARAM: inside these bounds every int64 sum of a step provably
+ * fits (|omega| <= pi/2 in Q3.28, |p| < 2^31 in Q11.20); every kernel with
+ * non-negative taps qualifies. History: omega Q3.28, q Q1.30, p Q11.20, in
+ * rings with every entry written twice as in the float filter.
+ */
+#ifndef QFILTER_FX_SPFIR_H
+#define QFILTER_FX_SPFIR_H
+
+#include "qfilter/fx_guard.h"
+#include "qfilter/spfir.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef qf_spfir_settings qf_fx_spfir_settings;
+extern const qf_fx_spfir_settings qf_fx_spfir_defaults;
+
+typedef struct qf_fx_spfir {
+    qf_fx_guard guard;
+    int past, future, n, head, count, position_started;
+    int32_t a[QF_MAX_TAPS]; /* normalised kernel, Q1.30 */
+    int32_t b[QF_MAX_TAPS]; /* offset mask (eq. 3.10), Q1.30 */
+    qf_fx_vec3 omega[2 * QF_MAX_TAPS];
+    qf_fx_quat q[2 * QF_MAX_TAPS];
+    qf_fx_pos p[2 * QF_MAX_TAPS];
+    qf_fx_pose last;
+} qf_fx_spfir;
+
+qf_status qf_fx_spfir_init(qf_fx_spfir *f, const qf_fx_spfir_settings *settings);
+void qf_fx_spfir_reset(qf_fx_spfir *f);
+qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *out);
+qf_status qf_fx_spfir_set(qf_fx_spfir_settings *s, const char *key, const char *value);
+
+/* Internal, shared with fx_epfir: the kernel a (and optionally the mask b)
+ * of FIR settings in Q1.30 under the bounds above. */
+qf_status qfi_fx_fir_kernel(const qf_spfir_settings *s, int32_t *a, int32_t *b, int *past,
+                            int *future);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,147 @@
+#include "qfilter/fx_des.h"
+
+#include <math.h>
+
+#include "fx_inline.h"
+
+const qf_fx_des_settings qf_fx_des_defaults = {0.3f, 1.0f, QF_INTERP_SLERP, QF_GUARD_DEFAULTS_INIT};
+
+qf_status qf_fx_des_init(qf_fx_des *f, const qf_fx_des_settings *settings)
+{
+    if (!f) return QF_ERR_NULL;
+    const qf_des_settings *s = settings ? settings : &qf_fx_des_defaults;
+    /* the float family's validation: every accepted setting fits the formats */
+    qf_des tmp;
+    qf_status st = qf_des_init(&tmp, s);
+    if (st != QF_OK) return st;
+    st = qf_fx_guard_init(&f->guard, &s->guard);
+    if (st != QF_OK) return st;
+    f->settings = *s;
+    const double a = (double)s->alpha, k = a / (1.0 - a);
+    const double lo = floor((double)s->tau), hi = ceil((double)s->tau);
+    f->alpha = (int32_t)lrint(a * 1073741824.0);
+    f->beta = QF_FX_ONE - f->alpha;
+    f->gain_lo = (int64_t)llrint((1.0 + lo * k) * 1073741824.0);
+    f->gain_hi = (int64_t)llrint((1.0 + hi * k) * 1073741824.0);
+    f->gain_pos = (int64_t)llrint((1.0 + (double)s->tau * k) * 1073741824.0);
+    f->rho_q24 = (int32_t)lrint(((double)s->tau - lo) * 16777216.0);
+    f->rho_q30 = (int32_t)lrint(((double)s->tau - lo) * 1073741824.0);
+    qf_fx_des_reset(f);
+    return QF_OK;
+}
+
+void qf_fx_des_reset(qf_fx_des *f)
+{
+    if (!f) return;
+    qf_fx_guard_reset(&f->guard);
+    for (int c = 0; c < 4; c++)
+        f->s[c] = f->s2[c] = c == 0 ? QF_FX_ONE : 0;
+    for (int c = 0; c < 3; c++)
+        f->sp[c] = f->sp2[c] = 0;
+    f->pos_started = 0;
+    f->last.q = QF_FX_QUAT_IDENTITY;
+    f->last.p = qfi_fx_pos(0, 0, 0);
+}
+
+static void restart_position(qf_fx_des *f, qf_fx_pos p)
+{
+    f->sp[0] = f->sp2[0] = p.x;
+    f->sp[1] = f->sp2[1] = p.y;
+    f->sp[2] = f->sp2[2] = p.z;
+    f->pos_started = 1;
+}
+
+/* base + g d with g int64 Q30 split in integer and fraction: exact in int64
+ * for |g| <= 2^31, |d| <= 2^32 */
+static inline int64_t trend(int64_t base, int64_t g, int64_t d)
+{
+    return base + (g >> 30) * d + (((g & (QF_FX_ONE - 1)) * d) >> 30);
+}
+
+static inline qf_fx_pos smooth_position(qf_fx_des *f, qf_fx_pos p)
+{
+    const int32_t in[3] = {p.x, p.y, p.z};
+    int64_t o[3];
+    for (int c = 0; c < 3; c++) {
+        f->sp[c] = (int32_t)(((int64_t)f->alpha * in[c] + (int64_t)f->beta * f->sp[c]) >> 30);
+        f->sp2[c] = (int32_t)(((int64_t)f->alpha * f->sp[c] + (int64_t)f->beta * f->sp2[c]) >> 30);
+        o[c] = trend(f->sp[c], f->gain_pos, (int64_t)f->sp[c] - f->sp2[c]);
+    }
+    for (int c = 0; c < 3; c++) {
+        if (o[c] > INT32_MAX || o[c] < INT32_MIN) { /* beyond Q11.20: restart there */
+            restart_position(f, p);
+            return p;
+        }
+    }
+    return qfi_fx_pos((int32_t)o[0], (int32_t)o[1], (int32_t)o[2]);
+}
+
+static inline int predict_unit(const qf_fx_des *f, int64_t g, qf_fx_quat *q)
+{
+    int64_t v[4];
+    for (int c = 0; c < 4; c++)
+        v[c] = trend(f->s[c], g, (int64_t)f->s[c] - f->s2[c]);
+    return qfi_fx_normalise64(v, q);
+}
+
+static qf_fx_quat predict_orientation(const qf_fx_des *f, qf_fx_quat input)
+{
+    qf_fx_quat q_lo, q_hi;
+    if (!predict_unit(f, f->gain_lo, &q_lo)) return input;
+    if (f->rho_q30 == 0) return q_lo;
+    if (!predict_unit(f, f->gain_hi, &q_hi)) return input;
+    if (f->settings.interp == QF_INTERP_SLERP)
+        return qfi_fx_mul_unit(
+            q_lo, qfi_fx_exp_scaled(qfi_fx_log(qfi_fx_between_unit(q_lo, q_hi)), f->rho_q24));
+    const int64_t r = f->rho_q30, r1 = QF_FX_ONE - f->rho_q30;
+    const int64_t m[4] = {(r1 * q_lo.w + r * q_hi.w) >> 30, (r1 * q_lo.x + r * q_hi.x) >> 30,
+                          (r1 * q_lo.y + r * q_hi.y) >> 30, (r1 * q_lo.z + r * q_hi.z) >> 30};
+    qf_fx_quat out;
+    if (!qfi_fx_normalise64(m, &out)) return input;
+    return out;
+}
+
+qf_status qf_fx_des_step(qf_fx_des *f, const qf_fx_sample *in, qf_fx_pose *out)
+{
+    if (!f || !in || !out) return QF_ERR_NULL;
+    qf_fx_quat q;
+    qf_fx_pos p;
+    qf_status st = qf_fx_guard_admit(&f->guard, in, &q, &p);
+    if (st > QF_RESET_GAP) {
+        *out = f->last;
+        return st;
+    }
+    if (st != QF_OK) { /* S = S' = q: qhat(h) = q for every h */
+        f->s[0] = f->s2[0] = q.w;
+        f->s[1] = f->s2[1] = q.x;
+        f->s[2] = f->s2[2] = q.y;
+        f->s[3] = f->s2[3] = q.z;
+        f->pos_started = 0;
+        if (f->guard.has_position) restart_position(f, p);
+        f->last.q = q;
+        f->last.p = p;
+        *out = f->last;
+        return st == QF_WARMUP ? QF_OK : st;
+    }
+    const int32_t z[4] = {q.w, q.x, q.y, q.z};
+    for (int c = 0; c < 4; c++) {
+        f->s[c] = (int32_t)(((int64_t)f->alpha * z[c] + (int64_t)f->beta * f->s[c]) >> 30);
+        f->s2[c] = (int32_t)(((int64_t)f->alpha * f->s[c] + (int64_t)f->beta * f->s2[c]) >> 30);
+    }
+    f->last.q = predict_orientation(f, q);
+    if (!f->guard.has_position) {
+        f->last.p = p;
+    } else if (!f->pos_started) {
+        restart_position(f, p);
+        f->last.p = p;
+    } else {
+        f->last.p = smooth_position(f, p);
+    }
+    *out = f->last;
+    return QF_OK;
+}
+
+qf_status qf_fx_des_set(qf_fx_des_settings *s, const char *key, const char *value)
+{
+    return qf_des_set(s, key, value);
+}

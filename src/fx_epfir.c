@@ -1,0 +1,120 @@
+#include "qfilter/fx_epfir.h"
+
+#include <stddef.h>
+
+#include "qfilter/fx_spfir.h"
+#include "fx_inline.h"
+
+const qf_fx_epfir_settings qf_fx_epfir_defaults = {
+    5, -1, {1.0f / 16, 4.0f / 16, 6.0f / 16, 4.0f / 16, 1.0f / 16}, QF_GUARD_DEFAULTS_INIT};
+
+qf_status qf_fx_epfir_init(qf_fx_epfir *f, const qf_fx_epfir_settings *settings)
+{
+    if (!f) return QF_ERR_NULL;
+    const qf_fx_epfir_settings *s = settings ? settings : &qf_fx_epfir_defaults;
+    /* same layout as the spfir settings (kernel.h helpers serve both) */
+    qf_spfir_settings k;
+    k.length = s->length;
+    k.future = s->future;
+    for (int i = 0; i < QF_MAX_TAPS; i++)
+        k.kernel[i] = s->kernel[i];
+    k.guard = s->guard;
+    int past = 0, future = 0;
+    qf_status st = qfi_fx_fir_kernel(&k, f->a, NULL, &past, &future);
+    if (st != QF_OK) return st;
+    st = qf_fx_guard_init(&f->guard, &s->guard);
+    if (st != QF_OK) return st;
+    f->past = past;
+    f->future = future;
+    f->n = past + future + 1;
+    qf_fx_epfir_reset(f);
+    return QF_OK;
+}
+
+static void restart_orientation(qf_fx_epfir *f, qf_fx_quat q)
+{
+    for (int k = 0; k < 2 * f->n; k++)
+        f->q[k] = q;
+    f->head = 0;
+    f->count = 1;
+    f->position_started = 0;
+}
+
+static void restart_position(qf_fx_epfir *f, qf_fx_pos p)
+{
+    for (int k = 0; k < 2 * f->n; k++)
+        f->p[k] = p;
+    f->position_started = 1;
+}
+
+void qf_fx_epfir_reset(qf_fx_epfir *f)
+{
+    if (!f) return;
+    qf_fx_guard_reset(&f->guard);
+    restart_orientation(f, QF_FX_QUAT_IDENTITY);
+    restart_position(f, qfi_fx_pos(0, 0, 0));
+    f->position_started = 0;
+    f->count = 0;
+    f->last.q = QF_FX_QUAT_IDENTITY;
+    f->last.p = qfi_fx_pos(0, 0, 0);
+}
+
+qf_status qf_fx_epfir_step(qf_fx_epfir *f, const qf_fx_sample *in, qf_fx_pose *out)
+{
+    if (!f || !in || !out) return QF_ERR_NULL;
+    qf_fx_quat q;
+    qf_fx_pos p;
+    qf_status st = qf_fx_guard_admit(&f->guard, in, &q, &p);
+    if (st != QF_OK) {
+        if (st > QF_RESET_GAP) {
+            *out = f->last;
+            return st;
+        }
+        restart_orientation(f, q);
+        if (f->guard.has_position) restart_position(f, p);
+        f->last.q = q;
+        f->last.p = p;
+        *out = f->last;
+        return st == QF_WARMUP && f->n == 1 ? QF_OK : st;
+    }
+    const int n = f->n;
+    int h = f->head;
+    h = h + 1 == n ? 0 : h + 1;
+    f->head = h;
+    f->q[h] = f->q[h + n] = q;
+    /* sum a_m q_{c+m}: each |a_m q| < 2^61 and sum |a_m| <= 3.99 */
+    int64_t s[4] = {0, 0, 0, 0};
+    const qf_fx_quat *w = &f->q[h + 1];
+    for (int k = 0; k < n; k++) {
+        s[0] += (int64_t)f->a[k] * w[k].w;
+        s[1] += (int64_t)f->a[k] * w[k].x;
+        s[2] += (int64_t)f->a[k] * w[k].y;
+        s[3] += (int64_t)f->a[k] * w[k].z;
+    }
+    for (int c = 0; c < 4; c++)
+        s[c] >>= 30;
+    if (!qfi_fx_normalise64(s, &f->last.q)) f->last.q = w[f->past]; /* degenerate: centre */
+    if (f->guard.has_position) {
+        if (!f->position_started) restart_position(f, p);
+        f->p[h] = f->p[h + n] = p;
+        int64_t px = 0, py = 0, pz = 0;
+        const qf_fx_pos *pp = &f->p[h + 1];
+        for (int k = 0; k < n; k++) {
+            px += (int64_t)f->a[k] * pp[k].x;
+            py += (int64_t)f->a[k] * pp[k].y;
+            pz += (int64_t)f->a[k] * pp[k].z;
+        }
+        f->last.p =
+            qfi_fx_pos(qfi_fx_sat32(px >> 30), qfi_fx_sat32(py >> 30), qfi_fx_sat32(pz >> 30));
+    } else {
+        f->last.p = p;
+    }
+    if (f->count < n) f->count++;
+    *out = f->last;
+    return f->count < n ? QF_WARMUP : QF_OK;
+}
+
+qf_status qf_fx_epfir_set(qf_fx_epfir_settings *s, const char *key, const char *value)
+{
+    return qf_epfir_set(s, key, value);
+}

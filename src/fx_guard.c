@@ -1,0 +1,89 @@
+#include "qfilter/fx_guard.h"
+
+#include <math.h>
+
+#include "fx_inline.h"
+
+/* 2^58 and 2^60 as doubles for the one-time conversions at init */
+#define Q58 288230376151711744.0
+#define Q60 1152921504606846976.0
+
+qf_status qf_fx_guard_init(qf_fx_guard *g, const qf_guard_settings *settings)
+{
+    if (!g) return QF_ERR_NULL;
+    const qf_guard_settings *s = settings ? settings : &qf_guard_defaults;
+    if (!(s->unit_tolerance > 0.0f && s->unit_tolerance < 1.0f)) return QF_ERR_PARAM;
+    if (!(s->max_jump_rad <= 3.14159265358979f) || s->max_jump_rad != s->max_jump_rad)
+        return QF_ERR_PARAM;
+    g->settings = *s;
+    /* the float guard's thresholds (float arithmetic), then in fixed point */
+    const float lo = (1.0f - s->unit_tolerance) * (1.0f - s->unit_tolerance);
+    const float hi = (1.0f + s->unit_tolerance) * (1.0f + s->unit_tolerance);
+    g->norm2_lo_q58 = (uint64_t)((double)(lo < 1e-12f ? 1e-12f : lo) * Q58);
+    g->norm2_hi_q58 = (uint64_t)((double)hi * Q58);
+    g->cos_half_jump_q60 =
+        s->max_jump_rad > 0.0f ? (int64_t)((double)cosf(0.5f * s->max_jump_rad) * Q60) : INT64_MIN;
+    g->max_gap_u = s->max_gap_ns > 0 ? (uint64_t)s->max_gap_ns : UINT64_MAX;
+    qf_fx_guard_reset(g);
+    return QF_OK;
+}
+
+void qf_fx_guard_reset(qf_fx_guard *g)
+{
+    if (!g) return;
+    g->started = 0;
+    g->t_prev_ns = 0;
+    g->q_prev = QF_FX_QUAT_IDENTITY;
+    g->has_position = 0;
+    g->p_prev = qfi_fx_pos(0, 0, 0);
+}
+
+qf_status qf_fx_guard_norm_status(const qf_fx_guard *g, qf_fx_quat q)
+{
+    const uint64_t n2 = qfi_fx_norm2_q58(q);
+    if (n2 >= g->norm2_lo_q58 && n2 <= g->norm2_hi_q58) return QF_OK;
+    return n2 < QFI_FX_MIN_NORM2_Q58 ? QF_REJECT_ZERO : QF_REJECT_NONUNIT;
+}
+
+qf_status qf_fx_guard_admit(qf_fx_guard *g, const qf_fx_sample *in, qf_fx_quat *q, qf_fx_pos *p)
+{
+    if (!g || !in || !q || !p) return QF_ERR_NULL;
+    const uint32_t flags = in->flags;
+    if (flags & QF_SAMPLE_LOST) return QF_REJECT_LOST;
+    const uint64_t n2 = qfi_fx_norm2_q58(in->q);
+    if (!(n2 >= g->norm2_lo_q58 && n2 <= g->norm2_hi_q58))
+        return n2 < QFI_FX_MIN_NORM2_Q58 ? QF_REJECT_ZERO : QF_REJECT_NONUNIT;
+    qf_status st = QF_WARMUP;
+    qf_fx_quat u = qfi_fx_scale_unit(in->q, n2);
+    if (g->started) {
+        const int64_t t = in->t_ns, t_prev = g->t_prev_ns;
+        if (t <= t_prev) return QF_REJECT_TIME;
+        const qf_fx_quat r = g->q_prev;
+        int64_t c = (int64_t)r.w * u.w + (int64_t)r.x * u.x + (int64_t)r.y * u.y +
+                    (int64_t)r.z * u.z; /* cos(angle/2), Q60 */
+        if (c < 0) {
+            /* -q is the representative nearest the previous sample (§3.2) */
+            u.w = qfi_fx_neg(u.w);
+            u.x = qfi_fx_neg(u.x);
+            u.y = qfi_fx_neg(u.y);
+            u.z = qfi_fx_neg(u.z);
+            c = -c;
+        }
+        st = QF_OK;
+        if ((uint64_t)t - (uint64_t)t_prev > g->max_gap_u)
+            st = QF_RESET_GAP;
+        else if (c < g->cos_half_jump_q60)
+            st = QF_RESET_JUMP;
+    }
+    g->started = 1;
+    g->t_prev_ns = in->t_ns;
+    g->q_prev = u;
+    *q = u;
+    if (st != QF_OK) g->has_position = 0;
+    if (flags & QF_SAMPLE_POSITION) {
+        g->has_position = 1;
+        g->p_prev = in->p;
+    }
+    *p = g->has_position ? g->p_prev : qfi_fx_pos(0, 0, 0);
+    return st;
+}

@@ -1,0 +1,155 @@
+/*
+ * Internal: integer kernels of the fixed-point build (formats in
+ * include/qfilter/fx.h). Right shifts of negative int64 values are
+ * arithmetic on every compiler qfilter supports (gcc, clang, arm-none-eabi);
+ * no left shift is ever applied to a negative value (multiplications are
+ * used instead), so UBSan has nothing to report.
+ */
+#ifndef QFILTER_FX_INLINE_H
+#define QFILTER_FX_INLINE_H
+
+#include "qfilter/fx.h"
+
+/* |q|^2 below (1e-6)^2 in Q58 (the squared norm of Q1.30 components, each
+ * square shifted right by 2 so four of them cannot overflow) is degenerate */
+#define QFI_FX_MIN_NORM2_Q58 288230u
+
+static inline int32_t qfi_fx_sat32(int64_t v)
+{
+    return v > INT32_MAX ? INT32_MAX : v < INT32_MIN ? INT32_MIN : (int32_t)v;
+}
+
+static inline int32_t qfi_fx_neg(int32_t v) { return v == INT32_MIN ? INT32_MAX : -v; }
+
+/* a b >> 30 for Q1.30 operands whose product is known to fit (|a b| < 2) */
+static inline int32_t qfi_fx_mul30(int32_t a, int32_t b)
+{
+    return (int32_t)(((int64_t)a * b) >> 30);
+}
+
+static inline int qfi_fx_clz64(uint64_t x) { return __builtin_clzll(x); }
+
+/* Seed table for 1/sqrt(y), y = k/16, k = 4..16, Q1.30 (exact roundings). */
+static const uint32_t qfi_fx_rsqrt_seed[13] = {
+    2147483648u, 1920767767u, 1753413056u, 1623345051u, 1518500250u, 1431655765u, 1358187913u,
+    1294981364u, 1239850262u, 1191209601u, 1147878294u, 1108955787u, 1073741824u};
+
+/* 1/sqrt(x) for x > 0 holding a value with an even number `frac` of
+ * fractional bits: returns r, Q2.30 in (1, 2], and *exp2 with
+ * 1/sqrt(x) = r 2^exp2. The mantissa y in [1/4, 1) seeds by linear
+ * interpolation in the table (relative error below 0.6 %), then two Newton
+ * steps r <- r (3 - y r^2) / 2 bring it below 5e-9 (quadratic convergence);
+ * Newton from above ends at or just below the root, so r fits uint32. */
+static inline uint32_t qfi_fx_rsqrt(uint64_t x, int frac, int *exp2)
+{
+    const int s = qfi_fx_clz64(x) & ~1;
+    const uint64_t xn = x << s;
+    const uint32_t y = (uint32_t)(xn >> 32); /* y / 2^32 in [1/4, 1) */
+    const unsigned i = (y >> 28) - 4u;
+    const uint32_t f = (y >> 12) & 0xFFFFu;
+    uint32_t r =
+        qfi_fx_rsqrt_seed[i] -
+        (uint32_t)(((uint64_t)(qfi_fx_rsqrt_seed[i] - qfi_fx_rsqrt_seed[i + 1]) * f) >> 16);
+    for (int k = 0; k < 2; k++) {
+        const uint64_t r2 = ((uint64_t)r * r) >> 30;     /* 1/y, Q30 */
+        const uint64_t t = (r2 * y) >> 32;               /* y r^2 ~ 1, Q30 */
+        const uint64_t g = 3u * (uint64_t)QF_FX_ONE - t; /* 3 - y r^2, Q30 */
+        r = (uint32_t)(((uint64_t)r * g) >> 31);
+    }
+    *exp2 = (s + frac - 64) / 2;
+    return r;
+}
+
+/* 1/sqrt(x) in Q1.30 for x (frac fractional bits) with 1/sqrt(x) in
+ * [1/64, 2): the callers' arguments lie well inside. */
+static inline int64_t qfi_fx_rsqrt_q30(uint64_t x, int frac)
+{
+    int e;
+    const uint64_t r = qfi_fx_rsqrt(x, frac, &e);
+    return e >= 0 ? (int64_t)(r << e) : (int64_t)(r >> -e);
+}
+
+/* c r 2^e in Q1.30 for a Q1.30 component c: shift 30 - e >= 1 by the
+ * callers' ranges */
+static inline int32_t qfi_fx_scale_norm(int32_t c, uint32_t r, int e)
+{
+    const int sh = 30 - e;
+    const int64_t v = (int64_t)c * (int64_t)r;
+    return qfi_fx_sat32((v + ((int64_t)1 << (sh - 1))) >> sh);
+}
+
+/* Squared norm of a Q1.30 quaternion in Q58 (cannot overflow). */
+static inline uint64_t qfi_fx_norm2_q58(qf_fx_quat q)
+{
+    return ((uint64_t)((int64_t)q.w * q.w) >> 2) + ((uint64_t)((int64_t)q.x * q.x) >> 2) +
+           ((uint64_t)((int64_t)q.y * q.y) >> 2) + ((uint64_t)((int64_t)q.z * q.z) >> 2);
+}
+
+/* q / |q| for |q|^2 >= QFI_FX_MIN_NORM2_Q58 (callers test); n2 its Q58 norm */
+static inline qf_fx_quat qfi_fx_scale_unit(qf_fx_quat q, uint64_t n2)
+{
+    int e;
+    const uint32_t r = qfi_fx_rsqrt(n2, 58, &e);
+    qf_fx_quat u = {qfi_fx_scale_norm(q.w, r, e), qfi_fx_scale_norm(q.x, r, e),
+                    qfi_fx_scale_norm(q.y, r, e), qfi_fx_scale_norm(q.z, r, e)};
+    return u;
+}
+
+/* Normalise an int64 Q30 vector of any size: shift it into int32 first
+ * (keeping 30 significant bits), then scale. 0 if |v| < 1e-6. */
+static inline int qfi_fx_normalise64(const int64_t v[4], qf_fx_quat *out)
+{
+    uint64_t m = 0;
+    for (int c = 0; c < 4; c++) {
+        const uint64_t a = v[c] < 0 ? (uint64_t)0 - (uint64_t)v[c] : (uint64_t)v[c];
+        m |= a;
+    }
+    int sh = 0;
+    if (m >= ((uint64_t)1 << 30)) sh = 64 - qfi_fx_clz64(m) - 30;
+    const qf_fx_quat q = {(int32_t)(v[0] >> sh), (int32_t)(v[1] >> sh), (int32_t)(v[2] >> sh),
+                          (int32_t)(v[3] >> sh)};
+    const uint64_t n2 = qfi_fx_norm2_q58(q);
+    if (sh == 0 && n2 < QFI_FX_MIN_NORM2_Q58) return 0;
+    if (n2 == 0) return 0;
+    *out = qfi_fx_scale_unit(q, n2);
+    return 1;
+}
+
+/* Hamilton product of unit quaternions (components <= 1 + 2^-29): each
+ * sum of four int64 products stays below 2^62. */
+static inline qf_fx_quat qfi_fx_mul_unit(qf_fx_quat a, qf_fx_quat b)
+{
+    const int64_t w =
+        (int64_t)a.w * b.w - (int64_t)a.x * b.x - (int64_t)a.y * b.y - (int64_t)a.z * b.z;
+    const int64_t x =
+        (int64_t)a.w * b.x + (int64_t)a.x * b.w + (int64_t)a.y * b.z - (int64_t)a.z * b.y;
+    const int64_t y =
+        (int64_t)a.w * b.y - (int64_t)a.x * b.z + (int64_t)a.y * b.w + (int64_t)a.z * b.x;
+    const int64_t z =
+        (int64_t)a.w * b.z + (int64_t)a.x * b.y - (int64_t)a.y * b.x + (int64_t)a.z * b.w;
+    const int64_t h = (int64_t)1 << 29;
+    qf_fx_quat r = {qfi_fx_sat32((w + h) >> 30), qfi_fx_sat32((x + h) >> 30),
+                    qfi_fx_sat32((y + h) >> 30), qfi_fx_sat32((z + h) >> 30)};
+    return r;
+}
+
+/* conj(a) b for unit a, b */
+static inline qf_fx_quat qfi_fx_between_unit(qf_fx_quat a, qf_fx_quat b)
+{
+    const qf_fx_quat c = {a.w, qfi_fx_neg(a.x), qfi_fx_neg(a.y), qfi_fx_neg(a.z)};
+    return qfi_fx_mul_unit(c, b);
+}
+
+/* src/fx_quat.c */
+qf_fx_vec3 qfi_fx_log(qf_fx_quat q);
+qf_fx_quat qfi_fx_exp_scaled(qf_fx_vec3 v, int32_t tau_q24);
+qf_fx_quat qfi_fx_exp(qf_fx_vec3 v);
+
+/* position helpers */
+static inline qf_fx_pos qfi_fx_pos(int32_t x, int32_t y, int32_t z)
+{
+    qf_fx_pos p = {x, y, z};
+    return p;
+}
+
+#endif

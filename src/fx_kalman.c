@@ -1,0 +1,198 @@
+#include "qfilter/fx_kalman.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "fx_inline.h"
+
+const qf_fx_kalman_settings qf_fx_kalman_defaults = {QF_KALMAN_CV, 1e-3f, 1e-1f, 0.0f,
+                                                     QF_GUARD_DEFAULTS_INIT};
+
+qf_status qf_fx_kalman_init(qf_fx_kalman *f, const qf_fx_kalman_settings *settings)
+{
+    if (!f) return QF_ERR_NULL;
+    const qf_kalman_settings *s = settings ? settings : &qf_fx_kalman_defaults;
+    qf_kalman tmp; /* the float family's validation */
+    qf_status st = qf_kalman_init(&tmp, s);
+    if (st != QF_OK) return st;
+    st = qf_fx_guard_init(&f->guard, &s->guard);
+    if (st != QF_OK) return st;
+    f->settings = *s;
+    f->tau_v_q24 = (int32_t)lrint((double)s->tau * 16777216.0);
+    f->tau_a_q14 = s->model == QF_KALMAN_CA
+                       ? (int32_t)lrint(0.5 * (double)s->tau * ((double)s->tau - 1.0) * 16384.0)
+                       : 0;
+    qf_fx_kalman_reset(f);
+    return QF_OK;
+}
+
+static void restart_covariance(qf_fx_kalman *f)
+{
+    const float r = f->settings.measure;
+    f->P[0] = r;
+    f->P[1] = f->P[2] = f->P[4] = 0.0f;
+    if (f->settings.model == QF_KALMAN_CA) {
+        f->P[3] = r;
+        f->P[5] = r;
+    } else {
+        f->P[2] = r;
+        f->P[3] = f->P[5] = 0.0f;
+    }
+    f->converged = 0;
+    f->k[0] = f->k[1] = f->k[2] = 0;
+}
+
+static void restart_orientation(qf_fx_kalman *f, qf_fx_quat q)
+{
+    restart_covariance(f);
+    f->xq[0] = q.w;
+    f->xq[1] = q.x;
+    f->xq[2] = q.y;
+    f->xq[3] = q.z;
+    for (int c = 0; c < 4; c++)
+        f->xv[c] = f->xa[c] = 0;
+}
+
+static void restart_position(qf_fx_kalman *f, qf_fx_pos p)
+{
+    f->pq[0] = p.x;
+    f->pq[1] = p.y;
+    f->pq[2] = p.z;
+    for (int c = 0; c < 3; c++)
+        f->pv[c] = f->pa[c] = 0;
+    f->pos_started = 1;
+}
+
+void qf_fx_kalman_reset(qf_fx_kalman *f)
+{
+    if (!f) return;
+    qf_fx_guard_reset(&f->guard);
+    restart_orientation(f, QF_FX_QUAT_IDENTITY);
+    for (int c = 0; c < 3; c++)
+        f->pq[c] = f->pv[c] = f->pa[c] = 0;
+    f->pos_started = 0;
+    f->last.q = QF_FX_QUAT_IDENTITY;
+    f->last.p = qfi_fx_pos(0, 0, 0);
+}
+
+static int32_t gain_q30(float k)
+{
+    const float c = k > 1.999f ? 1.999f : k < -1.999f ? -1.999f : k;
+    return (int32_t)lrintf(c * 1073741824.0f);
+}
+
+/* The float filter's covariance step (kalman.c), kept bit-identical. */
+static void covariance_step(qf_fx_kalman *f)
+{
+    if (f->converged) return;
+    float *P = f->P;
+    const float process = f->settings.process, measure = f->settings.measure;
+    float old[6];
+    memcpy(old, P, sizeof old);
+    float k[3];
+    if (f->settings.model == QF_KALMAN_CA) {
+        const float p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
+        const float a00 = p00 + 2.0f * p01 + p11 + process;
+        const float a01 = p01 + p02 + p11 + p12;
+        const float a02 = p02 + p12;
+        const float a11 = p11 + 2.0f * p12 + p22 + process;
+        const float a12 = p12 + p22;
+        const float a22 = p22 + process;
+        const float inv_s = 1.0f / (a00 + measure);
+        k[0] = a00 * inv_s;
+        k[1] = a01 * inv_s;
+        k[2] = a02 * inv_s;
+        P[0] = a00 - k[0] * a00;
+        P[1] = a01 - k[0] * a01;
+        P[2] = a02 - k[0] * a02;
+        P[3] = a11 - k[1] * a01;
+        P[4] = a12 - k[1] * a02;
+        P[5] = a22 - k[2] * a02;
+    } else {
+        const float a00 = P[0] + 2.0f * P[1] + P[2] + process;
+        const float a01 = P[1] + P[2];
+        const float a11 = P[2] + process;
+        const float inv_s = 1.0f / (a00 + measure);
+        k[0] = a00 * inv_s;
+        k[1] = a01 * inv_s;
+        k[2] = 0.0f;
+        P[0] = a00 - k[0] * a00;
+        P[1] = a01 - k[0] * a01;
+        P[2] = a11 - k[1] * a01;
+    }
+    for (int i = 0; i < 3; i++)
+        f->k[i] = gain_q30(k[i]);
+    /* the recursion is deterministic: a repeated P repeats for ever */
+    if (!memcmp(old, P, sizeof old)) f->converged = 1;
+}
+
+/* predict (eq. 4.4) and update n components, then the tau prediction */
+static void update_states(const qf_fx_kalman *f, int32_t *xq, int32_t *xv, int32_t *xa,
+                          const int32_t *z, int n, int64_t *out)
+{
+    const int ca = f->settings.model == QF_KALMAN_CA;
+    for (int c = 0; c < n; c++) {
+        const int64_t q = (int64_t)xq[c] + xv[c];
+        const int64_t v = ca ? (int64_t)xv[c] + xa[c] : xv[c];
+        const int64_t e = qfi_fx_sat32(z[c] - q);
+        xq[c] = qfi_fx_sat32(q + (((int64_t)f->k[0] * e) >> 30));
+        xv[c] = qfi_fx_sat32(v + (((int64_t)f->k[1] * e) >> 30));
+        out[c] = (int64_t)xq[c] + (((int64_t)f->tau_v_q24 * xv[c]) >> 24);
+        if (ca) {
+            xa[c] = qfi_fx_sat32(xa[c] + (((int64_t)f->k[2] * e) >> 30));
+            out[c] += ((int64_t)f->tau_a_q14 * xa[c]) >> 14;
+        }
+    }
+}
+
+qf_status qf_fx_kalman_step(qf_fx_kalman *f, const qf_fx_sample *in, qf_fx_pose *out)
+{
+    if (!f || !in || !out) return QF_ERR_NULL;
+    qf_fx_quat q;
+    qf_fx_pos p;
+    qf_status st = qf_fx_guard_admit(&f->guard, in, &q, &p);
+    if (st > QF_RESET_GAP) {
+        *out = f->last;
+        return st;
+    }
+    if (st != QF_OK) {
+        restart_orientation(f, q);
+        f->pos_started = 0;
+        if (f->guard.has_position) restart_position(f, p);
+        f->last.q = q;
+        f->last.p = p;
+        *out = f->last;
+        return st == QF_WARMUP ? QF_OK : st;
+    }
+    covariance_step(f);
+    const int32_t z[4] = {q.w, q.x, q.y, q.z};
+    int64_t o[4];
+    update_states(f, f->xq, f->xv, f->xa, z, 4, o);
+    if (!qfi_fx_normalise64(o, &f->last.q)) f->last.q = q;
+    if (!f->guard.has_position) {
+        f->last.p = p;
+    } else if (!f->pos_started) {
+        restart_position(f, p);
+        f->last.p = p;
+    } else {
+        const int32_t zp[3] = {p.x, p.y, p.z};
+        int64_t op[3];
+        update_states(f, f->pq, f->pv, f->pa, zp, 3, op);
+        int fits = 1;
+        for (int c = 0; c < 3; c++)
+            fits &= op[c] <= INT32_MAX && op[c] >= INT32_MIN;
+        if (fits) {
+            f->last.p = qfi_fx_pos((int32_t)op[0], (int32_t)op[1], (int32_t)op[2]);
+        } else {
+            restart_position(f, p);
+            f->last.p = p;
+        }
+    }
+    *out = f->last;
+    return QF_OK;
+}
+
+qf_status qf_fx_kalman_set(qf_fx_kalman_settings *s, const char *key, const char *value)
+{
+    return qf_kalman_set(s, key, value);
+}

@@ -1,0 +1,332 @@
+/*
+ * Fixed-point quaternion functions and conversions (formats: qfilter/fx.h).
+ *
+ * log (half-angle vector of the shorter of q, -q). For unit q = (w, v),
+ * w >= 0, s = |v| = sin(theta), theta = atan2(s, w) in [0, pi/2]. With the
+ * half-angle identity sin(theta/2) = x, x^2 = (1 - w)/2 = s^2 / (2 (1 + w))
+ * (the second form keeps full precision for small angles, where 1 - w
+ * cancels), theta = 2 asin(x) and
+ *     log q = v theta / s = v P(x^2) / sqrt((1 + w)/2),   P(t) = asin(sqrt t)/sqrt t,
+ * because x / s = 1 / sqrt(2 (1 + w)). For theta <= pi/4 (w >= s) this
+ * needs x^2 <= sin^2(pi/8) = 0.1464, where the Taylor series of P to t^9
+ * errs below 4e-11; beyond, the roles of w and s swap (theta = pi/2 - phi,
+ * sin(phi) = w, cos(phi) = s) and phi takes the same polynomial, with s
+ * and 1/s from one more 1/sqrt. No division, no data-dependent loop.
+ *
+ * exp: for |v| <= pi/4, cos|v| and sin|v|/|v| by their Taylor series in
+ * |v|^2 to the 12th power (error < 1e-10); beyond, |v| and the axis from
+ * 1/sqrt(|v|^2), the angle reduced modulo pi/2 in int64 against pi/2 in
+ * Q60 (error 2^-32 rad per quarter turn), the same polynomials on the
+ * remainder and the quadrant's signs.
+ */
+#include <math.h>
+
+#include "fx_inline.h"
+
+/* asin(sqrt t)/sqrt t = sum C(2n,n) t^n / (4^n (2n+1)), Q1.30, n = 0..9 */
+static const int32_t asin_coef[10] = {1073741824, 178956971, 80530637, 47934903, 32622364,
+                                      24021923,   18632389,  14994637, 12403652, 10481448};
+/* cos(sqrt t) = sum (-t)^n / (2n)!, n = 0..6 */
+static const int32_t cos_coef[7] = {1073741824, -536870912, 44739243, -1491308, 26631, -296, 2};
+/* sin(sqrt t)/sqrt t = sum (-t)^n / (2n+1)!, n = 0..5 (the next term is 0 in Q1.30) */
+static const int32_t sinc_coef[6] = {1073741824, -178956971, 8947849, -213044, 2959, -27};
+
+#define PIO2_Q30        1686629713
+#define PIO2_Q60        1811004864519280640LL
+#define PIO2_Q28_HI     ((int64_t)(PIO2_Q60 >> 32))
+#define PIO2_Q28_LO     ((int64_t)(PIO2_Q60 & 0xFFFFFFFFLL))
+#define TWO_OVER_PI_Q24 10680707
+/* (pi/4)^2 in Q56: the small-angle branch of exp */
+#define PIO4_SQ_Q56 44448746703040240ULL
+
+static inline int64_t horner(const int32_t *c, int n, int64_t t)
+{
+    int64_t acc = c[n - 1];
+    for (int k = n - 2; k >= 0; k--)
+        acc = c[k] + ((acc * t) >> 30);
+    return acc;
+}
+
+/* asin-based angle factor: 2 asin(x) / x for x^2 = a2 / (4 u), u = (1 + b)/2,
+ * returned with 1/sqrt(u): P(x^2) / sqrt(u), Q1.30 (about 1..1.2) */
+static inline int64_t half_angle_factor(uint64_t a2_q60, int32_t b)
+{
+    const uint64_t u = (uint64_t)(((int64_t)QF_FX_ONE + b) >> 1); /* Q30, in [1/2, 1] */
+    const int64_t rr = qfi_fx_rsqrt_q30(u, 30);                   /* 1/sqrt(u) */
+    const int64_t rr2 = (rr * rr) >> 30;                          /* 1/u */
+    const int64_t x2 = ((int64_t)(a2_q60 >> 30) * rr2) >> 32;     /* a^2 / (4u) */
+    return (horner(asin_coef, 10, x2) * rr) >> 30;
+}
+
+qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
+{
+    int32_t w = q.w, x = q.x, y = q.y, z = q.z;
+    if (w < 0) {
+        w = qfi_fx_neg(w);
+        x = qfi_fx_neg(x);
+        y = qfi_fx_neg(y);
+        z = qfi_fx_neg(z);
+    }
+    const uint64_t s2 = (uint64_t)((int64_t)x * x) + (uint64_t)((int64_t)y * y) +
+                        (uint64_t)((int64_t)z * z); /* Q60 */
+    const uint64_t w2 = (uint64_t)((int64_t)w * w);
+    int64_t k; /* log = v k, Q1.30 */
+    if (w2 >= s2) {
+        k = half_angle_factor(s2, w); /* theta / s directly */
+    } else {
+        /* theta = pi/2 - phi, sin(phi) = w, cos(phi) = s, phi <= pi/4 */
+        const int64_t rs = qfi_fx_rsqrt_q30(s2, 60);                   /* 1/s */
+        const int32_t s = (int32_t)(((int64_t)(s2 >> 30) * rs) >> 30); /* s, Q30 */
+        const int64_t f = half_angle_factor(w2, s);                    /* phi / w */
+        const int64_t phi = ((int64_t)w * f) >> 30;
+        k = ((PIO2_Q30 - phi) * rs) >> 30;
+    }
+    qf_fx_vec3 v = {qfi_fx_sat32(((int64_t)x * k) >> 32), qfi_fx_sat32(((int64_t)y * k) >> 32),
+                    qfi_fx_sat32(((int64_t)z * k) >> 32)};
+    return v;
+}
+
+/* exp for |v| <= pi/4 + a little: v Q3.28 components, n2 = |v|^2 Q56 */
+static qf_fx_quat exp_small(const int32_t v[3], uint64_t n2)
+{
+    const int64_t t = (int64_t)(n2 >> 26); /* Q30 */
+    const int64_t c = horner(cos_coef, 7, t);
+    const int64_t s = horner(sinc_coef, 6, t);
+    qf_fx_quat q = {qfi_fx_sat32(c), qfi_fx_sat32(((int64_t)v[0] * s) >> 28),
+                    qfi_fx_sat32(((int64_t)v[1] * s) >> 28),
+                    qfi_fx_sat32(((int64_t)v[2] * s) >> 28)};
+    return q;
+}
+
+/* exp(tau v) for any angle: v != 0 gives the axis, theta = tau |v| */
+static qf_fx_quat exp_large(const int32_t v[3], uint64_t n2, int32_t tau_q24)
+{
+    int e;
+    const uint32_t r = qfi_fx_rsqrt(n2, 56, &e); /* 1/|v| = r 2^e */
+    const int sh = 28 - e;
+    int32_t a[3];
+    int64_t mag = 0; /* |v|, Q58 then Q28 */
+    for (int c = 0; c < 3; c++) {
+        const int64_t p = (int64_t)v[c] * (int64_t)r;
+        a[c] = qfi_fx_sat32((p + ((int64_t)1 << (sh - 1))) >> sh); /* axis, Q30 */
+        mag += (int64_t)v[c] * a[c];
+    }
+    mag >>= 30;
+    const int64_t theta = (mag * tau_q24) >> 24;                            /* Q28, >= 0 */
+    const int64_t k = (theta * TWO_OVER_PI_Q24 + ((int64_t)1 << 51)) >> 52; /* quarter turns */
+    const int64_t phi28 = theta - k * PIO2_Q28_HI - ((k * PIO2_Q28_LO) >> 32);
+    const int32_t phi[1] = {qfi_fx_sat32(phi28 * 4)}; /* Q30, |phi| <= pi/4 + 2^-20 */
+    const int64_t t = ((int64_t)phi[0] * phi[0]) >> 30;
+    const int64_t cs = horner(cos_coef, 7, t);
+    const int64_t sn = (phi[0] * horner(sinc_coef, 6, t)) >> 30;
+    int64_t sin_t, cos_t;
+    switch ((int)(k & 3)) {
+    case 0:
+        sin_t = sn;
+        cos_t = cs;
+        break;
+    case 1:
+        sin_t = cs;
+        cos_t = -sn;
+        break;
+    case 2:
+        sin_t = -sn;
+        cos_t = -cs;
+        break;
+    default:
+        sin_t = -cs;
+        cos_t = sn;
+        break;
+    }
+    qf_fx_quat q = {qfi_fx_sat32(cos_t), qfi_fx_sat32((sin_t * a[0]) >> 30),
+                    qfi_fx_sat32((sin_t * a[1]) >> 30), qfi_fx_sat32((sin_t * a[2]) >> 30)};
+    return q;
+}
+
+static uint64_t norm2_vec(const int32_t v[3])
+{
+    return (uint64_t)((int64_t)v[0] * v[0]) + (uint64_t)((int64_t)v[1] * v[1]) +
+           (uint64_t)((int64_t)v[2] * v[2]);
+}
+
+qf_fx_quat qfi_fx_exp(qf_fx_vec3 v)
+{
+    const int32_t c[3] = {v.x, v.y, v.z};
+    const uint64_t n2 = norm2_vec(c);
+    if (n2 <= PIO4_SQ_Q56) return exp_small(c, n2);
+    return exp_large(c, n2, QF_FX_TAU_ONE);
+}
+
+qf_fx_quat qfi_fx_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
+{
+    if (tau_q24 <= 0) return QF_FX_QUAT_IDENTITY;
+    const int32_t c[3] = {v.x, v.y, v.z};
+    const int64_t s0 = ((int64_t)c[0] * tau_q24) >> 24, s1 = ((int64_t)c[1] * tau_q24) >> 24,
+                  s2 = ((int64_t)c[2] * tau_q24) >> 24;
+    const int64_t lim = (int64_t)1 << 29; /* 2 rad per component: the square sum fits */
+    if (s0 < lim && s0 > -lim && s1 < lim && s1 > -lim && s2 < lim && s2 > -lim) {
+        const int32_t s[3] = {(int32_t)s0, (int32_t)s1, (int32_t)s2};
+        const uint64_t n2 = norm2_vec(s);
+        if (n2 <= PIO4_SQ_Q56) return exp_small(s, n2);
+    }
+    return exp_large(c, norm2_vec(c), tau_q24);
+}
+
+/* ---- public wrappers ------------------------------------------------------ */
+qf_fx_quat qf_fx_quat_mul(qf_fx_quat a, qf_fx_quat b)
+{
+    /* any int32 operands: each product < 2^62, pre-shifted by 2 so four sum
+     * below 2^62 */
+    const int64_t w = ((int64_t)a.w * b.w >> 2) - ((int64_t)a.x * b.x >> 2) -
+                      ((int64_t)a.y * b.y >> 2) - ((int64_t)a.z * b.z >> 2);
+    const int64_t x = ((int64_t)a.w * b.x >> 2) + ((int64_t)a.x * b.w >> 2) +
+                      ((int64_t)a.y * b.z >> 2) - ((int64_t)a.z * b.y >> 2);
+    const int64_t y = ((int64_t)a.w * b.y >> 2) - ((int64_t)a.x * b.z >> 2) +
+                      ((int64_t)a.y * b.w >> 2) + ((int64_t)a.z * b.x >> 2);
+    const int64_t z = ((int64_t)a.w * b.z >> 2) + ((int64_t)a.x * b.y >> 2) -
+                      ((int64_t)a.y * b.x >> 2) + ((int64_t)a.z * b.w >> 2);
+    const int64_t h = (int64_t)1 << 27;
+    qf_fx_quat r = {qfi_fx_sat32((w + h) >> 28), qfi_fx_sat32((x + h) >> 28),
+                    qfi_fx_sat32((y + h) >> 28), qfi_fx_sat32((z + h) >> 28)};
+    return r;
+}
+
+qf_fx_quat qf_fx_quat_between(qf_fx_quat a, qf_fx_quat b)
+{
+    const qf_fx_quat c = {a.w, qfi_fx_neg(a.x), qfi_fx_neg(a.y), qfi_fx_neg(a.z)};
+    return qf_fx_quat_mul(c, b);
+}
+
+int qf_fx_quat_normalise(qf_fx_quat q, qf_fx_quat *out)
+{
+    if (!out) return 0;
+    const uint64_t n2 = qfi_fx_norm2_q58(q);
+    if (n2 < QFI_FX_MIN_NORM2_Q58) return 0;
+    *out = qfi_fx_scale_unit(q, n2);
+    return 1;
+}
+
+qf_fx_vec3 qf_fx_quat_log(qf_fx_quat q)
+{
+    qf_fx_quat u;
+    /* the kernels assume unit input; normalise what is not (zero: 0) */
+    if (!qf_fx_quat_normalise(q, &u)) {
+        qf_fx_vec3 zero = {0, 0, 0};
+        return zero;
+    }
+    return qfi_fx_log(u);
+}
+
+qf_fx_quat qf_fx_quat_exp(qf_fx_vec3 v) { return qfi_fx_exp(v); }
+
+qf_fx_quat qf_fx_quat_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
+{
+    return qfi_fx_exp_scaled(v, tau_q24);
+}
+
+/* ---- conversions ------------------------------------------------------------ */
+/* round to nearest; callers have checked the range */
+static int32_t to_fixed(float f, float scale) { return (int32_t)lrintf(f * scale); }
+
+qf_status qf_fx_quat_from_float(qf_quat q, qf_fx_quat *out)
+{
+    const float c[4] = {q.w, q.x, q.y, q.z};
+    for (int k = 0; k < 4; k++)
+        if (!isfinite(c[k])) return QF_REJECT_NONFINITE;
+    for (int k = 0; k < 4; k++)
+        if (!(fabsf(c[k]) < 1.9999999f)) return QF_REJECT_NONUNIT;
+    if (!out) return QF_ERR_NULL;
+    out->w = to_fixed(c[0], 1073741824.0f);
+    out->x = to_fixed(c[1], 1073741824.0f);
+    out->y = to_fixed(c[2], 1073741824.0f);
+    out->z = to_fixed(c[3], 1073741824.0f);
+    return QF_OK;
+}
+
+qf_quat qf_fx_quat_to_float(qf_fx_quat q)
+{
+    const float k = 1.0f / 1073741824.0f;
+    qf_quat r = {(float)q.w * k, (float)q.x * k, (float)q.y * k, (float)q.z * k};
+    return r;
+}
+
+static int pos_ok(float v) { return isfinite(v) && fabsf(v) < QF_FX_POS_MAX_M; }
+
+qf_status qf_fx_sample_from_float(const qf_sample *in, qf_fx_sample *out)
+{
+    if (!in || !out) return QF_ERR_NULL;
+    qf_fx_quat q;
+    qf_status st = qf_fx_quat_from_float(in->q, &q);
+    if (st != QF_OK) return st;
+    qf_fx_pos p = {0, 0, 0};
+    if (in->flags & QF_SAMPLE_POSITION) {
+        if (!(pos_ok(in->p.x) && pos_ok(in->p.y) && pos_ok(in->p.z))) return QF_REJECT_NONFINITE;
+        p.x = to_fixed(in->p.x, 1048576.0f);
+        p.y = to_fixed(in->p.y, 1048576.0f);
+        p.z = to_fixed(in->p.z, 1048576.0f);
+    }
+    out->t_ns = in->t_ns;
+    out->q = q;
+    out->p = p;
+    out->flags = in->flags;
+    return QF_OK;
+}
+
+void qf_fx_pose_to_float(const qf_fx_pose *in, qf_pose *out)
+{
+    if (!in || !out) return;
+    const float k = 1.0f / 1048576.0f;
+    out->q = qf_fx_quat_to_float(in->q);
+    out->p.x = (float)in->p.x * k;
+    out->p.y = (float)in->p.y * k;
+    out->p.z = (float)in->p.z * k;
+}
+
+qf_fx_quat qf_fx_quat_from_wire16(const int16_t wxyz[4])
+{
+    qf_fx_quat q = {(int32_t)wxyz[0] * 65536, (int32_t)wxyz[1] * 65536, (int32_t)wxyz[2] * 65536,
+                    (int32_t)wxyz[3] * 65536};
+    return q;
+}
+
+qf_fx_quat qf_fx_quat_from_wire32(const int32_t wxyz[4])
+{
+    qf_fx_quat q = {wxyz[0], wxyz[1], wxyz[2], wxyz[3]};
+    return q;
+}
+
+static int16_t to_wire16(int32_t c)
+{
+    const int32_t r = (int32_t)(((int64_t)c + 32768) >> 16);
+    return (int16_t)(r > INT16_MAX ? INT16_MAX : r < INT16_MIN ? INT16_MIN : r);
+}
+
+void qf_fx_quat_to_wire16(qf_fx_quat q, int16_t wxyz[4])
+{
+    if (!wxyz) return;
+    wxyz[0] = to_wire16(q.w);
+    wxyz[1] = to_wire16(q.x);
+    wxyz[2] = to_wire16(q.y);
+    wxyz[3] = to_wire16(q.z);
+}
+
+qf_vec3 qf_fx_vec3_to_float(qf_fx_vec3 v)
+{
+    const float k = 1.0f / 268435456.0f;
+    qf_vec3 r = {(float)v.x * k, (float)v.y * k, (float)v.z * k};
+    return r;
+}
+
+static int32_t vec_comp(float f)
+{
+    if (!(f == f)) return 0;
+    if (f >= 7.9999995f) return INT32_MAX;
+    if (f <= -8.0f) return INT32_MIN;
+    return to_fixed(f, 268435456.0f);
+}
+
+qf_fx_vec3 qf_fx_vec3_from_float(qf_vec3 v)
+{
+    qf_fx_vec3 r = {vec_comp(v.x), vec_comp(v.y), vec_comp(v.z)};
+    return r;
+}

@@ -1,0 +1,157 @@
+#include "qfilter/fx_spfir.h"
+
+#include <math.h>
+
+#include "fx_inline.h"
+
+const qf_fx_spfir_settings qf_fx_spfir_defaults = {
+    5, -1, {1.0f / 16, 4.0f / 16, 6.0f / 16, 4.0f / 16, 1.0f / 16}, QF_GUARD_DEFAULTS_INIT};
+
+static int to_q30(float v, int32_t *out)
+{
+    if (!(fabsf(v) < 1.999f)) return 0;
+    *out = (int32_t)lrint((double)v * 1073741824.0);
+    return 1;
+}
+
+qf_status qfi_fx_fir_kernel(const qf_spfir_settings *s, int32_t *a, int32_t *b, int *past,
+                            int *future)
+{
+    float af[QF_MAX_TAPS], bf[QF_MAX_TAPS];
+    int L = 0, R = 0;
+    qf_status st = qf_kernel_window(s->kernel, s->length, s->future, af, &L, &R);
+    if (st != QF_OK) return st;
+    const int n = L + R + 1;
+    float sum_a = 0.0f, sum_b = 0.0f;
+    for (int k = 0; k < QF_MAX_TAPS; k++)
+        a[k] = 0;
+    for (int k = 0; k < n; k++) {
+        if (!to_q30(af[k], &a[k])) return QF_ERR_PARAM;
+        sum_a += fabsf(af[k]);
+    }
+    if (!(sum_a <= 3.99f)) return QF_ERR_PARAM;
+    if (b) {
+        st = qf_kernel_offset_mask(af, L, R, bf);
+        if (st != QF_OK) return st;
+        for (int k = 0; k < QF_MAX_TAPS; k++)
+            b[k] = 0;
+        for (int k = 0; k < n - 1; k++) {
+            if (!to_q30(bf[k], &b[k])) return QF_ERR_PARAM;
+            sum_b += fabsf(bf[k]);
+        }
+        if (!(sum_b <= 16.0f)) return QF_ERR_PARAM;
+    }
+    *past = L;
+    *future = R;
+    return QF_OK;
+}
+
+qf_status qf_fx_spfir_init(qf_fx_spfir *f, const qf_fx_spfir_settings *settings)
+{
+    if (!f) return QF_ERR_NULL;
+    const qf_fx_spfir_settings *s = settings ? settings : &qf_fx_spfir_defaults;
+    int past = 0, future = 0;
+    qf_status st = qfi_fx_fir_kernel(s, f->a, f->b, &past, &future);
+    if (st != QF_OK) return st;
+    st = qf_fx_guard_init(&f->guard, &s->guard);
+    if (st != QF_OK) return st;
+    f->past = past;
+    f->future = future;
+    f->n = past + future + 1;
+    qf_fx_spfir_reset(f);
+    return QF_OK;
+}
+
+/* the first sample held still (§3.2 warm-up): every displacement zero */
+static void restart_orientation(qf_fx_spfir *f, qf_fx_quat q)
+{
+    const qf_fx_vec3 zero = {0, 0, 0};
+    for (int k = 0; k < 2 * f->n; k++) {
+        f->omega[k] = zero;
+        f->q[k] = q;
+    }
+    f->head = 0;
+    f->count = 1;
+    f->position_started = 0;
+}
+
+static void restart_position(qf_fx_spfir *f, qf_fx_pos p)
+{
+    for (int k = 0; k < 2 * f->n; k++)
+        f->p[k] = p;
+    f->position_started = 1;
+}
+
+void qf_fx_spfir_reset(qf_fx_spfir *f)
+{
+    if (!f) return;
+    qf_fx_guard_reset(&f->guard);
+    restart_orientation(f, QF_FX_QUAT_IDENTITY);
+    restart_position(f, qfi_fx_pos(0, 0, 0));
+    f->position_started = 0;
+    f->count = 0;
+    f->last.q = QF_FX_QUAT_IDENTITY;
+    f->last.p = qfi_fx_pos(0, 0, 0);
+}
+
+qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *out)
+{
+    if (!f || !in || !out) return QF_ERR_NULL;
+    qf_fx_quat q;
+    qf_fx_pos p;
+    qf_status st = qf_fx_guard_admit(&f->guard, in, &q, &p);
+    if (st != QF_OK) {
+        if (st > QF_RESET_GAP) {
+            *out = f->last;
+            return st;
+        }
+        restart_orientation(f, q);
+        if (f->guard.has_position) restart_position(f, p);
+        f->last.q = q;
+        f->last.p = p;
+        *out = f->last;
+        return st == QF_WARMUP && f->n == 1 ? QF_OK : st;
+    }
+    const int n = f->n;
+    int h = f->head;
+    /* omega = log(q_{i-1}^-1 q_i), eq. 3.3 (short arc: q is sign-aligned) */
+    const qf_fx_vec3 w = qfi_fx_log(qfi_fx_between_unit(f->q[h], q));
+    h = h + 1 == n ? 0 : h + 1;
+    f->head = h;
+    f->omega[h] = f->omega[h + n] = w;
+    f->q[h] = f->q[h + n] = q;
+    /* eq. 3.12: sum over the last n-1 displacements with the mask b */
+    int64_t gx = 0, gy = 0, gz = 0;
+    const qf_fx_vec3 *om = &f->omega[h + 2];
+    for (int k = 0; k < n - 1; k++) {
+        gx += (int64_t)f->b[k] * om[k].x;
+        gy += (int64_t)f->b[k] * om[k].y;
+        gz += (int64_t)f->b[k] * om[k].z;
+    }
+    const qf_fx_vec3 gain = {qfi_fx_sat32(gx >> 30), qfi_fx_sat32(gy >> 30),
+                             qfi_fx_sat32(gz >> 30)};
+    f->last.q = qfi_fx_mul_unit(f->q[h + 1 + f->past], qfi_fx_exp(gain));
+    if (f->guard.has_position) {
+        if (!f->position_started) restart_position(f, p);
+        f->p[h] = f->p[h + n] = p;
+        int64_t px = 0, py = 0, pz = 0;
+        const qf_fx_pos *pp = &f->p[h + 1];
+        for (int k = 0; k < n; k++) {
+            px += (int64_t)f->a[k] * pp[k].x;
+            py += (int64_t)f->a[k] * pp[k].y;
+            pz += (int64_t)f->a[k] * pp[k].z;
+        }
+        f->last.p =
+            qfi_fx_pos(qfi_fx_sat32(px >> 30), qfi_fx_sat32(py >> 30), qfi_fx_sat32(pz >> 30));
+    } else {
+        f->last.p = p;
+    }
+    if (f->count < n) f->count++;
+    *out = f->last;
+    return f->count < n ? QF_WARMUP : QF_OK;
+}
+
+qf_status qf_fx_spfir_set(qf_fx_spfir_settings *s, const char *key, const char *value)
+{
+    return qf_spfir_set(s, key, value);
+}
