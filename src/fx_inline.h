@@ -95,23 +95,32 @@ static inline qf_fx_quat qfi_fx_scale_unit(qf_fx_quat q, uint64_t n2)
     return u;
 }
 
-/* Normalise an int64 Q30 vector of any size: shift it into int32 first
- * (keeping 30 significant bits), then scale. 0 if |v| < 1e-6. */
+/* Normalise an int64 Q30 vector of any size: brought to 30 significant
+ * bits first (shifted down, or multiplied up: small sums keep their
+ * precision), then scaled. 0 if |v| < 1e-6. */
 static inline int qfi_fx_normalise64(const int64_t v[4], qf_fx_quat *out)
 {
     uint64_t m = 0;
-    for (int c = 0; c < 4; c++) {
-        const uint64_t a = v[c] < 0 ? (uint64_t)0 - (uint64_t)v[c] : (uint64_t)v[c];
-        m |= a;
+    for (int c = 0; c < 4; c++)
+        m |= v[c] < 0 ? (uint64_t)0 - (uint64_t)v[c] : (uint64_t)v[c];
+    if (m == 0) return 0;
+    const int shift = (64 - qfi_fx_clz64(m)) - 30; /* bit length - 30 */
+    qf_fx_quat q;
+    if (shift > 0) {
+        q.w = (int32_t)(v[0] >> shift);
+        q.x = (int32_t)(v[1] >> shift);
+        q.y = (int32_t)(v[2] >> shift);
+        q.z = (int32_t)(v[3] >> shift);
+    } else {
+        const qf_fx_quat raw = {(int32_t)v[0], (int32_t)v[1], (int32_t)v[2], (int32_t)v[3]};
+        if (qfi_fx_norm2_q58(raw) < QFI_FX_MIN_NORM2_Q58) return 0;
+        const int32_t up = (int32_t)1 << -shift; /* multiply: no left shift of negatives */
+        q.w = raw.w * up;
+        q.x = raw.x * up;
+        q.y = raw.y * up;
+        q.z = raw.z * up;
     }
-    int sh = 0;
-    if (m >= ((uint64_t)1 << 30)) sh = 64 - qfi_fx_clz64(m) - 30;
-    const qf_fx_quat q = {(int32_t)(v[0] >> sh), (int32_t)(v[1] >> sh), (int32_t)(v[2] >> sh),
-                          (int32_t)(v[3] >> sh)};
-    const uint64_t n2 = qfi_fx_norm2_q58(q);
-    if (sh == 0 && n2 < QFI_FX_MIN_NORM2_Q58) return 0;
-    if (n2 == 0) return 0;
-    *out = qfi_fx_scale_unit(q, n2);
+    *out = qfi_fx_scale_unit(q, qfi_fx_norm2_q58(q));
     return 1;
 }
 

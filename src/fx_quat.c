@@ -15,8 +15,8 @@
  *
  * exp: for |v| <= pi/4, cos|v| and sin|v|/|v| by their Taylor series in
  * |v|^2 to the 12th power (error < 1e-10); beyond, |v| and the axis from
- * 1/sqrt(|v|^2), the angle reduced modulo pi/2 in int64 against pi/2 in
- * Q60 (error 2^-32 rad per quarter turn), the same polynomials on the
+ * 1/sqrt(|v|^2), the angle (Q30, int64) reduced modulo pi/2 against pi/2
+ * in Q60 (error 2^-30 rad per quarter turn), the same polynomials on the
  * remainder and the quadrant's signs.
  */
 #include <math.h>
@@ -33,9 +33,9 @@ static const int32_t sinc_coef[6] = {1073741824, -178956971, 8947849, -213044, 2
 
 #define PIO2_Q30        1686629713
 #define PIO2_Q60        1811004864519280640LL
-#define PIO2_Q28_HI     ((int64_t)(PIO2_Q60 >> 32))
-#define PIO2_Q28_LO     ((int64_t)(PIO2_Q60 & 0xFFFFFFFFLL))
-#define TWO_OVER_PI_Q24 10680707
+#define PIO2_Q30_HI     ((int64_t)(PIO2_Q60 >> 30))
+#define PIO2_Q30_LO     ((int64_t)(PIO2_Q60 & 0x3FFFFFFFLL))
+#define TWO_OVER_PI_Q21 1335088
 /* (pi/4)^2 in Q56: the small-angle branch of exp */
 #define PIO4_SQ_Q56 44448746703040240ULL
 
@@ -105,20 +105,24 @@ static qf_fx_quat exp_large(const int32_t v[3], uint64_t n2, int32_t tau_q24)
     const uint32_t r = qfi_fx_rsqrt(n2, 56, &e); /* 1/|v| = r 2^e */
     const int sh = 28 - e;
     int32_t a[3];
-    int64_t mag = 0; /* |v|, Q58 then Q28 */
+    int64_t mag = 0; /* |v| = v . axis, Q58 (each term < 2^61) */
     for (int c = 0; c < 3; c++) {
         const int64_t p = (int64_t)v[c] * (int64_t)r;
         a[c] = qfi_fx_sat32((p + ((int64_t)1 << (sh - 1))) >> sh); /* axis, Q30 */
         mag += (int64_t)v[c] * a[c];
     }
-    mag >>= 30;
-    const int64_t theta = (mag * tau_q24) >> 24;                            /* Q28, >= 0 */
-    const int64_t k = (theta * TWO_OVER_PI_Q24 + ((int64_t)1 << 51)) >> 52; /* quarter turns */
-    const int64_t phi28 = theta - k * PIO2_Q28_HI - ((k * PIO2_Q28_LO) >> 32);
-    const int32_t phi[1] = {qfi_fx_sat32(phi28 * 4)}; /* Q30, |phi| <= pi/4 + 2^-20 */
-    const int64_t t = ((int64_t)phi[0] * phi[0]) >> 30;
+    /* theta = |v| tau in Q30 (up to 128 x 8 sqrt 3 rad < 2^41): |v| in Q36
+     * (< 2^41) times tau split in its high 19 and low 12 bits, so neither
+     * product overflows and tau does not amplify a Q28 rounding of |v| */
+    const int64_t mag36 = mag >> 22;
+    const int64_t theta = tau_q24 == QF_FX_TAU_ONE ? mag >> 28
+                                                   : ((mag36 * (tau_q24 >> 12)) >> 18) +
+                                                         ((mag36 * (tau_q24 & 0xFFF)) >> 30);
+    const int64_t k = (theta * TWO_OVER_PI_Q21 + ((int64_t)1 << 50)) >> 51; /* quarter turns */
+    const int32_t phi = qfi_fx_sat32(theta - k * PIO2_Q30_HI - ((k * PIO2_Q30_LO) >> 30));
+    const int64_t t = ((int64_t)phi * phi) >> 30;
     const int64_t cs = horner(cos_coef, 7, t);
-    const int64_t sn = (phi[0] * horner(sinc_coef, 6, t)) >> 30;
+    const int64_t sn = (phi * horner(sinc_coef, 6, t)) >> 30;
     int64_t sin_t, cos_t;
     switch ((int)(k & 3)) {
     case 0:
@@ -200,10 +204,8 @@ qf_fx_quat qf_fx_quat_between(qf_fx_quat a, qf_fx_quat b)
 int qf_fx_quat_normalise(qf_fx_quat q, qf_fx_quat *out)
 {
     if (!out) return 0;
-    const uint64_t n2 = qfi_fx_norm2_q58(q);
-    if (n2 < QFI_FX_MIN_NORM2_Q58) return 0;
-    *out = qfi_fx_scale_unit(q, n2);
-    return 1;
+    const int64_t v[4] = {q.w, q.x, q.y, q.z};
+    return qfi_fx_normalise64(v, out);
 }
 
 qf_fx_vec3 qf_fx_quat_log(qf_fx_quat q)

@@ -29,10 +29,11 @@
  *
  * Functions of this header take and return unit quaternions in Q1.30 unless
  * said otherwise and never fail on any int32 input: out-of-range values
- * saturate. Error bounds (measured over the whole range by
- * tests/c/test_fx_quat.c against double precision): mul, between <= 2 ulp
- * per component; normalise <= 4 ulp; log <= 2e-9 rad; exp <= 4e-9 per
- * component for |v| <= pi/4, plus 2^-29 rad per quarter turn of |v| beyond.
+ * saturate. Error bounds, measured over the whole range against double
+ * precision by tests/c/test_fx_quat.c: mul, between <= 2 ulp per component;
+ * normalise <= 4 ulp; log <= 2e-8 rad (input rounding included); exp
+ * <= 4e-9 per component for |v| <= pi/4 and <= 2e-8 beyond; exp_scaled
+ * <= 1e-8 x max(1, tau |v|) (the angle reduction modulo pi/2 is int64).
  */
 #ifndef QFILTER_FX_H
 #define QFILTER_FX_H

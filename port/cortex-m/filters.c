@@ -16,8 +16,22 @@ const qfp_filter qfp_filters[] = {
     {"kalman_cv", "kalman model=cv process=0.001 measure=0.1"},
     {"kalman_ca", "kalman model=ca process=0.001 measure=0.1"},
     {"oneeuro", "oneeuro min_cutoff=1 beta=0.5 d_cutoff=1"},
+    /* the fixed-point build (qf_fx_chain, include/qfilter/fx_chain.h), same
+     * settings; oneeuro has no fixed-point build */
+    {"none_fx", "none"},
+    {"spfir5_pred_fx", "spfir kernel=1,4,6,4,1 predict=2 trace=5"},
+    {"epfir5_fx", "epfir kernel=1,4,6,4,1"},
+    {"des_fx", "des alpha=0.3 tau=1"},
+    {"kalman_cv_fx", "kalman model=cv process=0.001 measure=0.1"},
+    {"kalman_ca_fx", "kalman model=ca process=0.001 measure=0.1"},
 };
 const unsigned qfp_filter_count = sizeof qfp_filters / sizeof qfp_filters[0];
+
+int qfp_filter_is_fx(unsigned f)
+{
+    const size_t n = strlen(qfp_filters[f].name);
+    return n > 3 && !strcmp(qfp_filters[f].name + n - 3, "_fx");
+}
 
 static uint32_t fnv_word(uint32_t h, uint32_t word)
 {

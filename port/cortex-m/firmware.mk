@@ -32,7 +32,7 @@ FW_LDFLAGS = -mthumb $(FW_CPU_$(1)) -nostartfiles --specs=nano.specs --specs=rdi
              -L$(FW_PORT) -T$(FW_LD_$(1)) -Wl,--gc-sections -Wl,-Map=$(FW_DIR)/$(1)/$(2)/profile.map
 
 FW_HDRS     := $(wildcard include/qfilter/*.h include/qfilter/*.def src/*.h)
-FW_PORT_SRC := startup.c counter.c filters.c profile.c
+FW_PORT_SRC := startup.c counter.c filters.c profile.c profile_fx.c
 FW_GEN_SRC  := input.c expected.c bounds.c
 FW_ELFS     := $(foreach t,$(FW_TARGETS),$(foreach o,$(FW_OPTS),$(FW_DIR)/$(t)/$(o)/profile.elf))
 

@@ -17,8 +17,10 @@
 #include <string.h>
 
 #include "profile_data.h"
+#include "qfilter/fx_chain.h"
 
 static qf_chain chain; /* large (every family's state): static, not stack */
+static qf_fx_chain fx_chain;
 
 static void print_float(float f)
 {
@@ -50,7 +52,9 @@ int main(int argc, char **argv)
         present[f] = qf_config_parse(&cfg, qfp_filters[f].spec, NULL) == QF_OK;
         checksum[f] = QFP_CHECKSUM_INIT;
         if (!present[f]) continue;
-        if (qf_chain_init(&chain, &cfg) != QF_OK) {
+        const int fx = qfp_filter_is_fx(f);
+        if (fx ? qf_fx_chain_init(&fx_chain, &cfg) != QF_OK
+               : qf_chain_init(&chain, &cfg) != QF_OK) {
             fprintf(stderr, "host_ref: %s: qf_chain_init failed\n", qfp_filters[f].name);
             return 1;
         }
@@ -58,7 +62,8 @@ int main(int argc, char **argv)
         unsigned seen = 0;
         for (unsigned i = 0; i < qfp_input_count; i++) {
             qf_pose out;
-            qf_status st = qf_chain_step(&chain, &qfp_input[i], &out);
+            qf_status st = fx ? qf_fx_chain_step_float(&fx_chain, &qfp_input[i], &out)
+                              : qf_chain_step(&chain, &qfp_input[i], &out);
             checksum[f] = qfp_checksum(checksum[f], st, &out);
             seen |= 1u << (unsigned)st;
             print_step(st, &out);

@@ -20,6 +20,7 @@
 
 #include "counter.h"
 #include "profile_data.h"
+#include "profile_fx.h"
 
 #ifndef QFP_TARGET
 #define QFP_TARGET "unknown"
@@ -38,7 +39,13 @@
 
 extern uint32_t __stack_limit__[];
 
-static qf_chain chain;
+/* the float and the fixed-point chain share the storage (16 KiB of RAM on
+ * the micro:bit) */
+static union {
+    qf_chain f;
+    qf_fx_chain fx;
+} chains;
+#define chain chains.f
 
 /* Bytes of one instance of a family's filter (what a user of the typed API
  * allocates); the chain union holds the largest family. */
@@ -93,16 +100,26 @@ static uint32_t to_nano(float v)
  * A separate pass so that the parity arithmetic (libm calls) of the timed
  * pass cannot dirty the paint. Only this function's own (small, fixed)
  * frame lies between `top` and qf_chain_step's frame. */
-__attribute__((noinline)) static uint32_t measure_stack(const qf_config *cfg)
+__attribute__((noinline)) static uint32_t measure_stack(const qf_config *cfg, int fx,
+                                                        const qfp_counter *counter)
 {
     uint32_t *top;
     __asm__ volatile("mov %0, sp" : "=r"(top));
-    qf_chain_init(&chain, cfg); /* before the paint: it copies a whole config */
+    if (fx)
+        qf_fx_chain_init(&chains.fx, cfg);
+    else
+        qf_chain_init(&chain, cfg); /* before the paint: it copies a whole config */
     for (volatile uint32_t *w = __stack_limit__; w < top - 8; w++)
         *w = STACK_PAINT;
     qf_pose out;
-    for (unsigned i = 0; i < qfp_input_count; i++)
-        qf_chain_step(&chain, &qfp_input[i], &out);
+    for (unsigned i = 0; i < qfp_input_count; i++) {
+        if (fx) {
+            uint32_t units;
+            qfp_fx_step(&chains.fx, counter, i, &out, &units);
+        } else {
+            qf_chain_step(&chain, &qfp_input[i], &out);
+        }
+    }
     const uint32_t *w = __stack_limit__;
     while (w < top && *w == STACK_PAINT)
         w++;
@@ -128,25 +145,38 @@ int main(void)
             printf("skip %s family not in this build\n", name);
             continue;
         }
-        if (qf_chain_init(&chain, &cfg) != QF_OK || !ref->present) {
+        const int fx = qfp_filter_is_fx(f);
+        const qf_status init =
+            fx ? qf_fx_chain_init(&chains.fx, &cfg) : qf_chain_init(&chain, &cfg);
+        if (init != QF_OK || !ref->present) {
             printf("error %s %s\n", name, ref->present ? "qf_chain_init" : "no host reference");
             exit_code |= EXIT_SETUP;
             continue;
         }
         uint32_t lo = 0xFFFFFFFFu, hi = 0;
         uint64_t sum = 0;
+        unsigned timed = 0;
         uint32_t checksum = QFP_CHECKSUM_INIT;
         unsigned status_mismatch = 0;
         float dev = 0.0f, pos_dev = 0.0f;
         for (unsigned i = 0; i < qfp_input_count; i++) {
             qf_pose out;
-            uint32_t t0 = qfp_counter_now(&counter);
-            qf_status st = qf_chain_step(&chain, &qfp_input[i], &out);
-            uint32_t t1 = qfp_counter_now(&counter);
-            uint32_t units = qfp_counter_to_units(&counter, t0, t1);
-            if (units < lo) lo = units;
-            if (units > hi) hi = units;
-            sum += units;
+            uint32_t units;
+            qf_status st;
+            if (fx) {
+                st = qfp_fx_step(&chains.fx, &counter, i, &out, &units);
+            } else {
+                uint32_t t0 = qfp_counter_now(&counter);
+                st = qf_chain_step(&chain, &qfp_input[i], &out);
+                uint32_t t1 = qfp_counter_now(&counter);
+                units = qfp_counter_to_units(&counter, t0, t1);
+            }
+            if (units != QFP_UNTIMED) {
+                if (units < lo) lo = units;
+                if (units > hi) hi = units;
+                sum += units;
+                timed++;
+            }
             checksum = qfp_checksum(checksum, st, &out);
             const qfp_expect *e = &ref->steps[i];
             if ((int32_t)st != e->status) status_mismatch++;
@@ -154,8 +184,9 @@ int main(void)
             if (!(a <= dev)) dev = a; /* also catches a NaN */
             if (!(d <= pos_dev)) pos_dev = d;
         }
-        uint32_t stack = measure_stack(&cfg);
-        size_t ram = family_size(cfg.family) + (cfg.predict ? sizeof(qf_predict) : 0u);
+        uint32_t stack = measure_stack(&cfg, fx, &counter);
+        size_t ram = fx ? qfp_fx_ram(&cfg)
+                        : family_size(cfg.family) + (cfg.predict ? sizeof(qf_predict) : 0u);
         const qfp_bound *b = find_bound(name);
         int over = b && hi > b->max_units;
         int parity_bad =
@@ -165,8 +196,8 @@ int main(void)
         printf("filter %s family %s steps %u min %lu mean_x10 %lu max %lu bound %lu checksum "
                "0x%08lx host_checksum 0x%08lx bitexact %d status_mismatch %u dev_nrad %lu "
                "pos_dev_nm %lu ram %u stack %lu verdict %s\n",
-               name, qf_family_name(cfg.family), qfp_input_count, (unsigned long)lo,
-               (unsigned long)(sum * 10u / qfp_input_count), (unsigned long)hi,
+               name, qf_family_name(cfg.family), timed, (unsigned long)lo,
+               (unsigned long)(timed ? sum * 10u / timed : 0u), (unsigned long)hi,
                (unsigned long)(b ? b->max_units : 0u), (unsigned long)checksum,
                (unsigned long)ref->checksum, checksum == ref->checksum, status_mismatch,
                (unsigned long)to_nano(dev), (unsigned long)to_nano(pos_dev), (unsigned)ram,

@@ -153,6 +153,9 @@ def reachable_path(funcs, root, family, predict):
         if not f:
             return set()
         c = set(f["calls"])
+        if fn in ("qf_fx_chain_step", "family_step"):  # fixed point: a switch, not a pointer
+            c = {x for x in c if not (x.startswith("qf_fx_") and x.endswith("_step"))
+                 or x == f"qf_fx_{family}_step" or (predict and x == "qf_fx_predict_step")}
         if fn == "qf_chain_step":
             c = {x for x in c if not x.endswith("_step_")} | {f"{family}_step_"}
             if not predict:
@@ -190,10 +193,11 @@ def analyse_elf(build, target, opt):
     return funcs
 
 
-def code_bytes(build, target, opt, family, predict):
-    objs = [os.path.join(build, target, opt, "obj", family + ".o")]
-    if predict:
-        objs.append(os.path.join(build, target, opt, "obj", "predict.o"))
+def code_bytes(build, target, opt, family, predict, fx=False):
+    names = [family, "predict"] if predict else [family]
+    if fx:  # fixed point: the family, the predictor, the guard and quaternion kernels
+        names = ["fx_" + n for n in names] + ["fx_guard", "fx_quat"]
+    objs = [os.path.join(build, target, opt, "obj", n + ".o") for n in names]
     total = 0
     for o in objs:
         if not os.path.exists(o):
@@ -223,16 +227,18 @@ def run(args):
                 failures.append(f"{key}: firmware exit {rc}")
             for name, kv in filters.items():
                 family = kv["family"]
-                predict = name.endswith("_pred") or kv.get("predict") == "1"
+                fx = name.endswith("_fx")  # the fixed-point rows (qf_fx_chain)
+                predict = name.endswith("_pred") or name.endswith("_pred_fx") or kv.get("predict") == "1"
                 specs[name] = (family, predict)
-                depth, path, seen = reachable_path(funcs, "qf_chain_step", family, predict)
+                root = "qf_fx_chain_step" if fx else "qf_chain_step"
+                depth, path, seen = reachable_path(funcs, root, family, predict)
                 step_dbl = sorted(n for n in seen if n.startswith("__aeabi_d"))
                 step_f64 = sorted(n for n in seen if funcs.get(n, {}).get("f64"))
                 results.setdefault(opt, {}).setdefault(target, {})[name] = {
                     "min": int(kv["min"]),
                     "mean": int(kv["mean_x10"]) / 10.0,
                     "max": int(kv["max"]),
-                    "code_bytes": code_bytes(args.build, target, opt, family, predict),
+                    "code_bytes": code_bytes(args.build, target, opt, family, predict, fx),
                     "ram_bytes": int(kv["ram"]),
                     "stack_bytes": depth,
                     "stack_measured_bytes": int(kv["stack"]),

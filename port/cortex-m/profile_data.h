@@ -20,6 +20,8 @@ typedef struct qfp_filter {
 
 extern const qfp_filter qfp_filters[];
 extern const unsigned qfp_filter_count;
+/* 1 for the fixed-point rows (name ending in _fx): run through qf_fx_chain. */
+int qfp_filter_is_fx(unsigned f);
 
 /* The input sequence fed through every filter. */
 extern const qf_sample qfp_input[];
