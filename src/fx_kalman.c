@@ -55,9 +55,9 @@ static void restart_orientation(qf_fx_kalman *f, qf_fx_quat q)
 
 static void restart_position(qf_fx_kalman *f, qf_fx_pos p)
 {
-    f->pq[0] = p.x;
-    f->pq[1] = p.y;
-    f->pq[2] = p.z;
+    f->pq[0] = (int64_t)p.x * 64; /* Q20 -> Q26 */
+    f->pq[1] = (int64_t)p.y * 64;
+    f->pq[2] = (int64_t)p.z * 64;
     for (int c = 0; c < 3; c++)
         f->pv[c] = f->pa[c] = 0;
     f->pos_started = 1;
@@ -145,6 +145,39 @@ static void update_states(const qf_fx_kalman *f, int32_t *xq, int32_t *xv, int32
     }
 }
 
+/* +-1024 m (per sample, per sample^2) in Q26 */
+#define POS_RATE_MAX ((int64_t)1 << 36)
+
+static int64_t clamp_rate(int64_t v)
+{
+    return v > POS_RATE_MAX ? POS_RATE_MAX : v < -POS_RATE_MAX ? -POS_RATE_MAX : v;
+}
+
+/* the position states (Q26): same predict, update and tau prediction; 0 if
+ * the output leaves Q11.20 */
+static int update_position(qf_fx_kalman *f, qf_fx_pos p, qf_fx_pos *out)
+{
+    const int ca = f->settings.model == QF_KALMAN_CA;
+    const int32_t z[3] = {p.x, p.y, p.z};
+    int64_t o[3];
+    for (int c = 0; c < 3; c++) {
+        const int64_t q = f->pq[c] + f->pv[c];
+        const int64_t v = ca ? f->pv[c] + f->pa[c] : f->pv[c];
+        const int64_t e = qfi_fx_sat32((int64_t)z[c] * 64 - q); /* +-32 m */
+        f->pq[c] = q + (((int64_t)f->k[0] * e) >> 30);
+        f->pv[c] = clamp_rate(v + (((int64_t)f->k[1] * e) >> 30));
+        o[c] = (f->pq[c] >> 6) + (((f->pv[c] >> 6) * f->tau_v_q24) >> 24);
+        if (ca) {
+            f->pa[c] = clamp_rate(f->pa[c] + (((int64_t)f->k[2] * e) >> 30));
+            o[c] += ((f->pa[c] >> 6) * f->tau_a_q14) >> 14;
+        }
+    }
+    for (int c = 0; c < 3; c++)
+        if (o[c] > INT32_MAX || o[c] < INT32_MIN) return 0;
+    *out = qfi_fx_pos((int32_t)o[0], (int32_t)o[1], (int32_t)o[2]);
+    return 1;
+}
+
 qf_status qf_fx_kalman_step(qf_fx_kalman *f, const qf_fx_sample *in, qf_fx_pose *out)
 {
     if (!f || !in || !out) return QF_ERR_NULL;
@@ -175,15 +208,7 @@ qf_status qf_fx_kalman_step(qf_fx_kalman *f, const qf_fx_sample *in, qf_fx_pose 
         restart_position(f, p);
         f->last.p = p;
     } else {
-        const int32_t zp[3] = {p.x, p.y, p.z};
-        int64_t op[3];
-        update_states(f, f->pq, f->pv, f->pa, zp, 3, op);
-        int fits = 1;
-        for (int c = 0; c < 3; c++)
-            fits &= op[c] <= INT32_MAX && op[c] >= INT32_MIN;
-        if (fits) {
-            f->last.p = qfi_fx_pos((int32_t)op[0], (int32_t)op[1], (int32_t)op[2]);
-        } else {
+        if (!update_position(f, p, &f->last.p)) { /* beyond Q11.20: restart there */
             restart_position(f, p);
             f->last.p = p;
         }

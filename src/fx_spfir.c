@@ -7,10 +7,11 @@
 const qf_fx_spfir_settings qf_fx_spfir_defaults = {
     5, -1, {1.0f / 16, 4.0f / 16, 6.0f / 16, 4.0f / 16, 1.0f / 16}, QF_GUARD_DEFAULTS_INIT};
 
-static int to_q30(float v, int32_t *out)
+/* v in Q(31-frac).frac if |v| < limit */
+static int to_fixed(float v, float limit, double one, int32_t *out)
 {
-    if (!(fabsf(v) < 1.999f)) return 0;
-    *out = (int32_t)lrint((double)v * 1073741824.0);
+    if (!(fabsf(v) < limit)) return 0;
+    *out = (int32_t)lrint((double)v * one);
     return 1;
 }
 
@@ -26,7 +27,7 @@ qf_status qfi_fx_fir_kernel(const qf_spfir_settings *s, int32_t *a, int32_t *b, 
     for (int k = 0; k < QF_MAX_TAPS; k++)
         a[k] = 0;
     for (int k = 0; k < n; k++) {
-        if (!to_q30(af[k], &a[k])) return QF_ERR_PARAM;
+        if (!to_fixed(af[k], 1.999f, 1073741824.0, &a[k])) return QF_ERR_PARAM;
         sum_a += fabsf(af[k]);
     }
     if (!(sum_a <= 3.99f)) return QF_ERR_PARAM;
@@ -36,10 +37,10 @@ qf_status qfi_fx_fir_kernel(const qf_spfir_settings *s, int32_t *a, int32_t *b, 
         for (int k = 0; k < QF_MAX_TAPS; k++)
             b[k] = 0;
         for (int k = 0; k < n - 1; k++) {
-            if (!to_q30(bf[k], &b[k])) return QF_ERR_PARAM;
+            if (!to_fixed(bf[k], 3.999f, 536870912.0, &b[k])) return QF_ERR_PARAM;
             sum_b += fabsf(bf[k]);
         }
-        if (!(sum_b <= 16.0f)) return QF_ERR_PARAM;
+        if (!(sum_b <= 40.0f)) return QF_ERR_PARAM;
     }
     *past = L;
     *future = R;
@@ -128,8 +129,8 @@ qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *o
         gy += (int64_t)f->b[k] * om[k].y;
         gz += (int64_t)f->b[k] * om[k].z;
     }
-    const qf_fx_vec3 gain = {qfi_fx_sat32(gx >> 30), qfi_fx_sat32(gy >> 30),
-                             qfi_fx_sat32(gz >> 30)};
+    const qf_fx_vec3 gain = {qfi_fx_sat32(gx >> 29), qfi_fx_sat32(gy >> 29),
+                             qfi_fx_sat32(gz >> 29)};
     f->last.q = qfi_fx_mul_unit(f->q[h + 1 + f->past], qfi_fx_exp(gain));
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, p);

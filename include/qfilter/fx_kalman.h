@@ -6,8 +6,12 @@
  * Q1.30; once the float recursion reaches its fixed point (P bit-identical
  * to the previous step's, a few hundred samples after a restart for the
  * defaults) it stops, and every later step is integer-only. States x_q,
- * x_v, x_a in Q1.30 (positions Q11.20), saturating; the innovation is
- * saturated to int32 before the gain multiplies it. Output
+ * x_v, x_a in Q1.30, saturating; the innovation is saturated to int32
+ * before the gain multiplies it. Position states are int64 with 26
+ * fractional bits (velocity and acceleration integrate every sample: at the
+ * output's Q11.20 their rounding would accumulate to ~1e-5 m), the
+ * innovation clamped to +-32 m, velocity and acceleration to +-1024 m per
+ * sample (per sample^2). Output
  * normalise(x_q + tau x_v + tau(tau-1)/2 x_a) with tau Q7.24 and
  * tau(tau-1)/2 Q17.14, in int64. A position output outside Q11.20 restarts
  * the position states on the input, as the float filter does on overflow.
@@ -32,9 +36,9 @@ typedef struct qf_fx_kalman {
     int converged; /* P reached its float fixed point: gains frozen */
     int32_t k[3];  /* gains, Q1.30 */
     int32_t xq[4], xv[4], xa[4];
-    int32_t pq[3], pv[3], pa[3];
-    int32_t tau_v_q24; /* tau */
-    int32_t tau_a_q14; /* tau (tau - 1) / 2 (ca) */
+    int64_t pq[3], pv[3], pa[3]; /* positions: m, m/sample, m/sample^2 x 2^26 */
+    int32_t tau_v_q24;           /* tau */
+    int32_t tau_a_q14;           /* tau (tau - 1) / 2 (ca) */
     int pos_started;
     qf_fx_pose last;
 } qf_fx_kalman;

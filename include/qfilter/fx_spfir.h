@@ -2,12 +2,15 @@
  * Fixed-point Lee–Shin tangent-space FIR (qfilter/spfir.h, thesis eq.
  * 3.10–3.12; semantics docs/filters.md). Settings and keys are the float
  * family's (qf_spfir_settings, qf_spfir_set); init converts the normalised
- * kernel a and the offset mask b to Q1.30. Kernels whose taps or mask
- * entries reach |2|, with sum |a_m| > 3.99 or with sum |b_m| > 16 are
- * QF_ERR_PARAM: inside these bounds every int64 sum of a step provably
- * fits (|omega| <= pi/2 in Q3.28, |p| < 2^31 in Q11.20); every kernel with
- * non-negative taps qualifies. History: omega Q3.28, q Q1.30, p Q11.20, in
- * rings with every entry written twice as in the float filter.
+ * kernel a to Q1.30 and the offset mask b to Q2.29. Kernels with a tap
+ * |a_m| >= 2, a mask entry |b_m| >= 4, sum |a_m| > 3.99 or sum |b_m| > 40
+ * are QF_ERR_PARAM: inside these bounds every int64 sum of a step provably
+ * fits (|omega_c| <= pi/2 < 2^28.65 in Q3.28, so sum |b_m omega| <
+ * 40 x 2^29 x 2^28.65 < 2^63; |p| < 2^31 in Q11.20 and sum |a| < 4 give
+ * < 2^63). Every kernel with non-negative taps qualifies: sum |a| = 1 and
+ * sum |b| = sum |j| a_j <= max(L, R) <= 32. History: omega Q3.28, q Q1.30,
+ * p Q11.20, in rings with every entry written twice as in the float
+ * filter.
  */
 #ifndef QFILTER_FX_SPFIR_H
 #define QFILTER_FX_SPFIR_H
@@ -26,7 +29,7 @@ typedef struct qf_fx_spfir {
     qf_fx_guard guard;
     int past, future, n, head, count, position_started;
     int32_t a[QF_MAX_TAPS]; /* normalised kernel, Q1.30 */
-    int32_t b[QF_MAX_TAPS]; /* offset mask (eq. 3.10), Q1.30 */
+    int32_t b[QF_MAX_TAPS]; /* offset mask (eq. 3.10), Q2.29 */
     qf_fx_vec3 omega[2 * QF_MAX_TAPS];
     qf_fx_quat q[2 * QF_MAX_TAPS];
     qf_fx_pos p[2 * QF_MAX_TAPS];
