@@ -187,6 +187,15 @@ _sig("qf_fx_chain_run_float", C.c_int, C.c_void_p, C.POINTER(Sample), C.c_size_t
      C.POINTER(Pose), C.POINTER(C.c_int32))
 
 
+# qf_sample as a numpy record (same layout as the ctypes Sample), so whole
+# captures convert without a Python loop
+_SAMPLE_DTYPE = np.dtype({"names": ["t_ns", "q", "p", "flags"],
+                          "formats": [np.int64, (np.float32, 4), (np.float32, 3), np.uint32],
+                          "offsets": [Sample.t_ns.offset, Sample.q.offset, Sample.p.offset,
+                                      Sample.flags.offset],
+                          "itemsize": C.sizeof(Sample)})
+
+
 def fx_quat(a) -> FxQuat:
     return FxQuat(*[int(round(float(v) * FX_ONE)) for v in a])
 
@@ -230,18 +239,16 @@ class FxChain:
         """Whole arrays in one C call: t_ns (N,), q (N,4), p (N,3) or None,
         flags (N,) or None. Returns (status (N,), q_out (N,4), p_out (N,3))."""
         n = len(t_ns)
-        samples = (Sample * n)()
-        q = np.asarray(q, dtype=np.float64)
-        for i in range(n):
-            s = samples[i]
-            s.t_ns = int(t_ns[i])
-            s.q.w, s.q.x, s.q.y, s.q.z = (float(v) for v in q[i])
-            fl = 0 if flags is None else int(flags[i])
-            if p is not None:
-                s.p.x, s.p.y, s.p.z = (float(v) for v in p[i])
-                if flags is None:
-                    fl |= SAMPLE_POSITION
-            s.flags = fl
+        rec = np.zeros(n, dtype=_SAMPLE_DTYPE)
+        rec["t_ns"] = np.asarray(t_ns, dtype=np.int64)
+        rec["q"] = np.asarray(q, dtype=np.float64)
+        fl = np.zeros(n, dtype=np.uint32) if flags is None else np.asarray(flags, dtype=np.uint32)
+        if p is not None:
+            rec["p"] = np.asarray(p, dtype=np.float64)
+            if flags is None:
+                fl = fl | SAMPLE_POSITION
+        rec["flags"] = fl
+        samples = rec.ctypes.data_as(C.POINTER(Sample))
         outs = (Pose * n)()
         status = (C.c_int32 * n)()
         st = lib.qf_fx_chain_run_float(self._chain, samples, n, outs, status)
