@@ -63,8 +63,10 @@ static inline qf_fx_pos smooth_position(qf_fx_des *f, qf_fx_pos p)
     const int32_t in[3] = {p.x, p.y, p.z};
     int64_t o[3];
     for (int c = 0; c < 3; c++) {
-        f->sp[c] = (int32_t)(((int64_t)f->alpha * in[c] + (int64_t)f->beta * f->sp[c]) >> 30);
-        f->sp2[c] = (int32_t)(((int64_t)f->alpha * f->sp[c] + (int64_t)f->beta * f->sp2[c]) >> 30);
+        f->sp[c] =
+            (int32_t)((qfi_fx_mul64(f->alpha, in[c]) + qfi_fx_mul64(f->beta, f->sp[c])) >> 30);
+        f->sp2[c] =
+            (int32_t)((qfi_fx_mul64(f->alpha, f->sp[c]) + qfi_fx_mul64(f->beta, f->sp2[c])) >> 30);
         o[c] = trend(f->sp[c], f->gain_pos, (int64_t)f->sp[c] - f->sp2[c]);
     }
     for (int c = 0; c < 3; c++) {
@@ -125,8 +127,9 @@ qf_status qf_fx_des_step(qf_fx_des *f, const qf_fx_sample *in, qf_fx_pose *out)
     }
     const int32_t z[4] = {q.w, q.x, q.y, q.z};
     for (int c = 0; c < 4; c++) {
-        f->s[c] = (int32_t)(((int64_t)f->alpha * z[c] + (int64_t)f->beta * f->s[c]) >> 30);
-        f->s2[c] = (int32_t)(((int64_t)f->alpha * f->s[c] + (int64_t)f->beta * f->s2[c]) >> 30);
+        f->s[c] = (int32_t)((qfi_fx_mul64(f->alpha, z[c]) + qfi_fx_mul64(f->beta, f->s[c])) >> 30);
+        f->s2[c] =
+            (int32_t)((qfi_fx_mul64(f->alpha, f->s[c]) + qfi_fx_mul64(f->beta, f->s2[c])) >> 30);
     }
     f->last.q = predict_orientation(f, q);
     if (!f->guard.has_position) {

@@ -86,10 +86,10 @@ qf_status qf_fx_epfir_step(qf_fx_epfir *f, const qf_fx_sample *in, qf_fx_pose *o
     int64_t s[4] = {0, 0, 0, 0};
     const qf_fx_quat *w = &f->q[h + 1];
     for (int k = 0; k < n; k++) {
-        s[0] += (int64_t)f->a[k] * w[k].w;
-        s[1] += (int64_t)f->a[k] * w[k].x;
-        s[2] += (int64_t)f->a[k] * w[k].y;
-        s[3] += (int64_t)f->a[k] * w[k].z;
+        s[0] += qfi_fx_mul64(f->a[k], w[k].w);
+        s[1] += qfi_fx_mul64(f->a[k], w[k].x);
+        s[2] += qfi_fx_mul64(f->a[k], w[k].y);
+        s[3] += qfi_fx_mul64(f->a[k], w[k].z);
     }
     for (int c = 0; c < 4; c++)
         s[c] >>= 30;
@@ -100,9 +100,9 @@ qf_status qf_fx_epfir_step(qf_fx_epfir *f, const qf_fx_sample *in, qf_fx_pose *o
         int64_t px = 0, py = 0, pz = 0;
         const qf_fx_pos *pp = &f->p[h + 1];
         for (int k = 0; k < n; k++) {
-            px += (int64_t)f->a[k] * pp[k].x;
-            py += (int64_t)f->a[k] * pp[k].y;
-            pz += (int64_t)f->a[k] * pp[k].z;
+            px += qfi_fx_mul64(f->a[k], pp[k].x);
+            py += qfi_fx_mul64(f->a[k], pp[k].y);
+            pz += qfi_fx_mul64(f->a[k], pp[k].z);
         }
         f->last.p =
             qfi_fx_pos(qfi_fx_sat32(px >> 30), qfi_fx_sat32(py >> 30), qfi_fx_sat32(pz >> 30));

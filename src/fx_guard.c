@@ -59,8 +59,8 @@ qf_status qf_fx_guard_admit(qf_fx_guard *g, const qf_fx_sample *in, qf_fx_quat *
         const int64_t t = in->t_ns, t_prev = g->t_prev_ns;
         if (t <= t_prev) return QF_REJECT_TIME;
         const qf_fx_quat r = g->q_prev;
-        int64_t c = (int64_t)r.w * u.w + (int64_t)r.x * u.x + (int64_t)r.y * u.y +
-                    (int64_t)r.z * u.z; /* cos(angle/2), Q60 */
+        int64_t c = qfi_fx_mul64(r.w, u.w) + qfi_fx_mul64(r.x, u.x) + qfi_fx_mul64(r.y, u.y) +
+                    qfi_fx_mul64(r.z, u.z); /* cos(angle/2), Q60 */
         if (c < 0) {
             /* -q is the representative nearest the previous sample (§3.2) */
             u.w = qfi_fx_neg(u.w);

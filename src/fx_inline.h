@@ -14,6 +14,15 @@
  * square shifted right by 2 so four of them cannot overflow) is degenerate */
 #define QFI_FX_MIN_NORM2_Q58 288230u
 
+/* Exact 32 x 32 -> 64-bit products: every product of the fixed-point
+ * kernels goes through these two, one SMULL/UMULL on ARMv7-M (M3, M4) and
+ * x86-64. ARMv6-M (M0/M0+) has no long multiply and calls __aeabi_lmul; an
+ * inline four-MULS form was measured (make profile) and not kept: the
+ * guard got 10 % faster, the Lee–Shin FIR + predictor step 3 % slower. */
+static inline int64_t qfi_fx_mul64(int32_t a, int32_t b) { return (int64_t)a * b; }
+
+static inline uint64_t qfi_fx_umul64(uint32_t a, uint32_t b) { return (uint64_t)a * b; }
+
 static inline int32_t qfi_fx_sat32(int64_t v)
 {
     return v > INT32_MAX ? INT32_MAX : v < INT32_MIN ? INT32_MIN : (int32_t)v;
@@ -24,7 +33,7 @@ static inline int32_t qfi_fx_neg(int32_t v) { return v == INT32_MIN ? INT32_MAX 
 /* a b >> 30 for Q1.30 operands whose product is known to fit (|a b| < 2) */
 static inline int32_t qfi_fx_mul30(int32_t a, int32_t b)
 {
-    return (int32_t)(((int64_t)a * b) >> 30);
+    return (int32_t)((qfi_fx_mul64(a, b)) >> 30);
 }
 
 static inline int qfi_fx_clz64(uint64_t x) { return __builtin_clzll(x); }
@@ -36,11 +45,11 @@ static const uint32_t qfi_fx_rsqrt_seed[13] = {
 
 /* 1/sqrt(x) for x > 0 holding a value with an even number `frac` of
  * fractional bits: returns r, Q2.30 in (1, 2], and *exp2 with
- * 1/sqrt(x) = r 2^exp2. The mantissa y in [1/4, 1) seeds by linear
+ * 1/sqrt(x) = r 2^exp2 (r < 2^31: int32). The mantissa y in [1/4, 1) seeds by linear
  * interpolation in the table (relative error below 0.6 %), then two Newton
  * steps r <- r (3 - y r^2) / 2 bring it below 5e-9 (quadratic convergence);
  * Newton from above ends at or just below the root, so r fits uint32. */
-static inline uint32_t qfi_fx_rsqrt(uint64_t x, int frac, int *exp2)
+static inline int32_t qfi_fx_rsqrt(uint64_t x, int frac, int *exp2)
 {
     const int s = qfi_fx_clz64(x) & ~1;
     const uint64_t xn = x << s;
@@ -49,15 +58,18 @@ static inline uint32_t qfi_fx_rsqrt(uint64_t x, int frac, int *exp2)
     const uint32_t f = (y >> 12) & 0xFFFFu;
     uint32_t r =
         qfi_fx_rsqrt_seed[i] -
-        (uint32_t)(((uint64_t)(qfi_fx_rsqrt_seed[i] - qfi_fx_rsqrt_seed[i + 1]) * f) >> 16);
+        (uint32_t)(qfi_fx_umul64(qfi_fx_rsqrt_seed[i] - qfi_fx_rsqrt_seed[i + 1], f) >> 16);
+    /* every product is 32 x 32 -> 64 bits (one instruction on ARMv7-M):
+     * r^2 in Q29 fits uint32 (r <= 2^31), and 3 - y r^2 < 3 in Q30 too */
     for (int k = 0; k < 2; k++) {
-        const uint64_t r2 = ((uint64_t)r * r) >> 30;     /* 1/y, Q30 */
-        const uint64_t t = (r2 * y) >> 32;               /* y r^2 ~ 1, Q30 */
-        const uint64_t g = 3u * (uint64_t)QF_FX_ONE - t; /* 3 - y r^2, Q30 */
-        r = (uint32_t)(((uint64_t)r * g) >> 31);
+        const uint32_t r2 = (uint32_t)(qfi_fx_umul64(r, r) >> 31); /* 1/y, Q29 */
+        const uint32_t t = (uint32_t)(qfi_fx_umul64(r2, y) >> 31); /* y r^2 ~ 1, Q30 */
+        const uint32_t g = 3u * (uint32_t)QF_FX_ONE - t;           /* 3 - y r^2, Q30 */
+        r = (uint32_t)(qfi_fx_umul64(r, g) >> 31);
     }
     *exp2 = (s + frac - 64) / 2;
-    return r;
+    /* r = 2 (exactly 2^31) only for y = 1/4: one ulp less keeps it int32 */
+    return r > (uint32_t)INT32_MAX ? INT32_MAX : (int32_t)r;
 }
 
 /* 1/sqrt(x) in Q1.30 for x (frac fractional bits) with 1/sqrt(x) in
@@ -65,31 +77,31 @@ static inline uint32_t qfi_fx_rsqrt(uint64_t x, int frac, int *exp2)
 static inline int64_t qfi_fx_rsqrt_q30(uint64_t x, int frac)
 {
     int e;
-    const uint64_t r = qfi_fx_rsqrt(x, frac, &e);
-    return e >= 0 ? (int64_t)(r << e) : (int64_t)(r >> -e);
+    const int64_t r = qfi_fx_rsqrt(x, frac, &e);
+    return e >= 0 ? r * ((int64_t)1 << e) : r >> -e;
 }
 
 /* c r 2^e in Q1.30 for a Q1.30 component c: shift 30 - e >= 1 by the
  * callers' ranges */
-static inline int32_t qfi_fx_scale_norm(int32_t c, uint32_t r, int e)
+static inline int32_t qfi_fx_scale_norm(int32_t c, int32_t r, int e)
 {
     const int sh = 30 - e;
-    const int64_t v = (int64_t)c * (int64_t)r;
+    const int64_t v = qfi_fx_mul64(c, r);
     return qfi_fx_sat32((v + ((int64_t)1 << (sh - 1))) >> sh);
 }
 
 /* Squared norm of a Q1.30 quaternion in Q58 (cannot overflow). */
 static inline uint64_t qfi_fx_norm2_q58(qf_fx_quat q)
 {
-    return ((uint64_t)((int64_t)q.w * q.w) >> 2) + ((uint64_t)((int64_t)q.x * q.x) >> 2) +
-           ((uint64_t)((int64_t)q.y * q.y) >> 2) + ((uint64_t)((int64_t)q.z * q.z) >> 2);
+    return ((uint64_t)(qfi_fx_mul64(q.w, q.w)) >> 2) + ((uint64_t)(qfi_fx_mul64(q.x, q.x)) >> 2) +
+           ((uint64_t)(qfi_fx_mul64(q.y, q.y)) >> 2) + ((uint64_t)(qfi_fx_mul64(q.z, q.z)) >> 2);
 }
 
 /* q / |q| for |q|^2 >= QFI_FX_MIN_NORM2_Q58 (callers test); n2 its Q58 norm */
 static inline qf_fx_quat qfi_fx_scale_unit(qf_fx_quat q, uint64_t n2)
 {
     int e;
-    const uint32_t r = qfi_fx_rsqrt(n2, 58, &e);
+    const int32_t r = qfi_fx_rsqrt(n2, 58, &e);
     qf_fx_quat u = {qfi_fx_scale_norm(q.w, r, e), qfi_fx_scale_norm(q.x, r, e),
                     qfi_fx_scale_norm(q.y, r, e), qfi_fx_scale_norm(q.z, r, e)};
     return u;
@@ -128,14 +140,14 @@ static inline int qfi_fx_normalise64(const int64_t v[4], qf_fx_quat *out)
  * sum of four int64 products stays below 2^62. */
 static inline qf_fx_quat qfi_fx_mul_unit(qf_fx_quat a, qf_fx_quat b)
 {
-    const int64_t w =
-        (int64_t)a.w * b.w - (int64_t)a.x * b.x - (int64_t)a.y * b.y - (int64_t)a.z * b.z;
-    const int64_t x =
-        (int64_t)a.w * b.x + (int64_t)a.x * b.w + (int64_t)a.y * b.z - (int64_t)a.z * b.y;
-    const int64_t y =
-        (int64_t)a.w * b.y - (int64_t)a.x * b.z + (int64_t)a.y * b.w + (int64_t)a.z * b.x;
-    const int64_t z =
-        (int64_t)a.w * b.z + (int64_t)a.x * b.y - (int64_t)a.y * b.x + (int64_t)a.z * b.w;
+    const int64_t w = qfi_fx_mul64(a.w, b.w) - qfi_fx_mul64(a.x, b.x) - qfi_fx_mul64(a.y, b.y) -
+                      qfi_fx_mul64(a.z, b.z);
+    const int64_t x = qfi_fx_mul64(a.w, b.x) + qfi_fx_mul64(a.x, b.w) + qfi_fx_mul64(a.y, b.z) -
+                      qfi_fx_mul64(a.z, b.y);
+    const int64_t y = qfi_fx_mul64(a.w, b.y) - qfi_fx_mul64(a.x, b.z) + qfi_fx_mul64(a.y, b.w) +
+                      qfi_fx_mul64(a.z, b.x);
+    const int64_t z = qfi_fx_mul64(a.w, b.z) + qfi_fx_mul64(a.x, b.y) - qfi_fx_mul64(a.y, b.x) +
+                      qfi_fx_mul64(a.z, b.w);
     const int64_t h = (int64_t)1 << 29;
     qf_fx_quat r = {qfi_fx_sat32((w + h) >> 30), qfi_fx_sat32((x + h) >> 30),
                     qfi_fx_sat32((y + h) >> 30), qfi_fx_sat32((z + h) >> 30)};

@@ -134,13 +134,13 @@ static void update_states(const qf_fx_kalman *f, int32_t *xq, int32_t *xv, int32
     for (int c = 0; c < n; c++) {
         const int64_t q = (int64_t)xq[c] + xv[c];
         const int64_t v = ca ? (int64_t)xv[c] + xa[c] : xv[c];
-        const int64_t e = qfi_fx_sat32(z[c] - q);
-        xq[c] = qfi_fx_sat32(q + (((int64_t)f->k[0] * e) >> 30));
-        xv[c] = qfi_fx_sat32(v + (((int64_t)f->k[1] * e) >> 30));
-        out[c] = (int64_t)xq[c] + (((int64_t)f->tau_v_q24 * xv[c]) >> 24);
+        const int32_t e = qfi_fx_sat32(z[c] - q);
+        xq[c] = qfi_fx_sat32(q + ((qfi_fx_mul64(f->k[0], e)) >> 30));
+        xv[c] = qfi_fx_sat32(v + ((qfi_fx_mul64(f->k[1], e)) >> 30));
+        out[c] = (int64_t)xq[c] + ((qfi_fx_mul64(f->tau_v_q24, xv[c])) >> 24);
         if (ca) {
-            xa[c] = qfi_fx_sat32(xa[c] + (((int64_t)f->k[2] * e) >> 30));
-            out[c] += ((int64_t)f->tau_a_q14 * xa[c]) >> 14;
+            xa[c] = qfi_fx_sat32(xa[c] + ((qfi_fx_mul64(f->k[2], e)) >> 30));
+            out[c] += (qfi_fx_mul64(f->tau_a_q14, xa[c])) >> 14;
         }
     }
 }
@@ -163,12 +163,12 @@ static int update_position(qf_fx_kalman *f, qf_fx_pos p, qf_fx_pos *out)
     for (int c = 0; c < 3; c++) {
         const int64_t q = f->pq[c] + f->pv[c];
         const int64_t v = ca ? f->pv[c] + f->pa[c] : f->pv[c];
-        const int64_t e = qfi_fx_sat32((int64_t)z[c] * 64 - q); /* +-32 m */
-        f->pq[c] = q + (((int64_t)f->k[0] * e) >> 30);
-        f->pv[c] = clamp_rate(v + (((int64_t)f->k[1] * e) >> 30));
+        const int32_t e = qfi_fx_sat32((int64_t)z[c] * 64 - q); /* +-32 m */
+        f->pq[c] = q + ((qfi_fx_mul64(f->k[0], e)) >> 30);
+        f->pv[c] = clamp_rate(v + ((qfi_fx_mul64(f->k[1], e)) >> 30));
         o[c] = (f->pq[c] >> 6) + (((f->pv[c] >> 6) * f->tau_v_q24) >> 24);
         if (ca) {
-            f->pa[c] = clamp_rate(f->pa[c] + (((int64_t)f->k[2] * e) >> 30));
+            f->pa[c] = clamp_rate(f->pa[c] + ((qfi_fx_mul64(f->k[2], e)) >> 30));
             o[c] += ((f->pa[c] >> 6) * f->tau_a_q14) >> 14;
         }
     }

@@ -57,7 +57,7 @@ void qf_fx_predict_reset(qf_fx_predict *p)
 
 static int32_t madd_tau(int32_t base, int32_t tau_q24, int32_t d)
 {
-    return qfi_fx_sat32((int64_t)base + (((int64_t)tau_q24 * d) >> 24));
+    return qfi_fx_sat32((int64_t)base + ((qfi_fx_mul64(tau_q24, d)) >> 24));
 }
 
 static void extrapolate(qf_fx_predict *p)
@@ -99,13 +99,13 @@ qf_status qf_fx_predict_step(qf_fx_predict *p, qf_status upstream, const qf_fx_p
         const qf_fx_vec3 *vv = &p->v[p->head + 1];
         const qf_fx_pos *dd = &p->dp[p->head + 1];
         for (int k = 0; k < n; k++) {
-            const int64_t w = p->w[k];
-            vx += w * vv[k].x;
-            vy += w * vv[k].y;
-            vz += w * vv[k].z;
-            dx += w * dd[k].x;
-            dy += w * dd[k].y;
-            dz += w * dd[k].z;
+            const int32_t w = p->w[k]; /* 32 x 32 bit products */
+            vx += qfi_fx_mul64(w, vv[k].x);
+            vy += qfi_fx_mul64(w, vv[k].y);
+            vz += qfi_fx_mul64(w, vv[k].z);
+            dx += qfi_fx_mul64(w, dd[k].x);
+            dy += qfi_fx_mul64(w, dd[k].y);
+            dz += qfi_fx_mul64(w, dd[k].z);
         }
         p->vbar.x = qfi_fx_sat32(vx >> 30);
         p->vbar.y = qfi_fx_sat32(vy >> 30);

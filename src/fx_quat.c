@@ -39,23 +39,26 @@ static const int32_t sinc_coef[6] = {1073741824, -178956971, 8947849, -213044, 2
 /* (pi/4)^2 in Q56: the small-angle branch of exp */
 #define PIO4_SQ_Q56 44448746703040240ULL
 
-static inline int64_t horner(const int32_t *c, int n, int64_t t)
+/* sum c_k t^k in Q1.30 for 0 <= t < 1: every partial sum stays below 2 in
+ * magnitude, so the products are 32 x 32 bits */
+static inline int32_t horner(const int32_t *c, int n, int32_t t)
 {
-    int64_t acc = c[n - 1];
+    int32_t acc = c[n - 1];
     for (int k = n - 2; k >= 0; k--)
-        acc = c[k] + ((acc * t) >> 30);
+        acc = c[k] + (int32_t)((qfi_fx_mul64(acc, t)) >> 30);
     return acc;
 }
 
 /* asin-based angle factor: 2 asin(x) / x for x^2 = a2 / (4 u), u = (1 + b)/2,
  * returned with 1/sqrt(u): P(x^2) / sqrt(u), Q1.30 (about 1..1.2) */
-static inline int64_t half_angle_factor(uint64_t a2_q60, int32_t b)
+static inline int32_t half_angle_factor(uint64_t a2_q60, int32_t b)
 {
     const uint64_t u = (uint64_t)(((int64_t)QF_FX_ONE + b) >> 1); /* Q30, in [1/2, 1] */
-    const int64_t rr = qfi_fx_rsqrt_q30(u, 30);                   /* 1/sqrt(u) */
-    const int64_t rr2 = (rr * rr) >> 30;                          /* 1/u */
-    const int64_t x2 = ((int64_t)(a2_q60 >> 30) * rr2) >> 32;     /* a^2 / (4u) */
-    return (horner(asin_coef, 10, x2) * rr) >> 30;
+    const int32_t rr = (int32_t)qfi_fx_rsqrt_q30(u, 30);          /* 1/sqrt(u) < 1.42 */
+    const int32_t rr2 = (int32_t)((qfi_fx_mul64(rr, rr)) >> 30);  /* 1/u <= 1.18 (b >= 0.707) */
+    const int32_t a2 = (int32_t)(a2_q60 >> 30);                   /* a^2 <= 1, Q30 */
+    const int32_t x2 = (int32_t)((qfi_fx_mul64(a2, rr2)) >> 32);  /* a^2 / (4u), Q30 */
+    return (int32_t)(((int64_t)horner(asin_coef, 10, x2) * rr) >> 30); /* Q30, <= 1.2 */
 }
 
 qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
@@ -67,34 +70,38 @@ qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
         y = qfi_fx_neg(y);
         z = qfi_fx_neg(z);
     }
-    const uint64_t s2 = (uint64_t)((int64_t)x * x) + (uint64_t)((int64_t)y * y) +
-                        (uint64_t)((int64_t)z * z); /* Q60 */
-    const uint64_t w2 = (uint64_t)((int64_t)w * w);
-    int64_t k; /* log = v k, Q1.30 */
+    const uint64_t s2 = (uint64_t)(qfi_fx_mul64(x, x)) + (uint64_t)(qfi_fx_mul64(y, y)) +
+                        (uint64_t)(qfi_fx_mul64(z, z)); /* Q60 */
+    const uint64_t w2 = (uint64_t)(qfi_fx_mul64(w, w));
+    int32_t k;       /* log = v k */
+    int k_frac = 30; /* theta <= pi/4: k <= 1.11 in Q1.30; beyond k <= 2.22 in Q2.29 */
     if (w2 >= s2) {
         k = half_angle_factor(s2, w); /* theta / s directly */
     } else {
         /* theta = pi/2 - phi, sin(phi) = w, cos(phi) = s, phi <= pi/4 */
-        const int64_t rs = qfi_fx_rsqrt_q30(s2, 60);                   /* 1/s */
-        const int32_t s = (int32_t)(((int64_t)(s2 >> 30) * rs) >> 30); /* s, Q30 */
-        const int64_t f = half_angle_factor(w2, s);                    /* phi / w */
-        const int64_t phi = ((int64_t)w * f) >> 30;
-        k = ((PIO2_Q30 - phi) * rs) >> 30;
+        const int32_t rs = (int32_t)qfi_fx_rsqrt_q30(s2, 60);                   /* 1/s <= 1.42 */
+        const int32_t s = (int32_t)(((int64_t)(int32_t)(s2 >> 30) * rs) >> 30); /* s, Q30 */
+        const int32_t f = half_angle_factor(w2, s);                             /* phi / w */
+        const int32_t phi = (int32_t)((qfi_fx_mul64(w, f)) >> 30);              /* Q30 */
+        k = (int32_t)((qfi_fx_mul64((PIO2_Q30 - phi), rs)) >> 31);
+        k_frac = 29;
     }
-    qf_fx_vec3 v = {qfi_fx_sat32(((int64_t)x * k) >> 32), qfi_fx_sat32(((int64_t)y * k) >> 32),
-                    qfi_fx_sat32(((int64_t)z * k) >> 32)};
+    const int sh = k_frac + 2; /* Q30 x Q(k_frac) -> Q28 */
+    qf_fx_vec3 v = {qfi_fx_sat32((qfi_fx_mul64(x, k)) >> sh),
+                    qfi_fx_sat32((qfi_fx_mul64(y, k)) >> sh),
+                    qfi_fx_sat32((qfi_fx_mul64(z, k)) >> sh)};
     return v;
 }
 
 /* exp for |v| <= pi/4 + a little: v Q3.28 components, n2 = |v|^2 Q56 */
 static qf_fx_quat exp_small(const int32_t v[3], uint64_t n2)
 {
-    const int64_t t = (int64_t)(n2 >> 26); /* Q30 */
-    const int64_t c = horner(cos_coef, 7, t);
-    const int64_t s = horner(sinc_coef, 6, t);
-    qf_fx_quat q = {qfi_fx_sat32(c), qfi_fx_sat32(((int64_t)v[0] * s) >> 28),
-                    qfi_fx_sat32(((int64_t)v[1] * s) >> 28),
-                    qfi_fx_sat32(((int64_t)v[2] * s) >> 28)};
+    const int32_t t = (int32_t)(n2 >> 26); /* Q30, < 0.62 */
+    const int32_t c = horner(cos_coef, 7, t);
+    const int32_t s = horner(sinc_coef, 6, t);
+    qf_fx_quat q = {qfi_fx_sat32(c), qfi_fx_sat32((qfi_fx_mul64(v[0], s)) >> 28),
+                    qfi_fx_sat32((qfi_fx_mul64(v[1], s)) >> 28),
+                    qfi_fx_sat32((qfi_fx_mul64(v[2], s)) >> 28)};
     return q;
 }
 
@@ -102,14 +109,14 @@ static qf_fx_quat exp_small(const int32_t v[3], uint64_t n2)
 static qf_fx_quat exp_large(const int32_t v[3], uint64_t n2, int32_t tau_q24)
 {
     int e;
-    const uint32_t r = qfi_fx_rsqrt(n2, 56, &e); /* 1/|v| = r 2^e */
+    const int32_t r = qfi_fx_rsqrt(n2, 56, &e); /* 1/|v| = r 2^e */
     const int sh = 28 - e;
     int32_t a[3];
     int64_t mag = 0; /* |v| = v . axis, Q58 (each term < 2^61) */
     for (int c = 0; c < 3; c++) {
-        const int64_t p = (int64_t)v[c] * (int64_t)r;
+        const int64_t p = qfi_fx_mul64(v[c], r);
         a[c] = qfi_fx_sat32((p + ((int64_t)1 << (sh - 1))) >> sh); /* axis, Q30 */
-        mag += (int64_t)v[c] * a[c];
+        mag += qfi_fx_mul64(v[c], a[c]);
     }
     /* theta = |v| tau in Q30 (up to 128 x 8 sqrt 3 rad < 2^41): |v| in Q36
      * (< 2^41) times tau split in its high 19 and low 12 bits, so neither
@@ -120,10 +127,10 @@ static qf_fx_quat exp_large(const int32_t v[3], uint64_t n2, int32_t tau_q24)
                                                          ((mag36 * (tau_q24 & 0xFFF)) >> 30);
     const int64_t k = (theta * TWO_OVER_PI_Q21 + ((int64_t)1 << 50)) >> 51; /* quarter turns */
     const int32_t phi = qfi_fx_sat32(theta - k * PIO2_Q30_HI - ((k * PIO2_Q30_LO) >> 30));
-    const int64_t t = ((int64_t)phi * phi) >> 30;
-    const int64_t cs = horner(cos_coef, 7, t);
-    const int64_t sn = (phi * horner(sinc_coef, 6, t)) >> 30;
-    int64_t sin_t, cos_t;
+    const int32_t t = (int32_t)((qfi_fx_mul64(phi, phi)) >> 30);
+    const int32_t cs = horner(cos_coef, 7, t);
+    const int32_t sn = (int32_t)((qfi_fx_mul64(phi, horner(sinc_coef, 6, t))) >> 30);
+    int32_t sin_t, cos_t;
     switch ((int)(k & 3)) {
     case 0:
         sin_t = sn;
@@ -142,15 +149,16 @@ static qf_fx_quat exp_large(const int32_t v[3], uint64_t n2, int32_t tau_q24)
         cos_t = sn;
         break;
     }
-    qf_fx_quat q = {qfi_fx_sat32(cos_t), qfi_fx_sat32((sin_t * a[0]) >> 30),
-                    qfi_fx_sat32((sin_t * a[1]) >> 30), qfi_fx_sat32((sin_t * a[2]) >> 30)};
+    qf_fx_quat q = {cos_t, qfi_fx_sat32((qfi_fx_mul64(sin_t, a[0])) >> 30),
+                    qfi_fx_sat32((qfi_fx_mul64(sin_t, a[1])) >> 30),
+                    qfi_fx_sat32((qfi_fx_mul64(sin_t, a[2])) >> 30)};
     return q;
 }
 
 static uint64_t norm2_vec(const int32_t v[3])
 {
-    return (uint64_t)((int64_t)v[0] * v[0]) + (uint64_t)((int64_t)v[1] * v[1]) +
-           (uint64_t)((int64_t)v[2] * v[2]);
+    return (uint64_t)(qfi_fx_mul64(v[0], v[0])) + (uint64_t)(qfi_fx_mul64(v[1], v[1])) +
+           (uint64_t)(qfi_fx_mul64(v[2], v[2]));
 }
 
 qf_fx_quat qfi_fx_exp(qf_fx_vec3 v)
@@ -165,8 +173,9 @@ qf_fx_quat qfi_fx_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
 {
     if (tau_q24 <= 0) return QF_FX_QUAT_IDENTITY;
     const int32_t c[3] = {v.x, v.y, v.z};
-    const int64_t s0 = ((int64_t)c[0] * tau_q24) >> 24, s1 = ((int64_t)c[1] * tau_q24) >> 24,
-                  s2 = ((int64_t)c[2] * tau_q24) >> 24;
+    const int64_t s0 = (qfi_fx_mul64(c[0], tau_q24)) >> 24,
+                  s1 = (qfi_fx_mul64(c[1], tau_q24)) >> 24,
+                  s2 = (qfi_fx_mul64(c[2], tau_q24)) >> 24;
     const int64_t lim = (int64_t)1 << 29; /* 2 rad per component: the square sum fits */
     if (s0 < lim && s0 > -lim && s1 < lim && s1 > -lim && s2 < lim && s2 > -lim) {
         const int32_t s[3] = {(int32_t)s0, (int32_t)s1, (int32_t)s2};
@@ -181,14 +190,14 @@ qf_fx_quat qf_fx_quat_mul(qf_fx_quat a, qf_fx_quat b)
 {
     /* any int32 operands: each product < 2^62, pre-shifted by 2 so four sum
      * below 2^62 */
-    const int64_t w = ((int64_t)a.w * b.w >> 2) - ((int64_t)a.x * b.x >> 2) -
-                      ((int64_t)a.y * b.y >> 2) - ((int64_t)a.z * b.z >> 2);
-    const int64_t x = ((int64_t)a.w * b.x >> 2) + ((int64_t)a.x * b.w >> 2) +
-                      ((int64_t)a.y * b.z >> 2) - ((int64_t)a.z * b.y >> 2);
-    const int64_t y = ((int64_t)a.w * b.y >> 2) - ((int64_t)a.x * b.z >> 2) +
-                      ((int64_t)a.y * b.w >> 2) + ((int64_t)a.z * b.x >> 2);
-    const int64_t z = ((int64_t)a.w * b.z >> 2) + ((int64_t)a.x * b.y >> 2) -
-                      ((int64_t)a.y * b.x >> 2) + ((int64_t)a.z * b.w >> 2);
+    const int64_t w = (qfi_fx_mul64(a.w, b.w) >> 2) - (qfi_fx_mul64(a.x, b.x) >> 2) -
+                      (qfi_fx_mul64(a.y, b.y) >> 2) - (qfi_fx_mul64(a.z, b.z) >> 2);
+    const int64_t x = (qfi_fx_mul64(a.w, b.x) >> 2) + (qfi_fx_mul64(a.x, b.w) >> 2) +
+                      (qfi_fx_mul64(a.y, b.z) >> 2) - (qfi_fx_mul64(a.z, b.y) >> 2);
+    const int64_t y = (qfi_fx_mul64(a.w, b.y) >> 2) - (qfi_fx_mul64(a.x, b.z) >> 2) +
+                      (qfi_fx_mul64(a.y, b.w) >> 2) + (qfi_fx_mul64(a.z, b.x) >> 2);
+    const int64_t z = (qfi_fx_mul64(a.w, b.z) >> 2) + (qfi_fx_mul64(a.x, b.y) >> 2) -
+                      (qfi_fx_mul64(a.y, b.x) >> 2) + (qfi_fx_mul64(a.z, b.w) >> 2);
     const int64_t h = (int64_t)1 << 27;
     qf_fx_quat r = {qfi_fx_sat32((w + h) >> 28), qfi_fx_sat32((x + h) >> 28),
                     qfi_fx_sat32((y + h) >> 28), qfi_fx_sat32((z + h) >> 28)};

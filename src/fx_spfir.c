@@ -125,9 +125,9 @@ qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *o
     int64_t gx = 0, gy = 0, gz = 0;
     const qf_fx_vec3 *om = &f->omega[h + 2];
     for (int k = 0; k < n - 1; k++) {
-        gx += (int64_t)f->b[k] * om[k].x;
-        gy += (int64_t)f->b[k] * om[k].y;
-        gz += (int64_t)f->b[k] * om[k].z;
+        gx += qfi_fx_mul64(f->b[k], om[k].x);
+        gy += qfi_fx_mul64(f->b[k], om[k].y);
+        gz += qfi_fx_mul64(f->b[k], om[k].z);
     }
     const qf_fx_vec3 gain = {qfi_fx_sat32(gx >> 29), qfi_fx_sat32(gy >> 29),
                              qfi_fx_sat32(gz >> 29)};
@@ -138,9 +138,9 @@ qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *o
         int64_t px = 0, py = 0, pz = 0;
         const qf_fx_pos *pp = &f->p[h + 1];
         for (int k = 0; k < n; k++) {
-            px += (int64_t)f->a[k] * pp[k].x;
-            py += (int64_t)f->a[k] * pp[k].y;
-            pz += (int64_t)f->a[k] * pp[k].z;
+            px += qfi_fx_mul64(f->a[k], pp[k].x);
+            py += qfi_fx_mul64(f->a[k], pp[k].y);
+            pz += qfi_fx_mul64(f->a[k], pp[k].z);
         }
         f->last.p =
             qfi_fx_pos(qfi_fx_sat32(px >> 30), qfi_fx_sat32(py >> 30), qfi_fx_sat32(pz >> 30));

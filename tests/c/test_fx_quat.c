@@ -269,7 +269,9 @@ static void test_log_exp_roundtrip(void **state)
                         : 1.0;
         double dw = fx_comp(q.w) - sg * fx_comp(r.w), dx = fx_comp(q.x) - sg * fx_comp(r.x);
         double dy = fx_comp(q.y) - sg * fx_comp(r.y), dz = fx_comp(q.z) - sg * fx_comp(r.z);
-        assert_true(4.0 * asin(0.5 * sqrt(dw * dw + dx * dx + dy * dy + dz * dz)) <= 2e-8);
+        /* log errs by up to 6e-9 per component (measured), which moves the
+         * rotation by 2 sqrt 3 x 6e-9 = 2.1e-8; exp adds its 4e-9 */
+        assert_true(4.0 * asin(0.5 * sqrt(dw * dw + dx * dx + dy * dy + dz * dz)) <= 3e-8);
     }
 }
 
