@@ -38,6 +38,8 @@ static void restart_covariance(qf_fx_kalman *f)
         f->P[2] = r;
         f->P[3] = f->P[5] = 0.0f;
     }
+    for (int i = 0; i < 6; i++)
+        f->P_before[i] = -1.0f; /* no covariance is negative: matches nothing */
     f->converged = 0;
     f->k[0] = f->k[1] = f->k[2] = 0;
 }
@@ -122,8 +124,10 @@ static void covariance_step(qf_fx_kalman *f)
     }
     for (int i = 0; i < 3; i++)
         f->k[i] = gain_q30(k[i]);
-    /* the recursion is deterministic: a repeated P repeats for ever */
-    if (!memcmp(old, P, sizeof old)) f->converged = 1;
+    /* the recursion is deterministic: a P seen one or two steps before
+     * repeats for ever (a fixed point or a 2-cycle of last-bit flips) */
+    if (!memcmp(old, P, sizeof old) || !memcmp(f->P_before, P, sizeof old)) f->converged = 1;
+    memcpy(f->P_before, old, sizeof old);
 }
 
 /* predict (eq. 4.4) and update n components, then the tau prediction */

@@ -3,10 +3,11 @@
  * thesis eq. 4.3–4.6). The shared covariance block is data-independent: it
  * runs in float exactly as the float filter runs it (process and measure
  * span 1e-12..1e12, which no fixed-point format holds) and the gains go to
- * Q1.30; once the float recursion reaches its fixed point (P bit-identical
- * to the previous step's, a few hundred samples after a restart for the
- * defaults) it stops, and every later step is integer-only. States x_q,
- * x_v, x_a in Q1.30, saturating; the innovation is saturated to int32
+ * Q1.30; once the float recursion reaches its fixed point or a 2-cycle (P
+ * bit-identical to the one one or two steps before: 40-210 samples after
+ * a restart for the settings tried; the ca recursion ends in a 2-cycle of
+ * last-bit flips) it stops with the last gains, and every later step is
+ * integer-only. States x_q, x_v, x_a in Q1.30, saturating; the innovation is saturated to int32
  * before the gain multiplies it. Position states are int64 with 26
  * fractional bits (velocity and acceleration integrate every sample: at the
  * output's Q11.20 their rounding would accumulate to ~1e-5 m), the
@@ -32,9 +33,10 @@ extern const qf_fx_kalman_settings qf_fx_kalman_defaults;
 typedef struct qf_fx_kalman {
     qf_fx_guard guard;
     qf_kalman_settings settings;
-    float P[6];    /* shared covariance block (kalman.h) */
-    int converged; /* P reached its float fixed point: gains frozen */
-    int32_t k[3];  /* gains, Q1.30 */
+    float P[6];        /* shared covariance block (kalman.h) */
+    float P_before[6]; /* P two steps ago (the float recursion may end in a 2-cycle) */
+    int converged;     /* P reached its float fixed point or 2-cycle: gains frozen */
+    int32_t k[3];      /* gains, Q1.30 */
     int32_t xq[4], xv[4], xa[4];
     int64_t pq[3], pv[3], pa[3]; /* positions: m, m/sample, m/sample^2 x 2^26 */
     int32_t tau_v_q24;           /* tau */

@@ -272,8 +272,34 @@ static void test_family_api(void **state)
     }
     assert_int_equal(k.converged, 1);
     /* Q/R = 1e-2: steady-state cv gains (0.369, 0.079), qfilter/kalman.h */
+    assert_true(k.converged);
     assert_true(fabs(k.k[0] / 1073741824.0 - 0.369) < 0.001);
     assert_true(fabs(k.k[1] / 1073741824.0 - 0.079) < 0.001);
+}
+
+/* ca: the float recursion ends in a 2-cycle of last-bit flips; the gains
+ * freeze there and stay within a float ulp of the float filter's */
+static void test_kalman_ca_covariance_freezes(void **state)
+{
+    (void)state;
+    qf_fx_kalman k;
+    qf_kalman fl;
+    qf_fx_kalman_settings s = qf_fx_kalman_defaults;
+    s.model = QF_KALMAN_CA;
+    assert_int_equal(qf_fx_kalman_init(&k, &s), QF_OK);
+    assert_int_equal(qf_kalman_init(&fl, &s), QF_OK);
+    qf_fx_sample fs = {1, {1 << 30, 0, 0, 0}, {0, 0, 0}, 0};
+    qf_sample in = tu_sample(1, (qf_quat){1, 0, 0, 0});
+    qf_fx_pose o;
+    qf_pose fo;
+    for (int i = 0; i < 1000; i++) {
+        fs.t_ns = in.t_ns = 1 + (int64_t)i * 1000000;
+        qf_fx_kalman_step(&k, &fs, &o);
+        qf_kalman_step(&fl, &in, &fo);
+    }
+    assert_int_equal(k.converged, 1);
+    for (int i = 0; i < 6; i++)
+        assert_true(fabsf(k.P[i] - fl.P[i]) <= 1e-6f * fabsf(fl.P[i]));
 }
 
 int main(void)
@@ -284,6 +310,7 @@ int main(void)
         cmocka_unit_test(test_guard_rules_in_fixed_point),
         cmocka_unit_test(test_settings_outside_fixed_point),
         cmocka_unit_test(test_family_api),
+        cmocka_unit_test(test_kalman_ca_covariance_freezes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
