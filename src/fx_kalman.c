@@ -83,6 +83,16 @@ static int32_t gain_q30(float k)
     return (int32_t)lrintf(c * 1073741824.0f);
 }
 
+/* Equal values (P is finite and positive-semidefinite: no NaN, and a
+ * signed zero repeats like any value). */
+static int same_block(const float *a, const float *b)
+{
+    int same = 1;
+    for (int i = 0; i < 6; i++)
+        same &= a[i] == b[i];
+    return same;
+}
+
 /* The float filter's covariance step (kalman.c), kept bit-identical. */
 static void covariance_step(qf_fx_kalman *f)
 {
@@ -126,7 +136,7 @@ static void covariance_step(qf_fx_kalman *f)
         f->k[i] = gain_q30(k[i]);
     /* the recursion is deterministic: a P seen one or two steps before
      * repeats for ever (a fixed point or a 2-cycle of last-bit flips) */
-    if (!memcmp(old, P, sizeof old) || !memcmp(f->P_before, P, sizeof old)) f->converged = 1;
+    if (same_block(old, P) || same_block(f->P_before, P)) f->converged = 1;
     memcpy(f->P_before, old, sizeof old);
 }
 
