@@ -83,14 +83,17 @@ static int32_t gain_q30(float k)
     return (int32_t)lrintf(c * 1073741824.0f);
 }
 
-/* Equal values (P is finite and positive-semidefinite: no NaN, and a
- * signed zero repeats like any value). */
+/* Bit-identical blocks, compared as integers: float comparisons would be
+ * library calls on FPU-less cores. */
 static int same_block(const float *a, const float *b)
 {
-    int same = 1;
+    uint32_t ua[6], ub[6];
+    memcpy(ua, a, sizeof ua);
+    memcpy(ub, b, sizeof ub);
+    uint32_t diff = 0;
     for (int i = 0; i < 6; i++)
-        same &= a[i] == b[i];
-    return same;
+        diff |= ua[i] ^ ub[i];
+    return diff == 0;
 }
 
 /* The float filter's covariance step (kalman.c), kept bit-identical. */
