@@ -31,9 +31,16 @@ qf_status qf_fx_epfir_init(qf_fx_epfir *f, const qf_fx_epfir_settings *settings)
     return QF_OK;
 }
 
+/* the window length; QF_MAX_TAPS for an instance not initialised (a reset
+ * before init must not write outside the rings) */
+static int ring_taps(const qf_fx_epfir *f)
+{
+    return f->n >= 1 && f->n <= QF_MAX_TAPS ? f->n : QF_MAX_TAPS;
+}
+
 static void restart_orientation(qf_fx_epfir *f, qf_fx_quat q)
 {
-    for (int k = 0; k < 2 * f->n; k++)
+    for (int k = 0; k < 2 * ring_taps(f); k++)
         f->q[k] = q;
     f->head = 0;
     f->count = 1;
@@ -42,7 +49,7 @@ static void restart_orientation(qf_fx_epfir *f, qf_fx_quat q)
 
 static void restart_position(qf_fx_epfir *f, qf_fx_pos p)
 {
-    for (int k = 0; k < 2 * f->n; k++)
+    for (int k = 0; k < 2 * ring_taps(f); k++)
         f->p[k] = p;
     f->position_started = 1;
 }

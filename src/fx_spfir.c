@@ -64,10 +64,17 @@ qf_status qf_fx_spfir_init(qf_fx_spfir *f, const qf_fx_spfir_settings *settings)
 }
 
 /* the first sample held still (§3.2 warm-up): every displacement zero */
+/* the window length; QF_MAX_TAPS for an instance not initialised (a reset
+ * before init must not write outside the rings) */
+static int ring_taps(const qf_fx_spfir *f)
+{
+    return f->n >= 1 && f->n <= QF_MAX_TAPS ? f->n : QF_MAX_TAPS;
+}
+
 static void restart_orientation(qf_fx_spfir *f, qf_fx_quat q)
 {
     const qf_fx_vec3 zero = {0, 0, 0};
-    for (int k = 0; k < 2 * f->n; k++) {
+    for (int k = 0; k < 2 * ring_taps(f); k++) {
         f->omega[k] = zero;
         f->q[k] = q;
     }
@@ -78,7 +85,7 @@ static void restart_orientation(qf_fx_spfir *f, qf_fx_quat q)
 
 static void restart_position(qf_fx_spfir *f, qf_fx_pos p)
 {
-    for (int k = 0; k < 2 * f->n; k++)
+    for (int k = 0; k < 2 * ring_taps(f); k++)
         f->p[k] = p;
     f->position_started = 1;
 }
