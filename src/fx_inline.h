@@ -16,12 +16,21 @@
 
 /* Exact 32 x 32 -> 64-bit products: every product of the fixed-point
  * kernels goes through these two, one SMULL/UMULL on ARMv7-M (M3, M4) and
- * x86-64. ARMv6-M (M0/M0+) has no long multiply and calls __aeabi_lmul; an
- * inline four-MULS form was measured (make profile) and not kept: the
- * guard got 10 % faster, the Lee–Shin FIR + predictor step 3 % slower. */
+ * x86-64. ARMv6-M (M0/M0+) has no long multiply: gcc would call the
+ * general 64 x 64 __aeabi_lmul on sign-extended operands (about 50
+ * instructions with the set-up); src/fx_quat.c has an exact 32 x 32 form
+ * from four 16 x 16 MULS, out of line: 1-3 % faster steps (make profile);
+ * inlined everywhere it made the Lee–Shin step 3 % slower (code size,
+ * register pressure). */
+#if defined(__ARM_ARCH_6M__)
+int64_t qfi_fx_mul64_v6m(int32_t a, int32_t b);
+uint64_t qfi_fx_umul64_v6m(uint32_t a, uint32_t b);
+static inline int64_t qfi_fx_mul64(int32_t a, int32_t b) { return qfi_fx_mul64_v6m(a, b); }
+static inline uint64_t qfi_fx_umul64(uint32_t a, uint32_t b) { return qfi_fx_umul64_v6m(a, b); }
+#else
 static inline int64_t qfi_fx_mul64(int32_t a, int32_t b) { return (int64_t)a * b; }
-
 static inline uint64_t qfi_fx_umul64(uint32_t a, uint32_t b) { return (uint64_t)a * b; }
+#endif
 
 static inline int32_t qfi_fx_sat32(int64_t v)
 {

@@ -8,13 +8,13 @@
  * cancels), theta = 2 asin(x) and
  *     log q = v theta / s = v P(x^2) / sqrt((1 + w)/2),   P(t) = asin(sqrt t)/sqrt t,
  * because x / s = 1 / sqrt(2 (1 + w)). For theta <= pi/4 (w >= s) this
- * needs x^2 <= sin^2(pi/8) = 0.1464, where the Taylor series of P to t^9
- * errs below 4e-11; beyond, the roles of w and s swap (theta = pi/2 - phi,
+ * needs x^2 <= sin^2(pi/8) = 0.1464, where a degree-6 polynomial for P
+ * errs below 3e-11; beyond, the roles of w and s swap (theta = pi/2 - phi,
  * sin(phi) = w, cos(phi) = s) and phi takes the same polynomial, with s
  * and 1/s from one more 1/sqrt. No division, no data-dependent loop.
  *
- * exp: for |v| <= pi/4, cos|v| and sin|v|/|v| by their Taylor series in
- * |v|^2 to the 12th power (error < 1e-10); beyond, |v| and the axis from
+ * exp: for |v| <= pi/4, cos|v| and sin|v|/|v| by degree-4 polynomials in
+ * |v|^2 (error < 3e-10); beyond, |v| and the axis from
  * 1/sqrt(|v|^2), the angle (Q30, int64) reduced modulo pi/2 against pi/2
  * in Q60 (error 2^-30 rad per quarter turn), the same polynomials on the
  * remainder and the quadrant's signs.
@@ -23,13 +23,17 @@
 
 #include "fx_inline.h"
 
-/* asin(sqrt t)/sqrt t = sum C(2n,n) t^n / (4^n (2n+1)), Q1.30, n = 0..9 */
-static const int32_t asin_coef[10] = {1073741824, 178956971, 80530637, 47934903, 32622364,
-                                      24021923,   18632389,  14994637, 12403652, 10481448};
-/* cos(sqrt t) = sum (-t)^n / (2n)!, n = 0..6 */
-static const int32_t cos_coef[7] = {1073741824, -536870912, 44739243, -1491308, 26631, -296, 2};
-/* sin(sqrt t)/sqrt t = sum (-t)^n / (2n+1)!, n = 0..5 (the next term is 0 in Q1.30) */
-static const int32_t sinc_coef[6] = {1073741824, -178956971, 8947849, -213044, 2959, -27};
+/* Polynomials in t, Q1.30, lowest power first: least-squares fits on 4000
+ * Chebyshev nodes of the interval (near-minimax; tools: numpy polyfit),
+ * fewer terms than the Taylor series for the same accuracy. Max error with
+ * the coefficients rounded to Q1.30, over a dense grid:
+ * asin(sqrt t)/sqrt t on [0, 0.1465] (x^2 <= sin^2(pi/8)): 2.1e-11;
+ * cos(sqrt t) and sin(sqrt t)/sqrt t on [0, 0.62] (|v| <= pi/4 and a
+ * reduced angle's rounding margin): 2.5e-10 and 3.0e-10. */
+static const int32_t asin_coef[7] = {1073741824, 178956968, 80530943, 47922580,
+                                     32856411,   21779146,  28832493};
+static const int32_t cos_coef[5] = {1073741824, -536870908, 44739188, -1491062, 26175};
+static const int32_t sinc_coef[5] = {1073741824, -178956970, 8947844, -213022, 2918};
 
 #define PIO2_Q30        1686629713
 #define PIO2_Q60        1811004864519280640LL
@@ -53,12 +57,12 @@ static inline int32_t horner(const int32_t *c, int n, int32_t t)
  * returned with 1/sqrt(u): P(x^2) / sqrt(u), Q1.30 (about 1..1.2) */
 static inline int32_t half_angle_factor(uint64_t a2_q60, int32_t b)
 {
-    const uint64_t u = (uint64_t)(((int64_t)QF_FX_ONE + b) >> 1); /* Q30, in [1/2, 1] */
-    const int32_t rr = (int32_t)qfi_fx_rsqrt_q30(u, 30);          /* 1/sqrt(u) < 1.42 */
-    const int32_t rr2 = (int32_t)((qfi_fx_mul64(rr, rr)) >> 30);  /* 1/u <= 1.18 (b >= 0.707) */
-    const int32_t a2 = (int32_t)(a2_q60 >> 30);                   /* a^2 <= 1, Q30 */
-    const int32_t x2 = (int32_t)((qfi_fx_mul64(a2, rr2)) >> 32);  /* a^2 / (4u), Q30 */
-    return (int32_t)(((int64_t)horner(asin_coef, 10, x2) * rr) >> 30); /* Q30, <= 1.2 */
+    const uint64_t u = (uint64_t)(((int64_t)QF_FX_ONE + b) >> 1);     /* Q30, in [1/2, 1] */
+    const int32_t rr = (int32_t)qfi_fx_rsqrt_q30(u, 30);              /* 1/sqrt(u) < 1.42 */
+    const int32_t rr2 = (int32_t)((qfi_fx_mul64(rr, rr)) >> 30);      /* 1/u <= 1.18 (b >= 0.707) */
+    const int32_t a2 = (int32_t)(a2_q60 >> 30);                       /* a^2 <= 1, Q30 */
+    const int32_t x2 = (int32_t)((qfi_fx_mul64(a2, rr2)) >> 32);      /* a^2 / (4u), Q30 */
+    return (int32_t)(((int64_t)horner(asin_coef, 7, x2) * rr) >> 30); /* Q30, <= 1.2 */
 }
 
 qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
@@ -97,8 +101,8 @@ qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
 static qf_fx_quat exp_small(const int32_t v[3], uint64_t n2)
 {
     const int32_t t = (int32_t)(n2 >> 26); /* Q30, < 0.62 */
-    const int32_t c = horner(cos_coef, 7, t);
-    const int32_t s = horner(sinc_coef, 6, t);
+    const int32_t c = horner(cos_coef, 5, t);
+    const int32_t s = horner(sinc_coef, 5, t);
     qf_fx_quat q = {qfi_fx_sat32(c), qfi_fx_sat32((qfi_fx_mul64(v[0], s)) >> 28),
                     qfi_fx_sat32((qfi_fx_mul64(v[1], s)) >> 28),
                     qfi_fx_sat32((qfi_fx_mul64(v[2], s)) >> 28)};
@@ -128,8 +132,8 @@ static qf_fx_quat exp_large(const int32_t v[3], uint64_t n2, int32_t tau_q24)
     const int64_t k = (theta * TWO_OVER_PI_Q21 + ((int64_t)1 << 50)) >> 51; /* quarter turns */
     const int32_t phi = qfi_fx_sat32(theta - k * PIO2_Q30_HI - ((k * PIO2_Q30_LO) >> 30));
     const int32_t t = (int32_t)((qfi_fx_mul64(phi, phi)) >> 30);
-    const int32_t cs = horner(cos_coef, 7, t);
-    const int32_t sn = (int32_t)((qfi_fx_mul64(phi, horner(sinc_coef, 6, t))) >> 30);
+    const int32_t cs = horner(cos_coef, 5, t);
+    const int32_t sn = (int32_t)((qfi_fx_mul64(phi, horner(sinc_coef, 5, t))) >> 30);
     int32_t sin_t, cos_t;
     switch ((int)(k & 3)) {
     case 0:
@@ -184,6 +188,26 @@ qf_fx_quat qfi_fx_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
     }
     return exp_large(c, norm2_vec(c), tau_q24);
 }
+
+#if defined(__ARM_ARCH_6M__)
+/* a b = ah bh 2^32 + (ah bl + al bh) 2^16 + al bl with 16-bit halves (ah, bh
+ * signed, al, bl unsigned): each partial product fits 32 bits, so MULS
+ * gives it exactly */
+int64_t qfi_fx_mul64_v6m(int32_t a, int32_t b)
+{
+    const int32_t ah = a >> 16, bh = b >> 16;
+    const int32_t al = (int32_t)((uint32_t)a & 0xFFFFu), bl = (int32_t)((uint32_t)b & 0xFFFFu);
+    const int64_t mid = (int64_t)(ah * bl) + (int64_t)(al * bh); /* each |.| < 2^31 */
+    return (int64_t)(ah * bh) * 4294967296LL + mid * 65536 + (int64_t)((uint32_t)al * (uint32_t)bl);
+}
+
+uint64_t qfi_fx_umul64_v6m(uint32_t a, uint32_t b)
+{
+    const uint32_t ah = a >> 16, bh = b >> 16, al = a & 0xFFFFu, bl = b & 0xFFFFu;
+    const uint64_t mid = (uint64_t)(ah * bl) + (uint64_t)(al * bh);
+    return ((uint64_t)(ah * bh) << 32) + (mid << 16) + (uint64_t)(al * bl);
+}
+#endif
 
 /* ---- public wrappers ------------------------------------------------------ */
 qf_fx_quat qf_fx_quat_mul(qf_fx_quat a, qf_fx_quat b)

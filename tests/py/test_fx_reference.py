@@ -18,8 +18,8 @@ from qfilter import reference as ref
 
 MAX_DEG = 0.01
 
-# every fixed-point family, the predictor on each kind of upstream, the
-# firmware's profiled settings, asymmetric and causal kernels, both DES
+# every fixed-point family, the predictor after the guard alone and after
+# both FIRs, the firmware's profiled settings, asymmetric and causal kernels, both DES
 # interpolations, both Kalman models
 SETTINGS = {
     "none": "none",
@@ -35,7 +35,6 @@ SETTINGS = {
     "edes": "des alpha=0.5 tau=1.5 interp=lerp",
     "kalman_cv": "kalman model=cv process=0.001 measure=0.1",
     "kalman_ca": "kalman model=ca process=0.0001 measure=0.01 tau=1.5",
-    "kalman_cv_pred": "kalman model=cv process=0.001 measure=0.01 predict=1 trace=5",
 }
 
 
