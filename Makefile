@@ -27,7 +27,7 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 # Debian packages the build and tests need; `make deps` installs missing ones.
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
             libcmocka-dev pkg-config python3-venv libclang-rt-14-dev \
-            gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+            gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm chromium
 
 .PHONY: all lib tools captures fuzz-capture test test-c test-asan test-clang test-py deps venv bench demo sizes \
         install uninstall clean lint coverage format help
@@ -40,6 +40,8 @@ help:
 	@echo "make captures  regenerate the bundled synthetic captures (qf-synth, seeded)"
 	@echo "make fuzz-capture  fuzz the capture reader (FUZZ_ARGS=-max_total_time=60)"
 	@echo "make test      build and run every test (installs what is missing)"
+	@echo "make view      qf-view: play VIEW_CAPTURE as cubes in the browser (VIEW_ARGS=qf-replay options)"
+	@echo "make view-export  PNG frames + GIF of qf-view in $(BUILD)/viewer/export (for reports)"
 	@echo "make bench     instruction counts (callgrind) and ns/sample per filter"
 	@echo "make sizes     bytes per filter instance, deepest stack per step"
 	@echo "make firmware  Cortex-M0+/M3/M4F/M7 builds (build/fw/); make profile runs them in QEMU"
@@ -93,8 +95,12 @@ $(BUILD)/host/capture.o: $(HOST_DIR)/capture.c $(HOST_HDR) include/qfilter/types
 	@mkdir -p $(dir $@)
 	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -c $< -o $@
 
-$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/libqfilter.a
-	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+$(BUILD)/host/pose_csv.o: $(HOST_DIR)/pose_csv.c $(HOST_DIR)/pose_csv.h include/qfilter/types.h
+	@mkdir -p $(dir $@)
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -c $< -o $@
+
+$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o $(BUILD)/libqfilter.a
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
 
 $(BUILD)/qfc-dump: $(HOST_DIR)/qfc_dump.c $(BUILD)/host/capture.o
 	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(LDLIBS)
@@ -131,6 +137,18 @@ captures: venv
 demo: tools venv
 	$(VPY) -m qfilter.demo --build $(BUILD) captures/synth_default.pss
 
+# ---- qf-view (host_tools/qfilter/viewer, docs/viewer.md) ------------------------
+VIEW_CAPTURE ?= captures/synth_short.pss
+VIEW_ARGS    ?= --device 1 --filter spfir --predict 2
+VIEW_EXPORT  := $(BUILD)/viewer/export
+.PHONY: view view-export
+
+view: tools venv
+	$(VENV)/bin/qf-view --build $(BUILD) $(VIEW_CAPTURE) $(VIEW_ARGS)
+
+view-export: tools venv
+	$(VENV)/bin/qf-view --build $(BUILD) --export $(VIEW_EXPORT) $(VIEW_CAPTURE) $(VIEW_ARGS)
+
 # ---- Python (binding, oracles) --------------------------------------------
 $(VENV)/.stamp: host_tools/pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -140,9 +158,14 @@ $(VENV)/.stamp: host_tools/pyproject.toml
 
 venv: $(VENV)/.stamp
 
-test-py: lib tools venv
+# Test-only array shim over the public API (tests/c/tool_batch.c) for the
+# 10^6-point oracle tests; linked against the library objects, not installed.
+$(BUILD)/libqf_batch.so: tests/c/tool_batch.c $(LIB_OBJ)
+	$(CC) $(QF_CFLAGS) -fPIC -shared -o $@ $< $(LIB_OBJ) $(LDLIBS)
+
+test-py: lib tools venv $(BUILD)/libqf_batch.so
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) QF_BUILD=$(abspath $(BUILD)) \
-	  $(VPY) -m pytest -q tests/py
+	  QF_BATCH_LIB=$(abspath $(BUILD)/libqf_batch.so) $(VPY) -m pytest -q tests/py
 
 # ---- golden results of the float64 reference, and the check against them --
 # `make golden` rewrites captures/golden/*.csv from captures/*.pss and
@@ -159,6 +182,9 @@ check: lib venv
 
 check-datasets: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check --datasets
+
+# ---- port/: wire codec, bridge, tracker simulator, fuzz targets --------------
+include port/port.mk
 
 # ---- everything ------------------------------------------------------------
 deps:
@@ -179,6 +205,7 @@ test: deps
 	$(MAKE) --no-print-directory test-py
 	sh tests/readme_example.sh $(BUILD)/readme
 	$(MAKE) --no-print-directory test-firmware
+	$(MAKE) --no-print-directory test-port
 	@echo "all tests passed"
 
 include port/cortex-m/firmware.mk

@@ -1,0 +1,125 @@
+# port/: the wire codec (port/wire, pure), the POSIX links and tools
+# (port/posix) and their tests. Included by the top-level Makefile.
+
+WIRE_SRC      := $(sort $(wildcard port/wire/*.c))
+WIRE_HDR      := $(wildcard port/wire/*.h)
+WIRE_OBJ      := $(WIRE_SRC:port/wire/%.c=$(BUILD)/wire/%.o)
+WIRE_ASAN_OBJ := $(WIRE_SRC:port/wire/%.c=$(ASAN_DIR)/wire/%.o)
+PORT_INC      := -Iport/wire
+
+$(BUILD)/wire/%.o: port/wire/%.c $(WIRE_HDR) $(wildcard include/qfilter/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(QF_CFLAGS) $(PORT_INC) -c $< -o $@
+
+$(ASAN_DIR)/wire/%.o: port/wire/%.c $(WIRE_HDR) $(wildcard include/qfilter/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(PORT_INC) -c $< -o $@
+
+# test_wire links the codec as well as the library.
+$(BUILD)/tests/test_wire: tests/c/test_wire.c tests/c/testutil.h $(WIRE_OBJ) $(BUILD)/libqfilter.a | $(BUILD)/tests
+	$(CC) $(QF_CFLAGS) $(PORT_INC) -Wno-unused-parameter $< -o $@ $(WIRE_OBJ) $(BUILD)/libqfilter.a -lcmocka $(LDLIBS)
+
+$(ASAN_DIR)/tests/test_wire: tests/c/test_wire.c tests/c/testutil.h $(WIRE_ASAN_OBJ) $(ASAN_OBJ) | $(ASAN_DIR)/tests
+	$(CC) $(WARN) $(ASAN_FLAGS) -Wno-unused-parameter -fno-math-errno -Iinclude -Isrc $(PORT_INC) $< -o $@ $(WIRE_ASAN_OBJ) $(ASAN_OBJ) -lcmocka $(LDLIBS)
+
+# ---- libFuzzer targets (clang) ---------------------------------------------------
+# tests/fuzz/fuzz_<target>.c; seeds and any crash inputs found are kept in
+# tests/fuzz/corpus/<target>/ (read-only for the runs; new units go to
+# $(BUILD)/fuzz/corpus-<target>). `make test` runs FUZZ_RUNS executions
+# each, `make fuzz` FUZZ_LONG_RUNS.
+FUZZ_CC        ?= clang
+FUZZ_RUNS      ?= 50000
+FUZZ_LONG_RUNS ?= 2000000
+FUZZ_SRC       := tests/fuzz/fuzz_frame.c tests/fuzz/fuzz_cobs_stream.c tests/fuzz/fuzz_can.c
+FUZZ_BIN       := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
+FUZZ_FLAGS     := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+
+$(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(WIRE_SRC) $(WIRE_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(WARN) $(FUZZ_FLAGS) -Iinclude $(PORT_INC) $< $(WIRE_SRC) -o $@
+
+define fuzz_run
+	@set -e; for b in $(FUZZ_BIN); do t=$${b##*/fuzz_}; \
+	  mkdir -p $(BUILD)/fuzz/corpus-$$t tests/fuzz/corpus/$$t; \
+	  echo "== fuzz $$t ($(1) runs)"; \
+	  $$b -runs=$(1) -seed=1 -max_len=2048 -artifact_prefix=tests/fuzz/corpus/$$t/ \
+	      $(BUILD)/fuzz/corpus-$$t tests/fuzz/corpus/$$t >$(BUILD)/fuzz/$$t.log 2>&1 \
+	    || { tail -n 40 $(BUILD)/fuzz/$$t.log; exit 1; }; \
+	  grep -E '^Done' $(BUILD)/fuzz/$$t.log; \
+	done
+endef
+
+.PHONY: test-fuzz fuzz
+test-fuzz: $(FUZZ_BIN)
+	$(call fuzz_run,$(FUZZ_RUNS))
+
+fuzz: $(FUZZ_BIN)
+	$(call fuzz_run,$(FUZZ_LONG_RUNS))
+
+# ---- everything under port/ that `make test` runs -------------------------------
+.PHONY: test-port
+test-port: test-fuzz
+
+# ---- POSIX bridge and tracker simulator --------------------------------------------
+POSIX_INC  := $(PORT_INC) -Iport/posix -Ihost_tools/c
+POSIX_HDR  := $(wildcard port/posix/*.h) $(WIRE_HDR) host_tools/c/capture.h host_tools/c/pose_csv.h
+POSIX_DEPS := $(BUILD)/posix/link.o $(WIRE_OBJ) $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o
+
+$(BUILD)/posix/%.o: port/posix/%.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(QF_CFLAGS) $(POSIX_INC) -c $< -o $@
+
+$(BUILD)/qf-bridge: $(BUILD)/posix/qf_bridge.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
+	$(CC) $^ -o $@ $(LDLIBS)
+
+$(BUILD)/qf-tracker-sim: $(BUILD)/posix/qf_tracker_sim.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
+	$(CC) $^ -o $@ $(LDLIBS)
+
+BRIDGE_TOOLS := $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-bridge-bench
+tools: $(BRIDGE_TOOLS)
+
+$(BUILD)/qf-bridge-bench: $(BUILD)/posix/qf_bridge_bench.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
+	$(CC) $^ -o $@ -lutil $(LDLIBS)
+
+# Latency, throughput and CPU cost at 16 devices x 1 kHz (figures, no assertions).
+.PHONY: bench-bridge
+bench-bridge: $(BUILD)/qf-bridge $(BUILD)/qf-bridge-bench
+	$(BUILD)/qf-bridge-bench --transport pty --bridge $(BUILD)/qf-bridge -- --filter none predict=2 trace=3
+	$(BUILD)/qf-bridge-bench --transport udp --bridge $(BUILD)/qf-bridge -- --filter none predict=2 trace=3
+
+# ---- the bridge and simulator under ASan+UBSan, through the same pty tests -----------
+ASAN_POSIX_DEPS := $(ASAN_DIR)/posix/link.o $(WIRE_ASAN_OBJ) $(ASAN_DIR)/host/capture.o \
+                   $(ASAN_DIR)/host/pose_csv.o $(ASAN_OBJ)
+
+$(ASAN_DIR)/posix/%.o: port/posix/%.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(POSIX_INC) -c $< -o $@
+
+$(ASAN_DIR)/host/pose_csv.o: host_tools/c/pose_csv.c host_tools/c/pose_csv.h include/qfilter/types.h
+	@mkdir -p $(@D)
+	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude -Ihost_tools/c -c $< -o $@
+
+$(ASAN_DIR)/qf-bridge: $(ASAN_DIR)/posix/qf_bridge.o $(ASAN_POSIX_DEPS)
+	$(CC) $(ASAN_FLAGS) $^ -o $@ $(LDLIBS)
+
+$(ASAN_DIR)/qf-tracker-sim: $(ASAN_DIR)/posix/qf_tracker_sim.o $(ASAN_POSIX_DEPS)
+	$(CC) $(ASAN_FLAGS) $^ -o $@ $(LDLIBS)
+
+.PHONY: test-port-asan
+test-port-asan: $(ASAN_DIR)/qf-bridge $(ASAN_DIR)/qf-tracker-sim $(BUILD)/qf-replay venv
+	@echo "== qf-bridge, qf-tracker-sim under ASan+UBSan (tests/py/test_bridge.py)"
+	QF_BUILD=$(abspath $(BUILD)) QF_BRIDGE_BUILD=$(abspath $(ASAN_DIR)) \
+	  $(VPY) -m pytest -q tests/py/test_bridge.py
+
+test-port: test-port-asan
+
+# ---- lint of port/ (part of `make lint`) ------------------------------------------
+PORT_LINT_FILES := $(wildcard port/wire/*.c port/wire/*.h port/posix/*.c port/posix/*.h)
+.PHONY: lint-port
+lint-port:
+	clang-format --dry-run --Werror $(PORT_LINT_FILES)
+	cppcheck --quiet --enable=warning,performance,portability --error-exitcode=1 --std=c99 \
+	  --suppress=missingIncludeSystem --suppress=unusedFunction --suppress=unmatchedSuppression \
+	  --suppress=checkersReport -Iinclude -Iport/wire -Iport/posix -Ihost_tools/c port/wire port/posix
+	clang-tidy --quiet $(WIRE_SRC) -- $(WARN) -fno-math-errno -Iinclude -Iport/wire
+lint: lint-port
