@@ -302,6 +302,51 @@ static void test_kalman_ca_covariance_freezes(void **state)
         assert_true(fabsf(k.P[i] - fl.P[i]) <= 1e-6f * fabsf(fl.P[i]));
 }
 
+/* Every family through the chain: a rejection before the first sample
+ * repeats the identity (the guard tests the norm before a non-finite
+ * position), reset restarts exactly, the batch call equals single steps. */
+static void test_chain_every_family(void **state)
+{
+    (void)state;
+    const char *texts[] = {
+        "none", "spfir", "epfir", "des", "kalman", "spfir predict=1", "kalman model=ca predict=2"};
+    static qf_fx_chain fx;
+    for (unsigned k = 0; k < sizeof texts / sizeof texts[0]; k++) {
+        qf_config c = config(texts[k]);
+        assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
+        qf_pose out;
+        qf_sample bad = tu_sample(10, (qf_quat){0.5f, 0, 0, 0});
+        bad.flags = QF_SAMPLE_POSITION;
+        bad.p.y = INFINITY; /* |q| = 0.5 fails first: nonunit */
+        assert_int_equal(qf_fx_chain_step_float(&fx, &bad, &out), QF_REJECT_NONUNIT);
+        assert_true(out.q.w == 1.0f && out.q.x == 0.0f && out.p.y == 0.0f);
+        bad.q = (qf_quat){1, 0, 0, 0}; /* now the position is the reason */
+        assert_int_equal(qf_fx_chain_step_float(&fx, &bad, &out), QF_REJECT_NONFINITE);
+        uint64_t st = 3;
+        qf_sample in[40];
+        qf_pose one[40], batch[40];
+        int32_t status[40];
+        qf_status single[40];
+        for (int i = 0; i < 40; i++)
+            in[i] = motion(i, &st, 1.0, 0.01);
+        for (int i = 0; i < 40; i++)
+            single[i] = qf_fx_chain_step_float(&fx, &in[i], &one[i]);
+        qf_fx_chain_reset(&fx);
+        assert_int_equal(qf_fx_chain_run_float(&fx, in, 40, batch, status), QF_OK);
+        for (int i = 0; i < 40; i++) {
+            assert_int_equal(status[i], single[i]);
+            assert_memory_equal(&batch[i], &one[i], sizeof batch[i]);
+        }
+        qf_fx_pose last;
+        assert_int_equal(qf_fx_chain_last(&fx, &last), QF_OK);
+        qf_pose lf;
+        qf_fx_pose_to_float(&last, &lf);
+        assert_memory_equal(&lf, &batch[39], sizeof lf);
+    }
+    assert_int_equal(qf_fx_chain_run_float(&fx, NULL, 1, NULL, NULL), QF_ERR_NULL);
+    assert_int_equal(qf_fx_chain_last(NULL, NULL), QF_ERR_NULL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -311,6 +356,7 @@ int main(void)
         cmocka_unit_test(test_settings_outside_fixed_point),
         cmocka_unit_test(test_family_api),
         cmocka_unit_test(test_kalman_ca_covariance_freezes),
+        cmocka_unit_test(test_chain_every_family),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
