@@ -1,0 +1,240 @@
+#include "qfilter/fx_kalman.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "fx_inline.h"
+
+const qf_fx_kalman_settings qf_fx_kalman_defaults = {QF_KALMAN_CV, 1e-3f, 1e-1f, 0.0f,
+                                                     QF_GUARD_DEFAULTS_INIT};
+
+qf_status qf_fx_kalman_init(qf_fx_kalman *f, const qf_fx_kalman_settings *settings)
+{
+    if (!f) return QF_ERR_NULL;
+    const qf_kalman_settings *s = settings ? settings : &qf_fx_kalman_defaults;
+    qf_kalman tmp; /* the float family's validation */
+    qf_status st = qf_kalman_init(&tmp, s);
+    if (st != QF_OK) return st;
+    st = qf_fx_guard_init(&f->guard, &s->guard);
+    if (st != QF_OK) return st;
+    f->settings = *s;
+    f->tau_v_q24 = (int32_t)lrint((double)s->tau * 16777216.0);
+    f->tau_a_q14 = s->model == QF_KALMAN_CA
+                       ? (int32_t)lrint(0.5 * (double)s->tau * ((double)s->tau - 1.0) * 16384.0)
+                       : 0;
+    qf_fx_kalman_reset(f);
+    return QF_OK;
+}
+
+static void restart_covariance(qf_fx_kalman *f)
+{
+    const float r = f->settings.measure;
+    f->P[0] = r;
+    f->P[1] = f->P[2] = f->P[4] = 0.0f;
+    if (f->settings.model == QF_KALMAN_CA) {
+        f->P[3] = r;
+        f->P[5] = r;
+    } else {
+        f->P[2] = r;
+        f->P[3] = f->P[5] = 0.0f;
+    }
+    for (int i = 0; i < 6; i++)
+        f->P_before[i] = -1.0f; /* no covariance is negative: matches nothing */
+    f->converged = 0;
+    f->k[0] = f->k[1] = f->k[2] = 0;
+}
+
+static void restart_orientation(qf_fx_kalman *f, qf_fx_quat q)
+{
+    restart_covariance(f);
+    f->xq[0] = q.w;
+    f->xq[1] = q.x;
+    f->xq[2] = q.y;
+    f->xq[3] = q.z;
+    for (int c = 0; c < 4; c++)
+        f->xv[c] = f->xa[c] = 0;
+}
+
+static void restart_position(qf_fx_kalman *f, qf_fx_pos p)
+{
+    f->pq[0] = (int64_t)p.x * 64; /* Q20 -> Q26 */
+    f->pq[1] = (int64_t)p.y * 64;
+    f->pq[2] = (int64_t)p.z * 64;
+    for (int c = 0; c < 3; c++)
+        f->pv[c] = f->pa[c] = 0;
+    f->pos_started = 1;
+}
+
+void qf_fx_kalman_reset(qf_fx_kalman *f)
+{
+    if (!f) return;
+    qf_fx_guard_reset(&f->guard);
+    restart_orientation(f, QF_FX_QUAT_IDENTITY);
+    for (int c = 0; c < 3; c++)
+        f->pq[c] = f->pv[c] = f->pa[c] = 0;
+    f->pos_started = 0;
+    f->last.q = QF_FX_QUAT_IDENTITY;
+    f->last.p = qfi_fx_pos(0, 0, 0);
+}
+
+static int32_t gain_q30(float k)
+{
+    const float c = k > 1.999f ? 1.999f : k < -1.999f ? -1.999f : k;
+    return (int32_t)lrintf(c * 1073741824.0f);
+}
+
+/* Bit-identical blocks, compared as integers: float comparisons would be
+ * library calls on FPU-less cores. */
+static int same_block(const float *a, const float *b)
+{
+    uint32_t ua[6], ub[6];
+    memcpy(ua, a, sizeof ua);
+    memcpy(ub, b, sizeof ub);
+    uint32_t diff = 0;
+    for (int i = 0; i < 6; i++)
+        diff |= ua[i] ^ ub[i];
+    return diff == 0;
+}
+
+/* The float filter's covariance step (kalman.c), kept bit-identical. */
+static void covariance_step(qf_fx_kalman *f)
+{
+    if (f->converged) return;
+    float *P = f->P;
+    const float process = f->settings.process, measure = f->settings.measure;
+    float old[6];
+    memcpy(old, P, sizeof old);
+    float k[3];
+    if (f->settings.model == QF_KALMAN_CA) {
+        const float p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
+        const float a00 = p00 + 2.0f * p01 + p11 + process;
+        const float a01 = p01 + p02 + p11 + p12;
+        const float a02 = p02 + p12;
+        const float a11 = p11 + 2.0f * p12 + p22 + process;
+        const float a12 = p12 + p22;
+        const float a22 = p22 + process;
+        const float inv_s = 1.0f / (a00 + measure);
+        k[0] = a00 * inv_s;
+        k[1] = a01 * inv_s;
+        k[2] = a02 * inv_s;
+        P[0] = a00 - k[0] * a00;
+        P[1] = a01 - k[0] * a01;
+        P[2] = a02 - k[0] * a02;
+        P[3] = a11 - k[1] * a01;
+        P[4] = a12 - k[1] * a02;
+        P[5] = a22 - k[2] * a02;
+    } else {
+        const float a00 = P[0] + 2.0f * P[1] + P[2] + process;
+        const float a01 = P[1] + P[2];
+        const float a11 = P[2] + process;
+        const float inv_s = 1.0f / (a00 + measure);
+        k[0] = a00 * inv_s;
+        k[1] = a01 * inv_s;
+        k[2] = 0.0f;
+        P[0] = a00 - k[0] * a00;
+        P[1] = a01 - k[0] * a01;
+        P[2] = a11 - k[1] * a01;
+    }
+    for (int i = 0; i < 3; i++)
+        f->k[i] = gain_q30(k[i]);
+    /* the recursion is deterministic: a P seen one or two steps before
+     * repeats for ever (a fixed point or a 2-cycle of last-bit flips) */
+    if (same_block(old, P) || same_block(f->P_before, P)) f->converged = 1;
+    memcpy(f->P_before, old, sizeof old);
+}
+
+/* predict (eq. 4.4) and update n components, then the tau prediction */
+static void update_states(const qf_fx_kalman *f, int32_t *xq, int32_t *xv, int32_t *xa,
+                          const int32_t *z, int n, int64_t *out)
+{
+    const int ca = f->settings.model == QF_KALMAN_CA;
+    for (int c = 0; c < n; c++) {
+        const int64_t q = (int64_t)xq[c] + xv[c];
+        const int64_t v = ca ? (int64_t)xv[c] + xa[c] : xv[c];
+        const int32_t e = qfi_fx_sat32(z[c] - q);
+        xq[c] = qfi_fx_sat32(q + ((qfi_fx_mul64(f->k[0], e)) >> 30));
+        xv[c] = qfi_fx_sat32(v + ((qfi_fx_mul64(f->k[1], e)) >> 30));
+        out[c] = (int64_t)xq[c] + ((qfi_fx_mul64(f->tau_v_q24, xv[c])) >> 24);
+        if (ca) {
+            xa[c] = qfi_fx_sat32(xa[c] + ((qfi_fx_mul64(f->k[2], e)) >> 30));
+            out[c] += (qfi_fx_mul64(f->tau_a_q14, xa[c])) >> 14;
+        }
+    }
+}
+
+/* +-1024 m (per sample, per sample^2) in Q26 */
+#define POS_RATE_MAX ((int64_t)1 << 36)
+
+static int64_t clamp_rate(int64_t v)
+{
+    return v > POS_RATE_MAX ? POS_RATE_MAX : v < -POS_RATE_MAX ? -POS_RATE_MAX : v;
+}
+
+/* the position states (Q26): same predict, update and tau prediction; 0 if
+ * the output leaves Q11.20 */
+static int update_position(qf_fx_kalman *f, qf_fx_pos p, qf_fx_pos *out)
+{
+    const int ca = f->settings.model == QF_KALMAN_CA;
+    const int32_t z[3] = {p.x, p.y, p.z};
+    int64_t o[3];
+    for (int c = 0; c < 3; c++) {
+        const int64_t q = f->pq[c] + f->pv[c];
+        const int64_t v = ca ? f->pv[c] + f->pa[c] : f->pv[c];
+        const int32_t e = qfi_fx_sat32((int64_t)z[c] * 64 - q); /* +-32 m */
+        f->pq[c] = q + ((qfi_fx_mul64(f->k[0], e)) >> 30);
+        f->pv[c] = clamp_rate(v + ((qfi_fx_mul64(f->k[1], e)) >> 30));
+        o[c] = (f->pq[c] >> 6) + (((f->pv[c] >> 6) * f->tau_v_q24) >> 24);
+        if (ca) {
+            f->pa[c] = clamp_rate(f->pa[c] + ((qfi_fx_mul64(f->k[2], e)) >> 30));
+            o[c] += ((f->pa[c] >> 6) * f->tau_a_q14) >> 14;
+        }
+    }
+    for (int c = 0; c < 3; c++)
+        if (o[c] > INT32_MAX || o[c] < INT32_MIN) return 0;
+    *out = qfi_fx_pos((int32_t)o[0], (int32_t)o[1], (int32_t)o[2]);
+    return 1;
+}
+
+qf_status qf_fx_kalman_step(qf_fx_kalman *f, const qf_fx_sample *in, qf_fx_pose *out)
+{
+    if (!f || !in || !out) return QF_ERR_NULL;
+    qf_fx_quat q;
+    qf_fx_pos p;
+    qf_status st = qf_fx_guard_admit(&f->guard, in, &q, &p);
+    if (st > QF_RESET_GAP) {
+        *out = f->last;
+        return st;
+    }
+    if (st != QF_OK) {
+        restart_orientation(f, q);
+        f->pos_started = 0;
+        if (f->guard.has_position) restart_position(f, p);
+        f->last.q = q;
+        f->last.p = p;
+        *out = f->last;
+        return st == QF_WARMUP ? QF_OK : st;
+    }
+    covariance_step(f);
+    const int32_t z[4] = {q.w, q.x, q.y, q.z};
+    int64_t o[4];
+    update_states(f, f->xq, f->xv, f->xa, z, 4, o);
+    if (!qfi_fx_normalise64(o, &f->last.q)) f->last.q = q;
+    if (!f->guard.has_position) {
+        f->last.p = p;
+    } else if (!f->pos_started) {
+        restart_position(f, p);
+        f->last.p = p;
+    } else {
+        if (!update_position(f, p, &f->last.p)) { /* beyond Q11.20: restart there */
+            restart_position(f, p);
+            f->last.p = p;
+        }
+    }
+    *out = f->last;
+    return QF_OK;
+}
+
+qf_status qf_fx_kalman_set(qf_fx_kalman_settings *s, const char *key, const char *value)
+{
+    return qf_kalman_set(s, key, value);
+}

@@ -1,0 +1,367 @@
+/*
+ * Fixed-point quaternion functions and conversions (formats: qfilter/fx.h).
+ *
+ * log (half-angle vector of the shorter of q, -q). For unit q = (w, v),
+ * w >= 0, s = |v| = sin(theta), theta = atan2(s, w) in [0, pi/2]. With the
+ * half-angle identity sin(theta/2) = x, x^2 = (1 - w)/2 = s^2 / (2 (1 + w))
+ * (the second form keeps full precision for small angles, where 1 - w
+ * cancels), theta = 2 asin(x) and
+ *     log q = v theta / s = v P(x^2) / sqrt((1 + w)/2),   P(t) = asin(sqrt t)/sqrt t,
+ * because x / s = 1 / sqrt(2 (1 + w)). For theta <= pi/4 (w >= s) this
+ * needs x^2 <= sin^2(pi/8) = 0.1464, where a degree-6 polynomial for P
+ * errs below 3e-11; beyond, the roles of w and s swap (theta = pi/2 - phi,
+ * sin(phi) = w, cos(phi) = s) and phi takes the same polynomial, with s
+ * and 1/s from one more 1/sqrt. No division, no data-dependent loop.
+ *
+ * exp: for |v| <= pi/4, cos|v| and sin|v|/|v| by degree-4 polynomials in
+ * |v|^2 (error < 3e-10); beyond, |v| and the axis from
+ * 1/sqrt(|v|^2), the angle (Q30, int64) reduced modulo pi/2 against pi/2
+ * in Q60 (error 2^-30 rad per quarter turn), the same polynomials on the
+ * remainder and the quadrant's signs.
+ */
+#include <math.h>
+
+#include "fx_inline.h"
+
+/* Polynomials in t, Q1.30, lowest power first: least-squares fits on 4000
+ * Chebyshev nodes of the interval (near-minimax; tools: numpy polyfit),
+ * fewer terms than the Taylor series for the same accuracy. Max error with
+ * the coefficients rounded to Q1.30, over a dense grid:
+ * asin(sqrt t)/sqrt t on [0, 0.1465] (x^2 <= sin^2(pi/8)): 2.1e-11;
+ * cos(sqrt t) and sin(sqrt t)/sqrt t on [0, 0.62] (|v| <= pi/4 and a
+ * reduced angle's rounding margin): 2.5e-10 and 3.0e-10. */
+static const int32_t asin_coef[7] = {1073741824, 178956968, 80530943, 47922580,
+                                     32856411,   21779146,  28832493};
+static const int32_t cos_coef[5] = {1073741824, -536870908, 44739188, -1491062, 26175};
+static const int32_t sinc_coef[5] = {1073741824, -178956970, 8947844, -213022, 2918};
+
+#define PIO2_Q30        1686629713
+#define PIO2_Q60        1811004864519280640LL
+#define PIO2_Q30_HI     ((int64_t)(PIO2_Q60 >> 30))
+#define PIO2_Q30_LO     ((int64_t)(PIO2_Q60 & 0x3FFFFFFFLL))
+#define TWO_OVER_PI_Q21 1335088
+/* (pi/4)^2 in Q56: the small-angle branch of exp */
+#define PIO4_SQ_Q56 44448746703040240ULL
+
+/* sum c_k t^k in Q1.30 for 0 <= t < 1: every partial sum stays below 2 in
+ * magnitude, so the products are 32 x 32 bits */
+static inline int32_t horner(const int32_t *c, int n, int32_t t)
+{
+    int32_t acc = c[n - 1];
+    for (int k = n - 2; k >= 0; k--)
+        acc = c[k] + (int32_t)((qfi_fx_mul64(acc, t)) >> 30);
+    return acc;
+}
+
+/* asin-based angle factor: 2 asin(x) / x for x^2 = a2 / (4 u), u = (1 + b)/2,
+ * returned with 1/sqrt(u): P(x^2) / sqrt(u), Q1.30 (about 1..1.2) */
+static inline int32_t half_angle_factor(uint64_t a2_q60, int32_t b)
+{
+    const uint64_t u = (uint64_t)(((int64_t)QF_FX_ONE + b) >> 1);     /* Q30, in [1/2, 1] */
+    const int32_t rr = (int32_t)qfi_fx_rsqrt_q30(u, 30);              /* 1/sqrt(u) < 1.42 */
+    const int32_t rr2 = (int32_t)((qfi_fx_mul64(rr, rr)) >> 30);      /* 1/u <= 1.18 (b >= 0.707) */
+    const int32_t a2 = (int32_t)(a2_q60 >> 30);                       /* a^2 <= 1, Q30 */
+    const int32_t x2 = (int32_t)((qfi_fx_mul64(a2, rr2)) >> 32);      /* a^2 / (4u), Q30 */
+    return (int32_t)(((int64_t)horner(asin_coef, 7, x2) * rr) >> 30); /* Q30, <= 1.2 */
+}
+
+qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
+{
+    int32_t w = q.w, x = q.x, y = q.y, z = q.z;
+    if (w < 0) {
+        w = qfi_fx_neg(w);
+        x = qfi_fx_neg(x);
+        y = qfi_fx_neg(y);
+        z = qfi_fx_neg(z);
+    }
+    const uint64_t s2 = (uint64_t)(qfi_fx_mul64(x, x)) + (uint64_t)(qfi_fx_mul64(y, y)) +
+                        (uint64_t)(qfi_fx_mul64(z, z)); /* Q60 */
+    const uint64_t w2 = (uint64_t)(qfi_fx_mul64(w, w));
+    int32_t k;       /* log = v k */
+    int k_frac = 30; /* theta <= pi/4: k <= 1.11 in Q1.30; beyond k <= 2.22 in Q2.29 */
+    if (w2 >= s2) {
+        k = half_angle_factor(s2, w); /* theta / s directly */
+    } else {
+        /* theta = pi/2 - phi, sin(phi) = w, cos(phi) = s, phi <= pi/4 */
+        const int32_t rs = (int32_t)qfi_fx_rsqrt_q30(s2, 60);                   /* 1/s <= 1.42 */
+        const int32_t s = (int32_t)(((int64_t)(int32_t)(s2 >> 30) * rs) >> 30); /* s, Q30 */
+        const int32_t f = half_angle_factor(w2, s);                             /* phi / w */
+        const int32_t phi = (int32_t)((qfi_fx_mul64(w, f)) >> 30);              /* Q30 */
+        k = (int32_t)((qfi_fx_mul64((PIO2_Q30 - phi), rs)) >> 31);
+        k_frac = 29;
+    }
+    const int sh = k_frac + 2; /* Q30 x Q(k_frac) -> Q28 */
+    qf_fx_vec3 v = {qfi_fx_sat32((qfi_fx_mul64(x, k)) >> sh),
+                    qfi_fx_sat32((qfi_fx_mul64(y, k)) >> sh),
+                    qfi_fx_sat32((qfi_fx_mul64(z, k)) >> sh)};
+    return v;
+}
+
+/* exp for |v| <= pi/4 + a little: v Q3.28 components, n2 = |v|^2 Q56 */
+static qf_fx_quat exp_small(const int32_t v[3], uint64_t n2)
+{
+    const int32_t t = (int32_t)(n2 >> 26); /* Q30, < 0.62 */
+    const int32_t c = horner(cos_coef, 5, t);
+    const int32_t s = horner(sinc_coef, 5, t);
+    qf_fx_quat q = {qfi_fx_sat32(c), qfi_fx_sat32((qfi_fx_mul64(v[0], s)) >> 28),
+                    qfi_fx_sat32((qfi_fx_mul64(v[1], s)) >> 28),
+                    qfi_fx_sat32((qfi_fx_mul64(v[2], s)) >> 28)};
+    return q;
+}
+
+/* exp(tau v) for any angle: v != 0 gives the axis, theta = tau |v| */
+static qf_fx_quat exp_large(const int32_t v[3], uint64_t n2, int32_t tau_q24)
+{
+    int e;
+    const int32_t r = qfi_fx_rsqrt(n2, 56, &e); /* 1/|v| = r 2^e */
+    const int sh = 28 - e;
+    int32_t a[3];
+    int64_t mag = 0; /* |v| = v . axis, Q58 (each term < 2^61) */
+    for (int c = 0; c < 3; c++) {
+        const int64_t p = qfi_fx_mul64(v[c], r);
+        a[c] = qfi_fx_sat32((p + ((int64_t)1 << (sh - 1))) >> sh); /* axis, Q30 */
+        mag += qfi_fx_mul64(v[c], a[c]);
+    }
+    /* theta = |v| tau in Q30 (up to 128 x 8 sqrt 3 rad < 2^41): |v| in Q36
+     * (< 2^41) times tau split in its high 19 and low 12 bits, so neither
+     * product overflows and tau does not amplify a Q28 rounding of |v| */
+    const int64_t mag36 = mag >> 22;
+    const int64_t theta = tau_q24 == QF_FX_TAU_ONE ? mag >> 28
+                                                   : ((mag36 * (tau_q24 >> 12)) >> 18) +
+                                                         ((mag36 * (tau_q24 & 0xFFF)) >> 30);
+    const int64_t k = (theta * TWO_OVER_PI_Q21 + ((int64_t)1 << 50)) >> 51; /* quarter turns */
+    const int32_t phi = qfi_fx_sat32(theta - k * PIO2_Q30_HI - ((k * PIO2_Q30_LO) >> 30));
+    const int32_t t = (int32_t)((qfi_fx_mul64(phi, phi)) >> 30);
+    const int32_t cs = horner(cos_coef, 5, t);
+    const int32_t sn = (int32_t)((qfi_fx_mul64(phi, horner(sinc_coef, 5, t))) >> 30);
+    int32_t sin_t, cos_t;
+    switch ((int)(k & 3)) {
+    case 0:
+        sin_t = sn;
+        cos_t = cs;
+        break;
+    case 1:
+        sin_t = cs;
+        cos_t = -sn;
+        break;
+    case 2:
+        sin_t = -sn;
+        cos_t = -cs;
+        break;
+    default:
+        sin_t = -cs;
+        cos_t = sn;
+        break;
+    }
+    qf_fx_quat q = {cos_t, qfi_fx_sat32((qfi_fx_mul64(sin_t, a[0])) >> 30),
+                    qfi_fx_sat32((qfi_fx_mul64(sin_t, a[1])) >> 30),
+                    qfi_fx_sat32((qfi_fx_mul64(sin_t, a[2])) >> 30)};
+    return q;
+}
+
+static uint64_t norm2_vec(const int32_t v[3])
+{
+    return (uint64_t)(qfi_fx_mul64(v[0], v[0])) + (uint64_t)(qfi_fx_mul64(v[1], v[1])) +
+           (uint64_t)(qfi_fx_mul64(v[2], v[2]));
+}
+
+qf_fx_quat qfi_fx_exp(qf_fx_vec3 v)
+{
+    const int32_t c[3] = {v.x, v.y, v.z};
+    const uint64_t n2 = norm2_vec(c);
+    if (n2 <= PIO4_SQ_Q56) return exp_small(c, n2);
+    return exp_large(c, n2, QF_FX_TAU_ONE);
+}
+
+qf_fx_quat qfi_fx_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
+{
+    if (tau_q24 <= 0) return QF_FX_QUAT_IDENTITY;
+    const int32_t c[3] = {v.x, v.y, v.z};
+    const int64_t s0 = (qfi_fx_mul64(c[0], tau_q24)) >> 24,
+                  s1 = (qfi_fx_mul64(c[1], tau_q24)) >> 24,
+                  s2 = (qfi_fx_mul64(c[2], tau_q24)) >> 24;
+    const int64_t lim = (int64_t)1 << 29; /* 2 rad per component: the square sum fits */
+    if (s0 < lim && s0 > -lim && s1 < lim && s1 > -lim && s2 < lim && s2 > -lim) {
+        const int32_t s[3] = {(int32_t)s0, (int32_t)s1, (int32_t)s2};
+        const uint64_t n2 = norm2_vec(s);
+        if (n2 <= PIO4_SQ_Q56) return exp_small(s, n2);
+    }
+    return exp_large(c, norm2_vec(c), tau_q24);
+}
+
+#if defined(__ARM_ARCH_6M__)
+/* a b = ah bh 2^32 + (ah bl + al bh) 2^16 + al bl with 16-bit halves (ah, bh
+ * signed, al, bl unsigned): each partial product fits 32 bits, so MULS
+ * gives it exactly */
+int64_t qfi_fx_mul64_v6m(int32_t a, int32_t b)
+{
+    const int32_t ah = a >> 16, bh = b >> 16;
+    const int32_t al = (int32_t)((uint32_t)a & 0xFFFFu), bl = (int32_t)((uint32_t)b & 0xFFFFu);
+    const int64_t mid = (int64_t)(ah * bl) + (int64_t)(al * bh); /* each |.| < 2^31 */
+    return (int64_t)(ah * bh) * 4294967296LL + mid * 65536 + (int64_t)((uint32_t)al * (uint32_t)bl);
+}
+
+uint64_t qfi_fx_umul64_v6m(uint32_t a, uint32_t b)
+{
+    const uint32_t ah = a >> 16, bh = b >> 16, al = a & 0xFFFFu, bl = b & 0xFFFFu;
+    const uint64_t mid = (uint64_t)(ah * bl) + (uint64_t)(al * bh);
+    return ((uint64_t)(ah * bh) << 32) + (mid << 16) + (uint64_t)(al * bl);
+}
+#endif
+
+/* ---- public wrappers ------------------------------------------------------ */
+qf_fx_quat qf_fx_quat_mul(qf_fx_quat a, qf_fx_quat b)
+{
+    /* any int32 operands: each product < 2^62, pre-shifted by 2 so four sum
+     * below 2^62 */
+    const int64_t w = (qfi_fx_mul64(a.w, b.w) >> 2) - (qfi_fx_mul64(a.x, b.x) >> 2) -
+                      (qfi_fx_mul64(a.y, b.y) >> 2) - (qfi_fx_mul64(a.z, b.z) >> 2);
+    const int64_t x = (qfi_fx_mul64(a.w, b.x) >> 2) + (qfi_fx_mul64(a.x, b.w) >> 2) +
+                      (qfi_fx_mul64(a.y, b.z) >> 2) - (qfi_fx_mul64(a.z, b.y) >> 2);
+    const int64_t y = (qfi_fx_mul64(a.w, b.y) >> 2) - (qfi_fx_mul64(a.x, b.z) >> 2) +
+                      (qfi_fx_mul64(a.y, b.w) >> 2) + (qfi_fx_mul64(a.z, b.x) >> 2);
+    const int64_t z = (qfi_fx_mul64(a.w, b.z) >> 2) + (qfi_fx_mul64(a.x, b.y) >> 2) -
+                      (qfi_fx_mul64(a.y, b.x) >> 2) + (qfi_fx_mul64(a.z, b.w) >> 2);
+    const int64_t h = (int64_t)1 << 27;
+    qf_fx_quat r = {qfi_fx_sat32((w + h) >> 28), qfi_fx_sat32((x + h) >> 28),
+                    qfi_fx_sat32((y + h) >> 28), qfi_fx_sat32((z + h) >> 28)};
+    return r;
+}
+
+qf_fx_quat qf_fx_quat_between(qf_fx_quat a, qf_fx_quat b)
+{
+    const qf_fx_quat c = {a.w, qfi_fx_neg(a.x), qfi_fx_neg(a.y), qfi_fx_neg(a.z)};
+    return qf_fx_quat_mul(c, b);
+}
+
+int qf_fx_quat_normalise(qf_fx_quat q, qf_fx_quat *out)
+{
+    if (!out) return 0;
+    const int64_t v[4] = {q.w, q.x, q.y, q.z};
+    return qfi_fx_normalise64(v, out);
+}
+
+qf_fx_vec3 qf_fx_quat_log(qf_fx_quat q)
+{
+    qf_fx_quat u;
+    /* the kernels assume unit input; normalise what is not (zero: 0) */
+    if (!qf_fx_quat_normalise(q, &u)) {
+        qf_fx_vec3 zero = {0, 0, 0};
+        return zero;
+    }
+    return qfi_fx_log(u);
+}
+
+qf_fx_quat qf_fx_quat_exp(qf_fx_vec3 v) { return qfi_fx_exp(v); }
+
+qf_fx_quat qf_fx_quat_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
+{
+    return qfi_fx_exp_scaled(v, tau_q24);
+}
+
+/* ---- conversions ------------------------------------------------------------ */
+/* round to nearest; callers have checked the range */
+static int32_t to_fixed(float f, float scale) { return (int32_t)lrintf(f * scale); }
+
+qf_status qf_fx_quat_from_float(qf_quat q, qf_fx_quat *out)
+{
+    const float c[4] = {q.w, q.x, q.y, q.z};
+    for (int k = 0; k < 4; k++)
+        if (!isfinite(c[k])) return QF_REJECT_NONFINITE;
+    for (int k = 0; k < 4; k++)
+        if (!(fabsf(c[k]) < 1.9999999f)) return QF_REJECT_NONUNIT;
+    if (!out) return QF_ERR_NULL;
+    out->w = to_fixed(c[0], 1073741824.0f);
+    out->x = to_fixed(c[1], 1073741824.0f);
+    out->y = to_fixed(c[2], 1073741824.0f);
+    out->z = to_fixed(c[3], 1073741824.0f);
+    return QF_OK;
+}
+
+qf_quat qf_fx_quat_to_float(qf_fx_quat q)
+{
+    const float k = 1.0f / 1073741824.0f;
+    qf_quat r = {(float)q.w * k, (float)q.x * k, (float)q.y * k, (float)q.z * k};
+    return r;
+}
+
+static int pos_ok(float v) { return isfinite(v) && fabsf(v) < QF_FX_POS_MAX_M; }
+
+qf_status qf_fx_sample_from_float(const qf_sample *in, qf_fx_sample *out)
+{
+    if (!in || !out) return QF_ERR_NULL;
+    qf_fx_quat q;
+    qf_status st = qf_fx_quat_from_float(in->q, &q);
+    if (st != QF_OK) return st;
+    qf_fx_pos p = {0, 0, 0};
+    if (in->flags & QF_SAMPLE_POSITION) {
+        if (!(pos_ok(in->p.x) && pos_ok(in->p.y) && pos_ok(in->p.z))) return QF_REJECT_NONFINITE;
+        p.x = to_fixed(in->p.x, 1048576.0f);
+        p.y = to_fixed(in->p.y, 1048576.0f);
+        p.z = to_fixed(in->p.z, 1048576.0f);
+    }
+    out->t_ns = in->t_ns;
+    out->q = q;
+    out->p = p;
+    out->flags = in->flags;
+    return QF_OK;
+}
+
+void qf_fx_pose_to_float(const qf_fx_pose *in, qf_pose *out)
+{
+    if (!in || !out) return;
+    const float k = 1.0f / 1048576.0f;
+    out->q = qf_fx_quat_to_float(in->q);
+    out->p.x = (float)in->p.x * k;
+    out->p.y = (float)in->p.y * k;
+    out->p.z = (float)in->p.z * k;
+}
+
+qf_fx_quat qf_fx_quat_from_wire16(const int16_t wxyz[4])
+{
+    qf_fx_quat q = {(int32_t)wxyz[0] * 65536, (int32_t)wxyz[1] * 65536, (int32_t)wxyz[2] * 65536,
+                    (int32_t)wxyz[3] * 65536};
+    return q;
+}
+
+qf_fx_quat qf_fx_quat_from_wire32(const int32_t wxyz[4])
+{
+    qf_fx_quat q = {wxyz[0], wxyz[1], wxyz[2], wxyz[3]};
+    return q;
+}
+
+static int16_t to_wire16(int32_t c)
+{
+    const int32_t r = (int32_t)(((int64_t)c + 32768) >> 16);
+    return (int16_t)(r > INT16_MAX ? INT16_MAX : r < INT16_MIN ? INT16_MIN : r);
+}
+
+void qf_fx_quat_to_wire16(qf_fx_quat q, int16_t wxyz[4])
+{
+    if (!wxyz) return;
+    wxyz[0] = to_wire16(q.w);
+    wxyz[1] = to_wire16(q.x);
+    wxyz[2] = to_wire16(q.y);
+    wxyz[3] = to_wire16(q.z);
+}
+
+qf_vec3 qf_fx_vec3_to_float(qf_fx_vec3 v)
+{
+    const float k = 1.0f / 268435456.0f;
+    qf_vec3 r = {(float)v.x * k, (float)v.y * k, (float)v.z * k};
+    return r;
+}
+
+static int32_t vec_comp(float f)
+{
+    if (!(f == f)) return 0;
+    if (f >= 7.9999995f) return INT32_MAX;
+    if (f <= -8.0f) return INT32_MIN;
+    return to_fixed(f, 268435456.0f);
+}
+
+qf_fx_vec3 qf_fx_vec3_from_float(qf_vec3 v)
+{
+    qf_fx_vec3 r = {vec_comp(v.x), vec_comp(v.y), vec_comp(v.z)};
+    return r;
+}
