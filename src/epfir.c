@@ -28,10 +28,12 @@ qf_status qf_epfir_init(qf_epfir *f, const qf_epfir_settings *settings)
     return QF_OK;
 }
 
-/* Virtual history for a (re)start: the first sample held still. */
+/* Virtual history for a (re)start: the first sample held still. The
+ * virtual samples weigh in the kernel sum like real ones, so the ring in
+ * use is filled, and only it: 2n entries, not the capacity. */
 static void restart_orientation(qf_epfir *f, qf_quat q)
 {
-    for (int k = 0; k < 2 * QF_MAX_TAPS; k++)
+    for (int k = 0; k < 2 * f->n; k++)
         f->q[k] = qfi_lane4_quat(q);
     f->head = 0;
     f->count = 1;
@@ -40,7 +42,7 @@ static void restart_orientation(qf_epfir *f, qf_quat q)
 
 static void restart_position(qf_epfir *f, qf_vec3 p)
 {
-    for (int k = 0; k < 2 * QF_MAX_TAPS; k++)
+    for (int k = 0; k < 2 * f->n; k++)
         f->p[k] = qfi_lane4_vec3(p);
     f->position_started = 1;
 }

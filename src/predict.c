@@ -45,11 +45,14 @@ qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings)
     return QF_OK;
 }
 
+/* No history to clear: the sums run over the `count` displacements seen
+ * since the restart only. The missing ones count as zero (at rest), and as
+ * the sums go oldest first, skipping leading zero terms gives the same
+ * float result as adding them (+0 + w * 0 = +0), so a restart costs the
+ * same few stores whatever the trace length. */
 void qf_predict_reset(qf_predict *p)
 {
     if (!p) return;
-    for (int k = 0; k < 2 * QF_MAX_TRACE; k++)
-        p->v[k] = p->dp[k] = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
     p->head = 0;
     p->count = 0;
     p->started = 0;
@@ -94,9 +97,12 @@ qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, 
         p->q_last = in->q;
         p->p_last = in->p;
         if (p->count < n) p->count++;
-        /* all four lanes are stored, so compilers keep the sums 4-wide */
-        p->vbar = qfi_lane4_weighted_sum(p->w4, &p->v[p->head + 1], n);
-        p->dbar = qfi_lane4_weighted_sum(p->w4, &p->dp[p->head + 1], n);
+        /* all four lanes are stored, so compilers keep the sums 4-wide; the
+         * window [head + 1, head + n] ends in the count entries written since
+         * the restart (see qf_predict_reset) */
+        const int skip = n - p->count;
+        p->vbar = qfi_lane4_weighted_sum(&p->w4[skip], &p->v[p->head + 1 + skip], p->count);
+        p->dbar = qfi_lane4_weighted_sum(&p->w4[skip], &p->dp[p->head + 1 + skip], p->count);
     }
     p->last = extrapolate(p, p->settings.tau);
     *out = p->last;

@@ -36,21 +36,24 @@ qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings)
 }
 
 /* Virtual history for a (re)start on q (§3.2 warm-up, docs/filters.md):
- * the first sample held still, i.e. every displacement zero. */
+ * the first sample held still, i.e. every displacement zero. Nothing is
+ * filled: the step reads only entries written since the restart (count of
+ * them) and takes the virtual ones as zero displacements and q_start, so a
+ * restart costs a few stores whatever the kernel length. */
 static void restart_orientation(qf_spfir *f, qf_quat q)
 {
-    for (int k = 0; k < 2 * QF_MAX_TAPS; k++) {
-        f->omega[k] = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
-        f->q[k] = q;
-    }
+    f->q[0] = f->q[f->n] = q; /* both copies of slot 0 (the head) */
+    f->q_start = q;
     f->head = 0;
     f->count = 1;
     f->position_started = 0;
 }
 
+/* Positions are summed with the kernel a, where a virtual entry weighs in
+ * like a real one, so the ring in use (2n entries) is filled. */
 static void restart_position(qf_spfir *f, qf_vec3 p)
 {
-    for (int k = 0; k < 2 * QF_MAX_TAPS; k++)
+    for (int k = 0; k < 2 * f->n; k++)
         f->p[k] = qfi_lane4_vec3(p);
     f->position_started = 1;
 }
@@ -97,9 +100,17 @@ qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
     f->omega[h] = f->omega[h + n] = w;
     f->q[h] = f->q[h + n] = s.q;
     /* gain on the centre sample, eq. 3.12: the window [h+1, h+n] holds
-     * omega_{i-n} .. omega_{i-1}; the mask b_{-L..R-1} covers the last n-1 */
-    f->gain = qfi_lane4_weighted_sum(f->b4, &f->omega[h + 2], n - 1);
-    f->last.q = qfi_mul(f->q[h + 1 + f->past], qfi_exp_small(qfi_vec3_lane4(f->gain)));
+     * omega_{i-n} .. omega_{i-1}; the mask b_{-L..R-1} covers the last n-1.
+     * Of those, the newest `written` were computed since the restart; the
+     * older ones are the virtual zeros, and since the sum runs oldest first,
+     * leaving out its leading zero terms gives the same float result. */
+    const int written = f->count < n - 1 ? f->count : n - 1;
+    const int skip = n - 1 - written;
+    f->gain = qfi_lane4_weighted_sum(&f->b4[skip], &f->omega[h + 2 + skip], written);
+    /* the centre is virtual (the first sample) until count + 1 samples
+     * reach back to it */
+    const qf_quat centre = f->past + f->count + 1 >= n ? f->q[h + 1 + f->past] : f->q_start;
+    f->last.q = qfi_mul(centre, qfi_exp_small(qfi_vec3_lane4(f->gain)));
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, s.p);
         f->p[h] = f->p[h + n] = qfi_lane4_vec3(s.p);

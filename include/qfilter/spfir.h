@@ -49,7 +49,8 @@ extern const qf_spfir_settings qf_spfir_defaults;
  * History layout: one ring of n slots per signal, every entry written twice
  * (at slot h and h + n), so the window oldest..newest is always the
  * contiguous run [h+1, h+n] — no modulo, no shifting. In the omega ring the
- * window's first entry (omega_{newest-n}) is not used by the mask.
+ * window's first entry (omega_{newest-n}) is not used by the mask. Only
+ * entries written since the last (re)start are read (count says how many).
  */
 typedef struct qf_spfir {
     qf_guard guard;
@@ -65,6 +66,7 @@ typedef struct qf_spfir {
     qf_lane4 omega[2 * QF_MAX_TAPS]; /* displacement ring (x, y, z, 0) */
     qf_quat q[2 * QF_MAX_TAPS];      /* orientation ring */
     qf_lane4 p[2 * QF_MAX_TAPS];     /* position ring (x, y, z, 0) */
+    qf_quat q_start;                 /* first sample since the (re)start: the virtual history */
     qf_lane4 gain;                   /* last gain sum_m b_m omega_{c+m} (eq. 3.12), lane 3 zero;
                                         kept whole so the sum stays 4-wide */
     qf_lane4 p_sum;                  /* last sum_m a_m p_{c+m}, likewise */
