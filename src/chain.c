@@ -187,14 +187,12 @@ qf_status qf_chain_step(qf_chain *ch, const qf_sample *in, qf_pose *out)
 {
     if (!ch || !in || !out) return QF_ERR_NULL;
     if ((unsigned)ch->config.family >= QF_FILTER_COUNT) return QF_ERR_PARAM;
-    qf_pose smoothed;
-    qf_status st = families[ch->config.family].step(&ch->f, in, &smoothed);
-    if (qf_status_is_error(st)) return st;
-    if (!ch->config.predict) {
-        *out = smoothed;
-        return st;
-    }
-    return qf_predict_step(&ch->predictor, st, &smoothed, out);
+    /* the smoother writes straight into *out, and the predictor reads it
+     * there and overwrites it (qf_predict_step allows in == out): no pose
+     * copies between the stages */
+    qf_status st = families[ch->config.family].step(&ch->f, in, out);
+    if (!ch->config.predict || st == QF_ERR_NULL || st == QF_ERR_PARAM) return st;
+    return qf_predict_step(&ch->predictor, st, out, out);
 }
 
 qf_status qf_chain_peek(const qf_chain *ch, float tau, qf_pose *out)

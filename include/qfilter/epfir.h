@@ -30,17 +30,18 @@ extern const qf_epfir_settings qf_epfir_defaults;
 /* History: rings of n slots with every entry written twice (slot h and
  * h + n), so the window oldest..newest is the contiguous run [h+1, h+n]. */
 typedef struct qf_epfir {
+    /* scalars before the arrays (short load offsets on Thumb-2) */
     qf_guard guard;
     int past, future;            /* L and R */
     int n;                       /* L + R + 1 */
     int head;                    /* newest entry at head and head + n */
     int count;                   /* accepted samples since (re)start, saturates at n */
     int position_started;        /* the position history holds real data */
-    float a[QF_MAX_TAPS];        /* normalised kernel a[-L..R] */
+    qf_pose last;                /* previous output, repeated on rejection */
     qf_lane4 a4[QF_MAX_TAPS];    /* a_k in every lane */
     qf_lane4 q[2 * QF_MAX_TAPS]; /* sign-aligned orientation ring (w, x, y, z) */
     qf_lane4 p[2 * QF_MAX_TAPS]; /* position ring (x, y, z, 0) */
-    qf_pose last;                /* previous output, repeated on rejection */
+    float a[QF_MAX_TAPS];        /* normalised kernel a[-L..R] */
 } qf_epfir;
 
 qf_status qf_epfir_init(qf_epfir *f, const qf_epfir_settings *settings);

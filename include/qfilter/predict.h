@@ -33,18 +33,20 @@ typedef struct qf_predict_settings {
 extern const qf_predict_settings qf_predict_defaults;
 
 typedef struct qf_predict {
+    /* the scalars first: Thumb-2 loads reach only ~1 KiB past a base
+     * register, so fields behind the arrays would cost an address add each */
     qf_predict_settings settings;
-    float w[QF_MAX_TRACE];         /* weights, oldest first */
-    qf_lane4 w4[QF_MAX_TRACE];     /* the weights in every lane */
-    qf_lane4 v[2 * QF_MAX_TRACE];  /* displacement history (layout internal) */
-    qf_lane4 dp[2 * QF_MAX_TRACE]; /* position displacement history */
     int head;
     int count;
     int started;
     qf_quat q_last; /* last filtered input */
     qf_vec3 p_last;
-    qf_lane4 vbar, dbar; /* current weighted means (x, y, z, 0) */
-    qf_pose last;        /* last output */
+    qf_lane4 vbar, dbar;           /* current weighted means (x, y, z, 0) */
+    qf_pose last;                  /* last output */
+    qf_lane4 w4[QF_MAX_TRACE];     /* the weights in every lane */
+    qf_lane4 v[2 * QF_MAX_TRACE];  /* displacement history (layout internal) */
+    qf_lane4 dp[2 * QF_MAX_TRACE]; /* position displacement history */
+    float w[QF_MAX_TRACE];         /* weights, oldest first */
 } qf_predict;
 
 qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings);
@@ -52,7 +54,7 @@ void qf_predict_reset(qf_predict *p);
 /* Feed one filtered pose with the status its filter returned: rejected
  * statuses repeat the previous output, resets restart the history. Returns
  * the upstream status, or QF_WARMUP while the trace fills (when upstream is
- * QF_OK). */
+ * QF_OK). in and out may be the same pose. */
 qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, qf_pose *out);
 /* Run without commit: extrapolate the current state by tau samples (any
  * tau >= 0), e.g. to the display time of the next frame. State untouched. */

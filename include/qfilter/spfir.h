@@ -53,24 +53,25 @@ extern const qf_spfir_settings qf_spfir_defaults;
  * entries written since the last (re)start are read (count says how many).
  */
 typedef struct qf_spfir {
+    /* scalars before the arrays (short load offsets on Thumb-2) */
     qf_guard guard;
     int past, future;                /* L and R */
     int n;                           /* L + R + 1 */
     int head;                        /* newest entry at head and head + n */
     int count;                       /* accepted samples since (re)start, saturates at n */
     int position_started;            /* the position history holds real data */
-    float a[QF_MAX_TAPS];            /* normalised kernel a[-L..R] */
-    float b[QF_MAX_TAPS];            /* offset mask b[-L..R-1] (eq. 3.10) */
-    qf_lane4 a4[QF_MAX_TAPS];        /* a_k in every lane (positions) */
-    qf_lane4 b4[QF_MAX_TAPS];        /* b_m in every lane */
-    qf_lane4 omega[2 * QF_MAX_TAPS]; /* displacement ring (x, y, z, 0) */
-    qf_quat q[2 * QF_MAX_TAPS];      /* orientation ring */
-    qf_lane4 p[2 * QF_MAX_TAPS];     /* position ring (x, y, z, 0) */
     qf_quat q_start;                 /* first sample since the (re)start: the virtual history */
     qf_lane4 gain;                   /* last gain sum_m b_m omega_{c+m} (eq. 3.12), lane 3 zero;
                                         kept whole so the sum stays 4-wide */
     qf_lane4 p_sum;                  /* last sum_m a_m p_{c+m}, likewise */
     qf_pose last;                    /* previous output, repeated on rejection */
+    qf_lane4 b4[QF_MAX_TAPS];        /* b_m in every lane */
+    qf_lane4 a4[QF_MAX_TAPS];        /* a_k in every lane (positions) */
+    qf_lane4 omega[2 * QF_MAX_TAPS]; /* displacement ring (x, y, z, 0) */
+    qf_quat q[2 * QF_MAX_TAPS];      /* orientation ring */
+    qf_lane4 p[2 * QF_MAX_TAPS];     /* position ring (x, y, z, 0) */
+    float a[QF_MAX_TAPS];            /* normalised kernel a[-L..R] */
+    float b[QF_MAX_TAPS];            /* offset mask b[-L..R-1] (eq. 3.10) */
 } qf_spfir;
 
 qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings);
