@@ -91,7 +91,7 @@ qf_status qf_epfir_step(qf_epfir *f, const qf_sample *in, qf_pose *out)
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, s.p);
         f->p[h] = f->p[h + n] = qfi_lane4_vec3(s.p);
-        f->last.p = qfi_vec3_lane4(qfi_lane4_weighted_sum(f->a4, &f->p[h + 1], n));
+        f->last.p = qfi_vec3_lane4(qfi_lane4_weighted_sum_vec(f->a4, &f->p[h + 1], n));
     } else {
         f->last.p = s.p;
     }

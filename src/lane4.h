@@ -25,17 +25,55 @@ static inline qf_quat qfi_quat_lane4(qf_lane4 l)
     return qfi_quat(l.v[0], l.v[1], l.v[2], l.v[3]);
 }
 
-/* sum_k w[k] * x[k] lane by lane, k = 0..n-1 (n <= QF_MAX_TAPS) */
+/* Targets with 4-wide float SIMD, where a whole qf_lane4 is one register
+ * and one multiply-add per tap. Elsewhere (Cortex-M, soft float) the sums
+ * below load each broadcast weight once and skip the lane that is known to
+ * be zero: the same operations in the same order on the lanes that matter,
+ * so both forms give identical floats. */
+#if defined(__SSE__) || defined(__ARM_NEON) || defined(__ALTIVEC__) || defined(__wasm_simd128__)
+#define QFI_LANE4_SIMD 1
+#else
+#define QFI_LANE4_SIMD 0
+#endif
+
+/* sum_k w[k] * x[k] lane by lane, k = 0..n-1 (n <= QF_MAX_TAPS); every
+ * w[k] holds one weight in all four lanes */
 static inline qf_lane4 qfi_lane4_weighted_sum(const qf_lane4 *w, const qf_lane4 *x, int n)
 {
     qf_lane4 acc = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
     for (int k = 0; k < n; k++) {
+#if QFI_LANE4_SIMD
         acc.v[0] += w[k].v[0] * x[k].v[0];
         acc.v[1] += w[k].v[1] * x[k].v[1];
         acc.v[2] += w[k].v[2] * x[k].v[2];
         acc.v[3] += w[k].v[3] * x[k].v[3];
+#else
+        const float wk = w[k].v[0];
+        acc.v[0] += wk * x[k].v[0];
+        acc.v[1] += wk * x[k].v[1];
+        acc.v[2] += wk * x[k].v[2];
+        acc.v[3] += wk * x[k].v[3];
+#endif
     }
     return acc;
+}
+
+/* The same for vectors (lane 3 of every x[k] zero, so lane 3 of the sum is
+ * +0 either way: the 4-wide form adds only +-0 products to +0). */
+static inline qf_lane4 qfi_lane4_weighted_sum_vec(const qf_lane4 *w, const qf_lane4 *x, int n)
+{
+#if QFI_LANE4_SIMD
+    return qfi_lane4_weighted_sum(w, x, n);
+#else
+    float s0 = 0.0f, s1 = 0.0f, s2 = 0.0f;
+    for (int k = 0; k < n; k++) {
+        const float wk = w[k].v[0];
+        s0 += wk * x[k].v[0];
+        s1 += wk * x[k].v[1];
+        s2 += wk * x[k].v[2];
+    }
+    return qfi_lane4(s0, s1, s2, 0.0f);
+#endif
 }
 
 #endif

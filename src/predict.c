@@ -55,6 +55,7 @@ void qf_predict_reset(qf_predict *p)
     if (!p) return;
     p->head = 0;
     p->count = 0;
+    p->still = 0;
     p->started = 0;
     p->q_last = QF_QUAT_IDENTITY;
     p->p_last = qfi_vec3(0.0f, 0.0f, 0.0f);
@@ -101,8 +102,16 @@ qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, 
          * window [head + 1, head + n] ends in the count entries written since
          * the restart (see qf_predict_reset) */
         const int skip = n - p->count;
-        p->vbar = qfi_lane4_weighted_sum(&p->w4[skip], &p->v[p->head + 1 + skip], p->count);
-        p->dbar = qfi_lane4_weighted_sum(&p->w4[skip], &p->dp[p->head + 1 + skip], p->count);
+        p->vbar = qfi_lane4_weighted_sum_vec(&p->w4[skip], &p->v[p->head + 1 + skip], p->count);
+        /* orientation-only streams: while every position displacement in
+         * the window is exactly zero the sum is +0, so it is not formed */
+        const int still = d.v[0] == 0.0f && d.v[1] == 0.0f && d.v[2] == 0.0f;
+        p->still = still ? (p->still < n ? p->still + 1 : n) : 0;
+        if (p->still >= p->count)
+            p->dbar = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
+        else
+            p->dbar =
+                qfi_lane4_weighted_sum_vec(&p->w4[skip], &p->dp[p->head + 1 + skip], p->count);
     }
     p->last = extrapolate(p, p->settings.tau);
     *out = p->last;

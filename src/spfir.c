@@ -106,7 +106,7 @@ qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
      * leaving out its leading zero terms gives the same float result. */
     const int written = f->count < n - 1 ? f->count : n - 1;
     const int skip = n - 1 - written;
-    f->gain = qfi_lane4_weighted_sum(&f->b4[skip], &f->omega[h + 2 + skip], written);
+    f->gain = qfi_lane4_weighted_sum_vec(&f->b4[skip], &f->omega[h + 2 + skip], written);
     /* the centre is virtual (the first sample) until count + 1 samples
      * reach back to it */
     const qf_quat centre = f->past + f->count + 1 >= n ? f->q[h + 1 + f->past] : f->q_start;
@@ -114,7 +114,7 @@ qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, s.p);
         f->p[h] = f->p[h + n] = qfi_lane4_vec3(s.p);
-        f->p_sum = qfi_lane4_weighted_sum(f->a4, &f->p[h + 1], n);
+        f->p_sum = qfi_lane4_weighted_sum_vec(f->a4, &f->p[h + 1], n);
         f->last.p = qfi_vec3_lane4(f->p_sum);
     } else {
         f->last.p = s.p;

@@ -39,6 +39,7 @@ typedef struct qf_predict {
     int head;
     int count;
     int started;
+    int still;      /* newest position displacements that were exactly 0 */
     qf_quat q_last; /* last filtered input */
     qf_vec3 p_last;
     qf_lane4 vbar, dbar;           /* current weighted means (x, y, z, 0) */
