@@ -140,7 +140,11 @@ qf_status qf_oneeuro_step(qf_oneeuro *f, const qf_sample *in, qf_pose *out)
     if (st == QF_OK) {
         /* the guard admits only t > t_prev: dt > 0. Unsigned difference: no
          * overflow for any pair of int64 timestamps. */
-        float dt = (float)((uint64_t)in->t_ns - (uint64_t)t_prev) * 1e-9f;
+        const uint64_t dt_ns = (uint64_t)in->t_ns - (uint64_t)t_prev;
+        /* below 2^32 ns (4.3 s, every ordinary interval) the 32-bit
+         * conversion gives the same float and is one instruction on 32-bit
+         * cores, where the 64-bit one is a library call */
+        float dt = (dt_ns <= UINT32_MAX ? (float)(uint32_t)dt_ns : (float)dt_ns) * 1e-9f;
         float inv_dt = 1.0f / dt;
         float two_pi_dt = 2.0f * QFI_PI * dt;
         float alpha_d = qfi_alpha(two_pi_dt, f->d_cutoff_hz);
