@@ -64,12 +64,11 @@ void qf_predict_reset(qf_predict *p)
     p->last.p = p->p_last;
 }
 
-static qf_pose extrapolate(const qf_predict *p, float tau)
+/* written through a pointer: no pose returned by value and copied again */
+static void extrapolate(const qf_predict *p, float tau, qf_pose *out)
 {
-    qf_pose out;
-    out.q = qfi_mul(p->q_last, qfi_exp_small(qfi_v3_scale(qfi_vec3_lane4(p->vbar), tau)));
-    out.p = qfi_v3_madd(p->p_last, tau, qfi_vec3_lane4(p->dbar));
-    return out;
+    out->q = qfi_mul(p->q_last, qfi_exp_small(qfi_v3_scale(qfi_vec3_lane4(p->vbar), tau)));
+    out->p = qfi_v3_madd(p->p_last, tau, qfi_vec3_lane4(p->dbar));
 }
 
 qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, qf_pose *out)
@@ -113,7 +112,7 @@ qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, 
             p->dbar =
                 qfi_lane4_weighted_sum_vec(&p->w4[skip], &p->dp[p->head + 1 + skip], p->count);
     }
-    p->last = extrapolate(p, p->settings.tau);
+    extrapolate(p, p->settings.tau, &p->last);
     *out = p->last;
     if (upstream == QF_OK && p->count < n) return QF_WARMUP;
     return upstream;
@@ -123,6 +122,9 @@ qf_status qf_predict_peek(const qf_predict *p, float tau, qf_pose *out)
 {
     if (!p || !out) return QF_ERR_NULL;
     if (!(tau >= 0.0f && tau <= QF_MAX_TAU)) return QF_ERR_PARAM;
-    *out = p->started ? extrapolate(p, tau) : p->last;
+    if (p->started)
+        extrapolate(p, tau, out);
+    else
+        *out = p->last;
     return QF_OK;
 }
