@@ -272,11 +272,11 @@ coverage:
 	gcovr --root . --filter 'src/' --print-summary --fail-under-line 90 $(COV_DIR)/obj
 
 # The SLP vectoriser packs the scalar quaternion algebra of the 1€ step into
-# shuffles: gcc 12 -O2 gives 413 instructions a step with it, 341 without
+# shuffles: gcc 12 -O2 gives 415 instructions a step with it, 342 without
 # (make bench); the other families gain from it, so this is per file.
 $(BUILD)/obj/oneeuro.o: QF_CFLAGS += -fno-tree-slp-vectorize
 # The same for the Lee-Shin FIR and the predictor, whose quaternion products
 # and logs it packs likewise (gcc 12 -O2, make bench): spfir 425 -> 374
-# instructions a step, spfir predict=2 trace=5 824 -> 746. Their 4-wide tap
+# instructions a step, spfir predict=2 trace=5 820 -> 742. Their 4-wide tap
 # sums are loops, which the loop vectoriser still handles.
 $(BUILD)/obj/spfir.o $(BUILD)/obj/predict.o: QF_CFLAGS += -fno-tree-slp-vectorize
