@@ -40,22 +40,39 @@ static inline qf_quat qfi_quat_lane4(qf_lane4 l)
  * w[k] holds one weight in all four lanes */
 static inline qf_lane4 qfi_lane4_weighted_sum(const qf_lane4 *w, const qf_lane4 *x, int n)
 {
+#if QFI_LANE4_SIMD
     qf_lane4 acc = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
     for (int k = 0; k < n; k++) {
-#if QFI_LANE4_SIMD
         acc.v[0] += w[k].v[0] * x[k].v[0];
         acc.v[1] += w[k].v[1] * x[k].v[1];
         acc.v[2] += w[k].v[2] * x[k].v[2];
         acc.v[3] += w[k].v[3] * x[k].v[3];
-#else
-        const float wk = w[k].v[0];
-        acc.v[0] += wk * x[k].v[0];
-        acc.v[1] += wk * x[k].v[1];
-        acc.v[2] += wk * x[k].v[2];
-        acc.v[3] += wk * x[k].v[3];
-#endif
     }
     return acc;
+#else
+    /* two taps an iteration (half the loop overhead), added in tap order */
+    float s0 = 0.0f, s1 = 0.0f, s2 = 0.0f, s3 = 0.0f;
+    int k = 0;
+    for (; k + 1 < n; k += 2) {
+        const float wa = w[k].v[0], wb = w[k + 1].v[0];
+        s0 += wa * x[k].v[0];
+        s1 += wa * x[k].v[1];
+        s2 += wa * x[k].v[2];
+        s3 += wa * x[k].v[3];
+        s0 += wb * x[k + 1].v[0];
+        s1 += wb * x[k + 1].v[1];
+        s2 += wb * x[k + 1].v[2];
+        s3 += wb * x[k + 1].v[3];
+    }
+    if (k < n) {
+        const float wk = w[k].v[0];
+        s0 += wk * x[k].v[0];
+        s1 += wk * x[k].v[1];
+        s2 += wk * x[k].v[2];
+        s3 += wk * x[k].v[3];
+    }
+    return qfi_lane4(s0, s1, s2, s3);
+#endif
 }
 
 /* The same for vectors (lane 3 of every x[k] zero, so lane 3 of the sum is
@@ -65,8 +82,19 @@ static inline qf_lane4 qfi_lane4_weighted_sum_vec(const qf_lane4 *w, const qf_la
 #if QFI_LANE4_SIMD
     return qfi_lane4_weighted_sum(w, x, n);
 #else
+    /* two taps an iteration (half the loop overhead), added in tap order */
     float s0 = 0.0f, s1 = 0.0f, s2 = 0.0f;
-    for (int k = 0; k < n; k++) {
+    int k = 0;
+    for (; k + 1 < n; k += 2) {
+        const float wa = w[k].v[0], wb = w[k + 1].v[0];
+        s0 += wa * x[k].v[0];
+        s1 += wa * x[k].v[1];
+        s2 += wa * x[k].v[2];
+        s0 += wb * x[k + 1].v[0];
+        s1 += wb * x[k + 1].v[1];
+        s2 += wb * x[k + 1].v[2];
+    }
+    if (k < n) {
         const float wk = w[k].v[0];
         s0 += wk * x[k].v[0];
         s1 += wk * x[k].v[1];
