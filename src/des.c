@@ -41,6 +41,11 @@
 
 #include "parse.h"
 #include "guard_inline.h"
+#include "lane4.h"
+
+/* Positions run in four lanes where that is one SIMD register; elsewhere
+ * the fourth (input 0, its states stay 0 for ever) is left out. */
+#define POSITION_LANES (QFI_LANE4_SIMD ? 4 : 3)
 
 #define QF_DES_MAX_TAU 64.0f
 /* |qhat|^2 below (1e-6)^2 counts as degenerate */
@@ -101,7 +106,7 @@ static inline qf_vec3 smooth_position(qf_des *f, qf_vec3 p)
     const float a = f->settings.alpha, b = 1.0f - a;
     const float in[4] = {p.x, p.y, p.z, 0.0f};
     float out[4];
-    for (int c = 0; c < 4; c++) {
+    for (int c = 0; c < POSITION_LANES; c++) {
         f->sp[c] = a * in[c] + b * f->sp[c];
         f->sp2[c] = a * f->sp[c] + b * f->sp2[c];
         out[c] = f->sp[c] + f->gain_pos * (f->sp[c] - f->sp2[c]);

@@ -35,6 +35,11 @@
 
 #include "parse.h"
 #include "guard_inline.h"
+#include "lane4.h"
+
+/* Positions run in four lanes where that is one SIMD register; elsewhere
+ * the fourth (z = 0, its states stay 0 for ever) is left out. */
+#define POSITION_LANES (QFI_LANE4_SIMD ? 4 : 3)
 
 #define QF_KALMAN_MAX_TAU 64.0f
 /* Noise magnitudes are kept far from float under/overflow: P stays within a
@@ -155,9 +160,10 @@ static inline void covariance_ca(float P[6], float process, float measure, float
 /* predict (A of eq. 4.4) and update four components (w,x,y,z or x,y,z,0)
  * with gain k, then the tau prediction of each into out */
 static inline void update_states(float xq[4], float xv[4], float xa[4], const float z[4],
-                                 const float k[3], int ca, float tau_v, float tau_a, float out[4])
+                                 const float k[3], int ca, float tau_v, float tau_a, float out[4],
+                                 int lanes)
 {
-    for (int c = 0; c < 4; c++) {
+    for (int c = 0; c < lanes; c++) {
         const float q = xq[c] + xv[c];
         const float v = ca ? xv[c] + xa[c] : xv[c];
         const float e = z[c] - q;
@@ -176,9 +182,9 @@ static inline void update_position(qf_kalman *f, qf_vec3 p, const float k[3], in
     const float z[4] = {p.x, p.y, p.z, 0.0f};
     float out[4];
     if (ca)
-        update_states(f->pq, f->pv, f->pa, z, k, 1, f->tau_v, f->tau_a, out);
+        update_states(f->pq, f->pv, f->pa, z, k, 1, f->tau_v, f->tau_a, out, POSITION_LANES);
     else
-        update_states(f->pq, f->pv, f->pa, z, k, 0, f->tau_v, 0.0f, out);
+        update_states(f->pq, f->pv, f->pa, z, k, 0, f->tau_v, 0.0f, out, POSITION_LANES);
     if (!(fabsf(out[0]) <= FLT_MAX && fabsf(out[1]) <= FLT_MAX && fabsf(out[2]) <= FLT_MAX)) {
         restart_position(f, p);
         f->last.p = p;
@@ -214,9 +220,9 @@ qf_status qf_kalman_step(qf_kalman *f, const qf_sample *in, qf_pose *out)
     const float z[4] = {x.q.w, x.q.x, x.q.y, x.q.z};
     float o[4];
     if (ca)
-        update_states(f->xq, f->xv, f->xa, z, k, 1, f->tau_v, f->tau_a, o);
+        update_states(f->xq, f->xv, f->xa, z, k, 1, f->tau_v, f->tau_a, o, 4);
     else
-        update_states(f->xq, f->xv, f->xa, z, k, 0, f->tau_v, 0.0f, o);
+        update_states(f->xq, f->xv, f->xa, z, k, 0, f->tau_v, 0.0f, o, 4);
     const qf_quat qo = qfi_quat(o[0], o[1], o[2], o[3]);
     const float n2 = qfi_dot(qo, qo);
     f->last.q = n2 >= QF_KALMAN_MIN_NORM2 ? qfi_scale(qo, 1.0f / sqrtf(n2)) : x.q;
