@@ -45,13 +45,17 @@ qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings)
     return QF_OK;
 }
 
+/* No history to clear: the sums run over the `count` displacements seen
+ * since the restart only. The missing ones count as zero (at rest), and as
+ * the sums go oldest first, skipping leading zero terms gives the same
+ * float result as adding them (+0 + w * 0 = +0), so a restart costs the
+ * same few stores whatever the trace length. */
 void qf_predict_reset(qf_predict *p)
 {
     if (!p) return;
-    for (int k = 0; k < 2 * QF_MAX_TRACE; k++)
-        p->v[k] = p->dp[k] = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
     p->head = 0;
     p->count = 0;
+    p->still = 0;
     p->started = 0;
     p->q_last = QF_QUAT_IDENTITY;
     p->p_last = qfi_vec3(0.0f, 0.0f, 0.0f);
@@ -60,12 +64,11 @@ void qf_predict_reset(qf_predict *p)
     p->last.p = p->p_last;
 }
 
-static qf_pose extrapolate(const qf_predict *p, float tau)
+/* written through a pointer: no pose returned by value and copied again */
+static void extrapolate(const qf_predict *p, float tau, qf_pose *out)
 {
-    qf_pose out;
-    out.q = qfi_mul(p->q_last, qfi_exp_small(qfi_v3_scale(qfi_vec3_lane4(p->vbar), tau)));
-    out.p = qfi_v3_madd(p->p_last, tau, qfi_vec3_lane4(p->dbar));
-    return out;
+    out->q = qfi_mul(p->q_last, qfi_exp_small(qfi_v3_scale(qfi_vec3_lane4(p->vbar), tau)));
+    out->p = qfi_v3_madd(p->p_last, tau, qfi_vec3_lane4(p->dbar));
 }
 
 qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, qf_pose *out)
@@ -94,11 +97,22 @@ qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, 
         p->q_last = in->q;
         p->p_last = in->p;
         if (p->count < n) p->count++;
-        /* all four lanes are stored, so compilers keep the sums 4-wide */
-        p->vbar = qfi_lane4_weighted_sum(p->w4, &p->v[p->head + 1], n);
-        p->dbar = qfi_lane4_weighted_sum(p->w4, &p->dp[p->head + 1], n);
+        /* all four lanes are stored, so compilers keep the sums 4-wide; the
+         * window [head + 1, head + n] ends in the count entries written since
+         * the restart (see qf_predict_reset) */
+        const int skip = n - p->count;
+        p->vbar = qfi_lane4_weighted_sum_vec(&p->w4[skip], &p->v[p->head + 1 + skip], p->count);
+        /* orientation-only streams: while every position displacement in
+         * the window is exactly zero the sum is +0, so it is not formed */
+        const int still = d.v[0] == 0.0f && d.v[1] == 0.0f && d.v[2] == 0.0f;
+        p->still = still ? (p->still < n ? p->still + 1 : n) : 0;
+        if (p->still >= p->count)
+            p->dbar = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
+        else
+            p->dbar =
+                qfi_lane4_weighted_sum_vec(&p->w4[skip], &p->dp[p->head + 1 + skip], p->count);
     }
-    p->last = extrapolate(p, p->settings.tau);
+    extrapolate(p, p->settings.tau, &p->last);
     *out = p->last;
     if (upstream == QF_OK && p->count < n) return QF_WARMUP;
     return upstream;
@@ -108,6 +122,9 @@ qf_status qf_predict_peek(const qf_predict *p, float tau, qf_pose *out)
 {
     if (!p || !out) return QF_ERR_NULL;
     if (!(tau >= 0.0f && tau <= QF_MAX_TAU)) return QF_ERR_PARAM;
-    *out = p->started ? extrapolate(p, tau) : p->last;
+    if (p->started)
+        extrapolate(p, tau, out);
+    else
+        *out = p->last;
     return QF_OK;
 }
