@@ -27,7 +27,8 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 # Debian packages the build and tests need; `make deps` installs missing ones.
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
             libcmocka-dev pkg-config python3-venv libclang-rt-14-dev \
-            gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+            gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm \
+            qemu-system-x86 busybox-static cpio kmod can-utils libusb-1.0-0-dev
 
 .PHONY: all lib tools captures fuzz-capture test test-c test-asan test-clang test-py deps venv bench demo sizes \
         install uninstall clean lint coverage format help
@@ -83,8 +84,12 @@ test-clang:
 
 # ---- host tools: capture reader, qf-replay, qfc-dump -----------------------
 HOST_DIR   := host_tools/c
-HOST_HDR   := $(HOST_DIR)/capture.h
-HOST_FLAGS := -I$(HOST_DIR)
+HOST_HDR   := $(HOST_DIR)/capture.h port/wire/can.h port/wire/wire.h
+HOST_FLAGS := -I$(HOST_DIR) -Iport/wire
+# the candump reader reassembles CAN frames with the wire codec (port/wire)
+HOST_WIRE_SRC  := port/wire/can.c port/wire/wire.c port/wire/cobs.c
+HOST_WIRE      := $(HOST_WIRE_SRC:port/wire/%.c=$(BUILD)/wire/%.o)
+HOST_WIRE_ASAN := $(HOST_WIRE_SRC:port/wire/%.c=$(ASAN_DIR)/wire/%.o)
 TOOLS      := $(BUILD)/qf-replay $(BUILD)/qfc-dump
 
 tools: $(TOOLS)
@@ -97,32 +102,32 @@ $(BUILD)/host/pose_csv.o: $(HOST_DIR)/pose_csv.c $(HOST_DIR)/pose_csv.h include/
 	@mkdir -p $(dir $@)
 	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -c $< -o $@
 
-$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o $(BUILD)/libqfilter.a
-	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
+$(BUILD)/qf-replay: $(HOST_DIR)/qf_replay.c $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o $(HOST_WIRE) $(BUILD)/libqfilter.a
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o $(HOST_WIRE) -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
 
-$(BUILD)/qfc-dump: $(HOST_DIR)/qfc_dump.c $(BUILD)/host/capture.o
-	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o -o $@ $(LDLIBS)
+$(BUILD)/qfc-dump: $(HOST_DIR)/qfc_dump.c $(BUILD)/host/capture.o $(HOST_WIRE)
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) $< $(BUILD)/host/capture.o $(HOST_WIRE) -o $@ $(LDLIBS)
 
 # test_capture also links the reader (explicit rules override the patterns)
-$(BUILD)/tests/test_capture: tests/c/test_capture.c tests/c/testutil.h $(BUILD)/host/capture.o $(BUILD)/libqfilter.a | $(BUILD)/tests
-	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -Wno-unused-parameter $< $(BUILD)/host/capture.o -o $@ $(BUILD)/libqfilter.a -lcmocka $(LDLIBS)
+$(BUILD)/tests/test_capture: tests/c/test_capture.c tests/c/testutil.h $(BUILD)/host/capture.o $(HOST_WIRE) $(BUILD)/libqfilter.a | $(BUILD)/tests
+	$(CC) $(QF_CFLAGS) $(HOST_FLAGS) -Wno-unused-parameter $< $(BUILD)/host/capture.o $(HOST_WIRE) -o $@ $(BUILD)/libqfilter.a -lcmocka $(LDLIBS)
 
 $(ASAN_DIR)/host/capture.o: $(HOST_DIR)/capture.c $(HOST_HDR) include/qfilter/types.h
 	@mkdir -p $(dir $@)
 	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(HOST_FLAGS) -c $< -o $@
 
-$(ASAN_DIR)/tests/test_capture: tests/c/test_capture.c tests/c/testutil.h $(ASAN_DIR)/host/capture.o $(ASAN_OBJ) | $(ASAN_DIR)/tests
-	$(CC) $(WARN) $(ASAN_FLAGS) -Wno-unused-parameter -fno-math-errno -Iinclude -Isrc $(HOST_FLAGS) $< $(ASAN_DIR)/host/capture.o -o $@ $(ASAN_OBJ) -lcmocka $(LDLIBS)
+$(ASAN_DIR)/tests/test_capture: tests/c/test_capture.c tests/c/testutil.h $(ASAN_DIR)/host/capture.o $(HOST_WIRE_ASAN) $(ASAN_OBJ) | $(ASAN_DIR)/tests
+	$(CC) $(WARN) $(ASAN_FLAGS) -Wno-unused-parameter -fno-math-errno -Iinclude -Isrc $(HOST_FLAGS) $< $(ASAN_DIR)/host/capture.o $(HOST_WIRE_ASAN) -o $@ $(ASAN_OBJ) -lcmocka $(LDLIBS)
 
 # libFuzzer on the reader (clang). New corpus units go to build/, crash
 # inputs to tests/fuzz/corpus/capture/ (commit them: they become seeds).
 FUZZ_DIR  := $(BUILD)/fuzz
 FUZZ_ARGS ?= -max_total_time=60
 
-$(FUZZ_DIR)/fuzz_capture: tests/fuzz/fuzz_capture.c $(HOST_DIR)/capture.c $(HOST_HDR)
+$(FUZZ_DIR)/fuzz_capture: tests/fuzz/fuzz_capture.c $(HOST_DIR)/capture.c $(HOST_HDR) $(HOST_WIRE_SRC)
 	@mkdir -p $(FUZZ_DIR)/corpus
 	clang $(WARN) -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
-	  -fno-math-errno -Iinclude $(HOST_FLAGS) $< $(HOST_DIR)/capture.c -o $@ -lm
+	  -fno-math-errno -Iinclude $(HOST_FLAGS) $< $(HOST_DIR)/capture.c $(HOST_WIRE_SRC) -o $@ -lm
 
 fuzz-capture: $(FUZZ_DIR)/fuzz_capture
 	$< $(FUZZ_DIR)/corpus tests/fuzz/corpus/capture -artifact_prefix=tests/fuzz/corpus/capture/ -max_len=20000 $(FUZZ_ARGS)

@@ -63,23 +63,34 @@ test-port: test-fuzz
 # ---- POSIX bridge and tracker simulator --------------------------------------------
 POSIX_INC  := $(PORT_INC) -Iport/posix -Ihost_tools/c
 POSIX_HDR  := $(wildcard port/posix/*.h) $(WIRE_HDR) host_tools/c/capture.h host_tools/c/pose_csv.h
-POSIX_DEPS := $(BUILD)/posix/link.o $(WIRE_OBJ) $(BUILD)/host/capture.o $(BUILD)/host/pose_csv.o
+POSIX_DEPS := $(BUILD)/posix/link.o $(BUILD)/posix/link_usb.o $(WIRE_OBJ) $(BUILD)/host/capture.o \
+              $(BUILD)/host/pose_csv.o
+# The usb: link needs libusb-1.0 (pkg-config); without it qf-bridge is
+# built all the same and usb: reports that it is not available. `make test`
+# installs libusb-1.0-0-dev (DEB_PKGS) before this is evaluated.
+USB_CFLAGS := $(shell pkg-config --cflags libusb-1.0 2>/dev/null)
+USB_LIBS   := $(shell pkg-config --libs libusb-1.0 2>/dev/null)
+USB_DEF    := $(if $(USB_LIBS),-DQF_HAVE_LIBUSB)
 
 $(BUILD)/posix/%.o: port/posix/%.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
 	@mkdir -p $(@D)
 	$(CC) $(QF_CFLAGS) $(POSIX_INC) -c $< -o $@
 
+$(BUILD)/posix/link_usb.o: port/posix/link_usb.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(QF_CFLAGS) $(POSIX_INC) $(USB_DEF) $(USB_CFLAGS) -c $< -o $@
+
 $(BUILD)/qf-bridge: $(BUILD)/posix/qf_bridge.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
-	$(CC) $^ -o $@ $(LDLIBS)
+	$(CC) $^ -o $@ $(USB_LIBS) $(LDLIBS)
 
 $(BUILD)/qf-tracker-sim: $(BUILD)/posix/qf_tracker_sim.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
-	$(CC) $^ -o $@ $(LDLIBS)
+	$(CC) $^ -o $@ $(USB_LIBS) $(LDLIBS)
 
 BRIDGE_TOOLS := $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-bridge-bench
 tools: $(BRIDGE_TOOLS)
 
 $(BUILD)/qf-bridge-bench: $(BUILD)/posix/qf_bridge_bench.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
-	$(CC) $^ -o $@ -lutil $(LDLIBS)
+	$(CC) $^ -o $@ -lutil $(USB_LIBS) $(LDLIBS)
 
 # Latency, throughput and CPU cost at 16 devices x 1 kHz (figures, no assertions).
 .PHONY: bench-bridge
@@ -88,22 +99,26 @@ bench-bridge: $(BUILD)/qf-bridge $(BUILD)/qf-bridge-bench
 	$(BUILD)/qf-bridge-bench --transport udp --bridge $(BUILD)/qf-bridge -- --filter none predict=2 trace=3
 
 # ---- the bridge and simulator under ASan+UBSan, through the same pty tests -----------
-ASAN_POSIX_DEPS := $(ASAN_DIR)/posix/link.o $(WIRE_ASAN_OBJ) $(ASAN_DIR)/host/capture.o \
+ASAN_POSIX_DEPS := $(ASAN_DIR)/posix/link.o $(ASAN_DIR)/posix/link_usb.o $(WIRE_ASAN_OBJ) $(ASAN_DIR)/host/capture.o \
                    $(ASAN_DIR)/host/pose_csv.o $(ASAN_OBJ)
 
 $(ASAN_DIR)/posix/%.o: port/posix/%.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
 	@mkdir -p $(@D)
 	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(POSIX_INC) -c $< -o $@
 
+$(ASAN_DIR)/posix/link_usb.o: port/posix/link_usb.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(POSIX_INC) $(USB_DEF) $(USB_CFLAGS) -c $< -o $@
+
 $(ASAN_DIR)/host/pose_csv.o: host_tools/c/pose_csv.c host_tools/c/pose_csv.h include/qfilter/types.h
 	@mkdir -p $(@D)
 	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude -Ihost_tools/c -c $< -o $@
 
 $(ASAN_DIR)/qf-bridge: $(ASAN_DIR)/posix/qf_bridge.o $(ASAN_POSIX_DEPS)
-	$(CC) $(ASAN_FLAGS) $^ -o $@ $(LDLIBS)
+	$(CC) $(ASAN_FLAGS) $^ -o $@ $(USB_LIBS) $(LDLIBS)
 
 $(ASAN_DIR)/qf-tracker-sim: $(ASAN_DIR)/posix/qf_tracker_sim.o $(ASAN_POSIX_DEPS)
-	$(CC) $(ASAN_FLAGS) $^ -o $@ $(LDLIBS)
+	$(CC) $(ASAN_FLAGS) $^ -o $@ $(USB_LIBS) $(LDLIBS)
 
 .PHONY: test-port-asan
 test-port-asan: $(ASAN_DIR)/qf-bridge $(ASAN_DIR)/qf-tracker-sim $(BUILD)/qf-replay venv
@@ -123,3 +138,20 @@ lint-port:
 	  --suppress=checkersReport -Iinclude -Iport/wire -Iport/posix -Ihost_tools/c port/wire port/posix
 	clang-tidy --quiet $(WIRE_SRC) -- $(WARN) -fno-math-errno -Iinclude -Iport/wire
 lint: lint-port
+
+# ---- SocketCAN and USB against real kernel drivers, in a QEMU guest ---------------
+# tests/qemu/run.sh boots Debian's stock kernel (fetched with apt-get download,
+# cached in $(BUILD)/qemu/) with a busybox initramfs: one boot for every CAN
+# case (vcan), one for every USB case (dummy_hcd + FunctionFS). A guest that
+# fails a case, panics or hangs fails the target. Boot times in
+# $(BUILD)/qemu/*.time.
+.PHONY: test-qemu test-qemu-can test-qemu-usb
+test-qemu-can: $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay
+	sh tests/qemu/run.sh can $(BUILD)
+
+test-qemu-usb: $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay
+	sh tests/qemu/run.sh usb $(BUILD)
+
+test-qemu: test-qemu-can test-qemu-usb
+
+test-port: test-qemu

@@ -32,12 +32,12 @@ static void reader_init(qfc_reader *r, qfc_format fmt, const char *name)
     snprintf(r->name, sizeof r->name, "%s", name);
     for (int i = 0; i < 8; i++)
         r->csv_col[i] = -1;
+    qf_can_reasm_init(&r->can, QF_CAN_DEFAULT_BASE);
 }
 
 static int check_format(qfc_reader *r, qfc_format fmt)
 {
-    if (fmt == QFC_AUTO || fmt == QFC_PSS || fmt == QFC_CSV) return 0;
-    if (fmt == QFC_CANDUMP) return fail(r, 0, "candump format is not supported yet");
+    if (fmt == QFC_AUTO || fmt == QFC_PSS || fmt == QFC_CSV || fmt == QFC_CANDUMP) return 0;
     return fail(r, 0, "unknown capture format %d", (int)fmt);
 }
 
@@ -433,10 +433,133 @@ static int parse_csv_row(qfc_reader *r, char *line, qfc_record *rec)
     return 1;
 }
 
+/* ---- candump -L logs ------------------------------------------------------ */
+
+static int hex_value(char c)
+{
+    if (c >= '0' && c <= '9') return c - '0';
+    c = (char)lower(c);
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    return -1;
+}
+
+/* "(SEC.USEC) IFACE ID#DATA" or "... ID##FDATA" into *f; 1 a data frame,
+ * 0 a frame that is never ours (remote), -1 malformed (error set). */
+static int parse_candump_line(qfc_reader *r, const char *s, qf_can_frame *f)
+{
+    if (*s++ != '(') return fail(r, r->line, "candump: expected '(' and a timestamp");
+    const char *close = strchr(s, ')');
+    if (!close || close == s) return fail(r, r->line, "candump: bad timestamp");
+    for (const char *c = s; c < close; c++)
+        if (!is_digit(*c) && *c != '.') return fail(r, r->line, "candump: bad timestamp");
+    s = skip_ws(close + 1);
+    size_t iface = token_len(s, "");
+    if (iface == 0) return fail(r, r->line, "candump: no interface");
+    s = skip_ws(s + iface);
+    uint32_t id = 0;
+    size_t digits = 0;
+    for (; hex_value(*s) >= 0; s++, digits++)
+        id = id << 4 | (uint32_t)hex_value(*s);
+    if ((digits != 3 && digits != 8) || *s != '#')
+        return fail(r, r->line, "candump: expected ID#DATA (3 or 8 hex digits)");
+    s++;
+    memset(f, 0, sizeof *f);
+    size_t cap = 8;
+    if (*s == '#') { /* CAN FD: a flags nibble, then up to 64 bytes */
+        if (hex_value(s[1]) < 0) return fail(r, r->line, "candump: bad FD flags");
+        s += 2;
+        f->fd = 1;
+        cap = 64;
+    } else if (*s == 'R' || *s == 'r') {
+        return 0; /* a remote frame carries no data */
+    }
+    size_t n = 0;
+    while (*s && !is_ws(*s)) {
+        if (*s == '.') {
+            s++;
+            continue;
+        }
+        int hi = hex_value(s[0]), lo = hi >= 0 ? hex_value(s[1]) : -1;
+        if (lo < 0 || n == cap) return fail(r, r->line, "candump: bad data bytes");
+        f->data[n++] = (uint8_t)(hi << 4 | lo);
+        s += 2;
+    }
+    if (*skip_ws(s) != '\0') return fail(r, r->line, "candump: trailing text");
+    f->len = (uint8_t)n;
+    /* a standard identifier is never qfilter traffic (29-bit ids only) */
+    f->id = digits == 8 ? id : 0xFFFFFFFFu;
+    return 1;
+}
+
+/* The gathered poses as a record: devices 0..ndev-1, missing ones NaN. */
+static int emit_candump_record(qfc_reader *r, qfc_record *rec)
+{
+    r->can_have = 0;
+    if (r->ndev == 0) {
+        int top = 0;
+        for (int d = 0; d < QFC_MAX_DEVICES; d++)
+            if (r->can_seen & (1u << d)) top = d;
+        r->ndev = top + 1;
+        r->can_has_p = r->can_rec.dev[top].has_p;
+    }
+    if (r->can_seen >> r->ndev)
+        return fail(r, r->line, "candump: device id beyond the %d of the first record", r->ndev);
+    *rec = r->can_rec;
+    rec->ndev = r->ndev;
+    for (int d = 0; d < r->ndev; d++) {
+        if (r->can_seen & (1u << d)) continue;
+        rec->dev[d].q.w = rec->dev[d].q.x = rec->dev[d].q.y = rec->dev[d].q.z = NAN;
+        rec->dev[d].p.x = rec->dev[d].p.y = rec->dev[d].p.z = 0.0f;
+        rec->dev[d].has_p = r->can_has_p;
+    }
+    return 1;
+}
+
+static void gather_pose(qfc_reader *r, const qf_wire_pose *p)
+{
+    if (!r->can_have) {
+        memset(&r->can_rec, 0, sizeof r->can_rec);
+        r->can_have = 1;
+        r->can_seen = 0;
+        r->can_seq = p->seq;
+        r->can_rec.t_ns = p->t_ns;
+    }
+    r->can_seen |= 1u << p->device;
+    r->can_rec.dev[p->device].q = p->q;
+    r->can_rec.dev[p->device].p = p->p;
+    r->can_rec.dev[p->device].has_p = (p->flags & QF_WIRE_F_POSITION) != 0;
+}
+
+/* One candump line: 1 a record is complete in *rec, 0 read on, -1 error. */
+static int candump_line(qfc_reader *r, const char *s, qfc_record *rec)
+{
+    qf_can_frame f;
+    int got = parse_candump_line(r, s, &f);
+    if (got <= 0) return got;
+    qf_wire_pose p;
+    if (!qf_can_reasm_push(&r->can, &f, &p)) return 0;
+    if (p.device >= QFC_MAX_DEVICES)
+        return fail(r, r->line, "candump: device id %u above %d", (unsigned)p.device,
+                    QFC_MAX_DEVICES - 1);
+    if (r->can_have && p.seq == r->can_seq && (r->can_seen & (1u << p.device)))
+        return 0; /* the same pose again (a duplicated FD frame): already held */
+    int done = 0;
+    if (r->can_have && p.seq != r->can_seq) { /* the next record begins */
+        if (emit_candump_record(r, rec) < 0) return -1;
+        done = 1;
+    }
+    gather_pose(r, &p);
+    return done;
+}
+
 /* ---- records -------------------------------------------------------------- */
 
 static int detect(qfc_reader *r, const char *line)
 {
+    if (line[0] == '(') {
+        r->format = QFC_CANDUMP;
+        return 0;
+    }
     if (line[0] == 't' && (line[1] == ',' || line[1] == '\0' || is_ws(line[1]))) {
         r->format = QFC_CSV;
         return 0;
@@ -446,8 +569,8 @@ static int detect(qfc_reader *r, const char *line)
         return 0;
     }
     return fail(r, r->line,
-                "cannot tell the format: expected a CSV header 't,qw,qx,qy,qz,...' or PSS "
-                "lines 't : x y z ((w] x y z) ...'");
+                "cannot tell the format: expected a CSV header 't,qw,qx,qy,qz,...', PSS "
+                "lines 't : x y z ((w] x y z) ...' or candump -L lines '(sec) iface id#data'");
 }
 
 int qfc_next(qfc_reader *r, qfc_record *rec)
@@ -457,6 +580,7 @@ int qfc_next(qfc_reader *r, qfc_record *rec)
     for (;;) {
         char *line = r->buf; /* set by next_line when it returns 1 */
         int st = next_line(r, &line);
+        if (st == 0 && r->format == QFC_CANDUMP && r->can_have) return emit_candump_record(r, rec);
         if (st <= 0) return st;
         if (r->line == 1 && (unsigned char)line[0] == 0xEF && (unsigned char)line[1] == 0xBB &&
             (unsigned char)line[2] == 0xBF)
@@ -464,6 +588,11 @@ int qfc_next(qfc_reader *r, qfc_record *rec)
         const char *s = skip_ws(line);
         if (*s == '\0' || *s == '#') continue;
         if (r->format == QFC_AUTO && detect(r, s) != 0) return -1;
+        if (r->format == QFC_CANDUMP) {
+            int got = candump_line(r, s, rec);
+            if (got != 0) return got;
+            continue;
+        }
         if (r->format == QFC_PSS) {
             memset(rec, 0, sizeof *rec);
             return parse_pss(r, s, rec);

@@ -26,8 +26,23 @@
  *   '\r' (CRLF files) is ignored. A line longer than QFC_LINE_MAX - 1 bytes
  *   is an error.
  *
- *   QFC_AUTO picks CSV if the first line starts with "t," and PSS if it
- *   contains ':'. QFC_CANDUMP is reserved (rejected for now).
+ *   QFC_CANDUMP  a can-utils `candump -L` log of qfilter CAN traffic
+ *            (docs/wire-format.md, "CAN"; identifier base QF_CAN_DEFAULT_BASE):
+ *                (SEC.USEC) IFACE ID#DATA        classic frame
+ *                (SEC.USEC) IFACE ID##FDATA      CAN FD frame (F: flags nibble)
+ *            ID is hex, 3 digits standard or 8 extended; DATA hex byte pairs
+ *            ('.' separators allowed); ID#R... remote frames and error
+ *            frames are read and ignored, as is foreign traffic. Frames are
+ *            reassembled with qf_can_reasm (port/wire/can.h) exactly as the
+ *            bridge does; the poses of one sequence number make a record
+ *            (device d of the pose frame is device d of the record, t is the
+ *            pose's own timestamp, not candump's). The device count is fixed
+ *            by the first record (its highest device id + 1, at most
+ *            QFC_MAX_DEVICES); a device whose pose is missing from a later
+ *            record (a lost fragment) is a dropout there: NaN quaternion.
+ *
+ *   QFC_AUTO picks CSV if the first line starts with "t,", candump if it
+ *   starts with '(' and PSS if it contains ':'.
  *
  * Errors are sticky: after qfc_next() returns -1, qfc_error() says
  * "FILE:LINE: message" and every later call returns -1.
@@ -39,6 +54,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "can.h"
 #include "qfilter/types.h"
 
 #ifdef __cplusplus
@@ -79,6 +95,13 @@ typedef struct qfc_reader {
     int csv_col[8];  /* CSV: column of t,qw,qx,qy,qz,px,py,pz (-1: absent) */
     char name[256];
     char err[672]; /* name + line + message */
+    /* candump: the reassembler, and the record being gathered */
+    qf_can_reasm can;
+    qfc_record can_rec;
+    int can_have;      /* can_rec holds at least one pose */
+    uint32_t can_seq;  /* their sequence number */
+    unsigned can_seen; /* bit d: device d's pose is in can_rec */
+    int can_has_p;     /* the first record's poses carry positions */
 } qfc_reader;
 
 /* Open a file ("-" reads stdin). Returns 0, or -1 with qfc_error() set. */

@@ -54,9 +54,10 @@ static const struct {
 static void usage(FILE *f)
 {
     fputs("usage: qf-replay [options] CAPTURE   (CAPTURE '-' = stdin)\n"
-          "Replays a capture (PSS text or CSV t,qw,qx,qy,qz[,px,py,pz]) through a filter\n"
+          "Replays a capture (PSS text, CSV t,qw,qx,qy,qz[,px,py,pz] or a candump -L log\n"
+          "of qfilter CAN frames) through a filter\n"
           "chain; prints CSV t,qw,qx,qy,qz,status[,px,py,pz], one row per input sample.\n"
-          "  --format auto|pss|csv    capture format (default auto)\n"
+          "  --format auto|pss|csv|candump  capture format (default auto)\n"
           "  --device N               device of a multi-device PSS capture (default 0)\n"
           "  --filter NAME            filter family (see --list-filters; default none)\n"
           "  --config FILE            settings text (qf_config_parse), applied first\n"
@@ -167,8 +168,10 @@ int main(int argc, char **argv)
                 format = QFC_PSS;
             else if (strcmp(value, "csv") == 0)
                 format = QFC_CSV;
+            else if (strcmp(value, "candump") == 0)
+                format = QFC_CANDUMP;
             else
-                return die(2, "--format must be auto, pss or csv, not '%s'", value);
+                return die(2, "--format must be auto, pss, csv or candump, not '%s'", value);
         } else if (strcmp(name, "--device") == 0) {
             char *end;
             device = strtol(value, &end, 10);

@@ -1,10 +1,14 @@
 /* Links of the host bridge (link.h): serial (termios), UDP, stdout, capture
- * files. */
+ * files, SocketCAN; the libusb link is in link_usb.c. */
 #define _DEFAULT_SOURCE /* cfmakeraw, the Linux baud constants, getaddrinfo */
 #include "link.h"
 
 #include <errno.h>
 #include <fcntl.h>
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
 #include <netdb.h>
 #include <stdlib.h>
 #include <string.h>
@@ -88,7 +92,47 @@ int qfl_parse(qfl_link *l, const char *spec, int output)
             return set_err(l, "bad capture path", spec);
         return 0;
     }
-    return set_err(l, "unknown link (serial:, udp:, stdout, file:)", spec);
+    if (strncmp(spec, "can:", 4) == 0) {
+        const char *p = spec + 4, *comma = strchr(p, ',');
+        size_t n = comma ? (size_t)(comma - p) : strlen(p);
+        l->kind = QFL_CAN;
+        l->can_base = QF_CAN_DEFAULT_BASE;
+        if (n == 0 || copy_str(l->iface, sizeof l->iface, p, n) || n >= IFNAMSIZ)
+            return set_err(l, "bad CAN interface", spec);
+        while (comma) {
+            const char *opt = comma + 1;
+            comma = strchr(opt, ',');
+            size_t on = comma ? (size_t)(comma - opt) : strlen(opt);
+            if (on == 2 && !strncmp(opt, "fd", 2)) {
+                l->can_fd = 1;
+            } else if (on > 5 && !strncmp(opt, "base=", 5)) {
+                char num[16], *end;
+                if (copy_str(num, sizeof num, opt + 5, on - 5)) return set_err(l, "bad base", spec);
+                long b = strtol(num, &end, 0);
+                if (*end || b < 0 || b > (long)QF_CAN_BASE_MAX)
+                    return set_err(l, "CAN base must be 0..0x3FF", spec);
+                l->can_base = (uint16_t)b;
+            } else {
+                return set_err(l, "unknown CAN option (fd, base=N)", spec);
+            }
+        }
+        return 0;
+    }
+    if (strncmp(spec, "usb:", 4) == 0) {
+        if (output) return set_err(l, "usb: is an input", NULL);
+        char *end;
+        unsigned long vid = strtoul(spec + 4, &end, 16);
+        if (end == spec + 4 || *end != ':' || vid > 0xFFFF) return set_err(l, "bad USB VID", spec);
+        const char *pid_text = end + 1;
+        unsigned long pid = strtoul(pid_text, &end, 16);
+        if (end == pid_text || *end || pid > 0xFFFF) return set_err(l, "bad USB PID", spec);
+        l->kind = QFL_USB;
+        l->usb_vid = (uint16_t)vid;
+        l->usb_pid = (uint16_t)pid;
+        qf_usb_rx_init(&l->usb_rx);
+        return 0;
+    }
+    return set_err(l, "unknown link (serial:, udp:, stdout, file:, can:, usb:)", spec);
 }
 
 static speed_t baud_constant(int baud)
@@ -161,6 +205,154 @@ static int open_udp(qfl_link *l)
     return 0;
 }
 
+/* A raw CAN socket bound to the interface. Input takes classic and FD
+ * frames (FD when the interface's MTU allows) and error frames of every
+ * class, so bus errors are seen and counted rather than silently missed. */
+static int open_can(qfl_link *l)
+{
+    unsigned ifindex = if_nametoindex(l->iface);
+    if (ifindex == 0) return set_err(l, l->iface, strerror(errno));
+    int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+    if (fd < 0) return set_err(l, "CAN socket", strerror(errno));
+    int on = 1;
+    l->can_fd_ok = setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on) == 0;
+    if (l->can_fd && !l->can_fd_ok) {
+        close(fd);
+        return set_err(l, "CAN FD not supported", strerror(errno));
+    }
+    if (!l->output) {
+        can_err_mask_t err_mask = CAN_ERR_MASK;
+        setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask);
+        int sz = 1 << 20; /* bursts of many devices while the loop is busy */
+        setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &sz, sizeof sz);
+    } else {
+        /* a sender does not read its own bus */
+        setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, NULL, 0);
+    }
+    struct sockaddr_can addr;
+    memset(&addr, 0, sizeof addr);
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = (int)ifindex;
+    if (bind(fd, (struct sockaddr *)&addr, sizeof addr) != 0) {
+        close(fd);
+        return set_err(l, "CAN bind", strerror(errno));
+    }
+    l->fd = fd;
+    return 0;
+}
+
+int qfl_can_send(qfl_link *l, const qf_can_frame *f)
+{
+    struct canfd_frame raw;
+    memset(&raw, 0, sizeof raw);
+    raw.can_id = (f->id & CAN_EFF_MASK) | CAN_EFF_FLAG;
+    raw.len = f->len;
+    memcpy(raw.data, f->data, f->len <= CANFD_MAX_DLEN ? f->len : CANFD_MAX_DLEN);
+    size_t mtu = CAN_MTU;
+    if (f->fd) {
+        raw.flags = CANFD_BRS;
+        mtu = CANFD_MTU;
+    }
+    ssize_t n = write(l->fd, &raw, mtu);
+    if (n == (ssize_t)mtu) {
+        l->stats.can_frames_out++;
+        l->stats.bytes_out += f->len;
+        return 0;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS || errno == EINTR))
+        return 1;
+    if (n < 0 && errno == ENETDOWN) { /* interface down (or bus-off): the frame is gone */
+        l->stats.can_net_down++;
+        return 2;
+    }
+    set_err(l, "CAN write", n < 0 ? strerror(errno) : "short write");
+    return -1;
+}
+
+int qfl_can_send_error(qfl_link *l, uint32_t err_class)
+{
+    struct can_frame raw;
+    memset(&raw, 0, sizeof raw);
+    raw.can_id = CAN_ERR_FLAG | (err_class & CAN_ERR_MASK);
+    raw.len = CAN_ERR_DLC;
+    ssize_t n = write(l->fd, &raw, CAN_MTU);
+    if (n == (ssize_t)CAN_MTU) return 0;
+    if (n < 0 && (errno == EAGAIN || errno == ENOBUFS || errno == EINTR)) return 1;
+    set_err(l, "CAN write", n < 0 ? strerror(errno) : "short write");
+    return -1;
+}
+
+/* Next CAN frame into the reassembler: 1 pose, 0 none now, -1 down. */
+static int read_can_pose(qfl_link *l, qf_wire_pose *pose)
+{
+    for (;;) {
+        struct canfd_frame raw;
+        ssize_t n = read(l->fd, &raw, sizeof raw);
+        if (n < 0) {
+            if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return 0;
+            if (errno == ENETDOWN) { /* reported once when the interface goes down */
+                l->stats.can_net_down++;
+                return 0;
+            }
+            set_err(l, l->iface, strerror(errno));
+            return -1; /* ENODEV: the interface is gone; re-bind by name later */
+        }
+        if (n != (ssize_t)CAN_MTU && n != (ssize_t)CANFD_MTU) continue;
+        l->stats.can_frames_in++;
+        l->stats.bytes_in += raw.len;
+        if (raw.can_id & CAN_ERR_FLAG) {
+            l->stats.can_error_frames++;
+            if (raw.can_id & CAN_ERR_BUSOFF) l->stats.can_bus_off++;
+            continue;
+        }
+        qf_can_frame f;
+        f.fd = n == (ssize_t)CANFD_MTU;
+        f.len = raw.len <= sizeof f.data ? raw.len : (uint8_t)sizeof f.data;
+        memcpy(f.data, raw.data, f.len);
+        /* a standard (11-bit) or remote frame is never ours: an id above
+         * the 29-bit range makes the reassembler count it as foreign */
+        f.id = (raw.can_id & CAN_EFF_FLAG) && !(raw.can_id & CAN_RTR_FLAG)
+                   ? (raw.can_id & CAN_EFF_MASK)
+                   : 0xFFFFFFFFu;
+        if (qf_can_reasm_push(&l->reasm, &f, pose)) return 1;
+    }
+}
+
+/* Queued CAN frames (qf_can_frame records in l->out) go out whole. */
+static int flush_can(qfl_link *l)
+{
+    size_t off = 0;
+    while (off + sizeof(qf_can_frame) <= l->out_len) {
+        qf_can_frame f;
+        memcpy(&f, l->out + off, sizeof f);
+        int r = qfl_can_send(l, &f);
+        if (r == 1) break;
+        if (r < 0) return -1;
+        if (r == 2) l->stats.dropped_out++;
+        off += sizeof f;
+    }
+    memmove(l->out, l->out + off, l->out_len - off);
+    l->out_len -= off;
+    return 0;
+}
+
+static int write_can_pose(qfl_link *l, const qf_wire_pose *pose)
+{
+    qf_can_frame f[QF_CAN_FRAGMENTS];
+    size_t nf = 0;
+    if (l->can_fd)
+        nf = qf_can_encode_fd(pose, l->can_base, &f[0]) == QF_WIRE_OK ? 1u : 0u;
+    else
+        nf = qf_can_fragment(pose, l->can_base, f, QF_CAN_FRAGMENTS);
+    if (nf == 0 || sizeof l->out - l->out_len < nf * sizeof f[0]) {
+        l->stats.dropped_out++; /* the bus is not draining: drop whole poses */
+        return 1;
+    }
+    memcpy(l->out + l->out_len, f, nf * sizeof f[0]);
+    l->out_len += nf * sizeof f[0];
+    return flush_can(l);
+}
+
 int qfl_open(qfl_link *l)
 {
     int rc = 0;
@@ -180,6 +372,17 @@ int qfl_open(qfl_link *l)
     case QFL_STDOUT:
         l->fd = STDOUT_FILENO;
         if (!l->raw) l->csv = stdout;
+        break;
+    case QFL_CAN: {
+        qf_can_stats keep_can = l->reasm.stats;
+        qf_can_reasm_init(&l->reasm, l->can_base);
+        l->reasm.stats = keep_can;
+        rc = open_can(l);
+        break;
+    }
+    case QFL_USB:
+        qf_usb_rx_restart(&l->usb_rx);
+        rc = qfl_usb_open(l);
         break;
     case QFL_FILE:
         if (qfc_open(&l->reader, l->path, QFC_AUTO) != 0)
@@ -202,7 +405,11 @@ void qfl_close(qfl_link *l)
 {
     if (l->kind == QFL_FILE && l->is_up) qfc_close(&l->reader);
     if (l->csv) fflush(l->csv);
-    if (l->fd >= 0 && l->kind != QFL_STDOUT) close(l->fd);
+    if (l->kind == QFL_USB) {
+        qfl_usb_close(l);
+    } else if (l->fd >= 0 && l->kind != QFL_STDOUT) {
+        close(l->fd);
+    }
     l->fd = -1;
     l->is_up = 0;
 }
@@ -266,6 +473,8 @@ int qfl_read_pose(qfl_link *l, qf_wire_pose *pose)
 {
     if (!l->is_up) return -1;
     if (l->kind == QFL_FILE) return read_file_pose(l, pose);
+    if (l->kind == QFL_CAN) return read_can_pose(l, pose);
+    if (l->kind == QFL_USB) return qfl_usb_read_pose(l, pose);
     for (;;) {
         while (l->in_pos < l->in_len) {
             size_t used;
@@ -295,6 +504,7 @@ int qfl_flush(qfl_link *l)
         fflush(l->csv);
         return 0;
     }
+    if (l->kind == QFL_CAN) return flush_can(l);
     size_t off = 0;
     while (off < l->out_len) {
         ssize_t n = write(l->fd, l->out + off, l->out_len - off);
@@ -331,6 +541,7 @@ int qfl_write_pose(qfl_link *l, const qf_wire_pose *pose)
         qfo_csv_row(l->csv, pose->t_ns, &out, (qf_status)pose->status, l->csv_has_p);
         return 0;
     }
+    if (l->kind == QFL_CAN) return write_can_pose(l, pose);
     uint8_t frame[QF_WIRE_SERIAL_MAX];
     size_t n = qf_wire_encode_serial(pose, frame, sizeof frame);
     if (n == 0) {

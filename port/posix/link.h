@@ -12,10 +12,23 @@
  *   file        file:CAPTURE             in: capture reader (capture.h), one pose
  *                                        per device per record, seq = record index
  *
- * The later SocketCAN link (can:IFACE, frames through port/wire/can.h's
- * reassembler) and libusb link (usb:VID:PID, bulk IN/OUT carrying the COBS
- * stream) slot in as further kinds: each supplies open/close, a pollable
- * fd, read_pose and write_pose, and the down/retry life cycle below is common.
+ *   can         can:IFACE[,fd][,base=N]  SocketCAN CAN_RAW, 29-bit ids of port/wire/can.h:
+ *                                        out: 6 classic fragments, or one FD frame
+ *                                        with ",fd"; in: classic and FD frames both
+ *                                        (CAN_RAW_FD_FRAMES when the interface
+ *                                        allows), reassembled by qf_can_reasm
+ *   usb         usb:VID:PID (in)         libusb-1.0 (link_usb.c): the vendor
+ *                                        interface's bulk IN endpoint carrying the
+ *                                        COBS stream (docs/wire-format.md, "USB")
+ *
+ * Every kind supplies open/close, a pollable fd, read_pose and write_pose;
+ * the down/retry life cycle below is common. CAN error frames (bus errors,
+ * controller problems, bus-off) are received and counted, never fatal; an
+ * interface that is down (ENETDOWN) is counted and waited out; one that
+ * vanished (ENODEV) takes the link down and it is re-bound by name on retry.
+ * A USB device that is unplugged (LIBUSB_ERROR_NO_DEVICE, a failed transfer)
+ * takes the link down; each retry enumerates afresh, so the device is found
+ * again when it is plugged back in, without a restart.
  *
  * Life cycle: qfl_open(); while up, qfl_read_pose()/qfl_write_pose(); when
  * either reports the link down (device unplugged, pty master closed, EIO),
@@ -30,7 +43,9 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "can.h"
 #include "capture.h"
+#include "usb.h"
 #include "wire.h"
 
 #define QFL_BACKOFF_MIN_NS 20000000LL   /* 20 ms */
@@ -38,7 +53,7 @@
 #define QFL_OUT_BUF        16384        /* bytes queued for a slow serial port */
 #define QFL_IN_BUF         4096
 
-typedef enum { QFL_SERIAL, QFL_UDP, QFL_STDOUT, QFL_FILE } qfl_kind;
+typedef enum { QFL_SERIAL, QFL_UDP, QFL_STDOUT, QFL_FILE, QFL_CAN, QFL_USB } qfl_kind;
 
 typedef struct qfl_link_stats {
     uint64_t opens;         /* successful opens (1 + reconnects) */
@@ -46,7 +61,16 @@ typedef struct qfl_link_stats {
     uint64_t downs;         /* times the link went away */
     uint64_t bytes_in, bytes_out;
     uint64_t dropped_out; /* output frames dropped (link down or full) */
+    /* CAN */
+    uint64_t can_frames_in, can_frames_out;
+    uint64_t can_error_frames; /* error frames received (CAN_ERR_FLAG) */
+    uint64_t can_bus_off;      /* of those, reporting bus-off */
+    uint64_t can_net_down;     /* ENETDOWN: interface down, frames lost */
+    /* USB */
+    uint64_t usb_transfers, usb_zlps, usb_transfer_errors;
 } qfl_link_stats;
+
+struct qfl_usb; /* libusb state (link_usb.c) */
 
 typedef struct qfl_link {
     qfl_kind kind;
@@ -71,6 +95,16 @@ typedef struct qfl_link {
     qfc_record rec;
     int rec_next_dev; /* next device of rec to emit; rec.ndev when used up */
     uint32_t rec_index;
+    /* CAN */
+    int can_fd;        /* ",fd": send CAN FD frames */
+    int can_fd_ok;     /* the socket takes CAN FD frames */
+    uint16_t can_base; /* identifier base (can.h) */
+    char iface[32];
+    qf_can_reasm reasm;
+    /* USB */
+    uint16_t usb_vid, usb_pid;
+    struct qfl_usb *usb;
+    qf_usb_rx usb_rx;
     /* stdout CSV */
     FILE *csv;
     int csv_device; /* device printed (-1: all) */
@@ -100,6 +134,18 @@ int qfl_flush(qfl_link *l);
 void qfl_down(qfl_link *l, int64_t now_ns);
 /* If down and due, try to open. Returns 1 if up (was or is now). */
 int qfl_retry(qfl_link *l, int64_t now_ns);
+/* CAN: send one frame now. 0 sent, 1 would block (queue full: retry),
+ * 2 lost (interface down, counted), -1 link down (l->err set). */
+int qfl_can_send(qfl_link *l, const qf_can_frame *f);
+/* CAN: an error frame (CAN_ERR_FLAG | class bits, 8 data bytes), as a
+ * controller reports them; used by the simulator's bus-error fault. */
+int qfl_can_send_error(qfl_link *l, uint32_t err_class);
+/* The libusb link (link_usb.c), called through the functions above. Built
+ * without libusb-1.0 (QF_HAVE_LIBUSB undefined), every open fails with a
+ * message saying so. The pollable fd is an epoll set of libusb's fds. */
+int qfl_usb_open(qfl_link *l);
+void qfl_usb_close(qfl_link *l);
+int qfl_usb_read_pose(qfl_link *l, qf_wire_pose *pose);
 /* CLOCK_MONOTONIC in ns. */
 int64_t qfl_now_ns(void);
 

@@ -2,7 +2,9 @@
  * qf-bridge: tracker frames in, filtered frames out.
  *
  *   qf-bridge --in serial:/dev/ttyX[,BAUD] | udp:[HOST:]PORT | file:CAPTURE
+ *                  | can:IFACE[,fd] | usb:VID:PID
  *             --out serial:PATH[,BAUD] | udp:HOST:PORT | stdout | stdout:raw
+ *                  | can:IFACE[,fd]
  *             [--filter NAME [key=value ...]] [--config FILE]
  *             [--device N|all] [--retry-max-ms MS]
  *
@@ -17,8 +19,10 @@
  * pose_csv.c, shared), for device 0 unless --device says otherwise.
  *
  * One poll() loop, no threads. A serial port that disappears (EOF, EIO,
- * POLLHUP) is closed and reopened with exponential backoff until it returns;
- * the process never restarts. SIGINT/SIGTERM stop cleanly; SIGUSR1 prints
+ * POLLHUP), a CAN interface that is deleted or a USB device that is
+ * unplugged is closed and reopened with exponential backoff until it
+ * returns; the process never restarts. CAN error frames and a downed CAN
+ * interface are counted and survived (link.h). SIGINT/SIGTERM stop cleanly; SIGUSR1 prints
  * the statistics to stderr, as does the exit. Exit: 0 ok, 1 runtime error,
  * 2 usage.
  */
@@ -122,7 +126,8 @@ static uint64_t hist_quantile(const hist *h, double q)
 
 static void print_stats(const bridge *b)
 {
-    const qf_wire_stream_stats *s = &b->in.stream.stats;
+    const qf_wire_stream_stats *s =
+        b->in.kind == QFL_USB ? &b->in.usb_rx.stream.stats : &b->in.stream.stats;
     fprintf(stderr,
             "qf-bridge: stats frames_in=%" PRIu64 " frames_out=%" PRIu64 " devices=%d"
             " lost=%" PRIu64 " duplicates=%" PRIu64 " stale=%" PRIu64 " seq_restarts=%" PRIu64
@@ -137,6 +142,28 @@ static void print_stats(const bridge *b)
             b->in.stats.opens ? b->in.stats.opens - 1 : 0,
             b->out.stats.opens ? b->out.stats.opens - 1 : 0, b->out.stats.dropped_out,
             hist_quantile(&b->proc, 0.5), hist_quantile(&b->proc, 0.99), b->proc.max);
+    const qfl_link_stats *ls = &b->in.stats;
+    if (b->in.kind == QFL_CAN) {
+        const qf_can_stats *c = &b->in.reasm.stats;
+        fprintf(stderr,
+                "qf-bridge: can frames=%" PRIu64 " poses=%" PRIu64 " foreign=%" PRIu64
+                " malformed=%" PRIu64 " duplicates=%" PRIu64 " abandoned=%" PRIu64
+                " evictions=%" PRIu64 " crc_errors=%" PRIu64 " mismatches=%" PRIu64
+                " error_frames=%" PRIu64 " bus_off=%" PRIu64 " net_down=%" PRIu64 "\n",
+                ls->can_frames_in, c->poses, c->foreign, c->malformed, c->duplicates, c->abandoned,
+                c->evictions, c->crc_errors, c->mismatches, ls->can_error_frames, ls->can_bus_off,
+                ls->can_net_down);
+    }
+    if (b->in.kind == QFL_USB) {
+        const qf_wire_stream_stats *us = &b->in.usb_rx.stream.stats;
+        fprintf(stderr,
+                "qf-bridge: usb transfers=%" PRIu64 " zlps=%" PRIu64 " transfer_errors=%" PRIu64
+                " overruns=%" PRIu64 " frames=%" PRIu64 " crc_errors=%" PRIu64 " resyncs=%" PRIu64
+                " reconnects=%" PRIu64 "\n",
+                ls->usb_transfers, ls->usb_zlps, ls->usb_transfer_errors,
+                b->in.usb_rx.stats.overruns, us->frames, us->crc_errors, us->resyncs,
+                ls->opens ? ls->opens - 1 : 0);
+    }
 }
 
 /* The device's chain, created on first sight; NULL when the table is full. */
@@ -203,8 +230,10 @@ static int process(bridge *b, const qf_wire_pose *in, int64_t t_read)
 static void usage(FILE *f)
 {
     fputs("usage: qf-bridge --in SPEC --out SPEC [--filter NAME [key=value ...]] [--config FILE]\n"
-          "  --in   serial:PATH[,BAUD] | udp:[HOST:]PORT | file:CAPTURE\n"
+          "  --in   serial:PATH[,BAUD] | udp:[HOST:]PORT | file:CAPTURE | can:IFACE[,fd]\n"
+          "         | usb:VID:PID (hex)\n"
           "  --out  serial:PATH[,BAUD] | udp:HOST:PORT | stdout (qf-replay CSV) | stdout:raw\n"
+          "         | can:IFACE[,fd]   (CAN options: fd, base=N; default base 0x0F5)\n"
           "  --filter NAME [key=value ...]  filter family and chain settings (chain.h)\n"
           "  --config FILE          settings text (qf_config_parse), applied after --filter\n"
           "  --device N|all         device printed by --out stdout (default 0, like qf-replay)\n"

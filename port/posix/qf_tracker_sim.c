@@ -4,13 +4,22 @@
  *
  *   qf-tracker-sim [options] CAPTURE
  *     --out serial:PATH[,BAUD] | udp:HOST:PORT | stdout   (raw wire bytes)
- *     --rate realtime|max      the capture's own pace, or as fast as possible
+ *           | can:IFACE[,fd]       (SocketCAN: 6 classic fragments or 1 FD frame)
+ *     --rate realtime|max|HZ   the capture's own pace, as fast as possible,
+ *                              or HZ records per second
  *     --bit-errors P           flip one random bit of a byte, per byte
  *     --drop-bytes P           drop a byte, per byte
  *     --duplicate P            send a frame twice, per frame
  *     --reorder P              send a frame after the next one, per frame
  *     --seed N                 fault generator seed (default 1)
  *     --fault-log FILE         one line per fault: damaged|duplicated|reordered DEV SEQ
+ *   CAN only (faults per CAN frame, within one record's frames):
+ *     --interleave             fragments of a record's devices alternate
+ *                              (d0 f0, d1 f0, d0 f1, ...) instead of pose by pose
+ *     --drop-fragments P       lose a CAN frame (logged "lost DEV SEQ")
+ *     --duplicate P, --reorder P  a CAN frame twice / after the next one
+ *     --bus-errors P           per record, an error frame (bus error, or
+ *                              every third one bus-off), logged "bus_error"
  *
  * Device d of a capture record is device id d; its sequence number is the
  * record index. Every frame has the valid flag set (a capture has no
@@ -31,6 +40,8 @@
 #include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
+
+#include <linux/can/error.h>
 
 #include "link.h"
 
@@ -65,6 +76,10 @@ typedef struct sim {
     /* a frame held back by --reorder */
     int held;
     qf_wire_pose held_pose;
+    /* CAN */
+    int interleave;
+    double p_lose_frag, p_bus_error;
+    uint64_t can_frames, can_lost, bus_errors;
 } sim;
 
 static int write_all(sim *s, const uint8_t *b, size_t n)
@@ -157,15 +172,103 @@ static int emit(sim *s, const qf_wire_pose *p)
     return send_frame(s, p);
 }
 
+/* One CAN frame out, waiting while the interface queue is full. */
+static int can_put(sim *s, const qf_can_frame *f)
+{
+    for (;;) {
+        int r = qfl_can_send(&s->out, f);
+        if (r == 0 || r == 2) {
+            s->can_frames += r == 0;
+            return 0;
+        }
+        if (r < 0 || stop_requested) {
+            fprintf(stderr, "qf-tracker-sim: %s\n", s->out.err);
+            return -1;
+        }
+        struct pollfd p = {s->out.fd, POLLOUT, 0};
+        poll(&p, 1, 10);
+    }
+}
+
+static void log_can(sim *s, const char *what, const qf_can_frame *f)
+{
+    if (s->fault_log)
+        fprintf(s->fault_log, "%s %u %u\n", what, (unsigned)((f->id >> 11) & 0xFFu),
+                (unsigned)((f->id >> 3) & 0xFFu));
+}
+
+/* All devices of one record as CAN frames, faults applied within the
+ * record (so a reordered fragment still precedes the next pose of its
+ * device, which would otherwise abandon it by design: can.h). */
+static int emit_can_record(sim *s, const qf_wire_pose *p, int ndev)
+{
+    enum { MAXF = QFC_MAX_DEVICES * QF_CAN_FRAGMENTS };
+    qf_can_frame per_dev[QFC_MAX_DEVICES][QF_CAN_FRAGMENTS], batch[MAXF];
+    size_t nper = 0, n = 0;
+    for (int d = 0; d < ndev; d++) {
+        if (s->out.can_fd) {
+            nper = qf_can_encode_fd(&p[d], s->out.can_base, &per_dev[d][0]) == QF_WIRE_OK ? 1 : 0;
+        } else {
+            nper = qf_can_fragment(&p[d], s->out.can_base, per_dev[d], QF_CAN_FRAGMENTS);
+        }
+        if (nper == 0) return -1;
+        s->frames++;
+    }
+    if (s->interleave) {
+        for (size_t k = 0; k < nper; k++)
+            for (int d = 0; d < ndev; d++)
+                batch[n++] = per_dev[d][k];
+    } else {
+        for (int d = 0; d < ndev; d++)
+            for (size_t k = 0; k < nper; k++)
+                batch[n++] = per_dev[d][k];
+    }
+    if (s->p_bus_error > 0 && rng_uniform(&s->rng) < s->p_bus_error) {
+        uint32_t cls = s->bus_errors % 3 == 2 ? CAN_ERR_BUSOFF : (CAN_ERR_PROT | CAN_ERR_BUSERROR);
+        s->bus_errors++;
+        if (s->fault_log) fprintf(s->fault_log, "bus_error %u %" PRIu32 "\n", 0u, p[0].seq);
+        int r;
+        while ((r = qfl_can_send_error(&s->out, cls)) == 1 && !stop_requested) {
+            struct pollfd pf = {s->out.fd, POLLOUT, 0};
+            poll(&pf, 1, 10);
+        }
+        if (r < 0) return -1;
+    }
+    for (size_t i = 0; i < n; i++) {
+        if (s->p_reorder > 0 && i + 1 < n && rng_uniform(&s->rng) < s->p_reorder) {
+            qf_can_frame t = batch[i];
+            batch[i] = batch[i + 1];
+            batch[i + 1] = t;
+            s->reordered++;
+            log_can(s, "reordered", &batch[i + 1]);
+        }
+        if (s->p_lose_frag > 0 && rng_uniform(&s->rng) < s->p_lose_frag) {
+            s->can_lost++;
+            log_can(s, "lost", &batch[i]);
+            continue;
+        }
+        if (can_put(s, &batch[i]) != 0) return -1;
+        if (s->p_dup > 0 && rng_uniform(&s->rng) < s->p_dup) {
+            s->duplicated++;
+            log_can(s, "duplicated", &batch[i]);
+            if (can_put(s, &batch[i]) != 0) return -1;
+        }
+    }
+    return 0;
+}
+
 static void usage(FILE *f)
 {
     fputs("usage: qf-tracker-sim [options] CAPTURE\n"
           "  --out serial:PATH[,BAUD] | udp:HOST:PORT | stdout   (default stdout, raw bytes)\n"
-          "  --rate realtime|max        pace of the capture or as fast as possible (default max)\n"
+          "        | can:IFACE[,fd][,base=N]\n"
+          "  --rate realtime|max|HZ     pace of the capture, as fast as possible (default),\n"
+          "                             or HZ records per second\n"
           "  --bit-errors P  --drop-bytes P   per-byte fault probabilities\n"
           "  --duplicate P   --reorder P      per-frame fault probabilities\n"
           "  --seed N                   fault generator seed (default 1)\n"
-          "  --fault-log FILE           one line per fault: damaged|duplicated|reordered DEV SEQ\n",
+          "  --fault-log FILE           one line per fault: damaged|duplicated|reordered DEV SEQ\n"
+          "  CAN: --interleave  --drop-fragments P  --bus-errors P (per CAN frame / record)\n",
           f);
 }
 
@@ -182,6 +285,7 @@ int main(int argc, char **argv)
     static qfc_reader reader;
     const char *capture = NULL, *out_spec = "stdout", *log_path = NULL;
     int realtime = 0;
+    double rate_hz = 0;
     uint64_t seed = 1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -196,9 +300,20 @@ int main(int argc, char **argv)
             bad = 1;
         } else if (!strcmp(a, "--out")) {
             out_spec = v;
+        } else if (!strcmp(a, "--interleave")) {
+            s.interleave = 1;
+            continue;
         } else if (!strcmp(a, "--rate")) {
             realtime = !strcmp(v, "realtime");
-            bad = !realtime && strcmp(v, "max") != 0;
+            if (!realtime && strcmp(v, "max") != 0) {
+                char *end;
+                rate_hz = strtod(v, &end);
+                bad = *end || !(rate_hz > 0 && rate_hz <= 1e6);
+            }
+        } else if (!strcmp(a, "--drop-fragments")) {
+            bad = parse_prob(v, &s.p_lose_frag);
+        } else if (!strcmp(a, "--bus-errors")) {
+            bad = parse_prob(v, &s.p_bus_error);
         } else if (!strcmp(a, "--bit-errors")) {
             bad = parse_prob(v, &s.p_bit);
         } else if (!strcmp(a, "--drop-bytes")) {
@@ -261,7 +376,8 @@ int main(int argc, char **argv)
 
     int rc = 0;
     const uint8_t delimiter = 0; /* start the receiver on a clean frame */
-    if (s.out.kind != QFL_UDP && write_all(&s, &delimiter, 1) != 0) rc = 1;
+    int can = s.out.kind == QFL_CAN;
+    if (s.out.kind != QFL_UDP && !can && write_all(&s, &delimiter, 1) != 0) rc = 1;
     qfc_record rec;
     int64_t t_first = 0, wall_first = qfl_now_ns();
     uint32_t index = 0;
@@ -278,30 +394,43 @@ int main(int argc, char **argv)
             struct timespec ts = {(time_t)(due / 1000000000LL), (long)(due % 1000000000LL)};
             while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR &&
                    !stop_requested) {}
+        } else if (rate_hz > 0) {
+            int64_t due = wall_first + (int64_t)((double)index * 1e9 / rate_hz);
+            struct timespec ts = {(time_t)(due / 1000000000LL), (long)(due % 1000000000LL)};
+            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == EINTR &&
+                   !stop_requested) {}
         }
-        for (int d = 0; d < rec.ndev && !rc; d++) {
-            qf_wire_pose p;
-            memset(&p, 0, sizeof p);
-            p.device = (uint8_t)d;
-            p.flags = QF_WIRE_F_VALID;
+        qf_wire_pose p[QFC_MAX_DEVICES];
+        for (int d = 0; d < rec.ndev; d++) {
+            memset(&p[d], 0, sizeof p[d]);
+            p[d].device = (uint8_t)d;
+            p[d].flags = QF_WIRE_F_VALID;
             if (rec.dev[d].has_p) {
-                p.flags |= QF_WIRE_F_POSITION;
-                p.p = rec.dev[d].p;
+                p[d].flags |= QF_WIRE_F_POSITION;
+                p[d].p = rec.dev[d].p;
             }
-            p.seq = index;
-            p.t_ns = rec.t_ns;
-            p.q = rec.dev[d].q;
-            if (emit(&s, &p) != 0) rc = 1;
+            p[d].seq = index;
+            p[d].t_ns = rec.t_ns;
+            p[d].q = rec.dev[d].q;
+        }
+        if (can) {
+            if (emit_can_record(&s, p, rec.ndev) != 0) rc = 1;
+        } else {
+            for (int d = 0; d < rec.ndev && !rc; d++)
+                if (emit(&s, &p[d]) != 0) rc = 1;
         }
         index++;
     }
-    if (!rc && s.held && send_frame(&s, &s.held_pose) != 0) rc = 1; /* nothing came after it */
+    if (!rc && !can && s.held && send_frame(&s, &s.held_pose) != 0)
+        rc = 1; /* nothing came after it */
     qfc_close(&reader);
     if (s.fault_log) fclose(s.fault_log);
     fprintf(stderr,
             "qf-tracker-sim: frames=%" PRIu64 " damaged=%" PRIu64 " duplicated=%" PRIu64
-            " reordered=%" PRIu64 " bytes=%" PRIu64 "\n",
-            s.frames, s.damaged, s.duplicated, s.reordered, s.bytes);
+            " reordered=%" PRIu64 " bytes=%" PRIu64 " can_frames=%" PRIu64 " can_lost=%" PRIu64
+            " bus_errors=%" PRIu64 "\n",
+            s.frames, s.damaged, s.duplicated, s.reordered, s.bytes, s.can_frames, s.can_lost,
+            s.bus_errors);
     if (s.out.kind != QFL_STDOUT) qfl_close(&s.out);
     return rc;
 }

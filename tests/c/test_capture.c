@@ -221,11 +221,90 @@ static void test_malformed_inputs(void **state)
     assert_int_equal(qfc_next(&reader, &rec), -1);
     assert_non_null(strstr(qfc_error(&reader), "mem:2: NUL byte"));
     assert_int_equal(qfc_next(&reader, &rec), -1); /* sticky */
-    /* reserved and unknown formats, missing files */
-    assert_int_equal(open_text("", QFC_CANDUMP), -1);
-    assert_non_null(strstr(qfc_error(&reader), "candump"));
+    /* candump syntax errors */
+    assert_error("(1.000000) vcan0 07A8#00\n", QFC_AUTO, "mem:1: candump: expected ID#DATA");
+    assert_error("(1.0) vcan0 07A80000#0G\n", QFC_AUTO, "mem:1: candump: bad data bytes");
+    assert_error("(1.0) vcan0 07A80000#001122334455667788\n", QFC_CANDUMP, "bad data bytes");
+    assert_error("(x) vcan0 07A80000#00\n", QFC_CANDUMP, "bad timestamp");
+    /* missing files */
     assert_int_equal(qfc_open(&reader, "/nonexistent/capture.pss", QFC_AUTO), -1);
     assert_non_null(strstr(qfc_error(&reader), "/nonexistent/capture.pss: cannot open"));
+}
+
+/* One candump -L line of a frame, as can-utils prints it. */
+static size_t candump_line(char *out, size_t cap, double t, const qf_can_frame *f)
+{
+    int n = snprintf(out, cap, "(%.6f) vcan0 %08X#%s", t, (unsigned)f->id, f->fd ? "#4" : "");
+    for (unsigned i = 0; i < f->len; i++)
+        n += snprintf(out + n, cap - (size_t)n, "%02X", f->data[i]);
+    n += snprintf(out + n, cap - (size_t)n, "\n");
+    return (size_t)n;
+}
+
+static qf_wire_pose pose_of(uint8_t device, uint32_t seq)
+{
+    qf_wire_pose p;
+    memset(&p, 0, sizeof p);
+    p.device = device;
+    p.flags = QF_WIRE_F_VALID | QF_WIRE_F_POSITION;
+    p.seq = seq;
+    p.t_ns = 1000000000LL + (int64_t)seq * 4000000;
+    p.p.x = 0.5f * (float)device;
+    p.p.y = -0.25f;
+    p.p.z = (float)seq;
+    p.q.w = 0.6f;
+    p.q.x = 0.8f;
+    p.q.y = 0.0f;
+    p.q.z = (float)device * 0.125f;
+    return p;
+}
+
+/* Two devices, classic fragments interleaved, FD frames, foreign traffic,
+ * a remote frame, an error frame; a lost fragment is a dropout. */
+static void test_candump_log(void **state)
+{
+    static char text[65536];
+    size_t n = 0;
+    n += (size_t)snprintf(text, sizeof text,
+                          "(0.5) vcan0 123#DEADBEEF\n(0.5) vcan0 07A80000#R\n"
+                          "(0.5) vcan0 20000004#0000000000000000\n");
+    for (uint32_t seq = 0; seq < 4; seq++) {
+        qf_can_frame f[2][QF_CAN_FRAGMENTS];
+        for (uint8_t d = 0; d < 2; d++) {
+            qf_wire_pose p = pose_of(d, seq);
+            if (seq == 3) { /* FD */
+                assert_int_equal(qf_can_encode_fd(&p, QF_CAN_DEFAULT_BASE, &f[d][0]), QF_WIRE_OK);
+            } else {
+                assert_int_equal(qf_can_fragment(&p, QF_CAN_DEFAULT_BASE, f[d], QF_CAN_FRAGMENTS),
+                                 QF_CAN_FRAGMENTS);
+            }
+        }
+        unsigned nk = seq == 3 ? 1 : QF_CAN_FRAGMENTS;
+        for (unsigned k = 0; k < nk; k++)
+            for (int d = 0; d < 2; d++) {
+                if (seq == 1 && d == 1 && k == 4) continue; /* lost: device 1 of record 1 */
+                n += candump_line(text + n, sizeof text - n, 1.0 + seq * 0.004, &f[d][k]);
+            }
+    }
+    assert_int_equal(open_text(text, QFC_AUTO), 0);
+    qfc_record rec;
+    for (uint32_t seq = 0; seq < 4; seq++) {
+        assert_int_equal(qfc_next(&reader, &rec), 1);
+        assert_int_equal(rec.ndev, 2);
+        assert_true(rec.t_ns == 1000000000LL + (int64_t)seq * 4000000);
+        for (uint8_t d = 0; d < 2; d++) {
+            qf_wire_pose want = pose_of(d, seq);
+            assert_int_equal(rec.dev[d].has_p, 1);
+            if (seq == 1 && d == 1) {
+                assert_true(rec.dev[d].q.w != rec.dev[d].q.w); /* NaN: a dropout */
+                continue;
+            }
+            assert_true(rec.dev[d].q.w == want.q.w && rec.dev[d].q.z == want.q.z);
+            assert_true(rec.dev[d].p.x == want.p.x && rec.dev[d].p.z == want.p.z);
+        }
+    }
+    assert_int_equal(qfc_next(&reader, &rec), 0);
+    assert_int_equal(reader.format, QFC_CANDUMP);
 }
 
 static void test_line_too_long(void **state)
@@ -295,6 +374,7 @@ int main(void)
         cmocka_unit_test(test_csv_without_positions),
         cmocka_unit_test(test_malformed_inputs),
         cmocka_unit_test(test_line_too_long),
+        cmocka_unit_test(test_candump_log),
         cmocka_unit_test(test_many_lines_cross_buffer_refills),
         cmocka_unit_test(test_empty_and_blank_inputs),
     };

@@ -1,0 +1,173 @@
+# Guest side of the SocketCAN tests (run by /init, busybox sh). Every case
+# prints "CASE name PASS|FAIL detail"; the exit status is the failure count.
+# The reference is always qf-replay on the same capture with the same
+# settings, run here with the same binary build.
+CAP=/data/synth_short.pss
+FILTER="--filter oneeuro"
+RATE=400 # records per second sent by the simulator
+fails=0
+pass() { echo "CASE $1 PASS $2"; }
+fail() {
+    echo "CASE $1 FAIL $2"
+    fails=$((fails + 1))
+}
+# stat_of FILE LINE KEY: a counter of the bridge's "qf-bridge: LINE ..." statistics line
+stat_of() { grep "qf-bridge: $2 " "$1" | sed -n "s/.* $3=\([0-9]*\).*/\1/p" | head -n 1; }
+
+ip link add dev vcan0 type vcan && ip link set vcan0 mtu 72 && ip link set vcan0 up || {
+    echo "CASE vcan_setup FAIL"
+    exit 1
+}
+pass vcan_setup "mtu $(cat /sys/class/net/vcan0/mtu)"
+
+qf-replay $FILTER --device 0 $CAP >/tmp/ref0.csv
+qf-replay $FILTER --device 1 $CAP >/tmp/ref1.csv
+qf-replay --filter none --device 0 $CAP >/tmp/refnone0.csv
+
+# start_bridges TAG SETTINGS...: one bridge per device on vcan0 (CAN is a
+# broadcast bus: both see every frame), output CSV of that device
+start_bridges() {
+    tag=$1
+    shift
+    qf-bridge --in can:vcan0 --out stdout --device 0 "$@" >/tmp/$tag.0.csv 2>/tmp/$tag.0.err &
+    B0=$!
+    qf-bridge --in can:vcan0 --out stdout --device 1 "$@" >/tmp/$tag.1.csv 2>/tmp/$tag.1.err &
+    B1=$!
+    i=0
+    until grep -q 'input up' /tmp/$tag.0.err && grep -q 'input up' /tmp/$tag.1.err; do
+        i=$((i + 1))
+        [ $i -gt 100 ] && break
+        sleep 0.05
+    done
+}
+stop_bridges() {
+    sleep 0.5 # let the last frames through
+    kill -TERM $B0 $B1
+    wait $B0 $B1
+}
+# same TAG DEV REF: the bridge output of device DEV equals REF
+same() {
+    if cmp -s /tmp/$1.$2.csv "$3"; then
+        pass "$1_dev$2" "$(($(wc -l <"$3") - 1)) rows equal qf-replay"
+    else
+        fail "$1_dev$2" "differs from qf-replay ($(wc -l </tmp/$1.$2.csv) vs $(wc -l <"$3") lines)"
+        grep 'qf-bridge: ' /tmp/$1.$2.err
+    fi
+}
+
+# 1. classic CAN, two devices, fragments interleaved; candump -L records it
+candump -L vcan0 >/tmp/classic.log &
+CD=$!
+start_bridges classic $FILTER
+qf-tracker-sim --out can:vcan0 --interleave --rate $RATE $CAP 2>/tmp/classic.sim
+stop_bridges
+kill -TERM $CD
+wait $CD
+same classic 0 /tmp/ref0.csv
+same classic 1 /tmp/ref1.csv
+
+# 2. CAN FD, one 48-byte frame per pose (the bridge input takes both kinds)
+candump -L vcan0 >/tmp/fd.log &
+CD=$!
+start_bridges fd $FILTER
+qf-tracker-sim --out can:vcan0,fd --rate $RATE $CAP 2>/tmp/fd.sim
+stop_bridges
+kill -TERM $CD
+wait $CD
+same fd 0 /tmp/ref0.csv
+same fd 1 /tmp/ref1.csv
+if grep -q '##' /tmp/fd.log && ! grep -q '##' /tmp/classic.log; then
+    pass fd_on_the_bus "candump shows FD frames (##) only in the FD run"
+else
+    fail fd_on_the_bus "FD frames not where expected"
+fi
+
+# 3. lossless faults: duplicated and reordered CAN frames, bus errors and
+# bus-off error frames on the bus; the output still equals qf-replay
+start_bridges faults $FILTER
+qf-tracker-sim --out can:vcan0 --interleave --rate $RATE --duplicate 0.05 --reorder 0.05 \
+    --bus-errors 0.05 --fault-log /tmp/faults.log $CAP 2>/tmp/faults.sim
+stop_bridges
+same faults 0 /tmp/ref0.csv
+same faults 1 /tmp/ref1.csv
+sent_err=$(grep -c '^bus_error' /tmp/faults.log)
+got_err=$(stat_of /tmp/faults.0.err can error_frames)
+dups=$(stat_of /tmp/faults.0.err can duplicates)
+busoff=$(stat_of /tmp/faults.0.err can bus_off)
+if [ "$sent_err" -gt 0 ] && [ "$got_err" = "$sent_err" ] && [ "${busoff:-0}" -gt 0 ] &&
+    [ "${dups:-0}" -gt 0 ]; then
+    pass faults_counted "error frames sent $sent_err counted $got_err (bus-off $busoff), duplicate fragments $dups"
+else
+    fail faults_counted "error frames sent $sent_err counted $got_err bus-off $busoff duplicates $dups"
+fi
+
+# 4. lost fragments: a pose missing a fragment is never emitted, every other
+# pose is; identity filter, so each row depends on its own frame only
+qf-bridge --in can:vcan0 --out stdout --device 0 --filter none >/tmp/lost.0.csv 2>/tmp/lost.0.err &
+B0=$!
+until grep -q 'input up' /tmp/lost.0.err; do sleep 0.05; done
+qf-tracker-sim --out can:vcan0 --interleave --rate $RATE --drop-fragments 0.03 --seed 7 \
+    --fault-log /tmp/lost.log $CAP 2>/tmp/lost.sim
+sleep 0.5
+kill -TERM $B0
+wait $B0
+lost0=$(grep '^lost 0 ' /tmp/lost.log | uniq | wc -l)
+want=$(($(wc -l </tmp/refnone0.csv) - lost0))
+got=$(wc -l </tmp/lost.0.csv)
+foreign_rows=$(grep -v -x -F -f /tmp/refnone0.csv /tmp/lost.0.csv | wc -l)
+crc=$(stat_of /tmp/lost.0.err can crc_errors)
+mism=$(stat_of /tmp/lost.0.err can mismatches)
+if [ "$lost0" -gt 0 ] && [ "$got" = "$want" ] && [ "$foreign_rows" = 0 ] && [ "$crc" = 0 ] &&
+    [ "$mism" = 0 ]; then
+    pass lost_fragments "$lost0 poses of device 0 lost a fragment; the other $((want - 1)) rows equal qf-replay's"
+else
+    fail lost_fragments "lost $lost0, lines $got want $want, rows not in replay $foreign_rows, crc $crc mismatches $mism"
+    grep 'qf-bridge: ' /tmp/lost.0.err
+fi
+
+# 5. a candump -L log is a capture for qf-replay
+for tag in classic fd; do
+    for d in 0 1; do
+        qf-replay $FILTER --device $d /tmp/$tag.log >/tmp/candump_$tag.$d.csv 2>/tmp/candump_$tag.err
+        if cmp -s /tmp/candump_$tag.$d.csv /tmp/ref$d.csv; then
+            pass "candump_${tag}_dev$d" "qf-replay of the candump -L log equals qf-replay of the capture"
+        else
+            fail "candump_${tag}_dev$d" "$(head -c 200 /tmp/candump_$tag.err)"
+        fi
+    done
+done
+
+# 6. canplayer replays the log onto the bus, the bridge filters it
+start_bridges player $FILTER
+canplayer -I /tmp/classic.log
+stop_bridges
+same player 0 /tmp/ref0.csv
+same player 1 /tmp/ref1.csv
+
+# 7. the interface goes down and up mid-stream: the bridge survives it
+qf-bridge --in can:vcan0 --out stdout --device 0 --filter none >/tmp/down.0.csv 2>/tmp/down.0.err &
+B0=$!
+until grep -q 'input up' /tmp/down.0.err; do sleep 0.05; done
+qf-tracker-sim --out can:vcan0 --rate 200 $CAP 2>/tmp/down.sim &
+S=$!
+sleep 0.6
+ip link set vcan0 down
+sleep 0.3
+ip link set vcan0 up
+wait $S
+sleep 0.5
+kill -TERM $B0
+wait $B0
+# frames sent while the interface is down are lost (the guard may reject
+# the first one after the gap); the stream carries on to the capture's end
+rows=$(wc -l </tmp/down.0.csv)
+lost=$(stat_of /tmp/down.0.err stats lost)
+if [ "$rows" -gt 100 ] && [ "${lost:-0}" -gt 0 ] &&
+    [ "$(tail -n 1 /tmp/down.0.csv)" = "$(tail -n 1 /tmp/refnone0.csv)" ]; then
+    pass iface_down_up "$((rows - 1)) rows, $lost poses lost while down, last row equals qf-replay's; $(grep -o 'net_down=[0-9]*' /tmp/down.0.err)"
+else
+    fail iface_down_up "rows $rows lost $lost"
+    cat /tmp/down.0.err /tmp/down.sim
+fi
+
+exit $fails
