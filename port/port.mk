@@ -83,7 +83,7 @@ $(BUILD)/posix/link_usb.o: port/posix/link_usb.c $(POSIX_HDR) $(wildcard include
 $(BUILD)/qf-bridge: $(BUILD)/posix/qf_bridge.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
 	$(CC) $^ -o $@ $(USB_LIBS) $(LDLIBS)
 
-$(BUILD)/qf-tracker-sim: $(BUILD)/posix/qf_tracker_sim.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
+$(BUILD)/qf-tracker-sim: $(BUILD)/posix/qf_tracker_sim.o $(BUILD)/posix/ffs_gadget.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
 	$(CC) $^ -o $@ $(USB_LIBS) $(LDLIBS)
 
 BRIDGE_TOOLS := $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-bridge-bench
@@ -117,7 +117,7 @@ $(ASAN_DIR)/host/pose_csv.o: host_tools/c/pose_csv.c host_tools/c/pose_csv.h inc
 $(ASAN_DIR)/qf-bridge: $(ASAN_DIR)/posix/qf_bridge.o $(ASAN_POSIX_DEPS)
 	$(CC) $(ASAN_FLAGS) $^ -o $@ $(USB_LIBS) $(LDLIBS)
 
-$(ASAN_DIR)/qf-tracker-sim: $(ASAN_DIR)/posix/qf_tracker_sim.o $(ASAN_POSIX_DEPS)
+$(ASAN_DIR)/qf-tracker-sim: $(ASAN_DIR)/posix/qf_tracker_sim.o $(ASAN_DIR)/posix/ffs_gadget.o $(ASAN_POSIX_DEPS)
 	$(CC) $(ASAN_FLAGS) $^ -o $@ $(USB_LIBS) $(LDLIBS)
 
 .PHONY: test-port-asan

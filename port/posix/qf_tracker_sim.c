@@ -5,6 +5,8 @@
  *   qf-tracker-sim [options] CAPTURE
  *     --out serial:PATH[,BAUD] | udp:HOST:PORT | stdout   (raw wire bytes)
  *           | can:IFACE[,fd]       (SocketCAN: 6 classic fragments or 1 FD frame)
+ *           | usbgadget:FFS_DIR    (USB device side through FunctionFS: one
+ *                                  bulk IN transfer per frame, ffs_gadget.h)
  *     --rate realtime|max|HZ   the capture's own pace, as fast as possible,
  *                              or HZ records per second
  *     --bit-errors P           flip one random bit of a byte, per byte
@@ -20,6 +22,13 @@
  *     --duplicate P, --reorder P  a CAN frame twice / after the next one
  *     --bus-errors P           per record, an error frame (bus error, or
  *                              every third one bus-off), logged "bus_error"
+ *   USB gadget only:
+ *     --unplug-at N --udc FILE [--unplug-ms MS]
+ *                              before record N, unplug the device (write an
+ *                              empty line to the gadget's UDC file), wait MS
+ *                              (default 500), plug it back in (write the UDC
+ *                              name back) and carry on once the host has
+ *                              configured it again: nothing is lost
  *
  * Device d of a capture record is device id d; its sequence number is the
  * record index. Every frame has the valid flag set (a capture has no
@@ -43,6 +52,7 @@
 
 #include <linux/can/error.h>
 
+#include "ffs_gadget.h"
 #include "link.h"
 
 static volatile sig_atomic_t stop_requested;
@@ -80,10 +90,22 @@ typedef struct sim {
     int interleave;
     double p_lose_frag, p_bus_error;
     uint64_t can_frames, can_lost, bus_errors;
+    /* USB gadget */
+    int gadget_on;
+    qfg_gadget gadget;
+    uint64_t unplugs;
 } sim;
 
 static int write_all(sim *s, const uint8_t *b, size_t n)
 {
+    if (s->gadget_on) {
+        if (qfg_write(&s->gadget, b, n, &stop_requested) != 0) {
+            fprintf(stderr, "qf-tracker-sim: %s\n", s->gadget.err);
+            return -1;
+        }
+        s->bytes += n;
+        return 0;
+    }
     if (s->out.kind == QFL_UDP) {
         if (send(s->fd, b, n, 0) < 0 && errno != ECONNREFUSED) {
             perror("qf-tracker-sim: send");
@@ -257,18 +279,45 @@ static int emit_can_record(sim *s, const qf_wire_pose *p, int ndev)
     return 0;
 }
 
+/* Unplug and re-plug through the gadget's UDC file (configfs). */
+static int unplug_replug(sim *s, const char *udc_path, long ms)
+{
+    char name[128];
+    FILE *f = fopen(udc_path, "r");
+    if (!f || !fgets(name, sizeof name, f) || name[0] == '\n') {
+        if (f) fclose(f);
+        fprintf(stderr, "qf-tracker-sim: %s: no UDC bound\n", udc_path);
+        return -1;
+    }
+    fclose(f);
+    if (!(f = fopen(udc_path, "w")) || fputs("\n", f) == EOF || fclose(f) != 0) {
+        perror(udc_path);
+        return -1;
+    }
+    s->unplugs++;
+    if (s->fault_log) fprintf(s->fault_log, "unplugged %ld ms\n", ms);
+    struct timespec ts = {(time_t)(ms / 1000), (ms % 1000) * 1000000L};
+    nanosleep(&ts, NULL);
+    if (!(f = fopen(udc_path, "w")) || fputs(name, f) == EOF || fclose(f) != 0) {
+        perror(udc_path);
+        return -1;
+    }
+    return 0;
+}
+
 static void usage(FILE *f)
 {
     fputs("usage: qf-tracker-sim [options] CAPTURE\n"
           "  --out serial:PATH[,BAUD] | udp:HOST:PORT | stdout   (default stdout, raw bytes)\n"
-          "        | can:IFACE[,fd][,base=N]\n"
+          "        | can:IFACE[,fd][,base=N] | usbgadget:FFS_DIR\n"
           "  --rate realtime|max|HZ     pace of the capture, as fast as possible (default),\n"
           "                             or HZ records per second\n"
           "  --bit-errors P  --drop-bytes P   per-byte fault probabilities\n"
           "  --duplicate P   --reorder P      per-frame fault probabilities\n"
           "  --seed N                   fault generator seed (default 1)\n"
           "  --fault-log FILE           one line per fault: damaged|duplicated|reordered DEV SEQ\n"
-          "  CAN: --interleave  --drop-fragments P  --bus-errors P (per CAN frame / record)\n",
+          "  CAN: --interleave  --drop-fragments P  --bus-errors P (per CAN frame / record)\n"
+          "  USB gadget: --unplug-at N --udc FILE [--unplug-ms MS]\n",
           f);
 }
 
@@ -286,6 +335,8 @@ int main(int argc, char **argv)
     const char *capture = NULL, *out_spec = "stdout", *log_path = NULL;
     int realtime = 0;
     double rate_hz = 0;
+    long unplug_at = -1, unplug_ms = 500;
+    const char *udc_path = NULL;
     uint64_t seed = 1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -310,6 +361,16 @@ int main(int argc, char **argv)
                 rate_hz = strtod(v, &end);
                 bad = *end || !(rate_hz > 0 && rate_hz <= 1e6);
             }
+        } else if (!strcmp(a, "--unplug-at") || !strcmp(a, "--unplug-ms")) {
+            char *end;
+            long x = strtol(v, &end, 10);
+            bad = *end || x < 0;
+            if (a[9] == 'a')
+                unplug_at = x;
+            else
+                unplug_ms = x;
+        } else if (!strcmp(a, "--udc")) {
+            udc_path = v;
         } else if (!strcmp(a, "--drop-fragments")) {
             bad = parse_prob(v, &s.p_lose_frag);
         } else if (!strcmp(a, "--bus-errors")) {
@@ -346,11 +407,22 @@ int main(int argc, char **argv)
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     s.rng.s = (z ^ (z >> 31)) | 1u;
-    if (qfl_parse(&s.out, out_spec, 1) != 0 || s.out.kind == QFL_FILE) {
-        fprintf(stderr, "qf-tracker-sim: %s\n", s.out.err);
+    if (unplug_at >= 0 && (!udc_path || strncmp(out_spec, "usbgadget:", 10) != 0)) {
+        fprintf(stderr, "qf-tracker-sim: --unplug-at needs --out usbgadget: and --udc\n");
         return 2;
     }
-    if (s.out.kind == QFL_STDOUT) {
+    if (!strncmp(out_spec, "usbgadget:", 10)) {
+        if (qfg_open(&s.gadget, out_spec + 10) != 0) {
+            fprintf(stderr, "qf-tracker-sim: %s\n", s.gadget.err);
+            return 1;
+        }
+        s.gadget_on = 1;
+        s.out.kind = QFL_STDOUT; /* no qfl link: bytes go through the gadget */
+        s.fd = -1;
+    } else if (qfl_parse(&s.out, out_spec, 1) != 0 || s.out.kind == QFL_FILE) {
+        fprintf(stderr, "qf-tracker-sim: %s\n", s.out.err);
+        return 2;
+    } else if (s.out.kind == QFL_STDOUT) {
         s.fd = STDOUT_FILENO;
     } else {
         if (qfl_open(&s.out) != 0) {
@@ -389,6 +461,10 @@ int main(int argc, char **argv)
             break;
         }
         if (index == 0) t_first = rec.t_ns;
+        if ((long)index == unplug_at && unplug_replug(&s, udc_path, unplug_ms) != 0) {
+            rc = 1;
+            break;
+        }
         if (realtime && rec.t_ns > t_first) {
             int64_t due = wall_first + (rec.t_ns - t_first);
             struct timespec ts = {(time_t)(due / 1000000000LL), (long)(due % 1000000000LL)};
@@ -428,9 +504,11 @@ int main(int argc, char **argv)
     fprintf(stderr,
             "qf-tracker-sim: frames=%" PRIu64 " damaged=%" PRIu64 " duplicated=%" PRIu64
             " reordered=%" PRIu64 " bytes=%" PRIu64 " can_frames=%" PRIu64 " can_lost=%" PRIu64
-            " bus_errors=%" PRIu64 "\n",
+            " bus_errors=%" PRIu64 " unplugs=%" PRIu64 " usb_enables=%" PRIu64
+            " usb_resent=%" PRIu64 "\n",
             s.frames, s.damaged, s.duplicated, s.reordered, s.bytes, s.can_frames, s.can_lost,
-            s.bus_errors);
+            s.bus_errors, s.unplugs, s.gadget.enables, s.gadget.resent);
+    if (s.gadget_on) qfg_close(&s.gadget);
     if (s.out.kind != QFL_STDOUT) qfl_close(&s.out);
     return rc;
 }

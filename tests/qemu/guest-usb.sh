@@ -1,0 +1,91 @@
+# Guest side of the USB tests (run by /init, busybox sh): a FunctionFS
+# gadget on dummy_hcd, its device side played by qf-tracker-sim, the host
+# side qf-bridge through libusb and the guest's usbcore. Every case prints
+# "CASE name PASS|FAIL detail"; the exit status is the failure count.
+CAP=/data/synth_short.pss
+FILTER="--filter oneeuro"
+VID=1d6b
+PID=0104
+G=/sys/kernel/config/usb_gadget/qf
+FFS=/dev/ffs-qf
+fails=0
+pass() { echo "CASE $1 PASS $2"; }
+fail() {
+    echo "CASE $1 FAIL $2"
+    fails=$((fails + 1))
+}
+stat_of() { grep "qf-bridge: $2 " "$1" | sed -n "s/.* $3=\([0-9]*\).*/\1/p" | head -n 1; }
+
+mount -t configfs none /sys/kernel/config
+mkdir -p $G/strings/0x409 $G/configs/c.1/strings/0x409 $G/functions/ffs.qf
+echo 0x$VID >$G/idVendor
+echo 0x$PID >$G/idProduct
+echo qfilter >$G/strings/0x409/manufacturer
+echo "tracker simulator" >$G/strings/0x409/product
+echo 0001 >$G/strings/0x409/serialnumber
+echo "pose stream" >$G/configs/c.1/strings/0x409/configuration
+ln -s $G/functions/ffs.qf $G/configs/c.1/
+mkdir -p $FFS
+mount -t functionfs qf $FFS
+UDC=$(ls /sys/class/udc | head -n 1)
+if [ -n "$UDC" ]; then pass gadget_setup "UDC $UDC"; else
+    fail gadget_setup "no UDC"
+    exit 1
+fi
+
+qf-replay $FILTER --device 0 $CAP >/tmp/ref0.csv
+qf-replay $FILTER --device 1 $CAP >/tmp/ref1.csv
+
+# run TAG DEVICE SIM-OPTIONS...: device side, bind the UDC, host side; the
+# bridge prints device DEVICE
+run() {
+    tag=$1
+    dev=$2
+    shift 2
+    echo "" >$G/UDC 2>/dev/null
+    qf-tracker-sim --out usbgadget:$FFS --rate 400 "$@" $CAP 2>/tmp/$tag.sim &
+    S=$!
+    i=0
+    until [ -e $FFS/ep1 ] || [ $i -gt 100 ]; do
+        i=$((i + 1))
+        sleep 0.05
+    done
+    echo $UDC >$G/UDC
+    qf-bridge --in usb:$VID:$PID --out stdout --device $dev --retry-max-ms 100 $FILTER \
+        >/tmp/$tag.csv 2>/tmp/$tag.err &
+    B=$!
+    wait $S
+    sleep 0.5
+    kill -TERM $B
+    wait $B
+}
+same() {
+    if cmp -s /tmp/$1.csv "$2"; then
+        pass "$1" "$(($(wc -l <"$2") - 1)) rows equal qf-replay; $3"
+    else
+        fail "$1" "differs from qf-replay ($(wc -l </tmp/$1.csv) vs $(wc -l <"$2") lines)"
+        cat /tmp/$1.err /tmp/$1.sim
+    fi
+}
+
+# 1. lossless run: every frame of both devices through libusb bulk IN
+run lossless 0
+frames=$(stat_of /tmp/lossless.err stats frames_in)
+same lossless /tmp/ref0.csv "frames_in=$frames, $(grep -o 'transfers=[0-9]*' /tmp/lossless.err)"
+[ "$frames" = 724 ] && pass lossless_all_frames "724 frames of 2 devices" ||
+    fail lossless_all_frames "frames_in=$frames"
+
+# 2. unplug and re-plug mid-stream (the gadget's UDC written empty, then
+# back): the bridge sees the device go, reopens it when it returns, and
+# nothing is lost, so the output still equals qf-replay
+run unplug 1 --unplug-at 150 --unplug-ms 700 --udc $G/UDC
+rec=$(stat_of /tmp/unplug.err stats in_reconnects)
+same unplug /tmp/ref1.csv "in_reconnects=$rec"
+if [ "${rec:-0}" -ge 1 ] && grep -q 'input down' /tmp/unplug.err && grep -q 'unplugs=1' /tmp/unplug.sim; then
+    pass unplug_recovered "the bridge saw the device go and reconnected $rec time(s) without a restart"
+else
+    fail unplug_recovered "in_reconnects=$rec"
+    cat /tmp/unplug.err /tmp/unplug.sim
+fi
+
+exit $fails
