@@ -30,7 +30,8 @@ $(ASAN_DIR)/tests/test_wire: tests/c/test_wire.c tests/c/testutil.h $(WIRE_ASAN_
 FUZZ_CC        ?= clang
 FUZZ_RUNS      ?= 50000
 FUZZ_LONG_RUNS ?= 2000000
-FUZZ_SRC       := tests/fuzz/fuzz_frame.c tests/fuzz/fuzz_cobs_stream.c tests/fuzz/fuzz_can.c
+FUZZ_SRC       := tests/fuzz/fuzz_frame.c tests/fuzz/fuzz_cobs_stream.c tests/fuzz/fuzz_can.c \
+                  tests/fuzz/fuzz_usb.c
 FUZZ_BIN       := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
 FUZZ_FLAGS     := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 
