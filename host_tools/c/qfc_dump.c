@@ -2,7 +2,7 @@
  * qfc-dump: print what the C capture reader reads, for tests and format
  * conversion.
  *
- *     qfc-dump [--format auto|pss|csv] [--pss] CAPTURE   (CAPTURE "-" = stdin)
+ *     qfc-dump [--format auto|pss|csv|candump] [--pss] CAPTURE   (CAPTURE "-" = stdin)
  *
  * Default output: CSV t_ns,dev,qw,qx,qy,qz,has_p,px,py,pz, one row per
  * device per record, values %.9g (the float32 values exactly). --pss writes
@@ -31,6 +31,8 @@ int main(int argc, char **argv)
                 format = QFC_PSS;
             else if (strcmp(v, "csv") == 0)
                 format = QFC_CSV;
+            else if (strcmp(v, "candump") == 0)
+                format = QFC_CANDUMP;
             else {
                 fprintf(stderr, "qfc-dump: bad --format '%s'\n", v);
                 return 2;
@@ -38,12 +40,12 @@ int main(int argc, char **argv)
         } else if (!path && (argv[i][0] != '-' || strcmp(argv[i], "-") == 0)) {
             path = argv[i];
         } else {
-            fprintf(stderr, "usage: qfc-dump [--format auto|pss|csv] [--pss] CAPTURE\n");
+            fprintf(stderr, "usage: qfc-dump [--format auto|pss|csv|candump] [--pss] CAPTURE\n");
             return 2;
         }
     }
     if (!path) {
-        fprintf(stderr, "usage: qfc-dump [--format auto|pss|csv] [--pss] CAPTURE\n");
+        fprintf(stderr, "usage: qfc-dump [--format auto|pss|csv|candump] [--pss] CAPTURE\n");
         return 2;
     }
     static qfc_reader r;

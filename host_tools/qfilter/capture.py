@@ -17,6 +17,10 @@ is kept). Times become int64 nanoseconds exactly from the decimal text
 ``LINE_MAX - 1`` bytes are errors. Errors raise :class:`CaptureError` with
 ``FILE:LINE: message``.
 
+candump: a can-utils ``candump -L`` log of qfilter CAN frames, read
+through :mod:`qfilter.candump` (detected by a first line starting with
+``(``).
+
 Arrays: ``t_ns`` int64 (N,), ``q`` float64 (N, ndev, 4) as written
 (not normalised, signs as recorded), ``p`` float64 (N, ndev, 3) or None.
 """
@@ -169,7 +173,7 @@ class CaptureReader:
     records; `format` is "pss" or "csv" once the first line was seen."""
 
     def __init__(self, source, fmt: str = "auto"):
-        if fmt not in ("auto", "pss", "csv"):
+        if fmt not in ("auto", "pss", "csv", "candump"):
             raise CaptureError(f"{source}: unknown capture format {fmt!r}")
         self.source = source
         self.format = fmt
@@ -183,13 +187,21 @@ class CaptureReader:
                 f.close()
 
     def _records(self, f, name):
+        lines = _lines(f, name)
+        if self.format == "candump":
+            yield from self._candump(lines, name, [])
+            return
         ndev = 0
         header = None
-        for lineno, line in _lines(f, name):
+        for lineno, line in lines:
             s = line.lstrip(" \t")
             if not s or s.startswith("#"):
                 continue
             where = f"{name}:{lineno}"
+            if self.format == "auto" and s[0] == "(":
+                self.format = "candump"
+                yield from self._candump(lines, name, [(lineno, s)])
+                return
             if self.format == "auto":
                 if s[0] == "t" and (len(s) == 1 or s[1] in ", \t"):
                     self.format = "csv"
@@ -215,6 +227,23 @@ class CaptureReader:
                     header = _csv_header(fields, where)
                     continue
                 yield _csv_row(fields, header, where)
+
+
+    @staticmethod
+    def _candump(lines, name, first):
+        from qfilter import candump
+
+        def useful():
+            yield from first
+            for lineno, line in lines:
+                s = line.strip(" \t")
+                if s and not s.startswith("#"):
+                    yield lineno, s
+
+        try:
+            yield from candump.iter_records(useful(), name)
+        except ValueError as e:
+            raise CaptureError(str(e)) from None
 
 
 def iter_records(source, fmt: str = "auto") -> Iterator[tuple]:

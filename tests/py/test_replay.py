@@ -53,7 +53,7 @@ def test_help_and_list_filters():
 @pytest.mark.parametrize("args,code,message", [
     (["--bogus", "1", SHORT], 2, "unknown option '--bogus'"),
     ([SHORT, "--alpha"], 2, "option --alpha needs a value"),
-    (["--format", "xml", SHORT], 2, "--format must be auto, pss or csv"),
+    (["--format", "xml", SHORT], 2, "--format must be auto, pss, csv or candump"),
     (["--device", "x", SHORT], 2, "--device must be an integer"),
     (["--device", "-1", SHORT], 2, "--device must be an integer"),
     (["--filter", "nosuch", SHORT], 2, "unknown filter 'nosuch'"),
