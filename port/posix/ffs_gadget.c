@@ -56,6 +56,7 @@ int qfg_open(qfg_gadget *g, const char *dir)
 {
     memset(g, 0, sizeof *g);
     g->ep0 = g->ep_in = g->ep_out = -1;
+    g->pad = 1;
     snprintf(g->dir, sizeof g->dir, "%s", dir);
     char path[480];
     snprintf(path, sizeof path, "%s/ep0", dir);
@@ -147,8 +148,8 @@ int qfg_events(qfg_gadget *g, int timeout_ms)
 
 int qfg_write(qfg_gadget *g, const uint8_t *data, size_t n, volatile sig_atomic_t *stop)
 {
-    uint8_t buf[1024];
-    if (n + 2 > sizeof buf) {
+    uint8_t *buf = g->buf;
+    if (n > QFG_TRANSFER_MAX) {
         snprintf(g->err, sizeof g->err, "transfer too long");
         return -1;
     }
@@ -164,8 +165,11 @@ int qfg_write(qfg_gadget *g, const uint8_t *data, size_t n, volatile sig_atomic_
         if (*stop) break;
         size_t start = first ? off : 0, count = len - start;
         /* one transfer; pad it with idle fill if it would end on a packet boundary */
-        size_t send = qf_usb_tx_length(count, QF_USB_FS_PACKET);
-        if (send > count) buf[len] = 0;
+        size_t send = g->pad ? qf_usb_tx_length(count, QF_USB_FS_PACKET) : count;
+        if (send > count) {
+            buf[len] = 0;
+            g->padded++;
+        }
         ssize_t w = write(g->ep_in, buf + start, send);
         if (w == (ssize_t)send) return 0;
         if (w < 0 && errno != ESHUTDOWN && errno != ENODEV && errno != EINTR && errno != EIO &&

@@ -12,6 +12,8 @@
 #ifndef QF_POSIX_FFS_GADGET_H
 #define QF_POSIX_FFS_GADGET_H
 
+#define QFG_TRANSFER_MAX 16384 /* longest bulk IN transfer qfg_write sends */
+
 #include <signal.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -19,9 +21,10 @@
 typedef struct qfg_gadget {
     char dir[400];
     int ep0, ep_in, ep_out;
-    int enabled;    /* the host configured us: bulk IN can be written */
-    int high_speed; /* packet size 512 (else 64) once enabled */
-    uint64_t events, enables, disables, setups, resent;
+    int enabled; /* the host configured us: bulk IN can be written */
+    int pad;     /* 1 (default): avoid transfers needing a ZLP; 0 only to show why */
+    uint64_t events, enables, disables, setups, resent, padded;
+    uint8_t buf[QFG_TRANSFER_MAX + 2];
     char err[512];
 } qfg_gadget;
 

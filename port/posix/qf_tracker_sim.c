@@ -29,6 +29,12 @@
  *                              (default 500), plug it back in (write the UDC
  *                              name back) and carry on once the host has
  *                              configured it again: nothing is lost
+ *     --usb-batch N            N frames per bulk IN transfer (default 1)
+ *     --usb-no-pad             send transfers that are an exact multiple of
+ *                              the packet size as they are, without the
+ *                              padding of port/wire/usb.h: the receiver then
+ *                              waits for a ZLP that never comes (the tests'
+ *                              negative control; never for real use)
  *
  * Device d of a capture record is device id d; its sequence number is the
  * record index. Every frame has the valid flag set (a capture has no
@@ -94,17 +100,31 @@ typedef struct sim {
     int gadget_on;
     qfg_gadget gadget;
     uint64_t unplugs;
+    long usb_batch;
+    uint8_t batch[QFG_TRANSFER_MAX];
+    size_t batch_len;
+    long batch_frames;
 } sim;
+
+/* The frames gathered for one bulk IN transfer go out. */
+static int flush_batch(sim *s)
+{
+    if (!s->gadget_on || s->batch_len == 0) return 0;
+    int rc = qfg_write(&s->gadget, s->batch, s->batch_len, &stop_requested);
+    if (rc != 0) fprintf(stderr, "qf-tracker-sim: %s\n", s->gadget.err);
+    s->bytes += rc == 0 ? s->batch_len : 0;
+    s->batch_len = 0;
+    s->batch_frames = 0;
+    return rc;
+}
 
 static int write_all(sim *s, const uint8_t *b, size_t n)
 {
     if (s->gadget_on) {
-        if (qfg_write(&s->gadget, b, n, &stop_requested) != 0) {
-            fprintf(stderr, "qf-tracker-sim: %s\n", s->gadget.err);
-            return -1;
-        }
-        s->bytes += n;
-        return 0;
+        if (s->batch_len + n > sizeof s->batch && flush_batch(s) != 0) return -1;
+        memcpy(s->batch + s->batch_len, b, n);
+        s->batch_len += n;
+        return ++s->batch_frames >= s->usb_batch ? flush_batch(s) : 0;
     }
     if (s->out.kind == QFL_UDP) {
         if (send(s->fd, b, n, 0) < 0 && errno != ECONNREFUSED) {
@@ -290,6 +310,7 @@ static int unplug_replug(sim *s, const char *udc_path, long ms)
         return -1;
     }
     fclose(f);
+    if (flush_batch(s) != 0) return -1;
     if (!(f = fopen(udc_path, "w")) || fputs("\n", f) == EOF || fclose(f) != 0) {
         perror(udc_path);
         return -1;
@@ -317,7 +338,7 @@ static void usage(FILE *f)
           "  --seed N                   fault generator seed (default 1)\n"
           "  --fault-log FILE           one line per fault: damaged|duplicated|reordered DEV SEQ\n"
           "  CAN: --interleave  --drop-fragments P  --bus-errors P (per CAN frame / record)\n"
-          "  USB gadget: --unplug-at N --udc FILE [--unplug-ms MS]\n",
+          "  USB gadget: --unplug-at N --udc FILE [--unplug-ms MS] --usb-batch N --usb-no-pad\n",
           f);
 }
 
@@ -337,6 +358,8 @@ int main(int argc, char **argv)
     double rate_hz = 0;
     long unplug_at = -1, unplug_ms = 500;
     const char *udc_path = NULL;
+    int usb_no_pad = 0;
+    s.usb_batch = 1;
     uint64_t seed = 1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -369,6 +392,13 @@ int main(int argc, char **argv)
                 unplug_at = x;
             else
                 unplug_ms = x;
+        } else if (!strcmp(a, "--usb-no-pad")) {
+            usb_no_pad = 1;
+            continue;
+        } else if (!strcmp(a, "--usb-batch")) {
+            char *end;
+            s.usb_batch = strtol(v, &end, 10);
+            bad = *end || s.usb_batch < 1 || s.usb_batch > 320;
         } else if (!strcmp(a, "--udc")) {
             udc_path = v;
         } else if (!strcmp(a, "--drop-fragments")) {
@@ -417,6 +447,7 @@ int main(int argc, char **argv)
             return 1;
         }
         s.gadget_on = 1;
+        s.gadget.pad = !usb_no_pad;
         s.out.kind = QFL_STDOUT; /* no qfl link: bytes go through the gadget */
         s.fd = -1;
     } else if (qfl_parse(&s.out, out_spec, 1) != 0 || s.out.kind == QFL_FILE) {
@@ -449,7 +480,8 @@ int main(int argc, char **argv)
     int rc = 0;
     const uint8_t delimiter = 0; /* start the receiver on a clean frame */
     int can = s.out.kind == QFL_CAN;
-    if (s.out.kind != QFL_UDP && !can && write_all(&s, &delimiter, 1) != 0) rc = 1;
+    /* (a gadget's host starts clean at attach; its batches stay whole frames) */
+    if (s.out.kind != QFL_UDP && !can && !s.gadget_on && write_all(&s, &delimiter, 1) != 0) rc = 1;
     qfc_record rec;
     int64_t t_first = 0, wall_first = qfl_now_ns();
     uint32_t index = 0;
@@ -499,15 +531,16 @@ int main(int argc, char **argv)
     }
     if (!rc && !can && s.held && send_frame(&s, &s.held_pose) != 0)
         rc = 1; /* nothing came after it */
+    if (!rc && flush_batch(&s) != 0) rc = 1;
     qfc_close(&reader);
     if (s.fault_log) fclose(s.fault_log);
     fprintf(stderr,
             "qf-tracker-sim: frames=%" PRIu64 " damaged=%" PRIu64 " duplicated=%" PRIu64
             " reordered=%" PRIu64 " bytes=%" PRIu64 " can_frames=%" PRIu64 " can_lost=%" PRIu64
             " bus_errors=%" PRIu64 " unplugs=%" PRIu64 " usb_enables=%" PRIu64
-            " usb_resent=%" PRIu64 "\n",
+            " usb_resent=%" PRIu64 " usb_padded=%" PRIu64 "\n",
             s.frames, s.damaged, s.duplicated, s.reordered, s.bytes, s.can_frames, s.can_lost,
-            s.bus_errors, s.unplugs, s.gadget.enables, s.gadget.resent);
+            s.bus_errors, s.unplugs, s.gadget.enables, s.gadget.resent, s.gadget.padded);
     if (s.gadget_on) qfg_close(&s.gadget);
     if (s.out.kind != QFL_STDOUT) qfl_close(&s.out);
     return rc;

@@ -43,7 +43,7 @@ run() {
     dev=$2
     shift 2
     echo "" >$G/UDC 2>/dev/null
-    qf-tracker-sim --out usbgadget:$FFS --rate 400 "$@" $CAP 2>/tmp/$tag.sim &
+    qf-tracker-sim --out usbgadget:$FFS --rate 400 "$@" ${RUNCAP:-$CAP} 2>/tmp/$tag.sim &
     S=$!
     i=0
     until [ -e $FFS/ep1 ] || [ $i -gt 100 ]; do
@@ -87,5 +87,26 @@ else
     fail unplug_recovered "in_reconnects=$rec"
     cat /tmp/unplug.err /tmp/unplug.sim
 fi
+
+# 3. transfers that are an exact multiple of the packet size: 256 frames of
+# 50 bytes = 12800 bytes = 25 x 512 (high speed) per transfer, 2 transfers.
+# The device side pads each with one 0x00 (port/wire/usb.h), so the host's
+# 2048-byte reads complete and nothing is held back
+head -n 256 $CAP >/tmp/cap256.pss
+qf-replay $FILTER --device 0 /tmp/cap256.pss >/tmp/ref256.csv
+RUNCAP=/tmp/cap256.pss run batched 0 --usb-batch 256
+same batched /tmp/ref256.csv "$(grep -o 'usb_padded=[0-9]*' /tmp/batched.sim)"
+# negative control: without the padding the last transfer ends on a packet
+# boundary and the host's read waits for a ZLP that never comes, so the last
+# frames do not arrive (this is why the padding exists)
+RUNCAP=/tmp/cap256.pss run nopad 0 --usb-batch 256 --usb-no-pad
+got=$(($(wc -l </tmp/nopad.csv) - 1))
+want=$(($(wc -l </tmp/ref256.csv) - 1))
+if [ "$got" -lt "$want" ]; then
+    pass zlp_needed "unpadded: only $got of $want rows arrived (the last 12800-byte transfer never completed at the host)"
+else
+    fail zlp_needed "unpadded run delivered $got of $want rows: the padding would not be needed"
+fi
+RUNCAP=
 
 exit $fails
