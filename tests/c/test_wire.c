@@ -1,13 +1,14 @@
 /* The wire codec (port/wire): CRC-32C check values, frame layout and round
  * trips, truncated/oversize/corrupted frames, COBS reference vectors and
  * edge cases (254-byte runs), the streaming decoder's resync and counters,
- * CAN fragmentation and reassembly. */
+ * CAN fragmentation and reassembly, the USB receive queue and ZLP rule. */
 #include "testutil.h"
 
 #include <string.h>
 
 #include "wire.h"
 #include "can.h"
+#include "usb.h"
 
 static qf_wire_pose sample_pose(uint8_t dev, uint32_t seq)
 {
@@ -571,6 +572,77 @@ static void test_can_more_devices_than_slots(void **state)
     assert_int_equal(r.stats.evictions, 4);
 }
 
+static qf_usb_rx usb_rx; /* large: static */
+
+/* Frames split across transfers of every size, ZLPs between them: the
+ * same poses come out; a ZLP is counted, never an end of stream. */
+static void test_usb_rx_transfers_and_zlps(void **state)
+{
+    uint8_t stream[3 * QF_WIRE_SERIAL_MAX];
+    size_t len = 0;
+    for (uint32_t k = 0; k < 3; k++) {
+        qf_wire_pose p = sample_pose((uint8_t)k, 40 + k);
+        len += qf_wire_encode_serial(&p, stream + len, sizeof stream - len);
+    }
+    for (size_t cut = 1; cut <= len; cut++) {
+        qf_usb_rx_init(&usb_rx);
+        uint32_t got = 0;
+        for (size_t pos = 0; pos < len; pos += cut) {
+            size_t n = len - pos < cut ? len - pos : cut;
+            assert_int_equal(qf_usb_rx_transfer(&usb_rx, stream + pos, n), n);
+            assert_int_equal(qf_usb_rx_transfer(&usb_rx, NULL, 0), 0); /* a ZLP */
+            qf_wire_pose p;
+            while (qf_usb_rx_next(&usb_rx, &p)) {
+                qf_wire_pose want = sample_pose((uint8_t)got, 40 + got);
+                assert_int_equal(p.device, want.device);
+                assert_int_equal(p.seq, want.seq);
+                assert_true(p.t_ns == want.t_ns);
+                got++;
+            }
+        }
+        assert_int_equal(got, 3);
+        assert_int_equal(usb_rx.stats.zlps, (len + cut - 1) / cut);
+        assert_int_equal(usb_rx.stats.bytes, len);
+    }
+}
+
+/* A full queue drops what does not fit (counted); after a restart the
+ * stream resynchronises at the next delimiter and the counters are kept. */
+static void test_usb_rx_overrun_and_restart(void **state)
+{
+    static uint8_t big[QF_USB_RX_BUF + 100];
+    memset(big, 0x55, sizeof big);
+    qf_usb_rx_init(&usb_rx);
+    assert_int_equal(qf_usb_rx_transfer(&usb_rx, big, sizeof big), QF_USB_RX_BUF);
+    assert_int_equal(usb_rx.stats.overruns, 100);
+    qf_wire_pose p;
+    assert_int_equal(qf_usb_rx_next(&usb_rx, &p), 0); /* no delimiter: nothing */
+    qf_usb_rx_restart(&usb_rx);
+    assert_int_equal(usb_rx.stats.overruns, 100);
+    uint8_t frame[QF_WIRE_SERIAL_MAX];
+    qf_wire_pose want = sample_pose(9, 77);
+    size_t n = qf_wire_encode_serial(&want, frame, sizeof frame);
+    qf_usb_rx_transfer(&usb_rx, big, 10); /* the tail of a frame cut by the unplug */
+    qf_usb_rx_transfer(&usb_rx, frame, n);
+    assert_int_equal(qf_usb_rx_next(&usb_rx, &p), 0); /* merged with the junk: dropped */
+    qf_usb_rx_transfer(&usb_rx, frame, n);
+    assert_int_equal(qf_usb_rx_next(&usb_rx, &p), 1);
+    assert_int_equal(p.seq, 77);
+}
+
+/* The sender's length never needs a ZLP, at either packet size. */
+static void test_usb_tx_length(void **state)
+{
+    assert_int_equal(qf_usb_tx_length(50, QF_USB_FS_PACKET), 50);
+    assert_int_equal(qf_usb_tx_length(64, QF_USB_FS_PACKET), 65);
+    assert_int_equal(qf_usb_tx_length(12800, QF_USB_FS_PACKET), 12801);
+    for (size_t n = 1; n < 5000; n++) {
+        size_t m = qf_usb_tx_length(n, QF_USB_FS_PACKET);
+        assert_true(m == n || m == n + 1);
+        assert_true(m % QF_USB_FS_PACKET != 0 && m % QF_USB_HS_PACKET != 0);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -590,6 +662,9 @@ int main(void)
         cmocka_unit_test(test_can_interleaved_and_lost),
         cmocka_unit_test(test_can_bad_frames),
         cmocka_unit_test(test_can_more_devices_than_slots),
+        cmocka_unit_test(test_usb_rx_transfers_and_zlps),
+        cmocka_unit_test(test_usb_rx_overrun_and_restart),
+        cmocka_unit_test(test_usb_tx_length),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

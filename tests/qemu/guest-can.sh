@@ -170,4 +170,33 @@ else
     cat /tmp/down.0.err /tmp/down.sim
 fi
 
+# 8. the bridge's CAN output: filtered frames onto a second bus (CAN FD),
+# recorded by candump -L and read back by the C capture reader (qfc-dump):
+# every device's filtered quaternions and times are qf-replay's
+ip link add dev vcan1 type vcan && ip link set vcan1 mtu 72 && ip link set vcan1 up
+candump -L vcan1 >/tmp/out.log &
+CD=$!
+qf-bridge --in can:vcan0 --out can:vcan1,fd $FILTER 2>/tmp/bout.err &
+B0=$!
+until grep -q 'input up' /tmp/bout.err; do sleep 0.05; done
+qf-tracker-sim --out can:vcan0 --interleave --rate $RATE $CAP 2>/tmp/bout.sim
+sleep 0.5
+kill -TERM $B0
+wait $B0
+kill -TERM $CD
+wait $CD
+qfc-dump --format candump /tmp/out.log >/tmp/out.dump
+for d in 0 1; do
+    awk -F, -v d=$d 'NR > 1 && $2 == d { print $1 "," $3 "," $4 "," $5 "," $6 }' /tmp/out.dump >/tmp/out.$d
+    awk -F, 'NR > 1 { t = $1; sub(/\./, "", t); sub(/^0+/, "", t); print t "," $2 "," $3 "," $4 "," $5 }' \
+        /tmp/ref$d.csv >/tmp/want.$d
+    if [ -s /tmp/want.$d ] && cmp -s /tmp/out.$d /tmp/want.$d; then
+        pass "bridge_out_can_fd_dev$d" "$(wc -l </tmp/out.$d) filtered poses on vcan1 equal qf-replay's"
+    else
+        fail "bridge_out_can_fd_dev$d" "$(wc -l </tmp/out.$d) vs $(wc -l </tmp/want.$d) rows"
+        head -n 3 /tmp/out.$d /tmp/want.$d
+        cat /tmp/bout.err
+    fi
+done
+
 exit $fails

@@ -40,7 +40,8 @@ copy_bin() {
 }
 case $suite in
 can) modules="net/can/can net/can/can-raw drivers/net/can/dev/can-dev drivers/net/can/vcan"
-     bins="$build/qf-bridge $build/qf-tracker-sim $build/qf-replay $(command -v candump) $(command -v canplayer)" ;;
+     bins="$build/qf-bridge $build/qf-tracker-sim $build/qf-replay $build/qfc-dump $(command -v candump)
+           $(command -v canplayer)" ;;
 usb) modules="drivers/usb/common/usb-common drivers/usb/core/usbcore drivers/usb/gadget/udc/udc-core
               drivers/usb/gadget/udc/dummy_hcd fs/configfs/configfs drivers/usb/gadget/libcomposite
               drivers/usb/gadget/function/usb_f_fs"
