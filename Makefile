@@ -44,6 +44,7 @@ help:
 	@echo "make bench     instruction counts (callgrind) and ns/sample per filter"
 	@echo "make sizes     bytes per filter instance, deepest stack per step"
 	@echo "make firmware  Cortex-M0+/M3/M4F/M7 builds (build/fw/); make profile runs them in QEMU"
+	@echo "make test-qemu CAN and USB bridge links in a QEMU guest (Debian kernel, vcan, dummy_hcd)"
 	@echo "make lint      clang-format check, cppcheck, clang-tidy"
 	@echo "make coverage  line coverage of src/ (gcovr)"
 	@echo "make install   PREFIX=$(PREFIX): headers, libqfilter.a/.so, qfilter.pc"

@@ -24,6 +24,15 @@ qf-replay $FILTER --device 0 $CAP >/tmp/ref0.csv
 qf-replay $FILTER --device 1 $CAP >/tmp/ref1.csv
 qf-replay --filter none --device 0 $CAP >/tmp/refnone0.csv
 
+# wait_up ERRFILE: until the bridge says its input is up (at most 5 s)
+wait_up() {
+    i=0
+    until grep -q 'input up' "$1" || [ $i -gt 100 ]; do
+        i=$((i + 1))
+        sleep 0.05
+    done
+}
+
 # start_bridges TAG SETTINGS...: one bridge per device on vcan0 (CAN is a
 # broadcast bus: both see every frame), output CSV of that device
 start_bridges() {
@@ -33,12 +42,8 @@ start_bridges() {
     B0=$!
     qf-bridge --in can:vcan0 --out stdout --device 1 "$@" >/tmp/$tag.1.csv 2>/tmp/$tag.1.err &
     B1=$!
-    i=0
-    until grep -q 'input up' /tmp/$tag.0.err && grep -q 'input up' /tmp/$tag.1.err; do
-        i=$((i + 1))
-        [ $i -gt 100 ] && break
-        sleep 0.05
-    done
+    wait_up /tmp/$tag.0.err
+    wait_up /tmp/$tag.1.err
 }
 stop_bridges() {
     sleep 0.5 # let the last frames through
@@ -105,7 +110,7 @@ fi
 # pose is; identity filter, so each row depends on its own frame only
 qf-bridge --in can:vcan0 --out stdout --device 0 --filter none >/tmp/lost.0.csv 2>/tmp/lost.0.err &
 B0=$!
-until grep -q 'input up' /tmp/lost.0.err; do sleep 0.05; done
+wait_up /tmp/lost.0.err
 qf-tracker-sim --out can:vcan0 --interleave --rate $RATE --drop-fragments 0.03 --seed 7 \
     --fault-log /tmp/lost.log $CAP 2>/tmp/lost.sim
 sleep 0.5
@@ -147,7 +152,7 @@ same player 1 /tmp/ref1.csv
 # 7. the interface goes down and up mid-stream: the bridge survives it
 qf-bridge --in can:vcan0 --out stdout --device 0 --filter none >/tmp/down.0.csv 2>/tmp/down.0.err &
 B0=$!
-until grep -q 'input up' /tmp/down.0.err; do sleep 0.05; done
+wait_up /tmp/down.0.err
 qf-tracker-sim --out can:vcan0 --rate 200 $CAP 2>/tmp/down.sim &
 S=$!
 sleep 0.6
@@ -178,7 +183,7 @@ candump -L vcan1 >/tmp/out.log &
 CD=$!
 qf-bridge --in can:vcan0 --out can:vcan1,fd $FILTER 2>/tmp/bout.err &
 B0=$!
-until grep -q 'input up' /tmp/bout.err; do sleep 0.05; done
+wait_up /tmp/bout.err
 qf-tracker-sim --out can:vcan0 --interleave --rate $RATE $CAP 2>/tmp/bout.sim
 sleep 0.5
 kill -TERM $B0

@@ -16,7 +16,15 @@ q=$build/qemu
 mkdir -p "$q"
 
 if ! ls "$q"/kroot/boot/vmlinuz-* >/dev/null 2>&1; then
-    pkg=$(apt-cache depends linux-image-amd64 | sed -n 's/^ *Depends: \(linux-image-[0-9][^ ]*\)$/\1/p' | head -n 1)
+    resolve() {
+        apt-cache depends linux-image-amd64 2>/dev/null |
+            sed -n 's/^ *Depends: \(linux-image-[0-9][^ ]*\)$/\1/p' | head -n 1
+    }
+    pkg=$(resolve)
+    if [ -z "$pkg" ]; then # no package lists yet (a fresh image)
+        if [ "$(id -u)" = 0 ]; then apt-get update -qq; else sudo apt-get update -qq; fi
+        pkg=$(resolve)
+    fi
     [ -n "$pkg" ] || { echo "qemu: cannot resolve the kernel package"; exit 1; }
     echo "qemu: fetching $pkg"
     (cd "$q" && rm -f linux-image-*.deb && apt-get download -q "$pkg")
