@@ -6,7 +6,7 @@
 set -eu
 make_cmd=${1:-make}
 cc=${2:-cc}
-prefix=$(mktemp -d "${TMPDIR:-/tmp}/qfilter-install.XXXXXX")
+prefix=$(mktemp -d)
 trap 'rm -rf "$prefix"' EXIT
 $make_cmd --no-print-directory install PREFIX="$prefix" > "$prefix.log" 2>&1 ||
     { cat "$prefix.log"; rm -f "$prefix.log"; exit 1; }

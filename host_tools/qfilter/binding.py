@@ -160,20 +160,33 @@ class QfError(ValueError):
 _CHAIN_SIZE = lib.qf_chain_sizeof()
 
 
+def parse_config(settings: str):
+    """A qf_config buffer from settings text ("spfir predict=2"), parsed by
+    the library's qf_config_parse on top of the defaults."""
+    cfg = (C.c_char * _CHAIN_SIZE)()
+    err = C.c_size_t(0)
+    st = lib.qf_config_defaults(cfg, 0)
+    if st:
+        raise QfError(status_str(st))
+    st = lib.qf_config_parse(cfg, settings.encode(), C.byref(err))
+    if st:
+        raise QfError(f"bad settings at offset {err.value}: {settings!r} ({status_str(st)})")
+    return cfg
+
+
+def make_sample(t_ns: int, q, p=None, flags: int = 0) -> Sample:
+    s = Sample(int(t_ns), quat(q), vec3(p if p is not None else (0, 0, 0)), flags)
+    if p is not None:
+        s.flags |= SAMPLE_POSITION
+    return s
+
+
 class Chain:
     """A filter chain built from settings text, e.g. "spfir predict=2"."""
 
     def __init__(self, settings: str = "none"):
-        self._cfg = (C.c_char * _CHAIN_SIZE)()
+        self._cfg = parse_config(settings)
         self._chain = (C.c_char * _CHAIN_SIZE)()
-        err = C.c_size_t(0)
-        # qf_config_parse works on top of an existing config: start from defaults
-        st = lib.qf_config_defaults(self._cfg, 0)
-        if st:
-            raise QfError(status_str(st))
-        st = lib.qf_config_parse(self._cfg, settings.encode(), C.byref(err))
-        if st:
-            raise QfError(f"bad settings at offset {err.value}: {settings!r} ({status_str(st)})")
         st = lib.qf_chain_init(self._chain, self._cfg)
         if st:
             raise QfError(f"init failed: {status_str(st)}")
@@ -183,9 +196,7 @@ class Chain:
         lib.qf_chain_reset(self._chain)
 
     def step(self, t_ns: int, q, p=None, flags: int = 0):
-        s = Sample(int(t_ns), quat(q), vec3(p if p is not None else (0, 0, 0)), flags)
-        if p is not None:
-            s.flags |= SAMPLE_POSITION
+        s = make_sample(t_ns, q, p, flags)
         out = Pose()
         st = lib.qf_chain_step(self._chain, C.byref(s), C.byref(out))
         return st, out.q.to_np(), out.p.to_np()
@@ -267,15 +278,8 @@ class FxChain:
     samples in and out (qf_fx_chain_step_float)."""
 
     def __init__(self, settings: str = "none"):
-        self._cfg = (C.c_char * _CHAIN_SIZE)()
+        self._cfg = parse_config(settings)
         self._chain = (C.c_char * lib.qf_fx_chain_sizeof())()
-        err = C.c_size_t(0)
-        st = lib.qf_config_defaults(self._cfg, 0)
-        if st:
-            raise QfError(status_str(st))
-        st = lib.qf_config_parse(self._cfg, settings.encode(), C.byref(err))
-        if st:
-            raise QfError(f"bad settings at offset {err.value}: {settings!r} ({status_str(st)})")
         st = lib.qf_fx_chain_init(self._chain, self._cfg)
         if st:
             raise QfError(f"fixed-point init failed: {status_str(st)}")
@@ -285,9 +289,7 @@ class FxChain:
         lib.qf_fx_chain_reset(self._chain)
 
     def step(self, t_ns: int, q, p=None, flags: int = 0):
-        s = Sample(int(t_ns), quat(q), vec3(p if p is not None else (0, 0, 0)), flags)
-        if p is not None:
-            s.flags |= SAMPLE_POSITION
+        s = make_sample(t_ns, q, p, flags)
         out = Pose()
         st = lib.qf_fx_chain_step_float(self._chain, C.byref(s), C.byref(out))
         return st, out.q.to_np(), out.p.to_np()
