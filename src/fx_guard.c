@@ -12,9 +12,7 @@ qf_status qf_fx_guard_init(qf_fx_guard *g, const qf_guard_settings *settings)
 {
     if (!g) return QF_ERR_NULL;
     const qf_guard_settings *s = settings ? settings : &qf_guard_defaults;
-    if (!(s->unit_tolerance > 0.0f && s->unit_tolerance < 1.0f)) return QF_ERR_PARAM;
-    if (!(s->max_jump_rad <= 3.14159265358979f) || s->max_jump_rad != s->max_jump_rad)
-        return QF_ERR_PARAM;
+    if (qf_guard_check_settings(s) != QF_OK) return QF_ERR_PARAM; /* the float guard's rules */
     g->settings = *s;
     /* the float guard's thresholds (float arithmetic), then in fixed point */
     const float lo = (1.0f - s->unit_tolerance) * (1.0f - s->unit_tolerance);

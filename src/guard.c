@@ -7,13 +7,20 @@
 /* unit_tolerance 0.05, max_jump 90 degrees, max_gap 250 ms */
 const qf_guard_settings qf_guard_defaults = QF_GUARD_DEFAULTS_INIT;
 
+qf_status qf_guard_check_settings(const qf_guard_settings *s)
+{
+    if (!s) return QF_ERR_NULL;
+    if (!(s->unit_tolerance > 0.0f && s->unit_tolerance < 1.0f)) return QF_ERR_PARAM;
+    if (!(s->max_jump_rad <= 3.14159265358979f) || s->max_jump_rad != s->max_jump_rad)
+        return QF_ERR_PARAM;
+    return QF_OK;
+}
+
 qf_status qf_guard_init(qf_guard *g, const qf_guard_settings *settings)
 {
     if (!g) return QF_ERR_NULL;
     const qf_guard_settings *s = settings ? settings : &qf_guard_defaults;
-    if (!(s->unit_tolerance > 0.0f && s->unit_tolerance < 1.0f)) return QF_ERR_PARAM;
-    if (!(s->max_jump_rad <= 3.14159265358979f) || s->max_jump_rad != s->max_jump_rad)
-        return QF_ERR_PARAM;
+    if (qf_guard_check_settings(s) != QF_OK) return QF_ERR_PARAM;
     g->settings = *s;
     /* dot(q_prev, q) = cos(angle / 2) for sign-aligned unit quaternions */
     g->cos_half_jump = s->max_jump_rad > 0.0f ? cosf(0.5f * s->max_jump_rad) : -2.0f;

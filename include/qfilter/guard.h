@@ -62,6 +62,9 @@ typedef struct qf_guard {
     qf_vec3 p_prev;      /* last position seen */
 } qf_guard;
 
+/* QF_OK if the settings are valid (tolerance in (0, 1), max_jump_rad not
+ * NaN and <= pi), else QF_ERR_PARAM (QF_ERR_NULL for NULL). */
+qf_status qf_guard_check_settings(const qf_guard_settings *s);
 /* Validate settings (finite, tolerance in (0, 1), jump <= pi) and reset.
  * NULL settings selects qf_guard_defaults. */
 qf_status qf_guard_init(qf_guard *g, const qf_guard_settings *settings);

@@ -81,6 +81,9 @@ static void test_bad_settings(void **state)
     s.max_jump_rad = NAN;
     assert_int_equal(qf_guard_init(&g, &s), QF_ERR_PARAM);
     assert_int_equal(qf_guard_init(NULL, NULL), QF_ERR_NULL);
+    assert_int_equal(qf_guard_check_settings(NULL), QF_ERR_NULL);
+    assert_int_equal(qf_guard_check_settings(&s), QF_ERR_PARAM);
+    assert_int_equal(qf_guard_check_settings(&qf_guard_defaults), QF_OK);
     qf_sample in = tu_sample(0, QF_QUAT_IDENTITY);
     assert_int_equal(qf_guard_admit(&g, &in, NULL), QF_ERR_NULL);
 }
