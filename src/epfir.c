@@ -2,6 +2,7 @@
 
 #include "qfilter/kernel.h"
 #include "guard_inline.h"
+#include "fir_positions.h"
 #include "lane4.h"
 
 const qf_epfir_settings qf_epfir_defaults = {
@@ -40,19 +41,12 @@ static void restart_orientation(qf_epfir *f, qf_quat q)
     f->position_started = 0;
 }
 
-static void restart_position(qf_epfir *f, qf_vec3 p)
-{
-    for (int k = 0; k < 2 * f->n; k++)
-        f->p[k] = qfi_lane4_vec3(p);
-    f->position_started = 1;
-}
-
 void qf_epfir_reset(qf_epfir *f)
 {
     if (!f) return;
     qf_guard_reset(&f->guard);
     restart_orientation(f, QF_QUAT_IDENTITY);
-    restart_position(f, qfi_vec3(0.0f, 0.0f, 0.0f));
+    qfi_fir_positions_fill(f->p, f->n, qfi_vec3(0.0f, 0.0f, 0.0f));
     f->position_started = 0;
     f->count = 0;
     f->last.q = QF_QUAT_IDENTITY;
@@ -71,7 +65,10 @@ qf_status qf_epfir_step(qf_epfir *f, const qf_sample *in, qf_pose *out)
         }
         /* start or reset: every virtual neighbour equals the sample */
         restart_orientation(f, s.q);
-        if (f->guard.has_position) restart_position(f, s.p);
+        if (f->guard.has_position) {
+            qfi_fir_positions_fill(f->p, f->n, s.p);
+            f->position_started = 1;
+        }
         f->last.q = s.q;
         f->last.p = s.p;
         *out = f->last;
@@ -89,9 +86,8 @@ qf_status qf_epfir_step(qf_epfir *f, const qf_sample *in, qf_pose *out)
     f->last.q = norm2 >= 1e-12f ? qfi_scale(sum, 1.0f / sqrtf(norm2))
                                 : qfi_quat_lane4(f->q[h + 1 + f->past]);
     if (f->guard.has_position) {
-        if (!f->position_started) restart_position(f, s.p);
-        f->p[h] = f->p[h + n] = qfi_lane4_vec3(s.p);
-        f->last.p = qfi_vec3_lane4(qfi_lane4_weighted_sum_vec(f->a4, &f->p[h + 1], n));
+        f->last.p =
+            qfi_vec3_lane4(qfi_fir_positions_step(f->p, f->a4, n, h, &f->position_started, s.p));
     } else {
         f->last.p = s.p;
     }

@@ -2,6 +2,7 @@
 
 #include "qfilter/kernel.h"
 #include "guard_inline.h"
+#include "fir_positions.h"
 #include "lane4.h"
 #include "quat_fast.h"
 
@@ -49,21 +50,12 @@ static void restart_orientation(qf_spfir *f, qf_quat q)
     f->position_started = 0;
 }
 
-/* Positions are summed with the kernel a, where a virtual entry weighs in
- * like a real one, so the ring in use (2n entries) is filled. */
-static void restart_position(qf_spfir *f, qf_vec3 p)
-{
-    for (int k = 0; k < 2 * f->n; k++)
-        f->p[k] = qfi_lane4_vec3(p);
-    f->position_started = 1;
-}
-
 void qf_spfir_reset(qf_spfir *f)
 {
     if (!f) return;
     qf_guard_reset(&f->guard);
     restart_orientation(f, QF_QUAT_IDENTITY);
-    restart_position(f, qfi_vec3(0.0f, 0.0f, 0.0f));
+    qfi_fir_positions_fill(f->p, f->n, qfi_vec3(0.0f, 0.0f, 0.0f));
     f->position_started = 0;
     f->count = 0;
     f->gain = f->p_sum = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
@@ -84,7 +76,10 @@ qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
         /* start or reset: the output is the sample itself, since every
          * virtual neighbour equals it (eq. 3.12 with all omega = 0) */
         restart_orientation(f, s.q);
-        if (f->guard.has_position) restart_position(f, s.p);
+        if (f->guard.has_position) {
+            qfi_fir_positions_fill(f->p, f->n, s.p);
+            f->position_started = 1;
+        }
         f->last.q = s.q;
         f->last.p = s.p;
         *out = f->last;
@@ -112,9 +107,7 @@ qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
     const qf_quat centre = f->past + f->count + 1 >= n ? f->q[h + 1 + f->past] : f->q_start;
     f->last.q = qfi_mul(centre, qfi_exp_small(qfi_vec3_lane4(f->gain)));
     if (f->guard.has_position) {
-        if (!f->position_started) restart_position(f, s.p);
-        f->p[h] = f->p[h + n] = qfi_lane4_vec3(s.p);
-        f->p_sum = qfi_lane4_weighted_sum_vec(f->a4, &f->p[h + 1], n);
+        f->p_sum = qfi_fir_positions_step(f->p, f->a4, n, h, &f->position_started, s.p);
         f->last.p = qfi_vec3_lane4(f->p_sum);
     } else {
         f->last.p = s.p;
