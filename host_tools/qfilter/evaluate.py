@@ -259,7 +259,28 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--noise", action="append", default=[], metavar="CAPTURE",
                    help="noise-only capture (PATH or PATH:DEVICE); repeatable")
     ap.add_argument("--segment", type=int, default=qd.DEFAULT_SEGMENT, help="Welch segment")
+    o = ap.add_argument_group("oracle bound (needs --truth; host_tools/qfilter/oracle.py)")
+    o.add_argument("--oracle", action="store_true",
+                   help="fit the linear and speed-adaptive oracles on the first half and report "
+                        "the filter's held-out error relative to both")
+    o.add_argument("--lookahead", type=int, default=0, metavar="H",
+                   help="score against the truth H samples ahead (default 0)")
+    o.add_argument("--oracle-taps", type=int, default=16, metavar="N")
+    o.add_argument("--oracle-bands", type=int, default=4, metavar="B")
     return ap
+
+
+def oracle_metrics(status: np.ndarray, out_q: np.ndarray, q: np.ndarray, truth: np.ndarray,
+                   h: int, taps: int, bands: int) -> dict:
+    """The filter's held-out error at look-ahead h beside both oracles' (oracle.py)."""
+    from . import oracle as qo
+
+    orc = qo.fit(q, truth, h, taps, bands)
+    err = qo.score(out_q, truth, h, orc.test_index, status == STATUS_OK)
+    res = {"lookahead": h, "heldout_truth_rms_deg": err, "oracle_linear_deg": orc.linear_deg,
+           "oracle_adaptive_deg": orc.adaptive_deg}
+    res.update(qo.relative(err, orc))
+    return res
 
 
 def main(argv=None) -> int:
@@ -304,7 +325,13 @@ def main(argv=None) -> int:
             cons = qd.design([qd.Stream(t_ns, q, "capture")], noises, 4, args.segment
                              ).constraints
         ev = Evaluator(t_ns, q, cons, args.segment, truth)
-        res = ev.evaluate(settings)
+        status, out_q = run_chain(settings, t_ns, q)
+        res = ev.metrics(status, out_q)
+        if args.oracle:
+            if truth is None:
+                raise ValueError("--oracle needs --truth")
+            res.update(oracle_metrics(status, out_q, q, ev.truth, args.lookahead,
+                                      args.oracle_taps, args.oracle_bands))
     except (ValueError, OSError, qc.CaptureError) as e:
         print(f"qf-eval: {e}", file=sys.stderr)
         return 1
