@@ -237,7 +237,7 @@ def settings_from_options(family: Optional[str], config_text: Optional[str],
 
 
 def _binding_family_names():
-    return ("none", "spfir", "epfir", "des", "kalman", "oneeuro")
+    return ("none", "spfir", "epfir", "des", "kalman", "oneeuro", "adaptive")
 
 
 def build_parser() -> argparse.ArgumentParser:

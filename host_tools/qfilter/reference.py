@@ -35,7 +35,7 @@ ERR_NULL, ERR_PARAM = 16, 17
 SAMPLE_POSITION = 0x1
 SAMPLE_LOST = 0x2
 
-FAMILIES = ("none", "spfir", "epfir", "des", "kalman", "oneeuro")
+FAMILIES = ("none", "spfir", "epfir", "des", "kalman", "oneeuro", "adaptive")
 
 
 class SettingsError(ValueError):
@@ -180,7 +180,11 @@ DEFAULTS = {
     "des": {"alpha": _f32(0.3), "tau": 1.0, "interp": "slerp"},
     "kalman": {"model": "cv", "process": _f32(1e-3), "measure": _f32(1e-1), "tau": 0.0},
     "oneeuro": {"min_cutoff": 1.0, "beta": 30.0, "d_cutoff": 1.0, "beta_position": 500.0},
+    "adaptive": {"slow": np.arange(1.0, 17.0), "fast": np.arange(1.0, 9.0), "slow_ahead": 0.0,
+                 "fast_ahead": 0.0, "speed_lo": _f32(0.2), "speed_hi": _f32(1.5),
+                 "speed_window": 6},
 }
+ADAPTIVE_MAX_TAPS = 32  # QF_ADAPTIVE_MAX_TAPS: the window of n + 1 samples fits QF_MAX_TAPS
 
 
 def _set_family_key(c: Config, key: str, value: str) -> None:
@@ -221,6 +225,30 @@ def _set_family_key(c: Config, key: str, value: str) -> None:
             s[key] = _parse_float(value)
         else:
             raise SettingsError(f"unknown oneeuro key {key!r}")
+    elif f == "adaptive":
+        if key in ("slow", "fast"):
+            a = np.array([_parse_float(x) for x in value.split(",")], dtype=np.float64)
+            if not 1 <= len(a) <= ADAPTIVE_MAX_TAPS:
+                raise SettingsError("kernel length outside 1..QF_ADAPTIVE_MAX_TAPS")
+            s[key] = a
+        elif key in ("slow_binomial", "fast_binomial"):
+            order = _parse_int(value)
+            if not 0 <= order <= ADAPTIVE_MAX_TAPS - 1:
+                raise SettingsError("binomial order outside 0..QF_ADAPTIVE_MAX_TAPS-1")
+            s[key.split("_")[0]] = binomial_kernel(order)
+        elif key in ("slow_ramp", "fast_ramp"):
+            length = _parse_int(value)
+            if not 1 <= length <= ADAPTIVE_MAX_TAPS:
+                raise SettingsError("ramp length outside 1..QF_ADAPTIVE_MAX_TAPS")
+            s[key.split("_")[0]] = np.arange(1.0, length + 1.0)
+        elif key in ("slow_ahead", "fast_ahead", "speed_lo", "speed_hi"):
+            s[key] = _parse_float(value)
+        elif key == "ahead":
+            s["slow_ahead"] = s["fast_ahead"] = _parse_float(value)
+        elif key == "speed_window":
+            s[key] = _parse_int(value)
+        else:
+            raise SettingsError(f"unknown adaptive key {key!r}")
     else:
         raise SettingsError(f"family {f} has no key {key!r}")
 
@@ -293,6 +321,19 @@ def _validate(c: Config) -> None:
     elif c.family == "kalman":
         if not (1e-12 <= s["process"] <= 1e12 and 1e-12 <= s["measure"] <= 1e12 and 0 <= s["tau"] <= 64):
             raise SettingsError("kalman noise/tau out of range")
+    elif c.family == "adaptive":
+        for k in ("slow", "fast"):
+            a = s[k]
+            total = float(np.sum(a))
+            if not math.isfinite(total) or abs(total) <= 1e-6 * float(np.sum(np.abs(a))):
+                raise SettingsError(f"adaptive {k} kernel sums to zero")
+        if not (0 <= s["slow_ahead"] <= 64 and 0 <= s["fast_ahead"] <= 64):
+            raise SettingsError("adaptive look-ahead outside [0, 64]")
+        if not (0 <= s["speed_lo"] <= s["speed_hi"] <= 180):
+            raise SettingsError("adaptive speeds outside 0 <= speed_lo <= speed_hi <= 180")
+        n = max(len(s["slow"]), len(s["fast"]))
+        if not 1 <= s["speed_window"] <= n:
+            raise SettingsError("speed_window outside 1..kernel length")
     elif c.family == "oneeuro":
         if not s["min_cutoff"] > 0 or s["beta"] < 0 or not s["d_cutoff"] > 0 or s["beta_position"] < 0:
             raise SettingsError("oneeuro parameters out of range")
@@ -614,6 +655,54 @@ def oneeuro_segment(c, t, q, p, k0):
     return q_out, p_out, 1
 
 
+def adaptive_coefficients(kernel, ahead, n):
+    """Weights A_1..A_n on the offsets x_k = log(q_i^-1 q_{i-k}) of the adaptive
+    filter (docs/filters.md): the straight line fitted to the offsets by least
+    squares weighted with the kernel c (by age, c_0 newest, zero-padded), read at
+    age -ahead. With D = sum k c_k and V = sum c_k (k - D)^2:
+    A_k = c_k (1 - (ahead + D)(k - D)/V); V = 0 (one tap) leaves A_k = c_k."""
+    c = np.zeros(n + 1)
+    a = np.asarray(kernel, dtype=np.float64)
+    a = a / a.sum()
+    c[: len(a)] = a[::-1]
+    k = np.arange(n + 1)
+    d = float(np.sum(k * c))
+    v = float(np.sum(c * (k - d) ** 2))
+    if v <= 1e-6:
+        return c[1:]
+    return (c * (1.0 - (ahead + d) * (k - d) / v))[1:]
+
+
+def adaptive_segment(c, t, q, p, k0):
+    """q_i exp(sum_k A_k(beta) x_k), A(beta) = (1 - beta) A_slow + beta A_fast,
+    beta = clamp((v - lo)/(hi - lo)), v = 2|x_M|/M in degrees per sample; the
+    history before the start is the first sample held still."""
+    s = c.fam
+    n = max(len(s["slow"]), len(s["fast"]))
+    a_slow = adaptive_coefficients(s["slow"], s["slow_ahead"], n)
+    a_fast = adaptive_coefficients(s["fast"], s["fast_ahead"], n)
+    qq = _padded(q, n)
+    win = _windows(qq, n + 1)  # oldest first: win[:, n] is q_i, win[:, n - k] is q_{i-k}
+    qi = win[:, n]
+    x = np.stack([qlog_short(qbetween(qi, win[:, n - k])) for k in range(1, n + 1)], axis=1)
+    m = s["speed_window"]
+    speed = np.degrees(2.0 * np.linalg.norm(x[:, m - 1], axis=1) / m)
+    lo, hi = s["speed_lo"], s["speed_hi"]
+    if hi > lo:
+        beta = np.clip((speed - lo) / (hi - lo), 0.0, 1.0)
+    else:
+        beta = (speed >= lo).astype(np.float64)
+    w = (1.0 - beta)[:, None] * a_slow[None, :] + beta[:, None] * a_fast[None, :]
+    q_out = qmul(qi, qexp(np.einsum("ik,ikd->id", w, x)))
+
+    def pos(seg):
+        pw = _windows(_padded(seg, n), n + 1)
+        off = np.stack([pw[:, n - k] - pw[:, n] for k in range(1, n + 1)], axis=1)
+        return pw[:, n] + np.einsum("ik,ikd->id", w[-len(seg):], off)
+
+    return q_out, _positions(p, k0, pos), n + 1
+
+
 def none_segment(c, t, q, p, k0):
     return q.copy(), p.copy(), 1
 
@@ -625,6 +714,7 @@ SEGMENT = {
     "des": des_segment,
     "kalman": kalman_segment,
     "oneeuro": oneeuro_segment,
+    "adaptive": adaptive_segment,
 }
 
 

@@ -364,6 +364,10 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--conditions", nargs="*", default=None, help="subset of conditions")
     ap.add_argument("--bench", type=Path, default=ROOT / "build" / "bench" / "bench.json")
+    ap.add_argument("--beyond", action="store_true",
+                    help="also the oracle bounds, qf-tune and the adaptive filter on the "
+                         "head-motion conditions (beyond.md; about 1 min per condition and "
+                         "look-ahead)")
     args = ap.parse_args(argv)
     t0 = time.time()
     out = args.out
@@ -513,6 +517,21 @@ def main(argv=None) -> int:
     md.append("\n### Closing note (generated)\n\n" + "\n".join(notes) + "\n\nMargins of a few "
               "hundredths of a degree are within the grid's resolution: the coarse and the "
               "`--full` grids can swap such winners.\n")
+    if args.beyond:
+        from . import tune as qt
+
+        heads = {k: v for k, v in conds.items() if k.startswith("head")}
+        brows = qt.table(heads)
+        btab = qt.table_markdown(brows, args.bench, ROOT / "port" / "cortex-m" / "bounds.txt")
+        (out / "beyond.md").write_text("# Oracle bounds, qf-tune and the adaptive filter\n\n"
+                                       + btab)
+        (out / "beyond.json").write_text(json.dumps(brows, indent=1) + "\n")
+        md.append("\n## Distance to the best possible (head motion, held-out second half)\n\n"
+                  "RMS error (deg) to the truth at look-ahead 0/1/2 samples on the second half "
+                  "of each capture: the least-squares linear and speed-adaptive oracles "
+                  "(fitted on the first half with the truth), the qf-tune recommendation (from "
+                  "the still capture and the first half, no truth) and each family tuned with "
+                  "the truth of the first half (docs/tuning.md §5).\n\n" + btab)
     md.append("\n" + CREDITS)
     md.append(f"\n(run time {time.time() - t0:.0f} s)\n")
     (out / "README.md").write_text("".join(md))

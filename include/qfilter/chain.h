@@ -28,6 +28,7 @@
 #include "qfilter/kalman.h"
 #include "qfilter/oneeuro.h"
 #include "qfilter/spfir.h"
+#include "qfilter/adaptive.h"
 #include "qfilter/predict.h"
 
 #ifdef __cplusplus

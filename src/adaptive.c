@@ -1,0 +1,251 @@
+#include "qfilter/adaptive.h"
+
+#include "qfilter/kernel.h"
+#include "qfilter/quat.h"
+
+#include "guard_inline.h"
+#include "parse.h"
+
+#define QFI_DEG2RAD   0.017453292519943295f
+#define QFI_MAX_AHEAD 64.0f
+
+const qf_adaptive_settings qf_adaptive_defaults = {
+    16,
+    8,
+    {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16},
+    {1, 2, 3, 4, 5, 6, 7, 8},
+    0.0f,
+    0.0f,
+    0.2f,
+    1.5f,
+    6,
+    QF_GUARD_DEFAULTS_INIT};
+
+/* The weights A_1..A_n of one kernel (header; docs/filters.md): the
+ * straight line fitted to the offsets by least squares weighted with c_k,
+ * read at age -ahead (§4.3.2's constant-velocity extrapolation folded into
+ * the kernel). Computed once at init. */
+static qf_status line_weights(const float *kernel, int length, float ahead, int n, float *a)
+{
+    float c[QF_ADAPTIVE_WINDOW];
+    float sum = 0.0f, abs_sum = 0.0f;
+    for (int k = 0; k <= n; k++)
+        c[k] = 0.0f;
+    for (int j = 0; j < length; j++) {
+        sum += kernel[j];
+        abs_sum += fabsf(kernel[j]);
+    }
+    /* finite, and not summing to zero (the scale would blow up) */
+    if (!(abs_sum <= 3.0e38f) || !(fabsf(sum) > 1e-6f * abs_sum)) return QF_ERR_PARAM;
+    for (int j = 0; j < length; j++)
+        c[length - 1 - j] = kernel[j] / sum; /* by age: c_0 is the newest */
+    float d = 0.0f, var = 0.0f;
+    for (int k = 0; k <= n; k++)
+        d += (float)k * c[k];
+    for (int k = 0; k <= n; k++)
+        var += c[k] * ((float)k - d) * ((float)k - d);
+    const float slope = var > 1e-6f ? (ahead + d) / var : 0.0f;
+    for (int k = 1; k <= n; k++)
+        a[k - 1] = c[k] * (1.0f - slope * ((float)k - d));
+    for (int k = n + 1; k <= QF_ADAPTIVE_MAX_TAPS; k++)
+        a[k - 1] = 0.0f;
+    return QF_OK;
+}
+
+static int ahead_ok(float v) { return v >= 0.0f && v <= QFI_MAX_AHEAD; }
+static int speed_ok(float v) { return v >= 0.0f && v <= 180.0f; }
+
+qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
+{
+    if (!f) return QF_ERR_NULL;
+    const qf_adaptive_settings *s = settings ? settings : &qf_adaptive_defaults;
+    if (s->slow_length < 1 || s->slow_length > QF_ADAPTIVE_MAX_TAPS || s->fast_length < 1 ||
+        s->fast_length > QF_ADAPTIVE_MAX_TAPS)
+        return QF_ERR_PARAM;
+    const int n = s->slow_length > s->fast_length ? s->slow_length : s->fast_length;
+    if (!ahead_ok(s->slow_ahead) || !ahead_ok(s->fast_ahead) || !speed_ok(s->speed_lo_deg) ||
+        !speed_ok(s->speed_hi_deg) || !(s->speed_lo_deg <= s->speed_hi_deg) ||
+        s->speed_window < 1 || s->speed_window > n)
+        return QF_ERR_PARAM;
+    float a_slow[QF_ADAPTIVE_MAX_TAPS], a_fast[QF_ADAPTIVE_MAX_TAPS];
+    qf_status st = line_weights(s->slow, s->slow_length, s->slow_ahead, n, a_slow);
+    if (st != QF_OK) return st;
+    st = line_weights(s->fast, s->fast_length, s->fast_ahead, n, a_fast);
+    if (st != QF_OK) return st;
+    st = qf_guard_init(&f->guard, &s->guard);
+    if (st != QF_OK) return st;
+    for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++) {
+        f->a_slow[k] = a_slow[k];
+        f->a_fast[k] = a_fast[k];
+    }
+    f->n = n;
+    f->window = n + 1;
+    f->speed_window = s->speed_window;
+    f->speed_lo = s->speed_lo_deg * QFI_DEG2RAD;
+    const float span = (s->speed_hi_deg - s->speed_lo_deg) * QFI_DEG2RAD;
+    f->speed_inv_span = span > 0.0f ? 1.0f / span : 0.0f;
+    qf_adaptive_reset(f);
+    return QF_OK;
+}
+
+/* (Re)start on q: the history is the first sample held still (docs/filters.md),
+ * so every offset of the warm-up is zero until real samples replace it. */
+static void restart_orientation(qf_adaptive *f, qf_quat q)
+{
+    for (int k = 0; k < 2 * f->window; k++)
+        f->q[k] = q;
+    f->head = 0;
+    f->count = 1;
+}
+
+static void restart_position(qf_adaptive *f, qf_vec3 p)
+{
+    for (int k = 0; k < 2 * f->window; k++)
+        f->p[k] = p;
+    f->position_started = 1;
+}
+
+void qf_adaptive_reset(qf_adaptive *f)
+{
+    if (!f) return;
+    qf_guard_reset(&f->guard);
+    restart_orientation(f, QF_QUAT_IDENTITY);
+    restart_position(f, qfi_vec3(0.0f, 0.0f, 0.0f));
+    f->position_started = 0;
+    f->count = 0;
+    f->last.q = QF_QUAT_IDENTITY;
+    f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
+}
+
+qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
+{
+    if (!f || !in || !out) return QF_ERR_NULL;
+    qf_quat q;
+    qf_vec3 p;
+    const qf_status st = qfi_guard_admit(&f->guard, in, &q, &p);
+    if (st != QF_OK) {
+        if (st > QF_RESET_GAP) { /* rejected: state untouched */
+            *out = f->last;
+            return st;
+        }
+        /* start or reset: every virtual neighbour equals the sample, all
+         * offsets are zero and the output is the sample itself */
+        restart_orientation(f, q);
+        f->position_started = 0;
+        if (f->guard.has_position) restart_position(f, p);
+        f->last.q = q;
+        f->last.p = p;
+        *out = f->last;
+        return st;
+    }
+    const int w = f->window, n = f->n;
+    int h = f->head + 1 == w ? 0 : f->head + 1;
+    f->head = h;
+    f->q[h] = f->q[h + w] = q;
+    /* q_{i-k} sits at h + w - k (the window [h+1, h+w] is oldest..newest) */
+    qf_vec3 x[QF_ADAPTIVE_MAX_TAPS];
+    const qf_quat q_inv = qfi_conj(q);
+    /* the library's out-of-line log (the short arc of q_i^-1 q_{i-k}): one
+     * copy of the kernel keeps the step small enough for the M0+ flash */
+    for (int k = 1; k <= n; k++)
+        x[k - 1] = qf_quat_log(qfi_mul(q_inv, f->q[h + w - k]));
+    /* recent speed, full angle per sample: 2|x_M|/M */
+    const qf_vec3 xm = x[f->speed_window - 1];
+    const float speed = 2.0f * sqrtf(qfi_v3_dot(xm, xm)) / (float)f->speed_window;
+    float beta;
+    if (f->speed_inv_span > 0.0f) {
+        beta = (speed - f->speed_lo) * f->speed_inv_span;
+        beta = beta < 0.0f ? 0.0f : (beta > 1.0f ? 1.0f : beta);
+    } else {
+        beta = speed >= f->speed_lo ? 1.0f : 0.0f;
+    }
+    float a[QF_ADAPTIVE_MAX_TAPS];
+    qf_vec3 e = qfi_vec3(0.0f, 0.0f, 0.0f);
+    for (int k = 0; k < n; k++) {
+        a[k] = f->a_slow[k] + beta * (f->a_fast[k] - f->a_slow[k]);
+        e = qfi_v3_madd(e, a[k], x[k]);
+    }
+    f->last.q = qfi_mul(q, qf_quat_exp(e));
+    if (f->guard.has_position) {
+        if (!f->position_started) restart_position(f, p);
+        f->p[h] = f->p[h + w] = p;
+        qf_vec3 d = qfi_vec3(0.0f, 0.0f, 0.0f);
+        for (int k = 1; k <= n; k++)
+            d = qfi_v3_madd(d, a[k - 1], qfi_v3_sub(f->p[h + w - k], p));
+        f->last.p = qfi_v3_add(p, d);
+    } else {
+        f->last.p = p;
+    }
+    if (f->count < w) f->count++;
+    *out = f->last;
+    return f->count < w ? QF_WARMUP : QF_OK;
+}
+
+static qf_status set_float(float *dst, const char *value, int (*ok)(float))
+{
+    float v;
+    if (qfp_float(value, &v) != QF_OK || !ok(v)) return QF_ERR_PARAM;
+    *dst = v;
+    return QF_OK;
+}
+
+static qf_status set_kernel(float *kernel, int *length, const char *value)
+{
+    float v[QF_ADAPTIVE_MAX_TAPS];
+    int n = 0;
+    if (qfp_float_list(value, v, QF_ADAPTIVE_MAX_TAPS, &n) != QF_OK) return QF_ERR_PARAM;
+    for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
+        kernel[k] = k < n ? v[k] : 0.0f;
+    *length = n;
+    return QF_OK;
+}
+
+static qf_status set_ramp(float *kernel, int *length, const char *value)
+{
+    int n;
+    if (qfp_int(value, &n) != QF_OK || n < 1 || n > QF_ADAPTIVE_MAX_TAPS) return QF_ERR_PARAM;
+    for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
+        kernel[k] = k < n ? (float)(k + 1) : 0.0f;
+    *length = n;
+    return QF_OK;
+}
+
+static qf_status set_binomial(float *kernel, int *length, const char *value)
+{
+    int order;
+    if (qfp_int(value, &order) != QF_OK || order < 0 || order > QF_ADAPTIVE_MAX_TAPS - 1)
+        return QF_ERR_PARAM;
+    float row[QF_MAX_TAPS];
+    if (qf_kernel_binomial(order, row, QF_MAX_TAPS) != QF_OK) return QF_ERR_PARAM;
+    for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
+        kernel[k] = k <= order ? row[k] : 0.0f;
+    *length = order + 1;
+    return QF_OK;
+}
+
+qf_status qf_adaptive_set(qf_adaptive_settings *s, const char *key, const char *value)
+{
+    if (!s || !key || !value) return QF_ERR_NULL;
+    if (qfp_eq(key, "slow")) return set_kernel(s->slow, &s->slow_length, value);
+    if (qfp_eq(key, "fast")) return set_kernel(s->fast, &s->fast_length, value);
+    if (qfp_eq(key, "slow_ramp")) return set_ramp(s->slow, &s->slow_length, value);
+    if (qfp_eq(key, "fast_ramp")) return set_ramp(s->fast, &s->fast_length, value);
+    if (qfp_eq(key, "slow_binomial")) return set_binomial(s->slow, &s->slow_length, value);
+    if (qfp_eq(key, "fast_binomial")) return set_binomial(s->fast, &s->fast_length, value);
+    if (qfp_eq(key, "slow_ahead")) return set_float(&s->slow_ahead, value, ahead_ok);
+    if (qfp_eq(key, "fast_ahead")) return set_float(&s->fast_ahead, value, ahead_ok);
+    if (qfp_eq(key, "ahead")) {
+        qf_status st = set_float(&s->slow_ahead, value, ahead_ok);
+        if (st == QF_OK) s->fast_ahead = s->slow_ahead;
+        return st;
+    }
+    if (qfp_eq(key, "speed_lo")) return set_float(&s->speed_lo_deg, value, speed_ok);
+    if (qfp_eq(key, "speed_hi")) return set_float(&s->speed_hi_deg, value, speed_ok);
+    if (qfp_eq(key, "speed_window")) {
+        int m;
+        if (qfp_int(value, &m) != QF_OK || m < 1 || m > QF_ADAPTIVE_MAX_TAPS) return QF_ERR_PARAM;
+        s->speed_window = m;
+        return QF_OK;
+    }
+    return QF_ERR_PARAM;
+}
