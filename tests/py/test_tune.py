@@ -73,3 +73,24 @@ def test_qf_tune_writes_settings_and_header(tmp_path):
     from qfilter import binding as qb
 
     qb.Chain(text[1])  # the C library accepts the recommendation
+
+
+def test_table_on_a_synthetic_condition():
+    # the table of docs/tuning.md §5 on a short synthetic capture: every column filled,
+    # the adaptive oracle no worse than the linear one beyond sampling noise
+    rng = np.random.default_rng(4)
+    n = 1600
+    truth = _motion(n, rng)
+    t = np.arange(n, dtype=np.int64) * DT_NS
+    still = _noisy(np.tile(truth[0], (n, 1)), 0.5, rng)
+    cond = {"synthetic": {"eval": qd.Stream(t, _noisy(truth, 0.5, rng), "motion"),
+                          "noises": [qd.Stream(t, still, "still")], "truth": truth}}
+    rows = qt.table(cond, lookaheads=(1,))
+    assert len(rows) == 1
+    r = rows[0]
+    for key in ("linear_oracle_deg", "adaptive_oracle_deg", "auto_deg", "adaptive_deg",
+                "kalman_deg", "oneeuro_deg"):
+        assert 0 < r[key] < 2.0
+    assert r["adaptive_oracle_deg"] < 1.05 * r["linear_oracle_deg"]
+    md = qt.table_markdown(rows)
+    assert "| synthetic | 1 |" in md
