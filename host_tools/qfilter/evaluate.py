@@ -143,6 +143,7 @@ class Evaluator:
     constraints: qd.Constraints
     segment: int = qd.DEFAULT_SEGMENT
     truth: Optional[np.ndarray] = None  # (N,4) aligned with t_ns, or None
+    with_oracle: bool = False  # add the held-out error ÷ the look-ahead-0 oracles (needs truth)
 
     def __post_init__(self):
         self.valid = np.all(np.isfinite(self.q), axis=1)
@@ -161,9 +162,17 @@ class Evaluator:
         if len(rows) > delay:
             self.ideal[rows[:-delay]] = qi[delay:]
             self.ideal_ok[rows[:-delay]] = st[delay:] == STATUS_OK
+        self.oracle = None
         if self.truth is not None:
             self.truth = qd.sign_continuous(self.truth / np.linalg.norm(self.truth, axis=1,
                                                                       keepdims=True))
+            from . import oracle as qo
+
+            if self.with_oracle:
+                try:  # the look-ahead-0 bounds (oracle.py), fitted once per capture
+                    self.oracle = qo.fit(self.q, self.truth, 0)
+                except ValueError:  # too short for the fit: no oracle columns
+                    self.oracle = None
 
     @staticmethod
     def kernel_settings(kernel) -> str:
@@ -190,6 +199,12 @@ class Evaluator:
         }
         if self.truth is not None:
             res["truth_rms_deg"] = rms_deg(out_q, self.truth, ok)
+        if self.oracle is not None:
+            from . import oracle as qo
+
+            held = qo.score(out_q, self.truth, 0, self.oracle.test_index, ok)
+            res["heldout_truth_rms_deg"] = held
+            res.update(qo.relative(held, self.oracle))
         return res
 
     def evaluate(self, settings: str) -> dict:

@@ -50,6 +50,7 @@ BROAD_NOISE = ["broad/broad_02_slow_rotation_B_rest.csv",
 FAMILY_ORDER = ["PFIR-sym", "PFIR-asym", "EPFIR-sym", "PDES", "KF-A", "KF+A", "PKF-A", "1€",
                 "P1€", "none"]
 METRICS = ["noise_reduction_pct", "lag_samples", "overshoot_deg", "truth_rms_deg"]
+ORACLE_METRICS = ["heldout_truth_rms_deg", "vs_linear_oracle", "vs_adaptive_oracle"]
 
 CREDITS = """\
 ## Data credits
@@ -229,12 +230,16 @@ def _fmt_row(r: dict, has_truth: bool, cost: Dict[str, float]) -> List[str]:
             f"{r['overshoot_deg']:.3f}"]
     vals.append(f"{r['truth_rms_deg']:.3f}" if has_truth else "–")
     vals.append(f"{cost[r['family']]:.0f}" if r["family"] in cost else "–")
+    for k in ("vs_linear_oracle", "vs_adaptive_oracle"):
+        vals.append(f"{r[k]:.3f}" if has_truth and r.get(k) is not None else "–")
     vals.append(f"`{r['settings']}`")
     return vals
 
 
+# the oracle columns: held-out (second-half) truth RMS ÷ the linear / speed-adaptive
+# least-squares bounds at look-ahead 0 (oracle.py; fitted on the first half)
 HEAD = ["filter", "lag (samples)", "noise reduction (%)", "overshoot (deg)", "truth RMS (deg)",
-        "cost (ns/sample)", "settings"]
+        "cost (ns/sample)", "÷ linear oracle", "÷ adaptive oracle", "settings"]
 
 
 def markdown(header, body) -> str:
@@ -408,7 +413,7 @@ def main(argv=None) -> int:
                  p2=float(j.p2))
         rows.append(r)
     cost = qs.load_costs(args.bench)
-    fields = ["condition", "family", "p1_name", "p1", "p2_name", "p2", "settings"] + METRICS + [
+    fields = ["condition", "family", "p1_name", "p1", "p2_name", "p2", "settings"] + METRICS + ORACLE_METRICS + [
         "sph_eucl_diff_deg", "sph_overshoot_deg", "cost_ns_per_sample"]
     for r in rows:
         r["cost_ns_per_sample"] = cost.get(r["family"])

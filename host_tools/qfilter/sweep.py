@@ -136,7 +136,7 @@ def _evaluator(name: str) -> qe.Evaluator:
     if name not in _EVALUATORS:
         c = _CONDITIONS[name]
         _EVALUATORS[name] = qe.Evaluator(c["t_ns"], c["q"], qd.Constraints.from_dict(
-            c["constraints"]), c["segment"], c.get("truth"))
+            c["constraints"]), c["segment"], c.get("truth"), with_oracle=True)
     return _EVALUATORS[name]
 
 
