@@ -147,10 +147,12 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
     const qf_quat q_inv = qfi_conj(q);
     /* the library's out-of-line log (the short arc of q_i^-1 q_{i-k}): one
      * copy of the kernel keeps the step small enough for the M0+ flash */
-    for (int k = 1; k <= n; k++)
+    qf_vec3 xm = qfi_vec3(0.0f, 0.0f, 0.0f); /* x_M, M = speed_window <= n (init) */
+    for (int k = 1; k <= n; k++) {
         x[k - 1] = qf_quat_log(qfi_mul(q_inv, f->q[h + w - k]));
+        if (k == f->speed_window) xm = x[k - 1];
+    }
     /* recent speed, full angle per sample: 2|x_M|/M */
-    const qf_vec3 xm = x[f->speed_window - 1];
     const float speed = 2.0f * sqrtf(qfi_v3_dot(xm, xm)) / (float)f->speed_window;
     float beta;
     if (f->speed_inv_span > 0.0f) {
