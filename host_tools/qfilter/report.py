@@ -50,6 +50,7 @@ BROAD_NOISE = ["broad/broad_02_slow_rotation_B_rest.csv",
 FAMILY_ORDER = ["PFIR-sym", "PFIR-asym", "EPFIR-sym", "PDES", "KF-A", "KF+A", "PKF-A", "1€",
                 "P1€", "none"]
 METRICS = ["noise_reduction_pct", "lag_samples", "overshoot_deg", "truth_rms_deg"]
+ORACLE_METRICS = ["heldout_truth_rms_deg", "vs_linear_oracle", "vs_adaptive_oracle"]
 
 CREDITS = """\
 ## Data credits
@@ -229,12 +230,16 @@ def _fmt_row(r: dict, has_truth: bool, cost: Dict[str, float]) -> List[str]:
             f"{r['overshoot_deg']:.3f}"]
     vals.append(f"{r['truth_rms_deg']:.3f}" if has_truth else "–")
     vals.append(f"{cost[r['family']]:.0f}" if r["family"] in cost else "–")
+    for k in ("vs_linear_oracle", "vs_adaptive_oracle"):
+        vals.append(f"{r[k]:.3f}" if has_truth and r.get(k) is not None else "–")
     vals.append(f"`{r['settings']}`")
     return vals
 
 
+# the oracle columns: held-out (second-half) truth RMS ÷ the linear / speed-adaptive
+# least-squares bounds at look-ahead 0 (oracle.py; fitted on the first half)
 HEAD = ["filter", "lag (samples)", "noise reduction (%)", "overshoot (deg)", "truth RMS (deg)",
-        "cost (ns/sample)", "settings"]
+        "cost (ns/sample)", "÷ linear oracle", "÷ adaptive oracle", "settings"]
 
 
 def markdown(header, body) -> str:
@@ -364,6 +369,10 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--conditions", nargs="*", default=None, help="subset of conditions")
     ap.add_argument("--bench", type=Path, default=ROOT / "build" / "bench" / "bench.json")
+    ap.add_argument("--beyond", action="store_true",
+                    help="also the oracle bounds, qf-tune and the adaptive filter on the "
+                         "head-motion conditions (beyond.md; about 1 min per condition and "
+                         "look-ahead)")
     args = ap.parse_args(argv)
     t0 = time.time()
     out = args.out
@@ -404,7 +413,7 @@ def main(argv=None) -> int:
                  p2=float(j.p2))
         rows.append(r)
     cost = qs.load_costs(args.bench)
-    fields = ["condition", "family", "p1_name", "p1", "p2_name", "p2", "settings"] + METRICS + [
+    fields = ["condition", "family", "p1_name", "p1", "p2_name", "p2", "settings"] + METRICS + ORACLE_METRICS + [
         "sph_eucl_diff_deg", "sph_overshoot_deg", "cost_ns_per_sample"]
     for r in rows:
         r["cost_ns_per_sample"] = cost.get(r["family"])
@@ -513,6 +522,21 @@ def main(argv=None) -> int:
     md.append("\n### Closing note (generated)\n\n" + "\n".join(notes) + "\n\nMargins of a few "
               "hundredths of a degree are within the grid's resolution: the coarse and the "
               "`--full` grids can swap such winners.\n")
+    if args.beyond:
+        from . import tune as qt
+
+        heads = {k: v for k, v in conds.items() if k.startswith("head")}
+        brows = qt.table(heads)
+        btab = qt.table_markdown(brows, args.bench, ROOT / "port" / "cortex-m" / "bounds.txt")
+        (out / "beyond.md").write_text("# Oracle bounds, qf-tune and the adaptive filter\n\n"
+                                       + btab)
+        (out / "beyond.json").write_text(json.dumps(brows, indent=1) + "\n")
+        md.append("\n## Distance to the best possible (head motion, held-out second half)\n\n"
+                  "RMS error (deg) to the truth at look-ahead 0/1/2 samples on the second half "
+                  "of each capture: the least-squares linear and speed-adaptive oracles "
+                  "(fitted on the first half with the truth), the qf-tune recommendation (from "
+                  "the still capture and the first half, no truth) and each family tuned with "
+                  "the truth of the first half (docs/tuning.md §5).\n\n" + btab)
     md.append("\n" + CREDITS)
     md.append(f"\n(run time {time.time() - t0:.0f} s)\n")
     (out / "README.md").write_text("".join(md))
