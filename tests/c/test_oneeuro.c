@@ -11,12 +11,6 @@ static qf_vec3 test_position(int i)
     return p;
 }
 
-static qf_quat scaled(qf_quat q, float k)
-{
-    qf_quat r = {q.w * k, q.x * k, q.y * k, q.z * k};
-    return r;
-}
-
 static float norm3(qf_vec3 v) { return sqrtf(v.x * v.x + v.y * v.y + v.z * v.z); }
 
 static qf_oneeuro make(float min_cutoff, float beta)
@@ -104,7 +98,7 @@ static void test_higher_beta_less_lag(void **state)
 
 /* Runs n samples of wobble(); if extra_at >= 0 a bad sample built by `bad`
  * is inserted after sample extra_at. Returns the outputs of the n good ones. */
-typedef qf_sample (*bad_fn)(const qf_sample *prev);
+#include "bad_samples.h"
 
 static void run(int n, int extra_at, bad_fn bad, qf_status expect, qf_pose *outs)
 {
@@ -127,55 +121,6 @@ static void run(int n, int extra_at, bad_fn bad, qf_status expect, qf_pose *outs
             assert_memory_equal(&before, &f, sizeof f);
         }
     }
-}
-
-static qf_sample repeat_ts(const qf_sample *prev)
-{
-    qf_sample b = *prev; /* same time, a different orientation */
-    b.q = tu_axis_angle(0, 1, 0, 0.1);
-    return b;
-}
-static qf_sample repeat_identical(const qf_sample *prev) { return *prev; }
-static qf_sample backwards(const qf_sample *prev)
-{
-    qf_sample b = *prev;
-    b.t_ns -= 3 * DT_NS;
-    return b;
-}
-static qf_sample nan_q(const qf_sample *prev)
-{
-    qf_sample b = *prev;
-    b.t_ns += DT_NS / 2;
-    b.q.y = NAN;
-    return b;
-}
-static qf_sample inf_p(const qf_sample *prev)
-{
-    qf_sample b = *prev;
-    b.t_ns += DT_NS / 2;
-    b.p.z = -INFINITY;
-    return b;
-}
-static qf_sample zero_q(const qf_sample *prev)
-{
-    qf_sample b = *prev;
-    b.t_ns += DT_NS / 2;
-    b.q = (qf_quat){0, 0, 0, 0};
-    return b;
-}
-static qf_sample nonunit_q(const qf_sample *prev)
-{
-    qf_sample b = *prev;
-    b.t_ns += DT_NS / 2;
-    b.q = scaled(b.q, 1.2f);
-    return b;
-}
-static qf_sample lost(const qf_sample *prev)
-{
-    qf_sample b = *prev;
-    b.t_ns += DT_NS / 2;
-    b.flags |= QF_SAMPLE_LOST;
-    return b;
 }
 
 static void check_rejection_is_invisible(bad_fn bad, qf_status expect)
