@@ -39,16 +39,17 @@ static void init_chain(qf_chain *ch, qf_family f, int predict)
     assert_int_equal(qf_chain_init(ch, &c), QF_OK);
 }
 
-/* Each kind of bad sample, injected once, is rejected and leaves every later
- * output bit-identical to a run without it (and finite). This includes the
+/* Each kind of bad sample, injected once, is rejected, repeats the previous
+ * output, leaves the instance byte-for-byte as it was, and every later output
+ * is bit-identical to a run without it (and finite). This includes the
  * repeated timestamp that makes some VR runtimes' 1€ filters emit NaN for
  * ever. */
 static void test_bad_samples_leave_no_trace(void **state)
 {
-    static qf_chain clean, dirty;
+    static qf_chain clean, dirty, before;
     for (int predict = 0; predict <= 1; predict++) {
         for (int f = 0; f < QF_FILTER_COUNT; f++) {
-            for (int kind = 0; kind < 7; kind++) {
+            for (int kind = 0; kind < 8; kind++) {
                 init_chain(&clean, (qf_family)f, predict);
                 init_chain(&dirty, (qf_family)f, predict);
                 for (int i = 0; i < N_SAMPLES; i++) {
@@ -93,13 +94,40 @@ static void test_bad_samples_leave_no_trace(void **state)
                         bad.flags |= QF_SAMPLE_LOST;
                         expect = QF_REJECT_LOST;
                         break;
+                    case 7:
+                        bad.t_ns += 1;
+                        bad.p.z = -INFINITY;
+                        expect = QF_REJECT_NONFINITE;
+                        break;
                     }
                     qf_pose held;
+                    before = dirty;
                     assert_int_equal(qf_chain_step(&dirty, &bad, &held), expect);
                     assert_memory_equal(&held, &b, sizeof held); /* previous output repeated */
+                    assert_memory_equal(&dirty, &before, sizeof dirty);
                 }
             }
         }
+    }
+}
+
+/* Rejected before any sample was accepted: the output is the identity at the
+ * origin, and the first good sample then starts the filter normally. */
+static void test_rejected_before_first_sample(void **state)
+{
+    static qf_chain ch;
+    for (int f = 0; f < QF_FILTER_COUNT; f++) {
+        init_chain(&ch, (qf_family)f, 1);
+        qf_sample bad = motion(0);
+        bad.q.x = NAN;
+        qf_pose out;
+        assert_int_equal(qf_chain_step(&ch, &bad, &out), QF_REJECT_NONFINITE);
+        assert_memory_equal(&out.q, &QF_QUAT_IDENTITY, sizeof out.q);
+        assert_true(out.p.x == 0.0f && out.p.y == 0.0f && out.p.z == 0.0f);
+        qf_sample good = motion(0);
+        qf_status st = qf_chain_step(&ch, &good, &out);
+        assert_true(st == QF_OK || st == QF_WARMUP);
+        assert_true(tu_angle(out.q, good.q) < 1e-6);
     }
 }
 
@@ -123,26 +151,59 @@ static void test_antipodal_input_is_silent(void **state)
     }
 }
 
-/* The first status is warm-up (or ok for a filter without history), and a
- * jump past 90 degrees or a long gap restarts every family on the new sample. */
+/* Feed `ch` and a chain started fresh on `start` the same samples i0..i1-1
+ * (the motion rotated by `offset`): a restart must forget the history
+ * completely, so the outputs are bit-identical. */
+static void assert_behaves_fresh(qf_chain *ch, qf_family f, int predict, const qf_sample *start,
+                                 qf_quat offset, int i0, int i1)
+{
+    static qf_chain fresh;
+    init_chain(&fresh, f, predict);
+    qf_pose a, b;
+    qf_chain_step(&fresh, start, &b);
+    for (int i = i0; i < i1; i++) {
+        qf_sample s = motion(i);
+        s.t_ns = start->t_ns + (int64_t)(i - i0 + 1) * 10000000;
+        s.q = qf_quat_mul(offset, s.q);
+        qf_status sa = qf_chain_step(ch, &s, &a);
+        assert_int_equal(sa, qf_chain_step(&fresh, &s, &b));
+        assert_memory_equal(&a, &b, sizeof a);
+    }
+}
+
+/* The first status is warm-up (or ok for a filter without history); a jump
+ * past 90 degrees or a gap past 250 ms restarts every family on the new sample
+ * (output = that sample, then exactly a fresh filter's outputs), and
+ * qf_chain_reset forgets the time too (an earlier timestamp is accepted). */
 static void test_resets(void **state)
 {
     static qf_chain ch;
-    for (int f = 0; f < QF_FILTER_COUNT; f++) {
-        init_chain(&ch, (qf_family)f, 0);
-        qf_pose out;
-        for (int i = 0; i < 100; i++) {
-            qf_sample s = motion(i);
-            qf_status st = qf_chain_step(&ch, &s, &out);
+    for (int predict = 0; predict <= 1; predict++) {
+        for (int f = 0; f < QF_FILTER_COUNT; f++) {
+            init_chain(&ch, (qf_family)f, predict);
+            qf_pose out;
+            for (int i = 0; i < 100; i++) {
+                qf_sample s = motion(i);
+                qf_status st = qf_chain_step(&ch, &s, &out);
+                assert_true(st == QF_OK || st == QF_WARMUP);
+            }
+            const qf_quat turn = tu_axis_angle(1, 0, 0, 2.0);
+            qf_sample jump = motion(100);
+            jump.q = qf_quat_mul(turn, jump.q);
+            assert_int_equal(qf_chain_step(&ch, &jump, &out), QF_RESET_JUMP);
+            assert_true(tu_angle(out.q, jump.q) < 1e-5);
+            assert_behaves_fresh(&ch, (qf_family)f, predict, &jump, turn, 101, 140);
+            qf_sample gap = motion(200);
+            gap.t_ns = jump.t_ns + 39 * 10000000 + 251000000;
+            assert_int_equal(qf_chain_step(&ch, &gap, &out), QF_RESET_GAP);
+            assert_true(tu_angle(out.q, gap.q) < 1e-5);
+            assert_behaves_fresh(&ch, (qf_family)f, predict, &gap, QF_QUAT_IDENTITY, 201, 240);
+            qf_chain_reset(&ch);
+            qf_sample early = motion(0);
+            qf_status st = qf_chain_step(&ch, &early, &out);
             assert_true(st == QF_OK || st == QF_WARMUP);
+            assert_behaves_fresh(&ch, (qf_family)f, predict, &early, QF_QUAT_IDENTITY, 1, 40);
         }
-        qf_sample jump = motion(100);
-        jump.q = qf_quat_mul(tu_axis_angle(1, 0, 0, 2.0), jump.q);
-        assert_int_equal(qf_chain_step(&ch, &jump, &out), QF_RESET_JUMP);
-        assert_true(tu_angle(out.q, jump.q) < 1e-5);
-        qf_sample gap = motion(200);
-        assert_int_equal(qf_chain_step(&ch, &gap, &out), QF_RESET_GAP);
-        assert_true(tu_angle(out.q, gap.q) < 1e-5);
     }
 }
 
@@ -209,6 +270,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_bad_samples_leave_no_trace),
+        cmocka_unit_test(test_rejected_before_first_sample),
         cmocka_unit_test(test_antipodal_input_is_silent),
         cmocka_unit_test(test_resets),
         cmocka_unit_test(test_registry_and_parse_errors),

@@ -5,8 +5,6 @@
 
 #define STEP_NS 8333333 /* 120 Hz */
 
-static qf_quat scaled(qf_quat q, float s) { return (qf_quat){q.w * s, q.x * s, q.y * s, q.z * s}; }
-
 static qf_des make(float alpha, float tau, qf_interp interp)
 {
     qf_des_settings s = qf_des_defaults;
@@ -171,122 +169,6 @@ static void test_slerp_close_to_lerp_for_fractional_tau(void **state)
     assert_true(max < 1e-3 * max_step); /* ... by far less than the motion per sample */
 }
 
-/* Runs n samples of motion through f, with optional events. */
-static void feed(qf_des *f, int from, int to, qf_pose *last)
-{
-    for (int i = from; i < to; i++) {
-        qf_sample in = tu_sample((int64_t)i * STEP_NS, motion(3 * i));
-        qf_des_step(f, &in, last);
-    }
-}
-
-static void test_bad_input_rejected_state_untouched(void **state)
-{
-    qf_des f = make(0.3f, 1.5f, QF_INTERP_SLERP);
-    qf_pose out;
-    feed(&f, 0, 20, &out);
-    qf_des before = f;
-    qf_pose prev = out;
-    qf_quat good = motion(60);
-    qf_sample bad[8];
-    for (int k = 0; k < 8; k++)
-        bad[k] = tu_sample(20 * (int64_t)STEP_NS, good);
-    bad[0].q.x = NAN;
-    bad[1].q.w = INFINITY;
-    bad[2].q = (qf_quat){0, 0, 0, 0};
-    bad[3].q = scaled(good, 1.2f);
-    bad[4].t_ns = 19 * (int64_t)STEP_NS; /* repeated */
-    bad[5].t_ns = 3 * (int64_t)STEP_NS;  /* backwards */
-    bad[6].flags = QF_SAMPLE_LOST;
-    bad[7].flags = QF_SAMPLE_POSITION;
-    bad[7].p.z = NAN;
-    const qf_status expect[8] = {QF_REJECT_NONFINITE, QF_REJECT_NONFINITE, QF_REJECT_ZERO,
-                                 QF_REJECT_NONUNIT,   QF_REJECT_TIME,      QF_REJECT_TIME,
-                                 QF_REJECT_LOST,      QF_REJECT_NONFINITE};
-    for (int k = 0; k < 8; k++) {
-        assert_int_equal(qf_des_step(&f, &bad[k], &out), expect[k]);
-        assert_memory_equal(&out, &prev, sizeof out);
-        assert_memory_equal(&f, &before, sizeof f);
-    }
-    /* before the first accepted sample the output is the identity */
-    qf_des g = make(0.3f, 1.0f, QF_INTERP_LERP);
-    assert_int_equal(qf_des_step(&g, &bad[0], &out), QF_REJECT_NONFINITE);
-    assert_float_equal(out.q.w, 1.0f, 0.0f);
-    assert_pose_finite(&out);
-}
-
-static void test_repeated_timestamp_changes_nothing_later(void **state)
-{
-    for (int interp = 0; interp < 2; interp++) {
-        qf_des a = make(0.3f, 2.5f, (qf_interp)interp), b = a;
-        for (int i = 0; i < 200; i++) {
-            qf_sample in = tu_sample((int64_t)i * STEP_NS, motion(3 * i));
-            in.p = (qf_vec3){(float)i * 0.01f, 1.0f, -2.0f};
-            in.flags = QF_SAMPLE_POSITION;
-            qf_pose oa, ob;
-            qf_des_step(&a, &in, &oa);
-            qf_des_step(&b, &in, &ob);
-            if (i == 50 || i == 120) { /* a repeat and a backwards step, new data */
-                qf_sample rep = in;
-                rep.t_ns = i == 50 ? in.t_ns : in.t_ns - 5;
-                rep.q = motion(3 * i + 30);
-                rep.p.x += 1.0f;
-                assert_int_equal(qf_des_step(&b, &rep, &ob), QF_REJECT_TIME);
-            }
-            assert_pose_finite(&ob);
-            assert_memory_equal(&oa, &ob, sizeof oa);
-        }
-    }
-}
-
-static void test_antipodal_flips_silent(void **state)
-{
-    qf_des a = make(0.3f, 1.5f, QF_INTERP_SLERP), b = a;
-    for (int i = 0; i < 100; i++) {
-        qf_quat q = motion(3 * i);
-        qf_sample in = tu_sample((int64_t)i * STEP_NS, q), flipped = in;
-        if (i % 7 == 3 || (i > 40 && i < 50)) flipped.q = scaled(q, -1.0f);
-        qf_pose oa, ob;
-        assert_int_equal(qf_des_step(&a, &in, &oa), QF_OK);
-        assert_int_equal(qf_des_step(&b, &flipped, &ob), QF_OK);
-        assert_true(tu_angle(oa.q, ob.q) < 1e-7);
-    }
-}
-
-static void test_jump_and_gap_restart(void **state)
-{
-    qf_des f = make(0.3f, 1.5f, QF_INTERP_SLERP);
-    qf_pose out;
-    feed(&f, 0, 30, &out);
-    /* 100 degrees away: restart on that sample */
-    qf_quat far = qf_quat_mul(motion(87), tu_axis_angle(0, 0, 1, 1.75));
-    qf_sample in = tu_sample(30 * (int64_t)STEP_NS, far);
-    assert_int_equal(qf_des_step(&f, &in, &out), QF_RESET_JUMP);
-    assert_true(tu_angle(out.q, far) < 1e-6);
-    /* afterwards it behaves like a fresh filter started on that sample */
-    qf_des fresh = make(0.3f, 1.5f, QF_INTERP_SLERP);
-    qf_pose of;
-    qf_des_step(&fresh, &in, &of);
-    for (int i = 31; i < 40; i++) {
-        qf_sample s = tu_sample((int64_t)i * STEP_NS,
-                                qf_quat_mul(far, tu_axis_angle(1, 0, 0, 0.02 * (i - 30))));
-        assert_int_equal(qf_des_step(&f, &s, &out), QF_OK);
-        qf_des_step(&fresh, &s, &of);
-        assert_memory_equal(&out.q, &of.q, sizeof out.q);
-    }
-    /* a gap longer than 250 ms restarts too */
-    qf_sample late = tu_sample(40 * (int64_t)STEP_NS + 300000000, motion(0));
-    assert_int_equal(qf_des_step(&f, &late, &out), QF_RESET_GAP);
-    assert_true(tu_angle(out.q, motion(0)) < 1e-6);
-    late.t_ns += STEP_NS;
-    assert_int_equal(qf_des_step(&f, &late, &out), QF_OK);
-    assert_true(tu_angle(out.q, motion(0)) < 1e-6);
-    /* qf_des_reset forgets everything */
-    qf_des_reset(&f);
-    late.t_ns = 0; /* earlier than before: fine after a reset */
-    assert_int_equal(qf_des_step(&f, &late, &out), QF_OK);
-}
-
 static void test_positions(void **state)
 {
     /* constant velocity: Brown's double smoothing tracks ramps without lag,
@@ -420,10 +302,6 @@ int main(void)
         cmocka_unit_test(test_predicts_ahead_on_constant_rate),
         cmocka_unit_test(test_slerp_equals_lerp_for_whole_tau),
         cmocka_unit_test(test_slerp_close_to_lerp_for_fractional_tau),
-        cmocka_unit_test(test_bad_input_rejected_state_untouched),
-        cmocka_unit_test(test_repeated_timestamp_changes_nothing_later),
-        cmocka_unit_test(test_antipodal_flips_silent),
-        cmocka_unit_test(test_jump_and_gap_restart),
         cmocka_unit_test(test_positions),
         cmocka_unit_test(test_bad_settings),
         cmocka_unit_test(test_chain_by_name),

@@ -101,55 +101,6 @@ static void test_degenerate_sum_emits_centre(void **state)
     assert_pose_finite(&out);
 }
 
-static void test_bad_input_and_resets(void **state)
-{
-    enum { N = 25 };
-    qf_quat seq[N];
-    smooth_sequence(seq, N, 0.04);
-    qf_epfir ref = make(NULL, -1);
-    qf_pose ref_out[N];
-    for (int i = 0; i < N; i++) {
-        qf_sample in = tu_sample((i + 1) * MS, seq[i]);
-        qf_epfir_step(&ref, &in, &ref_out[i]);
-    }
-    qf_epfir f = make(NULL, -1);
-    qf_pose out;
-    for (int i = 0; i < N; i++) {
-        qf_sample in = tu_sample((i + 1) * MS, seq[i]);
-        if (i == 12) {
-            /* a repeated timestamp, a NaN, a zero and a lost sample */
-            qf_sample bad = tu_sample(i * MS, seq[i]);
-            qf_pose prev = out;
-            assert_int_equal(qf_epfir_step(&f, &bad, &out), QF_REJECT_TIME);
-            assert_memory_equal(&out, &prev, sizeof out);
-            bad.t_ns = in.t_ns;
-            bad.q.y = NAN;
-            assert_int_equal(qf_epfir_step(&f, &bad, &out), QF_REJECT_NONFINITE);
-            bad.q = (qf_quat){0, 0, 0, 0};
-            assert_int_equal(qf_epfir_step(&f, &bad, &out), QF_REJECT_ZERO);
-            bad.q = (qf_quat){0.5f, 0, 0, 0};
-            assert_int_equal(qf_epfir_step(&f, &bad, &out), QF_REJECT_NONUNIT);
-            bad.q = seq[i];
-            bad.flags = QF_SAMPLE_LOST;
-            assert_int_equal(qf_epfir_step(&f, &bad, &out), QF_REJECT_LOST);
-            assert_memory_equal(&out, &prev, sizeof out);
-        }
-        /* antipodal flips are silent */
-        if (i % 4 == 3) in.q = (qf_quat){-seq[i].w, -seq[i].x, -seq[i].y, -seq[i].z};
-        qf_epfir_step(&f, &in, &out);
-        assert_pose_finite(&out);
-        assert_true(tu_angle(out.q, ref_out[i].q) < 1e-6);
-    }
-    qf_sample in = tu_sample((N + 1) * MS, tu_axis_angle(0, 0, 1, 2.0));
-    assert_int_equal(qf_epfir_step(&f, &in, &out), QF_RESET_JUMP);
-    assert_true(tu_angle(out.q, in.q) < 1e-7); /* the guard renormalised it */
-    in.t_ns += 300 * MS;
-    assert_int_equal(qf_epfir_step(&f, &in, &out), QF_RESET_GAP);
-    in.t_ns += MS;
-    assert_int_equal(qf_epfir_step(&f, &in, &out), QF_WARMUP);
-    assert_true(tu_angle(out.q, in.q) < 1e-7);
-}
-
 static void test_bad_settings(void **state)
 {
     qf_epfir f;
@@ -191,7 +142,6 @@ int main(void)
         cmocka_unit_test(test_matches_normalised_sum),
         cmocka_unit_test(test_delay_is_r),
         cmocka_unit_test(test_degenerate_sum_emits_centre),
-        cmocka_unit_test(test_bad_input_and_resets),
         cmocka_unit_test(test_bad_settings),
         cmocka_unit_test(test_positions),
     };

@@ -7,8 +7,6 @@
 
 #define STEP_NS 8333333 /* 120 Hz */
 
-static qf_quat scaled(qf_quat q, float s) { return (qf_quat){q.w * s, q.x * s, q.y * s, q.z * s}; }
-
 static qf_kalman make(qf_kalman_model model, float process, float measure, float tau)
 {
     qf_kalman_settings s = qf_kalman_defaults;
@@ -181,86 +179,9 @@ static void test_model_prediction_tau(void **state)
     }
 }
 
-static void test_bad_input_rejected_state_untouched(void **state)
-{
-    for (int model = 0; model < 2; model++) {
-        qf_kalman f = make((qf_kalman_model)model, 1e-3f, 1e-1f, 1.5f);
-        qf_pose out;
-        for (int i = 0; i < 20; i++) {
-            qf_sample in = tu_sample((int64_t)i * STEP_NS, motion(3 * i));
-            qf_kalman_step(&f, &in, &out);
-        }
-        qf_kalman before = f;
-        qf_pose prev = out;
-        qf_quat good = motion(60);
-        qf_sample bad[8];
-        for (int k = 0; k < 8; k++)
-            bad[k] = tu_sample(20 * (int64_t)STEP_NS, good);
-        bad[0].q.y = NAN;
-        bad[1].q.z = -INFINITY;
-        bad[2].q = (qf_quat){0, 0, 0, 0};
-        bad[3].q = scaled(good, 0.9f);
-        bad[4].t_ns = 19 * (int64_t)STEP_NS; /* repeated */
-        bad[5].t_ns = -5;                    /* backwards */
-        bad[6].flags = QF_SAMPLE_LOST;
-        bad[7].flags = QF_SAMPLE_POSITION;
-        bad[7].p.x = INFINITY;
-        const qf_status expect[8] = {QF_REJECT_NONFINITE, QF_REJECT_NONFINITE, QF_REJECT_ZERO,
-                                     QF_REJECT_NONUNIT,   QF_REJECT_TIME,      QF_REJECT_TIME,
-                                     QF_REJECT_LOST,      QF_REJECT_NONFINITE};
-        for (int k = 0; k < 8; k++) {
-            assert_int_equal(qf_kalman_step(&f, &bad[k], &out), expect[k]);
-            assert_memory_equal(&out, &prev, sizeof out);
-            assert_memory_equal(&f, &before, sizeof f);
-        }
-    }
-    qf_kalman g = make(QF_KALMAN_CV, 1e-3f, 1e-1f, 0.0f);
-    qf_sample nan = tu_sample(0, (qf_quat){NAN, 0, 0, 0});
-    qf_pose out;
-    assert_int_equal(qf_kalman_step(&g, &nan, &out), QF_REJECT_NONFINITE);
-    assert_float_equal(out.q.w, 1.0f, 0.0f);
-    assert_pose_finite(&out);
-}
-
-static void test_repeated_timestamp_changes_nothing_later(void **state)
-{
-    for (int model = 0; model < 2; model++) {
-        qf_kalman a = make((qf_kalman_model)model, 1e-3f, 1e-1f, 2.0f), b = a;
-        for (int i = 0; i < 300; i++) {
-            qf_sample in = tu_sample((int64_t)i * STEP_NS, motion(3 * i));
-            in.p = (qf_vec3){(float)i * 0.01f, 1.0f, -2.0f};
-            in.flags = QF_SAMPLE_POSITION;
-            qf_pose oa, ob;
-            qf_kalman_step(&a, &in, &oa);
-            qf_kalman_step(&b, &in, &ob);
-            if (i == 50 || i == 200) {
-                qf_sample rep = in;
-                rep.t_ns = i == 50 ? in.t_ns : in.t_ns - 1;
-                rep.q = motion(3 * i + 40);
-                rep.p.y = 5.0f;
-                assert_int_equal(qf_kalman_step(&b, &rep, &ob), QF_REJECT_TIME);
-            }
-            assert_pose_finite(&ob);
-            assert_memory_equal(&oa, &ob, sizeof oa);
-        }
-    }
-}
-
-static void test_antipodal_flips_silent(void **state)
-{
-    qf_kalman a = make(QF_KALMAN_CA, 1e-3f, 1e-1f, 1.0f), b = a;
-    for (int i = 0; i < 100; i++) {
-        qf_quat q = motion(3 * i);
-        qf_sample in = tu_sample((int64_t)i * STEP_NS, q), flipped = in;
-        if (i % 5 == 2 || (i > 60 && i < 70)) flipped.q = scaled(q, -1.0f);
-        qf_pose oa, ob;
-        assert_int_equal(qf_kalman_step(&a, &in, &oa), QF_OK);
-        assert_int_equal(qf_kalman_step(&b, &flipped, &ob), QF_OK);
-        assert_true(tu_angle(oa.q, ob.q) < 1e-7);
-    }
-}
-
-static void test_jump_and_gap_restart(void **state)
+/* The shared restart rules are in test_chain.c; what is Kalman's own: a
+ * restart starts the covariance again from the measurement variance. */
+static void test_restart_resets_covariance(void **state)
 {
     qf_kalman f = make(QF_KALMAN_CV, 1e-3f, 1e-1f, 1.0f);
     qf_pose out;
@@ -268,30 +189,11 @@ static void test_jump_and_gap_restart(void **state)
         qf_sample in = tu_sample((int64_t)i * STEP_NS, motion(3 * i));
         qf_kalman_step(&f, &in, &out);
     }
+    assert_true(f.P[0] < 0.1f); /* converged below the initial value */
     qf_quat far = qf_quat_mul(motion(87), tu_axis_angle(1, 0, 0, 1.8));
     qf_sample in = tu_sample(30 * (int64_t)STEP_NS, far);
     assert_int_equal(qf_kalman_step(&f, &in, &out), QF_RESET_JUMP);
-    assert_true(tu_angle(out.q, far) < 1e-6);
-    assert_float_equal(f.P[0], 0.1f, 0.0f); /* covariance restarted too */
-    qf_kalman fresh = make(QF_KALMAN_CV, 1e-3f, 1e-1f, 1.0f);
-    qf_pose of;
-    qf_kalman_step(&fresh, &in, &of);
-    for (int i = 31; i < 40; i++) {
-        qf_sample s = tu_sample((int64_t)i * STEP_NS,
-                                qf_quat_mul(far, tu_axis_angle(0, 1, 0, 0.02 * (i - 30))));
-        assert_int_equal(qf_kalman_step(&f, &s, &out), QF_OK);
-        qf_kalman_step(&fresh, &s, &of);
-        assert_memory_equal(&out.q, &of.q, sizeof out.q);
-    }
-    qf_sample late = tu_sample(40 * (int64_t)STEP_NS + 251000000, motion(0));
-    assert_int_equal(qf_kalman_step(&f, &late, &out), QF_RESET_GAP);
-    assert_true(tu_angle(out.q, motion(0)) < 1e-6);
-    late.t_ns += STEP_NS;
-    assert_int_equal(qf_kalman_step(&f, &late, &out), QF_OK);
-    assert_true(tu_angle(out.q, motion(0)) < 1e-6);
-    qf_kalman_reset(&f);
-    late.t_ns = 0;
-    assert_int_equal(qf_kalman_step(&f, &late, &out), QF_OK);
+    assert_float_equal(f.P[0], 0.1f, 0.0f);
 }
 
 static void test_positions(void **state)
@@ -431,10 +333,7 @@ int main(void)
         cmocka_unit_test(test_steady_state_gain),
         cmocka_unit_test(test_converges_and_smooths),
         cmocka_unit_test(test_model_prediction_tau),
-        cmocka_unit_test(test_bad_input_rejected_state_untouched),
-        cmocka_unit_test(test_repeated_timestamp_changes_nothing_later),
-        cmocka_unit_test(test_antipodal_flips_silent),
-        cmocka_unit_test(test_jump_and_gap_restart),
+        cmocka_unit_test(test_restart_resets_covariance),
         cmocka_unit_test(test_positions),
         cmocka_unit_test(test_bad_settings),
         cmocka_unit_test(test_chain_by_name),

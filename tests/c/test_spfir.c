@@ -5,11 +5,6 @@
 
 #define MS 1000000LL
 
-static qf_quat scaled(qf_quat q, float k)
-{
-    qf_quat r = {q.w * k, q.x * k, q.y * k, q.z * k};
-    return r;
-}
 
 /* Smooth wandering rotation: each step turns by a slowly varying small
  * rotation (up to ~3 degrees). */
@@ -188,106 +183,6 @@ static void test_warmup_outputs(void **state)
     assert_int_equal(qf_spfir_step(&f, &in, &out), QF_WARMUP);
 }
 
-static void run(qf_spfir *f, const qf_sample *in, int n, qf_pose *out, qf_status *st)
-{
-    for (int i = 0; i < n; i++)
-        st[i] = qf_spfir_step(f, &in[i], &out[i]);
-}
-
-static void test_bad_input_changes_nothing(void **state)
-{
-    enum { N = 30 };
-    qf_quat seq[N];
-    smooth_sequence(seq, N, 11);
-    qf_sample clean[N];
-    for (int i = 0; i < N; i++)
-        clean[i] = tu_sample((i + 1) * MS, seq[i]);
-    qf_spfir ref = make(NULL, -1);
-    qf_pose ref_out[N];
-    qf_status ref_st[N];
-    run(&ref, clean, N, ref_out, ref_st);
-
-    /* every bad sample kind, inserted after sample 9 */
-    qf_sample bad[8];
-    for (int k = 0; k < 8; k++)
-        bad[k] = clean[10];
-    bad[0].q.x = NAN;
-    bad[1].q.w = INFINITY;
-    bad[2].q = (qf_quat){0, 0, 0, 0};
-    bad[3].q = scaled(seq[10], 1.2f);
-    bad[4].t_ns = clean[9].t_ns;     /* repeated timestamp */
-    bad[5].t_ns = clean[9].t_ns - 5; /* backwards */
-    bad[6].flags = QF_SAMPLE_LOST;
-    bad[7].flags = QF_SAMPLE_POSITION;
-    bad[7].p.x = NAN;
-    const qf_status want[] = {QF_REJECT_NONFINITE, QF_REJECT_NONFINITE, QF_REJECT_ZERO,
-                              QF_REJECT_NONUNIT,   QF_REJECT_TIME,      QF_REJECT_TIME,
-                              QF_REJECT_LOST,      QF_REJECT_NONFINITE};
-    for (int k = 0; k < 8; k++) {
-        qf_spfir f = make(NULL, -1);
-        qf_pose out[N];
-        qf_status st[N];
-        run(&f, clean, 10, out, st);
-        qf_spfir before = f;
-        qf_pose o;
-        assert_int_equal(qf_spfir_step(&f, &bad[k], &o), want[k]);
-        assert_memory_equal(&o, &out[9], sizeof o);
-        assert_memory_equal(&before, &f, sizeof f);
-        run(&f, clean + 10, N - 10, out + 10, st + 10);
-        for (int i = 10; i < N; i++) {
-            assert_pose_finite(&out[i]);
-            assert_int_equal(st[i], ref_st[i]);
-            assert_memory_equal(&out[i], &ref_out[i], sizeof out[i]);
-        }
-    }
-    /* rejected before the first sample: identity and zero */
-    qf_spfir f = make(NULL, -1);
-    qf_pose o;
-    assert_int_equal(qf_spfir_step(&f, &bad[0], &o), QF_REJECT_NONFINITE);
-    assert_true(tu_angle(o.q, QF_QUAT_IDENTITY) == 0.0);
-    assert_true(o.p.x == 0 && o.p.y == 0 && o.p.z == 0);
-}
-
-static void test_antipodal_silent(void **state)
-{
-    enum { N = 30 };
-    qf_quat seq[N];
-    smooth_sequence(seq, N, 5);
-    qf_spfir a = make(NULL, -1), b = make(NULL, -1);
-    for (int i = 0; i < N; i++) {
-        qf_sample in = tu_sample((i + 1) * MS, seq[i]), flipped = in;
-        if (i % 3 == 1) flipped.q = scaled(seq[i], -1.0f);
-        qf_pose oa, ob;
-        qf_status sa = qf_spfir_step(&a, &in, &oa), sb = qf_spfir_step(&b, &flipped, &ob);
-        assert_int_equal(sa, sb);
-        assert_true(tu_angle(oa.q, ob.q) < 1e-6);
-    }
-}
-
-static void test_jump_and_gap_reset(void **state)
-{
-    qf_spfir f = make(NULL, -1);
-    qf_pose out;
-    qf_sample in = tu_sample(MS, QF_QUAT_IDENTITY);
-    for (int i = 1; i <= 8; i++) {
-        in.t_ns = i * MS;
-        in.q = tu_axis_angle(0, 1, 0, 0.02 * i);
-        qf_spfir_step(&f, &in, &out);
-    }
-    in.t_ns = 9 * MS;
-    in.q = tu_axis_angle(0, 1, 0, 0.16 + 1.6); /* 91.7 degrees */
-    assert_int_equal(qf_spfir_step(&f, &in, &out), QF_RESET_JUMP);
-    assert_true(tu_angle(out.q, in.q) < 1e-7); /* the guard renormalised it */
-    /* the new history is the new sample held still */
-    in.t_ns = 10 * MS;
-    assert_int_equal(qf_spfir_step(&f, &in, &out), QF_WARMUP);
-    assert_true(tu_angle(out.q, in.q) < 1e-7);
-    in.t_ns = 10 * MS + 250 * MS + 1;
-    in.q = tu_axis_angle(0, 1, 0, 1.7);
-    assert_int_equal(qf_spfir_step(&f, &in, &out), QF_RESET_GAP);
-    assert_true(tu_angle(out.q, in.q) < 1e-7);
-}
-
 static void test_bad_settings(void **state)
 {
     qf_spfir f;
@@ -377,9 +272,6 @@ int main(void)
         cmocka_unit_test(test_delay_is_r),
         cmocka_unit_test(test_large_steps_match_absolute_form),
         cmocka_unit_test(test_warmup_outputs),
-        cmocka_unit_test(test_bad_input_changes_nothing),
-        cmocka_unit_test(test_antipodal_silent),
-        cmocka_unit_test(test_jump_and_gap_reset),
         cmocka_unit_test(test_bad_settings),
         cmocka_unit_test(test_positions),
     };
