@@ -16,6 +16,11 @@ const qfp_filter qfp_filters[] = {
     {"kalman_cv", "kalman model=cv process=0.001 measure=0.1"},
     {"kalman_ca", "kalman model=ca process=0.001 measure=0.1"},
     {"oneeuro", "oneeuro min_cutoff=1 beta=0.5 d_cutoff=1"},
+    /* the adaptive family's defaults (include/qfilter/adaptive.h) spelled
+     * out, so that the row keeps measuring these settings whatever the
+     * settings struct or its defaults become */
+    {"adaptive16",
+     "adaptive slow_ramp=16 fast_ramp=8 ahead=0 speed_lo=0.2 speed_hi=1.5 speed_window=6"},
     /* the fixed-point build (qf_fx_chain, include/qfilter/fx_chain.h), same
      * settings; oneeuro has no fixed-point build */
     {"none_fx", "none"},
@@ -56,4 +61,12 @@ uint32_t qfp_checksum(uint32_t h, qf_status status, const qf_pose *out)
     for (int k = 0; k < 7; k++)
         h = fnv_word(h, float_bits(v[k]));
     return h;
+}
+
+uint16_t qfp_step_tag(qf_status status, const qf_pose *out)
+{
+    const uint32_t h = qfp_checksum(QFP_CHECKSUM_INIT, status, out);
+    const uint32_t fold = (h ^ (h >> 12) ^ (h >> 24)) & 0xFFFu;
+    const unsigned st = (unsigned)status < 15u ? (unsigned)status : 15u;
+    return (uint16_t)(fold << 4 | st);
 }

@@ -2,7 +2,9 @@
 # the profiling firmware, and its run in QEMU. Included by the top Makefile.
 #   make firmware       build/fw/<target>/<opt>/profile.elf for every target and opt
 #   make profile        run them in QEMU; table + build/profile/profile.json
-#   make test-firmware  fail if a filter exceeds its bound or parity with the host fails
+#   make test-firmware  fail if a filter exceeds its bound or its output is not
+#                       bit-identical to the host's; then the negative test of that
+#                       check (test-firmware-negative)
 #   make rebaseline     rewrite port/cortex-m/bounds.txt from a fresh run (+10 %)
 
 FW_PORT    := port/cortex-m
@@ -29,14 +31,15 @@ FW_CFLAGS = -mthumb $(FW_CPU_$(1)) -$(2) $(WARN) -fno-math-errno -ffp-contract=o
             -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su \
             -Iinclude -Isrc -I$(FW_PORT) -I$(FW_GEN) -DQFP_TARGET='"$(1)"' -DQFP_OPT='"$(2)"'
 FW_LDFLAGS = -mthumb $(FW_CPU_$(1)) -nostartfiles --specs=nano.specs --specs=rdimon.specs \
-             -L$(FW_PORT) -T$(FW_LD_$(1)) -Wl,--gc-sections -Wl,-Map=$(FW_DIR)/$(1)/$(2)/profile.map
+             -L$(FW_PORT) -T$(FW_LD_$(1)) -Wl,--gc-sections \
+             -Wl,-Map=$(FW_DIR)/$(1)/$(2)/$(or $(3),profile).map
 
 FW_HDRS     := $(wildcard include/qfilter/*.h include/qfilter/*.def src/*.h)
 FW_PORT_SRC := startup.c counter.c filters.c profile.c profile_fx.c
 FW_GEN_SRC  := input.c expected.c bounds.c
 FW_ELFS     := $(foreach t,$(FW_TARGETS),$(foreach o,$(FW_OPTS),$(FW_DIR)/$(t)/$(o)/profile.elf))
 
-.PHONY: firmware profile test-firmware rebaseline
+.PHONY: firmware profile test-firmware test-firmware-negative rebaseline
 
 # ---- generated data (target independent) -----------------------------------
 # FW_CAPTURE=file.csv profiles a recorded capture instead of the synthetic
@@ -58,6 +61,26 @@ $(FW_GEN)/bounds.c: $(FW_PORT)/bounds.txt $(FW_PORT)/profile.py
 	@mkdir -p $(@D)
 	$(PYTHON) $(FW_PORT)/profile.py bounds2c $< -o $@
 
+# ---- the negative test of the parity check ----------------------------------
+# Deliberately wrong expectations from host_ref: `output` flips the lowest
+# mantissa bit of q.x at step 200 of kalman_cv (a 1-ulp change, ~6e-8 rad, so
+# a tolerance would let it through); `checksum` flips one bit of adaptive16's
+# stream checksum and leaves its step tags right. Each is linked with every
+# target's -O2 objects; the firmware must fail parity (exit 2) for exactly
+# that row, at exactly that step (profile.py expect-fail).
+FW_NEG_CASES          := output checksum
+FW_NEG_ARGS_output    := --flip-output kalman_cv,200,2,0
+FW_NEG_CHECK_output   := --row kalman_cv --first-mismatch 200
+FW_NEG_ARGS_checksum  := --flip-checksum adaptive16,31
+FW_NEG_CHECK_checksum := --row adaptive16 --first-mismatch -1
+FW_NEG_ELFS := $(foreach t,$(FW_TARGETS),$(foreach c,$(FW_NEG_CASES),$(FW_DIR)/$(t)/O2/neg-$(c).elf))
+# generated through pattern rules: keep them (no rebuild on every run)
+.SECONDARY: $(FW_NEG_CASES:%=$(FW_GEN)/expected_neg_%.c) \
+            $(foreach t,$(FW_TARGETS),$(FW_NEG_CASES:%=$(FW_DIR)/$(t)/O2/gen/expected_neg_%.o))
+
+$(FW_GEN)/expected_neg_%.c: $(FW_GEN)/host_ref
+	$< $(FW_NEG_ARGS_$*) > $@.tmp && mv $@.tmp $@
+
 # ---- per target and optimisation level ---------------------------------------
 define FW_RULES
 $(FW_DIR)/$(1)/$(2)/obj/%.o: src/%.c $(FW_HDRS)
@@ -77,6 +100,13 @@ $(FW_DIR)/$(1)/$(2)/profile.elf: $(LIB_SRC:src/%.c=$(FW_DIR)/$(1)/$(2)/obj/%.o) 
         $(FW_GEN_SRC:%.c=$(FW_DIR)/$(1)/$(2)/gen/%.o) \
         $(FW_PORT)/$(FW_LD_$(1)) $(FW_PORT)/sections.ld
 	$(FW_CC) $(call FW_LDFLAGS,$(1),$(2)) -o $$@ $$(filter %.o,$$^) -lm
+
+$(FW_DIR)/$(1)/$(2)/neg-%.elf: $(LIB_SRC:src/%.c=$(FW_DIR)/$(1)/$(2)/obj/%.o) \
+        $(FW_PORT_SRC:%.c=$(FW_DIR)/$(1)/$(2)/port/%.o) \
+        $(FW_DIR)/$(1)/$(2)/gen/input.o $(FW_DIR)/$(1)/$(2)/gen/bounds.o \
+        $(FW_DIR)/$(1)/$(2)/gen/expected_neg_%.o \
+        $(FW_PORT)/$(FW_LD_$(1)) $(FW_PORT)/sections.ld
+	$(FW_CC) $(call FW_LDFLAGS,$(1),$(2),neg-$$*) -o $$@ $$(filter %.o,$$^) -lm
 endef
 $(foreach t,$(FW_TARGETS),$(foreach o,$(FW_OPTS),$(eval $(call FW_RULES,$(t),$(o)))))
 
@@ -90,6 +120,12 @@ profile: firmware
 
 test-firmware: firmware
 	$(FW_PROFILE) --check
+	$(MAKE) --no-print-directory test-firmware-negative
+
+test-firmware-negative: $(FW_NEG_ELFS)
+	$(foreach t,$(FW_TARGETS),$(foreach c,$(FW_NEG_CASES),$(PYTHON) $(FW_PORT)/profile.py \
+	  expect-fail --target $(t) --elf $(FW_DIR)/$(t)/O2/neg-$(c).elf $(FW_NEG_CHECK_$(c)) &&)) \
+	  echo "test-firmware-negative: a flipped output bit and a wrong checksum fail the run"
 
 rebaseline: firmware
 	$(FW_PROFILE) --rebaseline $(FW_PORT)/bounds.txt

@@ -2,19 +2,19 @@
  * Profiling firmware: runs every filter of qfp_filters (built through the
  * chain API, as every other user does) over the bundled input sequence and
  * prints, per filter, min/mean/max instructions per qf_chain_step (cycles
- * on boards with a DWT cycle counter), the output checksum, the largest
- * deviation from the host build's output for the same input, the RAM of
- * one instance and the deepest stack of a step.
+ * on boards with a DWT cycle counter), the checksum of its outputs next to
+ * the host build's for the same input, the steps whose tag differs from the
+ * host's, the RAM of one instance and the deepest stack of a step.
  *
  * Exit code (QEMU passes it through): 0 all good; bit 0 a filter's worst
  * case exceeded its bound (bounds.txt); bit 1 output parity with the host
- * failed (a deviation above QFP_PARITY_TOL_RAD or a different status);
- * bit 2 a setup error. Families not registered in this build are skipped.
+ * failed (the output stream is not bit-identical: a different checksum or
+ * a different step tag); bit 2 a setup error. Families not registered in
+ * this build are skipped.
  *
  * Everything printed is an integer: newlib-nano's printf has no float
  * support, and pulling it in would link double-precision code.
  */
-#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -29,9 +29,7 @@
 #define QFP_OPT "unknown"
 #endif
 
-#define QFP_PARITY_TOL_RAD 1e-6f
-#define QFP_PARITY_TOL_POS 1e-5f /* metres, on positions of order 1 */
-#define STACK_PAINT        0x5AC4C0DEu
+#define STACK_PAINT 0x5AC4C0DEu
 
 #define EXIT_BOUND  1
 #define EXIT_PARITY 2
@@ -62,24 +60,6 @@ static size_t family_size(qf_family family)
     }
 }
 
-/* Rotation angle between two unit quaternions from their sign-aligned
- * difference: |a - b| = 2 sin(angle / 4). Differences of nearly equal floats
- * are exact, so bit-identical outputs give 0 and tiny deviations are not
- * buried under the rounding of a quaternion product. */
-static float angle_between(qf_quat a, qf_quat b)
-{
-    float s = a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z < 0.0f ? -1.0f : 1.0f;
-    float dw = a.w - s * b.w, dx = a.x - s * b.x, dy = a.y - s * b.y, dz = a.z - s * b.z;
-    float half = 0.5f * sqrtf(dw * dw + dx * dx + dy * dy + dz * dz);
-    return 4.0f * asinf(half < 1.0f ? half : 1.0f);
-}
-
-static float max_abs_diff3(qf_vec3 a, qf_vec3 b)
-{
-    float d = fabsf(a.x - b.x), e = fabsf(a.y - b.y), f = fabsf(a.z - b.z);
-    return d > e ? (d > f ? d : f) : (e > f ? e : f);
-}
-
 static const qfp_bound *find_bound(const char *filter)
 {
     for (const qfp_bound *b = qfp_bounds; b->target; b++)
@@ -87,12 +67,6 @@ static const qfp_bound *find_bound(const char *filter)
             !strcmp(b->filter, filter))
             return b;
     return NULL;
-}
-
-static uint32_t to_nano(float v)
-{
-    float n = v * 1e9f + 0.5f;
-    return n >= 4294967295.0f ? 0xFFFFFFFFu : (uint32_t)n;
 }
 
 /* Deepest stack below the caller's frame across a whole run of the filter:
@@ -157,8 +131,8 @@ int main(void)
         uint64_t sum = 0;
         unsigned timed = 0;
         uint32_t checksum = QFP_CHECKSUM_INIT;
-        unsigned status_mismatch = 0;
-        float dev = 0.0f, pos_dev = 0.0f;
+        unsigned status_mismatch = 0, tag_mismatch = 0;
+        long first_mismatch = -1;
         for (unsigned i = 0; i < qfp_input_count; i++) {
             qf_pose out;
             uint32_t units;
@@ -178,30 +152,32 @@ int main(void)
                 timed++;
             }
             checksum = qfp_checksum(checksum, st, &out);
-            const qfp_expect *e = &ref->steps[i];
-            if ((int32_t)st != e->status) status_mismatch++;
-            float a = angle_between(e->out.q, out.q), d = max_abs_diff3(e->out.p, out.p);
-            if (!(a <= dev)) dev = a; /* also catches a NaN */
-            if (!(d <= pos_dev)) pos_dev = d;
+            const uint16_t tag = qfp_step_tag(st, &out), host_tag = ref->tags[i];
+            if (QFP_TAG_STATUS(tag) != QFP_TAG_STATUS(host_tag)) status_mismatch++;
+            if (tag != host_tag) {
+                tag_mismatch++;
+                if (first_mismatch < 0) first_mismatch = (long)i;
+            }
         }
         uint32_t stack = measure_stack(&cfg, fx, &counter);
         size_t ram = fx ? qfp_fx_ram(&cfg)
                         : family_size(cfg.family) + (cfg.predict ? sizeof(qf_predict) : 0u);
         const qfp_bound *b = find_bound(name);
         int over = b && hi > b->max_units;
-        int parity_bad =
-            status_mismatch || !(dev <= QFP_PARITY_TOL_RAD) || !(pos_dev <= QFP_PARITY_TOL_POS);
+        /* bit-exact or failed: no tolerance (a single flipped output bit
+         * changes the checksum, see qfp_checksum) */
+        const int bitexact = checksum == ref->checksum;
+        const int parity_bad = !bitexact || tag_mismatch;
         if (over) exit_code |= EXIT_BOUND;
         if (parity_bad) exit_code |= EXIT_PARITY;
         printf("filter %s family %s steps %u min %lu mean_x10 %lu max %lu bound %lu checksum "
-               "0x%08lx host_checksum 0x%08lx bitexact %d status_mismatch %u dev_nrad %lu "
-               "pos_dev_nm %lu ram %u stack %lu verdict %s\n",
+               "0x%08lx host_checksum 0x%08lx bitexact %d status_mismatch %u tag_mismatch %u "
+               "first_mismatch %ld ram %u stack %lu verdict %s\n",
                name, qf_family_name(cfg.family), timed, (unsigned long)lo,
                (unsigned long)(timed ? sum * 10u / timed : 0u), (unsigned long)hi,
                (unsigned long)(b ? b->max_units : 0u), (unsigned long)checksum,
-               (unsigned long)ref->checksum, checksum == ref->checksum, status_mismatch,
-               (unsigned long)to_nano(dev), (unsigned long)to_nano(pos_dev), (unsigned)ram,
-               (unsigned long)stack,
+               (unsigned long)ref->checksum, bitexact, status_mismatch, tag_mismatch,
+               first_mismatch, (unsigned)ram, (unsigned long)stack,
                over         ? "over_bound"
                : parity_bad ? "parity_fail"
                : b          ? "ok"

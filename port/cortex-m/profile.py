@@ -4,6 +4,7 @@
     profile.py bounds2c bounds.txt -o bounds.c
     profile.py run --build build/fw --targets "m0plus m3 m4f m7" --opts "O2 Os"
                    --json build/profile/profile.json [--check] [--rebaseline bounds.txt]
+    profile.py expect-fail --target m4f --elf neg.elf --row NAME --first-mismatch STEP
 
 `run` boots build/fw/<target>/<opt>/profile.elf in qemu-system-arm
 (-icount shift=6: deterministic instruction counts), parses its report and
@@ -16,9 +17,15 @@ instructions). Writes <json> for the -O2 builds (target -> filter ->
 {min, mean, max, code_bytes, ram_bytes, stack_bytes, ...}) and
 <json stem>-Os.json etc. for the other levels.
 
---check: exit 1 when any firmware run failed (bound exceeded, parity lost,
-fault, timeout). --rebaseline FILE: rewrite FILE with every measured
-worst case + 10 %.
+--check: exit 1 when any firmware run failed (bound exceeded, output not
+bit-identical to the host's, fault, timeout). --rebaseline FILE: rewrite FILE
+with every measured worst case + 10 %.
+
+`expect-fail` is the negative test of the parity check: ELF was linked with a
+deliberately wrong expectation for filter NAME (host_ref --flip-*); it passes
+only if the firmware exits with exactly the parity bit (2), NAME alone is
+reported not bit-exact, and the first step whose tag differs is STEP (-1:
+none, only the stream checksum was made wrong).
 """
 import argparse
 import json
@@ -243,10 +250,10 @@ def run(args):
                     "stack_bytes": depth,
                     "stack_measured_bytes": int(kv["stack"]),
                     "stack_path": path,
-                    "max_dev_rad": int(kv["dev_nrad"]) * 1e-9,
-                    "max_pos_dev_m": int(kv["pos_dev_nm"]) * 1e-9,
                     "bitexact_with_host": kv["bitexact"] == "1",
                     "status_mismatch": int(kv["status_mismatch"]),
+                    "tag_mismatch": int(kv["tag_mismatch"]),
+                    "first_mismatch_step": int(kv["first_mismatch"]),
                     "checksum": kv["checksum"],
                     "bound": int(kv["bound"]) or None,
                     "verdict": kv["verdict"],
@@ -271,7 +278,7 @@ def run(args):
         if args.check:
             return 1
     elif args.check:
-        print("test-firmware: every filter within its bound, parity with the host within 1e-6 rad")
+        print("test-firmware: every filter within its bound, every output bit-identical to the host's")
     return 0
 
 
@@ -293,14 +300,15 @@ def print_table(results, details, targets, opts):
                 row += f"{cell:>24}"
             print(row)
         print(f"\n{'filter':<13}{'target':<8}{'code B':>8}{'RAM B':>7}{'stack B':>8}"
-              f"{'(meas.)':>8}{'max dev rad':>13}{'bit-exact':>10}  verdict")
+              f"{'(meas.)':>8}{'bit-exact':>10}{'1st diff':>9}  verdict")
         for n in names:
             for t in targets:
                 r = res.get(t, {}).get(n)
                 if r:
                     print(f"{n:<13}{t:<8}{r['code_bytes'] or '-':>8}{r['ram_bytes']:>7}"
                           f"{r['stack_bytes']:>8}{r['stack_measured_bytes']:>8}"
-                          f"{r['max_dev_rad']:>13.2e}{'yes' if r['bitexact_with_host'] else 'no':>10}"
+                          f"{'yes' if r['bitexact_with_host'] else 'no':>10}"
+                          f"{r['first_mismatch_step'] if r['first_mismatch_step'] >= 0 else '-':>9}"
                           f"  {r['verdict']}")
     skipped = sorted({s for d in details.values() for s in d["skipped"]})
     if skipped:
@@ -354,14 +362,14 @@ def write_markdown(path, results, targets, opts):
                 cells.append(f"{r['code_bytes']} / {r['ram_bytes']} / {r['stack_bytes']}, "
                              f"{r['stack_measured_bytes']}" if r else "-")
             lines.append(f"| {n} | " + " | ".join(cells) + " |")
-        lines += ["", f"| -{opt}: max deviation from host (rad) | " + " | ".join(targets) + " |",
+        lines += ["", f"| -{opt}: output vs host | " + " | ".join(targets) + " |",
                   "|---" * (len(targets) + 1) + "|"]
         for n in names:
             cells = []
             for t in targets:
                 r = res.get(t, {}).get(n)
-                cells.append(("0 (bit-exact)" if r["bitexact_with_host"] else
-                              "%.2e" % r["max_dev_rad"]) if r else "-")
+                cells.append(("bit-exact" if r["bitexact_with_host"] and not r["tag_mismatch"] else
+                              f"differs from step {r['first_mismatch_step']}") if r else "-")
             lines.append(f"| {n} | " + " | ".join(cells) + " |")
         lines.append("")
     with open(path, "w") as fh:
@@ -383,6 +391,33 @@ def rebaseline(path, results, old):
     print(f"rebaseline: wrote {len(rows)} bounds to {path}")
 
 
+def expect_fail(args):
+    rc, filters, _, _ = run_firmware(args.target, args.elf)
+    problems = []
+    if rc != 2:
+        problems.append(f"exit {rc}, expected 2 (parity failed, nothing else)")
+    row = filters.get(args.row)
+    if row is None:
+        problems.append(f"no report for {args.row}")
+    else:
+        if row["verdict"] != "parity_fail" or row["bitexact"] != "0":
+            problems.append(f"{args.row}: verdict {row['verdict']} bitexact {row['bitexact']}")
+        if int(row["first_mismatch"]) != args.first_mismatch:
+            problems.append(f"{args.row}: first differing step {row['first_mismatch']}, "
+                            f"expected {args.first_mismatch}")
+    others = [n for n, kv in filters.items() if n != args.row and kv["verdict"] not in ("ok", "no_bound")]
+    if others:
+        problems.append("other rows failed too: " + ", ".join(others))
+    label = f"{args.target} {os.path.basename(args.elf)}"
+    if problems:
+        print(f"expect-fail {label}: the wrong expectation was NOT caught as expected:\n  "
+              + "\n  ".join(problems))
+        return 1
+    where = f"step {args.first_mismatch}" if args.first_mismatch >= 0 else "stream checksum only"
+    print(f"expect-fail {label}: {args.row} fails parity ({where}), exit 2, other rows ok")
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser()
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -397,9 +432,16 @@ def main():
     r.add_argument("--bounds", default=os.path.join(os.path.dirname(__file__), "bounds.txt"))
     r.add_argument("--check", action="store_true")
     r.add_argument("--rebaseline")
+    e = sub.add_parser("expect-fail")
+    e.add_argument("--target", required=True, choices=sorted(MACHINES))
+    e.add_argument("--elf", required=True)
+    e.add_argument("--row", required=True)
+    e.add_argument("--first-mismatch", type=int, required=True)
     args = ap.parse_args()
     if args.cmd == "bounds2c":
         bounds2c(args)
+    elif args.cmd == "expect-fail":
+        sys.exit(expect_fail(args))
     else:
         sys.exit(run(args))
 
