@@ -13,10 +13,12 @@ non-unit, repeated or backward time, NaN position).
 
 --csv reads `t_ns,w,x,y,z[,px,py,pz[,flags]]` lines (a capture converted by
 the host tools; '#' starts a comment), at most --max-samples of them (default
-300: the input and the host outputs of every filter must fit the micro:bit's
-256 KiB of flash, and each QEMU run should stay well under a second). All values are rounded to float32
-here and written as exact hexadecimal literals, so the host reference and
-the firmware see bit-identical input. Python stdlib only.
+1000: the firmware holds 40 bytes of input and 2 bytes of host step tags per
+filter row a sample, 70 bytes with 15 rows, so 1000 samples make the M0+ -O2
+image about 180 of the micro:bit's 256 KiB of flash, and the M0+ QEMU run
+takes about a second). All values are rounded to float32 here and written
+as exact hexadecimal literals, so the host reference and the firmware see
+bit-identical input. Python stdlib only.
 """
 import argparse
 import math
@@ -187,7 +189,7 @@ def to_c(samples, source):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--csv", help="t_ns,w,x,y,z[,px,py,pz[,flags]] lines")
-    ap.add_argument("--max-samples", type=int, default=300)
+    ap.add_argument("--max-samples", type=int, default=1000)
     ap.add_argument("-o", "--output", required=True)
     a = ap.parse_args()
     samples = (read_csv(a.csv) if a.csv else synthetic())[:a.max_samples]
