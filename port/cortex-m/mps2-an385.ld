@@ -6,4 +6,5 @@ MEMORY
     RAM (rwx)  : ORIGIN = 0x20000000, LENGTH = 4M
 }
 STACK_SIZE = 16K;
+HEAP_SIZE = 4K;
 INCLUDE sections.ld

@@ -15,6 +15,7 @@
  * Everything printed is an integer: newlib-nano's printf has no float
  * support, and pulling it in would link double-precision code.
  */
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -35,7 +36,29 @@
 #define EXIT_PARITY 2
 #define EXIT_SETUP  4
 
-extern uint32_t __stack_limit__[];
+extern uint32_t __stack_limit__[], __stack_top__[];
+extern char end[];                       /* first byte after .bss: the heap starts here */
+extern void *_sbrk(ptrdiff_t increment); /* newlib's (rdimon) heap break */
+
+/* Lowest stack word found written since main painted the free stack: the
+ * deepest use of the whole run (set-up, printf and steps), which sizes the
+ * linker scripts' STACK_SIZE (the micro:bit's 16 KiB of RAM are tight). */
+static const uint32_t *stack_low = __stack_top__;
+
+static void note_stack_low(const uint32_t *top)
+{
+    const uint32_t *w = __stack_limit__;
+    while (w < top && *w == STACK_PAINT)
+        w++;
+    if (w < stack_low) stack_low = w;
+}
+
+static inline __attribute__((always_inline)) uint32_t *stack_pointer(void)
+{
+    uint32_t *sp;
+    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    return sp;
+}
 
 /* the float and the fixed-point chain share the storage (16 KiB of RAM on
  * the micro:bit) */
@@ -77,8 +100,8 @@ static const qfp_bound *find_bound(const char *filter)
 __attribute__((noinline)) static uint32_t measure_stack(const qf_config *cfg, int fx,
                                                         const qfp_counter *counter)
 {
-    uint32_t *top;
-    __asm__ volatile("mov %0, sp" : "=r"(top));
+    uint32_t *top = stack_pointer();
+    note_stack_low(top); /* before this paint erases the evidence */
     if (fx)
         qf_fx_chain_init(&chains.fx, cfg);
     else
@@ -102,6 +125,11 @@ __attribute__((noinline)) static uint32_t measure_stack(const qf_config *cfg, in
 
 int main(void)
 {
+    /* unbuffered: no 1 KiB stdio buffer on the heap (the micro:bit's RAM is
+     * tight: microbit.ld); the output only comes between measurements */
+    setvbuf(stdout, NULL, _IONBF, 0);
+    for (volatile uint32_t *w = __stack_limit__, *top = stack_pointer() - 8; w < top; w++)
+        *w = STACK_PAINT;
     qfp_counter counter;
     qfp_counter_init(&counter);
     int exit_code = 0;
@@ -183,6 +211,20 @@ int main(void)
                : b          ? "ok"
                             : "no_bound");
     }
+    /* the RAM the linker scripts reserve (STACK_SIZE, HEAP_SIZE) must hold
+     * what the whole run used: stack from the paint, heap from the break */
+    note_stack_low(stack_pointer());
+    const uint32_t stack_peak = (uint32_t)((const char *)__stack_top__ - (const char *)stack_low);
+    const uint32_t stack_size =
+        (uint32_t)((const char *)__stack_top__ - (const char *)__stack_limit__);
+    const char *heap_break = _sbrk(0);
+    if (stack_low == __stack_limit__ || heap_break > (const char *)__stack_limit__) {
+        printf("error memory: the stack or the heap outgrew its reservation\n");
+        exit_code |= EXIT_SETUP;
+    }
+    printf("memory stack_peak %lu stack_size %lu heap_used %lu heap_room %lu\n",
+           (unsigned long)stack_peak, (unsigned long)stack_size, (unsigned long)(heap_break - end),
+           (unsigned long)((const char *)__stack_limit__ - end));
     printf("exit %d\n", exit_code);
     return exit_code;
 }

@@ -76,10 +76,12 @@ def run_firmware(target, elf):
         w = line.split()
         if not w:
             continue
-        if w[0] in ("target", "filter"):
+        if w[0] == "memory":  # whole run: deepest stack, heap used, their reservations
+            header.update({k: int(v) for k, v in zip(w[1::2], w[2::2])})
+        elif w[0] in ("target", "filter"):
             kv = dict(zip(w[0::2], w[1::2]))
             if w[0] == "target":
-                header = kv
+                header.update(kv)
             else:
                 filters[kv["filter"]] = kv
         elif w[0] == "skip":

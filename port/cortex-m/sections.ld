@@ -1,5 +1,6 @@
 /* Sections shared by every qfilter firmware; the including script defines
- * MEMORY { FLASH, RAM } and STACK_SIZE. Code and constants live in FLASH,
+ * MEMORY { FLASH, RAM }, STACK_SIZE and HEAP_SIZE (the least room left
+ * between the end of .bss and the stack). Code and constants live in FLASH,
  * .data is copied to RAM by Reset_Handler, .bss is zeroed, the heap (newlib
  * stdio buffers) starts at `end` and the stack occupies the top of RAM. */
 ENTRY(Reset_Handler)
@@ -64,5 +65,5 @@ SECTIONS
 
     __stack_top__ = ORIGIN(RAM) + LENGTH(RAM);
     __stack_limit__ = __stack_top__ - STACK_SIZE;
-    ASSERT(__stack_limit__ >= end + 1024, "RAM too small for data, heap and stack")
+    ASSERT(__stack_limit__ >= end + HEAP_SIZE, "RAM too small for data, heap and stack")
 }
