@@ -94,8 +94,8 @@ static const qfp_bound *find_bound(const char *filter)
 
 /* Deepest stack below the caller's frame across a whole run of the filter:
  * paint the free stack, run every step, find the lowest overwritten word.
- * A separate pass so that the parity arithmetic (libm calls) of the timed
- * pass cannot dirty the paint. Only this function's own (small, fixed)
+ * A separate pass so that the parity work (checksum, step tags) of the
+ * timed pass cannot dirty the paint. Only this function's own (small, fixed)
  * frame lies between `top` and qf_chain_step's frame. */
 __attribute__((noinline)) static uint32_t measure_stack(const qf_config *cfg, int fx,
                                                         const qfp_counter *counter)
