@@ -2,19 +2,20 @@
  * Profiling firmware: runs every filter of qfp_filters (built through the
  * chain API, as every other user does) over the bundled input sequence and
  * prints, per filter, min/mean/max instructions per qf_chain_step (cycles
- * on boards with a DWT cycle counter), the output checksum, the largest
- * deviation from the host build's output for the same input, the RAM of
- * one instance and the deepest stack of a step.
+ * on boards with a DWT cycle counter), the checksum of its outputs next to
+ * the host build's for the same input, the steps whose tag differs from the
+ * host's, the RAM of one instance and the deepest stack of a step.
  *
  * Exit code (QEMU passes it through): 0 all good; bit 0 a filter's worst
  * case exceeded its bound (bounds.txt); bit 1 output parity with the host
- * failed (a deviation above QFP_PARITY_TOL_RAD or a different status);
- * bit 2 a setup error. Families not registered in this build are skipped.
+ * failed (the output stream is not bit-identical: a different checksum or
+ * a different step tag); bit 2 a setup error. Families not registered in
+ * this build are skipped.
  *
  * Everything printed is an integer: newlib-nano's printf has no float
  * support, and pulling it in would link double-precision code.
  */
-#include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -29,15 +30,35 @@
 #define QFP_OPT "unknown"
 #endif
 
-#define QFP_PARITY_TOL_RAD 1e-6f
-#define QFP_PARITY_TOL_POS 1e-5f /* metres, on positions of order 1 */
-#define STACK_PAINT        0x5AC4C0DEu
+#define STACK_PAINT 0x5AC4C0DEu
 
 #define EXIT_BOUND  1
 #define EXIT_PARITY 2
 #define EXIT_SETUP  4
 
-extern uint32_t __stack_limit__[];
+extern uint32_t __stack_limit__[], __stack_top__[];
+extern char end[];                       /* first byte after .bss: the heap starts here */
+extern void *_sbrk(ptrdiff_t increment); /* newlib's (rdimon) heap break */
+
+/* Lowest stack word found written since main painted the free stack: the
+ * deepest use of the whole run (set-up, printf and steps), which sizes the
+ * linker scripts' STACK_SIZE (the micro:bit's 16 KiB of RAM are tight). */
+static const uint32_t *stack_low = __stack_top__;
+
+static void note_stack_low(const uint32_t *top)
+{
+    const uint32_t *w = __stack_limit__;
+    while (w < top && *w == STACK_PAINT)
+        w++;
+    if (w < stack_low) stack_low = w;
+}
+
+static inline __attribute__((always_inline)) uint32_t *stack_pointer(void)
+{
+    uint32_t *sp;
+    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    return sp;
+}
 
 /* the float and the fixed-point chain share the storage (16 KiB of RAM on
  * the micro:bit) */
@@ -62,24 +83,6 @@ static size_t family_size(qf_family family)
     }
 }
 
-/* Rotation angle between two unit quaternions from their sign-aligned
- * difference: |a - b| = 2 sin(angle / 4). Differences of nearly equal floats
- * are exact, so bit-identical outputs give 0 and tiny deviations are not
- * buried under the rounding of a quaternion product. */
-static float angle_between(qf_quat a, qf_quat b)
-{
-    float s = a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z < 0.0f ? -1.0f : 1.0f;
-    float dw = a.w - s * b.w, dx = a.x - s * b.x, dy = a.y - s * b.y, dz = a.z - s * b.z;
-    float half = 0.5f * sqrtf(dw * dw + dx * dx + dy * dy + dz * dz);
-    return 4.0f * asinf(half < 1.0f ? half : 1.0f);
-}
-
-static float max_abs_diff3(qf_vec3 a, qf_vec3 b)
-{
-    float d = fabsf(a.x - b.x), e = fabsf(a.y - b.y), f = fabsf(a.z - b.z);
-    return d > e ? (d > f ? d : f) : (e > f ? e : f);
-}
-
 static const qfp_bound *find_bound(const char *filter)
 {
     for (const qfp_bound *b = qfp_bounds; b->target; b++)
@@ -89,22 +92,16 @@ static const qfp_bound *find_bound(const char *filter)
     return NULL;
 }
 
-static uint32_t to_nano(float v)
-{
-    float n = v * 1e9f + 0.5f;
-    return n >= 4294967295.0f ? 0xFFFFFFFFu : (uint32_t)n;
-}
-
 /* Deepest stack below the caller's frame across a whole run of the filter:
  * paint the free stack, run every step, find the lowest overwritten word.
- * A separate pass so that the parity arithmetic (libm calls) of the timed
- * pass cannot dirty the paint. Only this function's own (small, fixed)
+ * A separate pass so that the parity work (checksum, step tags) of the
+ * timed pass cannot dirty the paint. Only this function's own (small, fixed)
  * frame lies between `top` and qf_chain_step's frame. */
 __attribute__((noinline)) static uint32_t measure_stack(const qf_config *cfg, int fx,
                                                         const qfp_counter *counter)
 {
-    uint32_t *top;
-    __asm__ volatile("mov %0, sp" : "=r"(top));
+    uint32_t *top = stack_pointer();
+    note_stack_low(top); /* before this paint erases the evidence */
     if (fx)
         qf_fx_chain_init(&chains.fx, cfg);
     else
@@ -128,6 +125,11 @@ __attribute__((noinline)) static uint32_t measure_stack(const qf_config *cfg, in
 
 int main(void)
 {
+    /* unbuffered: no 1 KiB stdio buffer on the heap (the micro:bit's RAM is
+     * tight: microbit.ld); the output only comes between measurements */
+    setvbuf(stdout, NULL, _IONBF, 0);
+    for (volatile uint32_t *w = __stack_limit__, *top = stack_pointer() - 8; w < top; w++)
+        *w = STACK_PAINT;
     qfp_counter counter;
     qfp_counter_init(&counter);
     int exit_code = 0;
@@ -157,8 +159,8 @@ int main(void)
         uint64_t sum = 0;
         unsigned timed = 0;
         uint32_t checksum = QFP_CHECKSUM_INIT;
-        unsigned status_mismatch = 0;
-        float dev = 0.0f, pos_dev = 0.0f;
+        unsigned status_mismatch = 0, tag_mismatch = 0;
+        long first_mismatch = -1;
         for (unsigned i = 0; i < qfp_input_count; i++) {
             qf_pose out;
             uint32_t units;
@@ -178,35 +180,51 @@ int main(void)
                 timed++;
             }
             checksum = qfp_checksum(checksum, st, &out);
-            const qfp_expect *e = &ref->steps[i];
-            if ((int32_t)st != e->status) status_mismatch++;
-            float a = angle_between(e->out.q, out.q), d = max_abs_diff3(e->out.p, out.p);
-            if (!(a <= dev)) dev = a; /* also catches a NaN */
-            if (!(d <= pos_dev)) pos_dev = d;
+            const uint16_t tag = qfp_step_tag(st, &out), host_tag = ref->tags[i];
+            if (QFP_TAG_STATUS(tag) != QFP_TAG_STATUS(host_tag)) status_mismatch++;
+            if (tag != host_tag) {
+                tag_mismatch++;
+                if (first_mismatch < 0) first_mismatch = (long)i;
+            }
         }
         uint32_t stack = measure_stack(&cfg, fx, &counter);
         size_t ram = fx ? qfp_fx_ram(&cfg)
                         : family_size(cfg.family) + (cfg.predict ? sizeof(qf_predict) : 0u);
         const qfp_bound *b = find_bound(name);
         int over = b && hi > b->max_units;
-        int parity_bad =
-            status_mismatch || !(dev <= QFP_PARITY_TOL_RAD) || !(pos_dev <= QFP_PARITY_TOL_POS);
+        /* bit-exact or failed: no tolerance (a single flipped output bit
+         * changes the checksum, see qfp_checksum) */
+        const int bitexact = checksum == ref->checksum;
+        const int parity_bad = !bitexact || tag_mismatch;
         if (over) exit_code |= EXIT_BOUND;
         if (parity_bad) exit_code |= EXIT_PARITY;
         printf("filter %s family %s steps %u min %lu mean_x10 %lu max %lu bound %lu checksum "
-               "0x%08lx host_checksum 0x%08lx bitexact %d status_mismatch %u dev_nrad %lu "
-               "pos_dev_nm %lu ram %u stack %lu verdict %s\n",
+               "0x%08lx host_checksum 0x%08lx bitexact %d status_mismatch %u tag_mismatch %u "
+               "first_mismatch %ld ram %u stack %lu verdict %s\n",
                name, qf_family_name(cfg.family), timed, (unsigned long)lo,
                (unsigned long)(timed ? sum * 10u / timed : 0u), (unsigned long)hi,
                (unsigned long)(b ? b->max_units : 0u), (unsigned long)checksum,
-               (unsigned long)ref->checksum, checksum == ref->checksum, status_mismatch,
-               (unsigned long)to_nano(dev), (unsigned long)to_nano(pos_dev), (unsigned)ram,
-               (unsigned long)stack,
+               (unsigned long)ref->checksum, bitexact, status_mismatch, tag_mismatch,
+               first_mismatch, (unsigned)ram, (unsigned long)stack,
                over         ? "over_bound"
                : parity_bad ? "parity_fail"
                : b          ? "ok"
                             : "no_bound");
     }
+    /* the RAM the linker scripts reserve (STACK_SIZE, HEAP_SIZE) must hold
+     * what the whole run used: stack from the paint, heap from the break */
+    note_stack_low(stack_pointer());
+    const uint32_t stack_peak = (uint32_t)((const char *)__stack_top__ - (const char *)stack_low);
+    const uint32_t stack_size =
+        (uint32_t)((const char *)__stack_top__ - (const char *)__stack_limit__);
+    const char *heap_break = _sbrk(0);
+    if (stack_low == __stack_limit__ || heap_break > (const char *)__stack_limit__) {
+        printf("error memory: the stack or the heap outgrew its reservation\n");
+        exit_code |= EXIT_SETUP;
+    }
+    printf("memory stack_peak %lu stack_size %lu heap_used %lu heap_room %lu\n",
+           (unsigned long)stack_peak, (unsigned long)stack_size, (unsigned long)(heap_break - end),
+           (unsigned long)((const char *)__stack_limit__ - end));
     printf("exit %d\n", exit_code);
     return exit_code;
 }
