@@ -19,6 +19,11 @@ const qf_adaptive_settings qf_adaptive_defaults = {
     0.2f,
     1.5f,
     6,
+    0,
+    0,
+    {0},
+    {0},
+    {{0}},
     QF_GUARD_DEFAULTS_INIT};
 
 /* The weights A_1..A_n of one kernel (header; docs/filters.md): the
@@ -55,35 +60,73 @@ static qf_status line_weights(const float *kernel, int length, float ahead, int 
 static int ahead_ok(float v) { return v >= 0.0f && v <= QFI_MAX_AHEAD; }
 static int speed_ok(float v) { return v >= 0.0f && v <= 180.0f; }
 
+/* Explicit weights: finite, bounded (QF_ADAPTIVE_MAX_ABS_WEIGHT, header). */
+static int weights_ok(const float *a, int n)
+{
+    float abs_sum = 0.0f;
+    for (int k = 0; k < n; k++)
+        abs_sum += fabsf(a[k]);
+    return abs_sum <= QF_ADAPTIVE_MAX_ABS_WEIGHT; /* false for NaN and inf */
+}
+
 qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
 {
     if (!f) return QF_ERR_NULL;
     const qf_adaptive_settings *s = settings ? settings : &qf_adaptive_defaults;
-    if (s->slow_length < 1 || s->slow_length > QF_ADAPTIVE_MAX_TAPS || s->fast_length < 1 ||
-        s->fast_length > QF_ADAPTIVE_MAX_TAPS)
-        return QF_ERR_PARAM;
-    const int n = s->slow_length > s->fast_length ? s->slow_length : s->fast_length;
-    if (!ahead_ok(s->slow_ahead) || !ahead_ok(s->fast_ahead) || !speed_ok(s->speed_lo_deg) ||
-        !speed_ok(s->speed_hi_deg) || !(s->speed_lo_deg <= s->speed_hi_deg) ||
-        s->speed_window < 1 || s->speed_window > n)
-        return QF_ERR_PARAM;
-    float a_slow[QF_ADAPTIVE_MAX_TAPS], a_fast[QF_ADAPTIVE_MAX_TAPS];
-    qf_status st = line_weights(s->slow, s->slow_length, s->slow_ahead, n, a_slow);
-    if (st != QF_OK) return st;
-    st = line_weights(s->fast, s->fast_length, s->fast_ahead, n, a_fast);
-    if (st != QF_OK) return st;
-    st = qf_guard_init(&f->guard, &s->guard);
-    if (st != QF_OK) return st;
-    for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++) {
-        f->a_slow[k] = a_slow[k];
-        f->a_fast[k] = a_fast[k];
+    const int explicit_form = s->knot_count != 0;
+    int n;
+    float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS];
+    float knot_deg[QF_ADAPTIVE_MAX_KNOTS];
+    int knots;
+    if (explicit_form) {
+        knots = s->knot_count;
+        if (knots < 1 || knots > QF_ADAPTIVE_MAX_KNOTS) return QF_ERR_PARAM;
+        n = s->weight_length[0];
+        if (n < 1 || n > QF_ADAPTIVE_MAX_TAPS) return QF_ERR_PARAM;
+        for (int j = 0; j < knots; j++) {
+            if (s->weight_length[j] != n || !weights_ok(s->weights[j], n) ||
+                !speed_ok(s->knots_deg[j]) || (j > 0 && !(s->knots_deg[j - 1] <= s->knots_deg[j])))
+                return QF_ERR_PARAM;
+            knot_deg[j] = s->knots_deg[j];
+            for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
+                a[j][k] = k < n ? s->weights[j][k] : 0.0f;
+        }
+    } else {
+        if (s->slow_length < 1 || s->slow_length > QF_ADAPTIVE_MAX_TAPS || s->fast_length < 1 ||
+            s->fast_length > QF_ADAPTIVE_MAX_TAPS)
+            return QF_ERR_PARAM;
+        n = s->slow_length > s->fast_length ? s->slow_length : s->fast_length;
+        if (!ahead_ok(s->slow_ahead) || !ahead_ok(s->fast_ahead) || !speed_ok(s->speed_lo_deg) ||
+            !speed_ok(s->speed_hi_deg) || !(s->speed_lo_deg <= s->speed_hi_deg))
+            return QF_ERR_PARAM;
+        /* the generator of the 2-knot form (header) */
+        qf_status st = line_weights(s->slow, s->slow_length, s->slow_ahead, n, a[0]);
+        if (st != QF_OK) return st;
+        st = line_weights(s->fast, s->fast_length, s->fast_ahead, n, a[1]);
+        if (st != QF_OK) return st;
+        knots = 2;
+        knot_deg[0] = s->speed_lo_deg;
+        knot_deg[1] = s->speed_hi_deg;
     }
+    if (s->speed_window < 1 || s->speed_lag < 0 || s->speed_lag > n - s->speed_window)
+        return QF_ERR_PARAM;
+    const qf_status st = qf_guard_init(&f->guard, &s->guard);
+    if (st != QF_OK) return st;
+    for (int j = 0; j < QF_ADAPTIVE_MAX_KNOTS; j++) {
+        for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
+            f->a[j][k] = j < knots ? a[j][k] : 0.0f;
+        f->knot[j] = j < knots ? knot_deg[j] * QFI_DEG2RAD : 0.0f;
+        f->knot_inv_span[j] = 0.0f;
+        if (j + 1 < knots) {
+            const float span = (knot_deg[j + 1] - knot_deg[j]) * QFI_DEG2RAD;
+            f->knot_inv_span[j] = span > 0.0f ? 1.0f / span : 0.0f;
+        }
+    }
+    f->knot_count = knots;
     f->n = n;
     f->window = n + 1;
     f->speed_window = s->speed_window;
-    f->speed_lo = s->speed_lo_deg * QFI_DEG2RAD;
-    const float span = (s->speed_hi_deg - s->speed_lo_deg) * QFI_DEG2RAD;
-    f->speed_inv_span = span > 0.0f ? 1.0f / span : 0.0f;
+    f->speed_lag = s->speed_lag;
     qf_adaptive_reset(f);
     return QF_OK;
 }
@@ -147,24 +190,35 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
     const qf_quat q_inv = qfi_conj(q);
     /* the library's out-of-line log (the short arc of q_i^-1 q_{i-k}): one
      * copy of the kernel keeps the step small enough for the M0+ flash */
+    const int m = f->speed_window, lag = f->speed_lag;
     qf_vec3 xm = qfi_vec3(0.0f, 0.0f, 0.0f); /* x_M, M = speed_window <= n (init) */
     for (int k = 1; k <= n; k++) {
         x[k - 1] = qf_quat_log(qfi_mul(q_inv, f->q[h + w - k]));
-        if (k == f->speed_window) xm = x[k - 1];
+        if (k == m) xm = x[k - 1];
     }
-    /* recent speed, full angle per sample: 2|x_M|/M */
-    const float speed = 2.0f * sqrtf(qfi_v3_dot(xm, xm)) / (float)f->speed_window;
-    float beta;
-    if (f->speed_inv_span > 0.0f) {
-        beta = (speed - f->speed_lo) * f->speed_inv_span;
-        beta = beta < 0.0f ? 0.0f : (beta > 1.0f ? 1.0f : beta);
+    /* recent speed, full angle per sample: 2|log(q_{i-L}^-1 q_{i-L-M})|/M
+     * (L = 0: the offset x_M already computed) */
+    if (lag > 0) xm = qf_quat_log(qfi_mul(qfi_conj(f->q[h + w - lag]), f->q[h + w - lag - m]));
+    const float speed = 2.0f * sqrtf(qfi_v3_dot(xm, xm)) / (float)m;
+    /* the hat functions: the segment [s_j, s_{j+1}] holding the speed (the
+     * last knot not above it, at most K - 2), then the linear blend t between
+     * its two weight sets, clamped to 0..1 beyond the end knots */
+    int seg = 0;
+    for (int j = 1; j + 1 < f->knot_count; j++)
+        if (speed >= f->knot[j]) seg = j;
+    const int next = f->knot_count > 1 ? seg + 1 : 0;
+    float t;
+    if (f->knot_inv_span[seg] > 0.0f) {
+        t = (speed - f->knot[seg]) * f->knot_inv_span[seg];
+        t = t < 0.0f ? 0.0f : (t > 1.0f ? 1.0f : t);
     } else {
-        beta = speed >= f->speed_lo ? 1.0f : 0.0f;
+        t = speed >= f->knot[seg] && next != seg ? 1.0f : 0.0f;
     }
+    const float *a0 = f->a[seg], *a1 = f->a[next];
     float a[QF_ADAPTIVE_MAX_TAPS];
     qf_vec3 e = qfi_vec3(0.0f, 0.0f, 0.0f);
     for (int k = 0; k < n; k++) {
-        a[k] = f->a_slow[k] + beta * (f->a_fast[k] - f->a_slow[k]);
+        a[k] = a0[k] + t * (a1[k] - a0[k]);
         e = qfi_v3_madd(e, a[k], x[k]);
     }
     f->last.q = qfi_mul(q, qf_quat_exp(e));
@@ -243,6 +297,38 @@ qf_status qf_adaptive_set(qf_adaptive_settings *s, const char *key, const char *
     }
     if (qfp_eq(key, "speed_lo")) return set_float(&s->speed_lo_deg, value, speed_ok);
     if (qfp_eq(key, "speed_hi")) return set_float(&s->speed_hi_deg, value, speed_ok);
+    if (qfp_eq(key, "speed_lag")) {
+        int lag;
+        if (qfp_int(value, &lag) != QF_OK || lag < 0 || lag > QF_ADAPTIVE_MAX_TAPS - 1)
+            return QF_ERR_PARAM;
+        s->speed_lag = lag;
+        return QF_OK;
+    }
+    if (qfp_eq(key, "knots")) {
+        float v[QF_ADAPTIVE_MAX_KNOTS];
+        int count = 0;
+        if (qfp_float_list(value, v, QF_ADAPTIVE_MAX_KNOTS, &count) != QF_OK) return QF_ERR_PARAM;
+        for (int j = 0; j < count; j++)
+            if (!speed_ok(v[j]) || (j > 0 && !(v[j - 1] <= v[j]))) return QF_ERR_PARAM;
+        for (int j = 0; j < QF_ADAPTIVE_MAX_KNOTS; j++)
+            s->knots_deg[j] = j < count ? v[j] : 0.0f;
+        s->knot_count = count;
+        return QF_OK;
+    }
+    for (int j = 0; j < QF_ADAPTIVE_MAX_KNOTS; j++) {
+        /* "weights0" .. "weights3": the digit names the knot */
+        const char name[] = {'w', 'e', 'i', 'g', 'h', 't', 's', (char)('0' + j), '\0'};
+        if (!qfp_eq(key, name)) continue;
+        float v[QF_ADAPTIVE_MAX_TAPS];
+        int count = 0;
+        if (qfp_float_list(value, v, QF_ADAPTIVE_MAX_TAPS, &count) != QF_OK ||
+            !weights_ok(v, count))
+            return QF_ERR_PARAM;
+        for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
+            s->weights[j][k] = k < count ? v[k] : 0.0f;
+        s->weight_length[j] = count;
+        return QF_OK;
+    }
     if (qfp_eq(key, "speed_window")) {
         int m;
         if (qfp_int(value, &m) != QF_OK || m < 1 || m > QF_ADAPTIVE_MAX_TAPS) return QF_ERR_PARAM;

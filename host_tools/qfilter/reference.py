@@ -182,9 +182,11 @@ DEFAULTS = {
     "oneeuro": {"min_cutoff": 1.0, "beta": 30.0, "d_cutoff": 1.0, "beta_position": 500.0},
     "adaptive": {"slow": np.arange(1.0, 17.0), "fast": np.arange(1.0, 9.0), "slow_ahead": 0.0,
                  "fast_ahead": 0.0, "speed_lo": _f32(0.2), "speed_hi": _f32(1.5),
-                 "speed_window": 6},
+                 "speed_window": 6, "speed_lag": 0, "knots": None, "weights": {}},
 }
 ADAPTIVE_MAX_TAPS = 32  # QF_ADAPTIVE_MAX_TAPS: the window of n + 1 samples fits QF_MAX_TAPS
+ADAPTIVE_MAX_KNOTS = 4  # QF_ADAPTIVE_MAX_KNOTS
+ADAPTIVE_MAX_ABS_WEIGHT = 256.0  # QF_ADAPTIVE_MAX_ABS_WEIGHT: bound on sum |A_k| of a set
 
 
 def _set_family_key(c: Config, key: str, value: str) -> None:
@@ -245,8 +247,21 @@ def _set_family_key(c: Config, key: str, value: str) -> None:
             s[key] = _parse_float(value)
         elif key == "ahead":
             s["slow_ahead"] = s["fast_ahead"] = _parse_float(value)
-        elif key == "speed_window":
+        elif key in ("speed_window", "speed_lag"):
             s[key] = _parse_int(value)
+            if key == "speed_lag" and not 0 <= s[key] <= ADAPTIVE_MAX_TAPS - 1:
+                raise SettingsError("speed_lag outside 0..QF_ADAPTIVE_MAX_TAPS-1")
+        elif key == "knots":
+            a = np.array([_parse_float(x) for x in value.split(",")], dtype=np.float64)
+            if not 1 <= len(a) <= ADAPTIVE_MAX_KNOTS or not np.all((a >= 0) & (a <= 180)) \
+                    or np.any(np.diff(a) < 0):
+                raise SettingsError("knots: 1..4 non-decreasing speeds in [0, 180]")
+            s["knots"] = a
+        elif key.startswith("weights") and key[7:] in [str(j) for j in range(ADAPTIVE_MAX_KNOTS)]:
+            a = np.array([_parse_float(x) for x in value.split(",")], dtype=np.float64)
+            if not 1 <= len(a) <= ADAPTIVE_MAX_TAPS or not np.sum(np.abs(a)) <= ADAPTIVE_MAX_ABS_WEIGHT:
+                raise SettingsError("weights: 1..QF_ADAPTIVE_MAX_TAPS, sum |A| bounded")
+            s["weights"] = {**s["weights"], int(key[7:]): a}
         else:
             raise SettingsError(f"unknown adaptive key {key!r}")
     else:
@@ -256,7 +271,8 @@ def _set_family_key(c: Config, key: str, value: str) -> None:
 def _defaults(family: str) -> Config:
     if family not in DEFAULTS:
         raise SettingsError(f"unknown family {family!r}")
-    fam = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in DEFAULTS[family].items()}
+    fam = {k: (v.copy() if isinstance(v, (np.ndarray, dict)) else v)
+           for k, v in DEFAULTS[family].items()}
     return Config(family=family, fam=fam)
 
 
@@ -321,6 +337,13 @@ def _validate(c: Config) -> None:
     elif c.family == "kalman":
         if not (1e-12 <= s["process"] <= 1e12 and 1e-12 <= s["measure"] <= 1e12 and 0 <= s["tau"] <= 64):
             raise SettingsError("kalman noise/tau out of range")
+    elif c.family == "adaptive" and s["knots"] is not None:
+        sets = [s["weights"].get(j) for j in range(len(s["knots"]))]
+        if any(a is None for a in sets) or len({len(a) for a in sets}) != 1:
+            raise SettingsError("adaptive: one weight set of the same length per knot")
+        n = len(sets[0])
+        if not (1 <= s["speed_window"] and 0 <= s["speed_lag"] <= n - s["speed_window"]):
+            raise SettingsError("speed_window + speed_lag outside 1..weights length")
     elif c.family == "adaptive":
         for k in ("slow", "fast"):
             a = s[k]
@@ -332,8 +355,8 @@ def _validate(c: Config) -> None:
         if not (0 <= s["speed_lo"] <= s["speed_hi"] <= 180):
             raise SettingsError("adaptive speeds outside 0 <= speed_lo <= speed_hi <= 180")
         n = max(len(s["slow"]), len(s["fast"]))
-        if not 1 <= s["speed_window"] <= n:
-            raise SettingsError("speed_window outside 1..kernel length")
+        if not (1 <= s["speed_window"] and 0 <= s["speed_lag"] <= n - s["speed_window"]):
+            raise SettingsError("speed_window + speed_lag outside 1..kernel length")
     elif c.family == "oneeuro":
         if not s["min_cutoff"] > 0 or s["beta"] < 0 or not s["d_cutoff"] > 0 or s["beta_position"] < 0:
             raise SettingsError("oneeuro parameters out of range")
@@ -673,26 +696,54 @@ def adaptive_coefficients(kernel, ahead, n):
     return (c * (1.0 - (ahead + d) * (k - d) / v))[1:]
 
 
+def adaptive_hats(speed, knots):
+    """phi_j(v) (len(v), K): the piecewise-linear hat functions of the knots,
+    a partition of unity, constant beyond the end knots (docs/filters.md). At a
+    repeated knot (zero span) the step goes to the later set at v >= knot."""
+    v = np.asarray(speed, dtype=np.float64)
+    kn = np.asarray(knots, dtype=np.float64)
+    phi = np.zeros((len(v), len(kn)))
+    if len(kn) == 1:
+        phi[:, 0] = 1.0
+        return phi
+    # segment: the last inner knot not above v (0 .. K-2)
+    seg = np.zeros(len(v), dtype=int)
+    for j in range(1, len(kn) - 1):
+        seg[v >= kn[j]] = j
+    lo, hi = kn[seg], kn[seg + 1]
+    span = hi - lo
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(span > 0, np.clip((v - lo) / np.where(span > 0, span, 1.0), 0.0, 1.0),
+                     (v >= lo).astype(np.float64))
+    rows = np.arange(len(v))
+    phi[rows, seg] += 1.0 - t
+    phi[rows, seg + 1] += t
+    return phi
+
+
 def adaptive_segment(c, t, q, p, k0):
-    """q_i exp(sum_k A_k(beta) x_k), A(beta) = (1 - beta) A_slow + beta A_fast,
-    beta = clamp((v - lo)/(hi - lo)), v = 2|x_M|/M in degrees per sample; the
-    history before the start is the first sample held still."""
+    """q_i exp(sum_k A_k(v) x_k), A(v) = sum_j phi_j(v) A^(j) (hat functions of
+    the knots; the slow/fast form is the 2-knot case speed_lo, speed_hi with
+    A_slow, A_fast), v = 2|log(q_{i-L}^-1 q_{i-L-M})|/M in degrees per sample;
+    the history before the start is the first sample held still."""
     s = c.fam
-    n = max(len(s["slow"]), len(s["fast"]))
-    a_slow = adaptive_coefficients(s["slow"], s["slow_ahead"], n)
-    a_fast = adaptive_coefficients(s["fast"], s["fast_ahead"], n)
+    if s["knots"] is not None:
+        knots = s["knots"]
+        sets = np.stack([s["weights"][j] for j in range(len(knots))])
+        n = sets.shape[1]
+    else:
+        n = max(len(s["slow"]), len(s["fast"]))
+        knots = np.array([s["speed_lo"], s["speed_hi"]])
+        sets = np.stack([adaptive_coefficients(s["slow"], s["slow_ahead"], n),
+                         adaptive_coefficients(s["fast"], s["fast_ahead"], n)])
     qq = _padded(q, n)
     win = _windows(qq, n + 1)  # oldest first: win[:, n] is q_i, win[:, n - k] is q_{i-k}
     qi = win[:, n]
     x = np.stack([qlog_short(qbetween(qi, win[:, n - k])) for k in range(1, n + 1)], axis=1)
-    m = s["speed_window"]
-    speed = np.degrees(2.0 * np.linalg.norm(x[:, m - 1], axis=1) / m)
-    lo, hi = s["speed_lo"], s["speed_hi"]
-    if hi > lo:
-        beta = np.clip((speed - lo) / (hi - lo), 0.0, 1.0)
-    else:
-        beta = (speed >= lo).astype(np.float64)
-    w = (1.0 - beta)[:, None] * a_slow[None, :] + beta[:, None] * a_fast[None, :]
+    m, lag = s["speed_window"], s["speed_lag"]
+    xm = qlog_short(qbetween(win[:, n - lag], win[:, n - lag - m]))
+    speed = np.degrees(2.0 * np.linalg.norm(xm, axis=1) / m)
+    w = adaptive_hats(speed, knots) @ sets
     q_out = qmul(qi, qexp(np.einsum("ik,ikd->id", w, x)))
 
     def pos(seg):

@@ -15,8 +15,23 @@
  * with n the longer kernel's length (window n + 1 samples, warm-up W = n + 1).
  * Positions: p_i + sum_k A_k (p_{i-k} - p_i) with the same blended weights.
  * Under constant angular velocity about a fixed axis the output is exactly
- * the sample `ahead` steps in the future, whatever beta. Cost: n logs and
- * 2n multiply-adds per step, n <= QF_ADAPTIVE_MAX_TAPS.
+ * the sample `ahead` steps in the future, whatever beta.
+ *
+ * General form (explicit knots): K speed knots s_0 <= ... <= s_{K-1}
+ * (degrees per sample), each with its own weights A^(j)_1..A^(j)_n. At speed
+ * v the weights are the piecewise-linear interpolation between the adjacent
+ * knots (hat functions phi_j(v), a partition of unity; constant beyond the
+ * end knots), so the output is continuous in v:
+ *     A_k(v) = sum_j phi_j(v) A^(j)_k.
+ * The slow/fast keys above are the generator of the 2-knot case: knots
+ * speed_lo, speed_hi with A^(0) = A_slow, A^(1) = A_fast (bit-identical
+ * output). When `knots` is given, the explicit weights are used and the
+ * slow/fast/ahead keys are ignored. The speed may skip the newest L samples
+ * (speed_lag=L): v = 2|log(q_{i-L}^-1 q_{i-L-M})|/M, independent of the
+ * newest sample's noise for L >= 1 (what qf-tune's truth-free fit at
+ * look-ahead 0 needs, docs/tuning.md §5). Cost: n logs (n + 1 with L >= 1)
+ * and 2n multiply-adds per step, n <= QF_ADAPTIVE_MAX_TAPS, plus K - 2
+ * comparisons to find the segment.
  *
  * Settings keys (qf_adaptive_set):
  *   slow=a,b,c,...    slow kernel, oldest first, 1..QF_ADAPTIVE_MAX_TAPS taps
@@ -28,6 +43,14 @@
  *   speed_lo=DEG      speeds (degrees per sample, 0 <= lo <= hi <= 180) at
  *   speed_hi=DEG      which the blend leaves the slow set / reaches the fast set
  *   speed_window=M    samples over which the speed is measured, 1..n
+ *   speed_lag=L       newest samples the speed skips, 0..n - M (default 0)
+ *   knots=s0,s1,...   1..QF_ADAPTIVE_MAX_KNOTS speeds (degrees per sample,
+ *                     non-decreasing, in [0, 180]); selects the explicit form
+ *   weights0=A1,A2,.. the weights of knot 0 (likewise weights1, weights2, ...):
+ *                     A_1..A_n on x_1..x_n, i.e. newest-but-one sample first
+ *                     (the opposite order of the slow/fast kernels); every
+ *                     knot's set the same length n, finite, sum |A_k| <=
+ *                     QF_ADAPTIVE_MAX_ABS_WEIGHT
  */
 #ifndef QFILTER_ADAPTIVE_H
 #define QFILTER_ADAPTIVE_H
@@ -41,14 +64,26 @@ extern "C" {
 /* the window is n + 1 samples, so it fits the library's QF_MAX_TAPS */
 #define QF_ADAPTIVE_MAX_TAPS (QF_MAX_TAPS - 1)
 #define QF_ADAPTIVE_WINDOW   QF_MAX_TAPS
+/* speed knots of the explicit form: 4 is what qf-tune fits (quartiles) */
+#define QF_ADAPTIVE_MAX_KNOTS 4
+/* Bound on sum_k |A^(j)_k| of explicit weights: it admits every straight-line
+ * extrapolation the generator can make (the shortest line read 64 samples
+ * ahead has sum |A| = 2*64 + 1 = 129) and keeps the float32 rounding of the
+ * offset sum_k A_k x_k (|x_k| <= pi/2) below 256 * 1.6 * 6e-8 = 2.5e-5 rad. */
+#define QF_ADAPTIVE_MAX_ABS_WEIGHT 256.0f
 
 typedef struct qf_adaptive_settings {
-    int slow_length, fast_length;     /* taps, 1..QF_ADAPTIVE_MAX_TAPS */
-    float slow[QF_ADAPTIVE_MAX_TAPS]; /* oldest first, non-zero finite sum */
-    float fast[QF_ADAPTIVE_MAX_TAPS]; /* oldest first, non-zero finite sum */
-    float slow_ahead, fast_ahead;     /* look-ahead in samples, [0, 64] */
-    float speed_lo_deg, speed_hi_deg; /* degrees per sample */
-    int speed_window;                 /* M, 1..max(slow_length, fast_length) */
+    int slow_length, fast_length;             /* taps, 1..QF_ADAPTIVE_MAX_TAPS */
+    float slow[QF_ADAPTIVE_MAX_TAPS];         /* oldest first, non-zero finite sum */
+    float fast[QF_ADAPTIVE_MAX_TAPS];         /* oldest first, non-zero finite sum */
+    float slow_ahead, fast_ahead;             /* look-ahead in samples, [0, 64] */
+    float speed_lo_deg, speed_hi_deg;         /* degrees per sample */
+    int speed_window;                         /* M, 1..n - speed_lag */
+    int speed_lag;                            /* L, 0..n - M */
+    int knot_count;                           /* 0: slow/fast generator; 1..MAX_KNOTS: explicit */
+    float knots_deg[QF_ADAPTIVE_MAX_KNOTS];   /* degrees per sample, non-decreasing */
+    int weight_length[QF_ADAPTIVE_MAX_KNOTS]; /* n of each set (0: not given) */
+    float weights[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS]; /* A_1..A_n, index k - 1 */
     qf_guard_settings guard;
 } qf_adaptive_settings;
 
@@ -64,13 +99,14 @@ typedef struct qf_adaptive {
     int count;            /* accepted samples since (re)start, saturates at window */
     int position_started; /* the position ring holds real data */
     int speed_window;
-    float speed_lo;                     /* rad/sample, full angle */
-    float speed_inv_span;               /* 1/(hi - lo) in sample/rad; 0: a step at lo */
-    qf_pose last;                       /* previous output, repeated on rejection */
-    float a_slow[QF_ADAPTIVE_MAX_TAPS]; /* A_k, k = 1..n at index k - 1 */
-    float a_fast[QF_ADAPTIVE_MAX_TAPS];
-    qf_quat q[2 * QF_ADAPTIVE_WINDOW]; /* orientation ring, each entry twice */
-    qf_vec3 p[2 * QF_ADAPTIVE_WINDOW]; /* position ring, likewise */
+    int speed_lag;
+    int knot_count;                             /* K >= 1 */
+    float knot[QF_ADAPTIVE_MAX_KNOTS];          /* rad/sample, full angle */
+    float knot_inv_span[QF_ADAPTIVE_MAX_KNOTS]; /* 1/(s_{j+1} - s_j), sample/rad; 0: a step */
+    qf_pose last;                               /* previous output, repeated on rejection */
+    float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS]; /* A^(j)_k at [j][k - 1] */
+    qf_quat q[2 * QF_ADAPTIVE_WINDOW];                    /* orientation ring, each entry twice */
+    qf_vec3 p[2 * QF_ADAPTIVE_WINDOW];                    /* position ring, likewise */
 } qf_adaptive;
 
 qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings);

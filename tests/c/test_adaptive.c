@@ -1,5 +1,6 @@
 /* The speed-adaptive filter (include/qfilter/adaptive.h, docs/filters.md). */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "testutil.h"
@@ -107,10 +108,11 @@ static qf_quat wobble(int i, uint64_t *rng)
     return qf_quat_mul(a, n);
 }
 
-static void run(int n, int extra_at, bad_fn bad, qf_status expect, qf_pose *outs)
+static void run(const qf_adaptive_settings *settings, int n, int extra_at, bad_fn bad,
+                qf_status expect, qf_pose *outs)
 {
     qf_adaptive f;
-    assert_int_equal(qf_adaptive_init(&f, NULL), QF_OK);
+    assert_int_equal(qf_adaptive_init(&f, settings), QF_OK);
     uint64_t rng = 42;
     qf_sample s;
     for (int i = 0; i < n; i++) {
@@ -130,13 +132,18 @@ static void run(int n, int extra_at, bad_fn bad, qf_status expect, qf_pose *outs
     }
 }
 
-static void check_rejection_is_invisible(bad_fn bad, qf_status expect)
+static void check_rejection_with(const qf_adaptive_settings *settings, bad_fn bad, qf_status expect)
 {
     enum { N = 200 };
     qf_pose clean[N], dirty[N];
-    run(N, -1, bad, expect, clean);
-    run(N, 80, bad, expect, dirty);
+    run(settings, N, -1, bad, expect, clean);
+    run(settings, N, 80, bad, expect, dirty);
     assert_memory_equal(clean, dirty, sizeof clean);
+}
+
+static void check_rejection_is_invisible(bad_fn bad, qf_status expect)
+{
+    check_rejection_with(NULL, bad, expect);
 }
 
 static void test_repeated_timestamp(void **state)
@@ -318,6 +325,243 @@ static void test_chain(void **state)
     assert_true(tu_angle(out.q, tu_axis_angle(0, 1, 0, 0.4)) < 2e-5);
 }
 
+/* ---- the explicit knots/weights form ------------------------------------ */
+
+static void set_ok(qf_adaptive_settings *s, const char *key, const char *value)
+{
+    assert_int_equal(qf_adaptive_set(s, key, value), QF_OK);
+}
+
+/* "a,b,c" of n floats, each printed with 9 significant digits (exact for
+ * float32, so the text round-trips bit for bit). */
+static void weights_text(const float *a, int n, char *buf, size_t cap)
+{
+    size_t used = 0;
+    for (int k = 0; k < n; k++)
+        used += (size_t)snprintf(buf + used, cap - used, k ? ",%.9g" : "%.9g", (double)a[k]);
+}
+
+/* The slow/fast keys generate the 2-knot form: the same filter spelled out
+ * as knots=speed_lo,speed_hi with the generator's weights (read from the
+ * initialised filter, printed and parsed back) gives bit-identical output. */
+static void test_explicit_two_knots_equal_the_generator(void **state)
+{
+    qf_adaptive_settings gen = qf_adaptive_defaults;
+    set_ok(&gen, "slow", "1,4,6,4,1,1,2");
+    set_ok(&gen, "fast_ramp", "3");
+    set_ok(&gen, "slow_ahead", "0.5");
+    set_ok(&gen, "fast_ahead", "1.25");
+    set_ok(&gen, "speed_lo", "0.4");
+    set_ok(&gen, "speed_hi", "1.7");
+    set_ok(&gen, "speed_window", "3");
+    qf_adaptive a;
+    assert_int_equal(qf_adaptive_init(&a, &gen), QF_OK);
+    qf_adaptive_settings ex = qf_adaptive_defaults;
+    char buf[512];
+    set_ok(&ex, "knots", "0.4,1.7");
+    weights_text(a.a[0], a.n, buf, sizeof buf);
+    set_ok(&ex, "weights0", buf);
+    weights_text(a.a[1], a.n, buf, sizeof buf);
+    set_ok(&ex, "weights1", buf);
+    set_ok(&ex, "speed_window", "3");
+    qf_adaptive b;
+    assert_int_equal(qf_adaptive_init(&b, &ex), QF_OK);
+    assert_int_equal(b.n, a.n);
+    uint64_t rng = 5;
+    for (int i = 0; i < 300; i++) {
+        /* speeds sweep through both knots: 0..3 deg/sample */
+        qf_sample s = tu_sample((int64_t)i * DT_NS, wobble(i, &rng));
+        s.q = qf_quat_mul(tu_axis_angle(0, 0, 1, 0.05 * sin(i / 20.0) * i / 10.0), s.q);
+        qf_pose oa, ob;
+        assert_int_equal(qf_adaptive_step(&a, &s, &oa), qf_adaptive_step(&b, &s, &ob));
+        assert_memory_equal(&oa, &ob, sizeof oa);
+    }
+}
+
+/* One offset (n = 1, speed window 1) under constant angular velocity w about
+ * a fixed axis: x_1 is exactly -w/2 (half angle), the speed is w, and the
+ * output trails the sample by A(w) * w. So the angle between output and
+ * sample reads the interpolated weight A(w) directly. */
+static double weight_at(const qf_adaptive_settings *s, double deg_per_sample)
+{
+    qf_adaptive f;
+    assert_int_equal(qf_adaptive_init(&f, s), QF_OK);
+    const double w = deg_per_sample * 3.14159265358979323846 / 180.0;
+    qf_pose out;
+    qf_quat q = QF_QUAT_IDENTITY;
+    for (int i = 0; i < 10; i++) {
+        q = tu_axis_angle(0.6, 0, 0.8, w * i);
+        qf_sample smp = tu_sample((int64_t)i * DT_NS, q);
+        qf_adaptive_step(&f, &smp, &out);
+    }
+    /* out = q_i exp(A x_1) is the sample rotated back by A w: |A| from the
+     * angle, the sign from which side of the sample it lies on */
+    const double mag = tu_angle(out.q, q) / w;
+    const qf_quat behind = tu_axis_angle(0.6, 0, 0.8, w * (9 - mag));
+    const qf_quat ahead = tu_axis_angle(0.6, 0, 0.8, w * (9 + mag));
+    return tu_angle(out.q, behind) <= tu_angle(out.q, ahead) ? mag : -mag;
+}
+
+static void test_interpolation_at_between_and_beyond_knots(void **state)
+{
+    qf_adaptive_settings s = qf_adaptive_defaults;
+    set_ok(&s, "knots", "1,2,4,4");
+    set_ok(&s, "weights0", "0.2");
+    set_ok(&s, "weights1", "0.6");
+    set_ok(&s, "weights2", "-0.4");
+    set_ok(&s, "weights3", "0.3");
+    set_ok(&s, "speed_window", "1");
+    const double tol = 2e-4;
+    assert_true(fabs(weight_at(&s, 0.5) - 0.2) < tol);  /* below s_0: A^(0) */
+    assert_true(fabs(weight_at(&s, 1.0) - 0.2) < tol);  /* at s_0 */
+    assert_true(fabs(weight_at(&s, 1.25) - 0.3) < tol); /* a quarter to s_1 */
+    assert_true(fabs(weight_at(&s, 2.0) - 0.6) < tol);  /* at s_1 */
+    assert_true(fabs(weight_at(&s, 3.0) - 0.1) < tol);  /* halfway s_1..s_2 */
+    assert_true(fabs(weight_at(&s, 3.9) - -0.35) < tol);
+    /* s_2 = s_3: a step to the last set at the repeated knot, constant beyond */
+    assert_true(fabs(weight_at(&s, 4.0) - 0.3) < tol);
+    assert_true(fabs(weight_at(&s, 9.0) - 0.3) < tol);
+    /* one knot: constant weights at every speed */
+    qf_adaptive_settings one = qf_adaptive_defaults;
+    set_ok(&one, "knots", "2");
+    set_ok(&one, "weights0", "0.45");
+    set_ok(&one, "speed_window", "1");
+    assert_true(fabs(weight_at(&one, 0.3) - 0.45) < tol);
+    assert_true(fabs(weight_at(&one, 7.0) - 0.45) < tol);
+}
+
+/* speed_lag=L measures the speed between q_{i-L} and q_{i-L-M}: a jump in the
+ * newest sample alone does not move the weights. */
+static void test_speed_lag_ignores_the_newest_sample(void **state)
+{
+    qf_adaptive_settings s = qf_adaptive_defaults;
+    set_ok(&s, "knots", "0.5,1");
+    set_ok(&s, "weights0", "0.5,0.25,0.125");
+    set_ok(&s, "weights1", "-0.5,0,0");
+    set_ok(&s, "speed_window", "2");
+    set_ok(&s, "speed_lag", "1");
+    qf_adaptive f;
+    assert_int_equal(qf_adaptive_init(&f, &s), QF_OK);
+    qf_pose out;
+    const qf_quat still = tu_axis_angle(0, 1, 0, 0.3);
+    for (int i = 0; i < 8; i++) {
+        qf_sample smp = tu_sample((int64_t)i * DT_NS, still);
+        qf_adaptive_step(&f, &smp, &out);
+    }
+    /* newest sample 5 degrees away: lag 1 sees speed 0 (weights0, the output
+     * moves back by sum A = 0.875 of the jump); without the lag the speed is
+     * 5 deg/sample (weights1: 0.5 of the jump ahead) */
+    const double jump = 5.0 * 3.14159265358979323846 / 180.0;
+    qf_sample smp = tu_sample(8 * DT_NS, qf_quat_mul(still, tu_axis_angle(0, 1, 0, jump)));
+    qf_adaptive g = f;
+    assert_int_equal(qf_adaptive_step(&f, &smp, &out), QF_OK);
+    assert_true(tu_angle(out.q, qf_quat_mul(still, tu_axis_angle(0, 1, 0, 0.125 * jump))) < 1e-5);
+    g.speed_lag = 0;
+    assert_int_equal(qf_adaptive_step(&g, &smp, &out), QF_OK);
+    assert_true(tu_angle(out.q, qf_quat_mul(still, tu_axis_angle(0, 1, 0, 1.5 * jump))) < 1e-5);
+}
+
+static void test_explicit_bad_values(void **state)
+{
+    qf_adaptive_settings s = qf_adaptive_defaults;
+    const char *bad[][2] = {
+        {"knots", "2,1"},    {"knots", "-0.1"},    {"knots", "181"},        {"knots", "1,2,3,4,5"},
+        {"knots", "nan"},    {"knots", ""},        {"knots", "1,,2"},       {"weights0", "0.1,nan"},
+        {"weights0", "inf"}, {"weights0", "300"},  {"weights1", "200,-57"}, {"weights4", "0.1"},
+        {"weights", "0.1"},  {"weightsx", "0.1"},  {"weights00", "0.1"},    {"speed_lag", "-1"},
+        {"speed_lag", "32"}, {"speed_lag", "1.5"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
+        assert_int_equal(qf_adaptive_set(&s, bad[i][0], bad[i][1]), QF_ERR_PARAM);
+    assert_memory_equal(&s, &qf_adaptive_defaults, sizeof s); /* failed sets change nothing */
+    /* the sum bound is inclusive: 256 exactly is accepted */
+    set_ok(&s, "weights0", "128,-128");
+    /* cross-checks at init: a missing set, sets of different lengths, a speed
+     * window (plus lag) beyond the sets, corrupted fields */
+    qf_adaptive f;
+    s = qf_adaptive_defaults;
+    set_ok(&s, "knots", "1,2");
+    set_ok(&s, "weights0", "0.1,0.2,0.3");
+    set_ok(&s, "speed_window", "2");
+    assert_int_equal(qf_adaptive_init(&f, &s), QF_ERR_PARAM); /* no weights1 */
+    set_ok(&s, "weights1", "0.1,0.2");
+    assert_int_equal(qf_adaptive_init(&f, &s), QF_ERR_PARAM); /* lengths 3 and 2 */
+    set_ok(&s, "weights1", "0.1,0.2,0");
+    assert_int_equal(qf_adaptive_init(&f, &s), QF_OK);
+    assert_int_equal(f.n, 3);
+    set_ok(&s, "speed_lag", "2");
+    assert_int_equal(qf_adaptive_init(&f, &s), QF_ERR_PARAM); /* 2 + 2 > 3 offsets */
+    set_ok(&s, "speed_lag", "1");
+    assert_int_equal(qf_adaptive_init(&f, &s), QF_OK);
+    qf_adaptive_settings t = s;
+    t.knots_deg[1] = 0.5f; /* decreasing */
+    assert_int_equal(qf_adaptive_init(&f, &t), QF_ERR_PARAM);
+    t = s;
+    t.knot_count = QF_ADAPTIVE_MAX_KNOTS + 1;
+    assert_int_equal(qf_adaptive_init(&f, &t), QF_ERR_PARAM);
+    t = s;
+    t.knot_count = -1;
+    assert_int_equal(qf_adaptive_init(&f, &t), QF_ERR_PARAM);
+    t = s;
+    t.weights[1][2] = NAN;
+    assert_int_equal(qf_adaptive_init(&f, &t), QF_ERR_PARAM);
+    t = s;
+    t.weights[0][0] = 1e30f;
+    assert_int_equal(qf_adaptive_init(&f, &t), QF_ERR_PARAM);
+    t = s;
+    t.knots_deg[0] = NAN;
+    assert_int_equal(qf_adaptive_init(&f, &t), QF_ERR_PARAM);
+    /* the explicit form ignores the generator's kernels, even broken ones */
+    t = s;
+    t.slow_length = 0;
+    assert_int_equal(qf_adaptive_init(&f, &t), QF_OK);
+}
+
+/* The guard's rejections leave the explicit form's state untouched too, with
+ * the speed lag and 4 knots in play. */
+static void test_explicit_bad_samples(void **state)
+{
+    qf_adaptive_settings s = qf_adaptive_defaults;
+    set_ok(&s, "knots", "0.1,0.3,0.8,2");
+    set_ok(&s, "weights0", "0.2,0.18,0.15,0.12,0.1,0.08,0.06,0.04");
+    set_ok(&s, "weights1", "0.3,0.2,0.1,0.05,0.05,0,0,0");
+    set_ok(&s, "weights2", "0.2,0.1,0,-0.05,0,0,0,0");
+    set_ok(&s, "weights3", "-0.6,-0.2,0,0,0,0,0,0");
+    set_ok(&s, "speed_window", "4");
+    set_ok(&s, "speed_lag", "1");
+    check_rejection_with(&s, repeat_ts, QF_REJECT_TIME);
+    check_rejection_with(&s, repeat_identical, QF_REJECT_TIME);
+    check_rejection_with(&s, backwards, QF_REJECT_TIME);
+    check_rejection_with(&s, nan_q, QF_REJECT_NONFINITE);
+    check_rejection_with(&s, inf_p, QF_REJECT_NONFINITE);
+    check_rejection_with(&s, zero_q, QF_REJECT_ZERO);
+    check_rejection_with(&s, nonunit_q, QF_REJECT_NONUNIT);
+    check_rejection_with(&s, lost, QF_REJECT_LOST);
+}
+
+/* 4 knots x 15 weights at 9 significant digits parse as one settings text. */
+static void test_chain_long_explicit_text(void **state)
+{
+    char text[2048];
+    size_t used = (size_t)snprintf(text, sizeof text, "adaptive knots=0.1,0.35,0.9,2.5");
+    for (int j = 0; j < 4; j++) {
+        used += (size_t)snprintf(text + used, sizeof text - used, " weights%d=", j);
+        for (int k = 0; k < 15; k++)
+            used += (size_t)snprintf(text + used, sizeof text - used, k ? ",%.9g" : "%.9g",
+                                     -1.23456789e-05 * (j + 1) * (k + 1));
+    }
+    snprintf(text + used, sizeof text - used, " speed_window=4 speed_lag=1");
+    qf_config c;
+    assert_int_equal(qf_config_defaults(&c, QF_FILTER_NONE), QF_OK);
+    size_t err = 0;
+    assert_int_equal(qf_config_parse(&c, text, &err), QF_OK);
+    assert_int_equal(c.s.adaptive.knot_count, 4);
+    assert_int_equal(c.s.adaptive.weight_length[3], 15);
+    assert_true(c.s.adaptive.weights[3][14] == (float)(-1.23456789e-05 * 4 * 15));
+    qf_chain ch;
+    assert_int_equal(qf_chain_init(&ch, &c), QF_OK);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -334,6 +578,12 @@ int main(void)
         cmocka_unit_test(test_extremes_stay_finite),
         cmocka_unit_test(test_settings),
         cmocka_unit_test(test_chain),
+        cmocka_unit_test(test_explicit_two_knots_equal_the_generator),
+        cmocka_unit_test(test_interpolation_at_between_and_beyond_knots),
+        cmocka_unit_test(test_speed_lag_ignores_the_newest_sample),
+        cmocka_unit_test(test_explicit_bad_values),
+        cmocka_unit_test(test_explicit_bad_samples),
+        cmocka_unit_test(test_chain_long_explicit_text),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

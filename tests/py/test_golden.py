@@ -84,9 +84,13 @@ def test_golden_files_have_qf_replay_layout(capdir):
 
 
 def test_golden_thinning_keeps_every_special_row(capdir):
-    assert gd.main(["--captures", str(capdir), "--budget-kb", "60"]) == 0
+    # a budget far below the full files (thinning is forced), scaled with the
+    # number of golden settings: each file keeps its header and its special
+    # rows whatever the stride (about 2.4 kB on this capture)
+    budget = 2500 * len(gd.read_settings(gd.SETTINGS))
+    assert gd.main(["--captures", str(capdir), "--budget-kb", str(budget / 1000)]) == 0
     total = sum(f.stat().st_size for f in (capdir / "golden").glob("*__*.csv"))
-    assert total <= 60_000
+    assert total <= budget
     cap = gd.read_capture(capdir / "synthetic.pss")
     for name, text in gd.read_settings(gd.SETTINGS):
         st, _, _ = ref.run(text, cap.t_ns, cap.q, cap.p)
