@@ -72,6 +72,48 @@ def speeds(q: np.ndarray, window: int = DEFAULT_SPEED_WINDOW) -> np.ndarray:
     return 2.0 * np.linalg.norm(qd._qlog(qd._qmul(_conj(q), q[idx])), axis=1) / window
 
 
+def lagged_speeds(q: np.ndarray, window: int, lag: int = 0) -> np.ndarray:
+    """The adaptive filter's speed with speed_lag=L, rad/sample:
+    2·|log(q_{i−L}⁻¹ q_{i−L−M})|/M (L = 0 is `speeds`)."""
+    n = len(q)
+    a = q[np.maximum(np.arange(n) - lag, 0)]
+    b = q[np.maximum(np.arange(n) - lag - window, 0)]
+    return 2.0 * np.linalg.norm(qd._qlog(qd._qmul(_conj(a), b)), axis=1) / window
+
+
+def hats(s: np.ndarray, knots: np.ndarray) -> np.ndarray:
+    """(len(s), K) hat functions φ_j(s) of the knots: piecewise linear, a partition of
+    unity, constant beyond the end knots — the adaptive filter's weight interpolation
+    A(s) = Σ_j φ_j(s) A^(j) (docs/filters.md)."""
+    s = np.asarray(s, dtype=float)
+    kn = np.asarray(knots, dtype=float)
+    phi = np.zeros((len(s), len(kn)))
+    if len(kn) == 1:
+        phi[:, 0] = 1.0
+        return phi
+    seg = np.clip(np.searchsorted(kn, s, side="right") - 1, 0, len(kn) - 2)
+    span = kn[seg + 1] - kn[seg]
+    t = np.where(span > 0, np.clip((s - kn[seg]) / np.where(span > 0, span, 1.0), 0, 1),
+                 (s >= kn[seg]).astype(float))
+    rows = np.arange(len(s))
+    phi[rows, seg] += 1.0 - t
+    phi[rows, seg + 1] += t
+    return phi
+
+
+def knot_design(x: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Regression matrix (3m, K·L) of the knot weights: the features φ_j(s_i)·x_{i,k},
+    one row per sample and axis (one weight per (knot, lag) shared by the axes)."""
+    f = phi[:, :, None, None] * x[:, None, :, :]  # (m, K, L, 3)
+    return np.transpose(f, (0, 3, 1, 2)).reshape(-1, phi.shape[1] * x.shape[1])
+
+
+def solve_ridge(gram: np.ndarray, cross: np.ndarray, ridge: float) -> np.ndarray:
+    """(G + λ I)⁻¹ c with λ = ridge · mean diagonal of G (scale-free)."""
+    lam = ridge * float(np.trace(gram)) / len(gram)
+    return np.linalg.solve(gram + lam * np.eye(len(gram)), cross)
+
+
 def _fit(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Least squares of y (m,3) on x (m,K,3) with one weight per k for all axes."""
     a = np.transpose(x, (0, 2, 1)).reshape(-1, x.shape[1])

@@ -126,6 +126,105 @@ def candidates(h: int, noise_deg: float) -> List[tuple]:
     return out
 
 
+# ---- the fitted adaptive filter: knot weights by least squares, no truth ------
+FIT_TAPS = 16  # offsets x_1..x_15, the oracle's support
+FIT_KNOTS = 4
+FIT_KNOT_QUANTILES = (0.1, 0.4, 0.7, 0.95)
+FIT_SPEED_WINDOW = 4
+# speed_lag: 1 for the truth-free h = 0 fit (its moment needs a speed blind to the
+# newest sample's noise), else 0 (the newest sample sharpens the speed: 0.5-2 % lower
+# error at h >= 1, docs/tuning.md §5)
+FIT_RIDGE = 1e-4
+
+
+@dataclass
+class KnotFit:
+    knots_deg: np.ndarray  # (K,) degrees per sample
+    weights: np.ndarray  # (K, taps − 1): A^(j)_1..A^(j)_n
+    speed_window: int
+    speed_lag: int
+
+    def settings(self) -> str:
+        parts = ["adaptive", "knots=" + ",".join(f"{v:.9g}" for v in self.knots_deg)]
+        parts += [f"weights{j}=" + ",".join(f"{v:.9g}" for v in np.float32(w))
+                  for j, w in enumerate(self.weights)]
+        parts += [f"speed_window={self.speed_window}", f"speed_lag={self.speed_lag}"]
+        return " ".join(parts)
+
+
+def default_speed_lag(h: int, with_truth: bool) -> int:
+    return 1 if h == 0 and not with_truth else 0
+
+
+def knot_features(q: np.ndarray, taps: int = FIT_TAPS, speed_window: int = FIT_SPEED_WINDOW,
+                  speed_lag: int = 0):
+    """Offsets x (n, taps−1, 3) and speeds (deg/sample) as the C filter computes them."""
+    x = qo.offsets(q, taps)
+    return x, np.degrees(qo.lagged_speeds(q, speed_window, speed_lag))
+
+
+def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Optional[float] = None,
+                     target: Optional[np.ndarray] = None, knots_deg: Optional[np.ndarray] = None,
+                     taps: int = FIT_TAPS, speed_window: int = FIT_SPEED_WINDOW,
+                     speed_lag: Optional[int] = None, ridge: float = FIT_RIDGE) -> KnotFit:
+    """Least squares of the knot weights on the samples `index` (one weight per (knot,
+    lag), shared by the axes, like oracle._fit), from the measurements alone unless a
+    `target` orientation stream (the truth) is given (then: log(q_i⁻¹ g_{i+h})).
+
+    Without truth:
+    * h ≥ 1: the target is the measured sample h ahead, log(q_i⁻¹ m_{i+h}); its noise is
+      independent of every (causal) feature, so the normal equations are unbiased for
+      the truth-fitted ones (E[m_{i+h} | past] = E[g_{i+h} | past]).
+    * h = 0: the target log(q_i⁻¹ g_i) ≈ −n_i/2 (half-angle) is unobservable, but its
+      cross-moment with every offset is: x_{i,k} ≈ d_{i,k} + (n_{i−k} − n_i)/2, so
+      E[x_{i,k} · y_i] = E|n_i|²/4 = noise3/4 for every k (noise3 = 3 s², full angle).
+      The right-hand side is c_{j,k} = Σ_i φ_j(s_i) noise3/4 — exact only if s_i does not
+      contain n_i, hence speed_lag = 1 (the default there; docs/tuning.md §5 measures
+      the bias of lag 0: 6-13 % more error at 1° noise).
+    Knots: quantiles FIT_KNOT_QUANTILES of the measured speed on `index`."""
+    if speed_lag is None:
+        speed_lag = default_speed_lag(h, target is not None)
+    q = qd.hold_valid(q_meas)
+    n = len(q)
+    x, speed = knot_features(q, taps, speed_window, speed_lag)
+    idx = index[index + h < n]
+    if knots_deg is None:
+        knots_deg = np.quantile(speed[idx], FIT_KNOT_QUANTILES)
+        knots_deg = np.maximum.accumulate(np.clip(knots_deg, 0.0, 180.0))
+    phi = qo.hats(speed[idx], knots_deg)
+    a = qo.knot_design(x[idx], phi)
+    gram = a.T @ a
+    if target is not None or h >= 1:
+        ref = target if target is not None else q
+        ref = qd.sign_continuous(ref / np.linalg.norm(ref, axis=1, keepdims=True))
+        y = qd._qlog(qd._qmul(qo._conj(q[idx]), ref[idx + h]))
+        cross = a.T @ y.reshape(-1)
+    else:
+        if noise3 is None:
+            raise ValueError("the h = 0 fit without truth needs the noise variance")
+        lags = x.shape[1]
+        cross = np.repeat(phi.sum(axis=0) * noise3 / 4.0, lags)
+    w = qo.solve_ridge(gram, cross, ridge).reshape(len(knots_deg), -1)
+    return KnotFit(np.asarray(knots_deg, dtype=float), w, speed_window, speed_lag)
+
+
+def fitted_candidate(motion: qd.Stream, noise3: float, h: int, index: np.ndarray,
+                     **kw) -> Estimate:
+    """The fitted adaptive filter (weights from all of `index`) and its estimated error,
+    2-fold cross-fitted: weights fitted on one half of `index` (by time), the error
+    estimated (estimate_error, no truth) on the other, and the two combined; an
+    in-sample estimate would reward the fit's own noise."""
+    full = fit_knot_weights(motion.q, h, index, noise3, **kw)
+    halves = np.array_split(index, 2)
+    mse, count = 0.0, 0
+    for fit_i, test_i in ((halves[0], halves[1]), (halves[1], halves[0])):
+        part = fit_knot_weights(motion.q, h, fit_i, noise3, **kw)
+        e = estimate_error(part.settings(), motion.t_ns, motion.q, noise3, h, test_i)
+        mse += math.radians(e) ** 2 * len(test_i)
+        count += len(test_i)
+    return Estimate(full.settings(), "adaptive", math.degrees(math.sqrt(mse / count)))
+
+
 def tune(rest: qd.Stream, motion: qd.Stream, h: int, families: Optional[Sequence[str]] = None
          ) -> List[Estimate]:
     """Every candidate's estimated error, best first. Never reads any truth."""
@@ -139,6 +238,8 @@ def tune(rest: qd.Stream, motion: qd.Stream, h: int, families: Optional[Sequence
         if families and fam not in families:
             continue
         res.append(Estimate(s, fam, estimate_error(s, motion.t_ns, motion.q, noise3, h, idx)))
+    if not families or "adaptive" in families:
+        res.append(fitted_candidate(motion, noise3, h, idx))
     res.sort(key=lambda e: e.rms_deg)
     return res
 
@@ -216,8 +317,9 @@ def table(conds: Dict[str, dict], lookaheads: Sequence[int] = (0, 1, 2),
     """Per condition (with truth and a still capture) × look-ahead: both oracles
     (fit on the first half), the qf-tune recommendation (from the still capture
     and the first half of the motion capture, no truth), and each family tuned
-    on its grid with the truth of the first half; all scored against the truth
-    on the second half."""
+    on its grid with the truth of the first half (adaptive: also the knot weights
+    fitted to the truth of the first half); all scored against the truth on the
+    second half."""
     rows = []
     for name, c in conds.items():
         if c.get("truth") is None or not c.get("noises"):
@@ -237,6 +339,15 @@ def table(conds: Dict[str, dict], lookaheads: Sequence[int] = (0, 1, 2),
                 e_fit = qo.score(out, truth, h, fit_idx, ok)
                 if fam not in best or e_fit < best[fam][0]:
                     best[fam] = (e_fit, s, qo.score(out, truth, h, orc.test_index, ok))
+            # the truth-fitted knot filter (same structure as qf-tune's fitted
+            # candidate, targets log(q_i⁻¹ g_{i+h}) on the first half), both speed lags
+            for lag in (0, 1):
+                s = fit_knot_weights(ev.q, h, fit_idx, target=truth, speed_lag=lag).settings()
+                st, out = run_chain(s, ev.t_ns, ev.q)
+                ok = st == 0
+                e_fit = qo.score(out, truth, h, fit_idx, ok)
+                if e_fit < best["adaptive"][0]:
+                    best["adaptive"] = (e_fit, s, qo.score(out, truth, h, orc.test_index, ok))
             st, out = run_chain(auto[0].settings, ev.t_ns, ev.q)
             auto_err = qo.score(out, truth, h, orc.test_index, st == 0)
             row = {"condition": name, "lookahead": h, "linear_oracle_deg": orc.linear_deg,
@@ -274,6 +385,18 @@ def _costs(bench_json: Optional[Path], bounds: Optional[Path]) -> Dict[str, str]
     return out
 
 
+def _label(settings: str) -> str:
+    """Family of a settings text; "adaptive, fitted" for explicit knot weights."""
+    fam = settings.split()[0]
+    return fam + ", fitted" if " knots=" in settings else fam
+
+
+def _short(settings: str) -> str:
+    """A settings text with its weight lists elided (knots and the rest kept)."""
+    return " ".join(p.split("=")[0] + "=…" if p.startswith("weights") else p
+                    for p in settings.split())
+
+
 def table_markdown(rows: List[dict], bench_json: Optional[Path] = None,
                    bounds: Optional[Path] = None) -> str:
     head = ["condition", "look-ahead", "linear oracle", "adaptive oracle", "qf-tune (no truth)",
@@ -282,7 +405,7 @@ def table_markdown(rows: List[dict], bench_json: Optional[Path] = None,
     for r in rows:
         md.append("| " + " | ".join([
             r["condition"], str(r["lookahead"]), f"{r['linear_oracle_deg']:.4f}",
-            f"{r['adaptive_oracle_deg']:.4f}", f"{r['auto_deg']:.4f} ({r['auto_settings'].split()[0]})",
+            f"{r['adaptive_oracle_deg']:.4f}", f"{r['auto_deg']:.4f} ({_label(r['auto_settings'])})",
             f"{r['auto_deg'] / r['linear_oracle_deg']:.3f}",
             f"{r['auto_deg'] / r['adaptive_oracle_deg']:.3f}", f"{r['adaptive_deg']:.4f}",
             f"{r['kalman_deg']:.4f}", f"{r['oneeuro_deg']:.4f}"]) + " |")
@@ -291,10 +414,11 @@ def table_markdown(rows: List[dict], bench_json: Optional[Path] = None,
            "predictor's share; Cortex-M: the bound of port/cortex-m/bounds.txt):", "",
            "| filter | cost per step |", "|---|---|"]
     md += [f"| {fam} | {cost[fam]} |" for fam in TABLE_FAMILIES]
-    md += ["", "Settings picked (qf-tune / truth-tuned adaptive / Kalman / 1€):", ""]
+    md += ["", "Settings picked (qf-tune / truth-tuned adaptive / Kalman / 1€; fitted knot "
+           "weights abbreviated, in full in beyond.json):", ""]
     for r in rows:
-        md.append(f"* {r['condition']} h={r['lookahead']}: `{r['auto_settings']}` (estimated "
-                  f"{r['auto_estimate_deg']:.4f}°) / `{r['adaptive_settings']}` / "
+        md.append(f"* {r['condition']} h={r['lookahead']}: `{_short(r['auto_settings'])}` "
+                  f"(estimated {r['auto_estimate_deg']:.4f}°) / `{_short(r['adaptive_settings'])}` / "
                   f"`{r['kalman_settings']}` / `{r['oneeuro_settings']}`")
     return "\n".join(md) + "\n"
 

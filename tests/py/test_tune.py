@@ -67,7 +67,8 @@ def test_qf_tune_writes_settings_and_header(tmp_path):
                          capture_output=True, text=True, cwd=ROOT / "host_tools", check=True)
     assert "look-ahead 1 samples" in out.stdout
     text = (tmp_path / "mytracker.settings").read_text().splitlines()
-    assert text[1].startswith("adaptive ") and "ahead=1" in text[1]
+    # a grid candidate (ahead=1) or the fitted knot weights
+    assert text[1].startswith("adaptive ") and ("ahead=1" in text[1] or " knots=" in text[1])
     header = (tmp_path / "mytracker.h").read_text()
     assert f'QF_TUNED_SETTINGS[] = "{text[1]}"' in header
     from qfilter import binding as qb
@@ -94,3 +95,99 @@ def test_table_on_a_synthetic_condition():
     assert r["adaptive_oracle_deg"] < 1.05 * r["linear_oracle_deg"]
     md = qt.table_markdown(rows)
     assert "| synthetic | 1 |" in md
+
+
+# ---- the fitted adaptive candidate: knot weights without truth --------------
+
+def _varying_motion(n):
+    # plateaus and quick turns: the speed (hence the knot weights) matters
+    t = np.arange(n) / 60.0
+    env = 0.5 + 0.5 * np.sin(0.21 * t) ** 3
+    rv = np.stack([0.6 * np.sin(1.3 * t) * env, 0.4 * np.sin(0.7 * t + 1),
+                   0.3 * np.cos(2.9 * t) * env ** 2], 1)
+    return _wxyz(Rotation.from_rotvec(rv))
+
+
+@pytest.fixture(scope="module")
+def white_capture():
+    rng = np.random.default_rng(3)
+    n, deg = 16000, 0.8
+    truth = _varying_motion(n)
+    return dict(truth=truth, meas=_noisy(truth, deg, rng), noise3=np.radians(deg) ** 2,
+                t=np.arange(n, dtype=np.int64) * DT_NS, fit=np.arange(40, n // 2),
+                test=np.arange(n // 2, n - 3))
+
+
+def _heldout(c, fit, h):
+    st, out = qt.run_chain(fit.settings(), c["t"], c["meas"])
+    return qo.score(out, c["truth"], h, c["test"], st == 0), out
+
+
+@pytest.mark.parametrize("h", [0, 1])
+def test_no_truth_fit_recovers_the_truth_fit(white_capture, h):
+    # Both fits solve normal equations with the same Gram matrix; they differ only in
+    # the right-hand side, whose difference has zero mean with white noise (h = 1: the
+    # future sample's noise; h = 0: the cross-moment noise3/4 replacing Σ x·y). The
+    # remaining difference is sampling noise of order p/N (60 weights, 24000 rows:
+    # about 0.25 % excess error each); 1 % on the held-out truth error and 0.1 × the
+    # filter's error on the output difference leave room for that, not for a bias
+    # (the h = 0 fit with a speed that sees the newest sample is 26 % worse, below).
+    c = white_capture
+    free = qt.fit_knot_weights(c["meas"], h, c["fit"], c["noise3"])
+    truth_fit = qt.fit_knot_weights(c["meas"], h, c["fit"], target=c["truth"],
+                                    speed_lag=free.speed_lag, knots_deg=free.knots_deg)
+    assert free.speed_lag == (1 if h == 0 else 0)
+    e_free, out_free = _heldout(c, free, h)
+    e_truth, out_truth = _heldout(c, truth_fit, h)
+    assert e_free < 1.01 * e_truth
+    diff = np.degrees(np.sqrt(np.mean(qo.angle_rad(out_free[c["test"]],
+                                                   out_truth[c["test"]]) ** 2)))
+    assert diff < 0.1 * e_truth
+    # and the fitted filter really smooths/predicts: well below the raw stream's error
+    raw = qo.score(c["meas"], c["truth"], h, c["test"])
+    assert e_truth < 0.8 * raw
+
+
+def test_h0_moment_needs_a_speed_blind_to_the_newest_sample(white_capture):
+    # with speed_lag=0 the speed contains n_i, E[|n_i|² | s_i] != E|n|² within a knot's
+    # support, and the truth-free h = 0 fit is biased
+    c = white_capture
+    biased = qt.fit_knot_weights(c["meas"], 0, c["fit"], c["noise3"], speed_lag=0)
+    truth_fit = qt.fit_knot_weights(c["meas"], 0, c["fit"], target=c["truth"], speed_lag=0,
+                                    knots_deg=biased.knots_deg)
+    assert _heldout(c, biased, 0)[0] > 1.1 * _heldout(c, truth_fit, 0)[0]
+
+
+def test_fitted_settings_round_trip_and_match_the_reference(white_capture):
+    # the settings text parses in the C library (qf_config_parse via the binding) and in
+    # the independent float64 reference, and both run the same filter
+    from qfilter import reference as ref
+
+    c = white_capture
+    fit = qt.fit_knot_weights(c["meas"], 1, c["fit"], c["noise3"])
+    text = fit.settings()
+    assert text.count("weights") == qt.FIT_KNOTS and "knots=" in text
+    n = 3000
+    st, out = qt.run_chain(text, c["t"][:n], c["meas"][:n])
+    rst, rq, _ = ref.run(text, c["t"][:n], c["meas"][:n], np.zeros((n, 3)))
+    np.testing.assert_array_equal(st, rst)
+    assert np.max(np.degrees(qo.angle_rad(out, rq))) < 1e-3
+    # the written weights are the fitted ones to float32 precision
+    parsed = ref.parse(text).fam
+    for j in range(qt.FIT_KNOTS):
+        np.testing.assert_allclose(parsed["weights"][j], fit.weights[j], rtol=1e-6, atol=1e-9)
+    # knots and weights are float32 in the library (and the reference parser)
+    np.testing.assert_allclose(parsed["knots"], fit.knots_deg, rtol=1e-7)
+
+
+def test_cross_fitted_estimate_tracks_the_truth_error(white_capture):
+    # the candidate's 2-fold cross-fitted estimate (no truth) against its true error on
+    # the same samples: within the estimators' accuracy on white noise (test above: 4 %)
+    c = white_capture
+    motion = qd.Stream(c["t"][:8000], c["meas"][:8000])
+    idx = np.arange(40, 8000)
+    for h in (0, 1):
+        est = qt.fitted_candidate(motion, c["noise3"], h, idx)
+        st, out = qt.run_chain(est.settings, c["t"], c["meas"])
+        true = qo.score(out, c["truth"], h, c["test"], st == 0)
+        assert est.rms_deg == pytest.approx(true, rel=0.06)
