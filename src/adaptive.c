@@ -12,8 +12,7 @@
 const qf_adaptive_settings qf_adaptive_defaults = {
     16,
     8,
-    {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16},
-    {1, 2, 3, 4, 5, 6, 7, 8},
+    {{{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16}, {1, 2, 3, 4, 5, 6, 7, 8}}},
     0.0f,
     0.0f,
     0.2f,
@@ -23,8 +22,14 @@ const qf_adaptive_settings qf_adaptive_defaults = {
     0,
     {0},
     {0},
-    {{0}},
     QF_GUARD_DEFAULTS_INIT};
+
+/* the weight sets must fit the kernels' storage they share */
+typedef char
+    qfi_adaptive_weights_fit_kernels[sizeof(((qf_adaptive_coefficients *)0)->weights) <=
+                                             sizeof(((qf_adaptive_coefficients *)0)->kernel)
+                                         ? 1
+                                         : -1];
 
 /* The weights A_1..A_n of one kernel (header; docs/filters.md): the
  * straight line fitted to the offsets by least squares weighted with c_k,
@@ -82,14 +87,16 @@ qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
         knots = s->knot_count;
         if (knots < 1 || knots > QF_ADAPTIVE_MAX_KNOTS) return QF_ERR_PARAM;
         n = s->weight_length[0];
-        if (n < 1 || n > QF_ADAPTIVE_MAX_TAPS) return QF_ERR_PARAM;
+        if (n < 1 || n > QF_ADAPTIVE_MAX_KNOT_TAPS) return QF_ERR_PARAM;
         for (int j = 0; j < knots; j++) {
-            if (s->weight_length[j] != n || !weights_ok(s->weights[j], n) ||
+            if (s->weight_length[j] != n || !weights_ok(s->coef.weights[j], n) ||
                 !speed_ok(s->knots_deg[j]) || (j > 0 && !(s->knots_deg[j - 1] <= s->knots_deg[j])))
                 return QF_ERR_PARAM;
             knot_deg[j] = s->knots_deg[j];
             for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
-                a[j][k] = k < n ? s->weights[j][k] : 0.0f;
+                a[j][k] = 0.0f;
+            for (int k = 0; k < n; k++)
+                a[j][k] = s->coef.weights[j][k];
         }
     } else {
         if (s->slow_length < 1 || s->slow_length > QF_ADAPTIVE_MAX_TAPS || s->fast_length < 1 ||
@@ -100,9 +107,9 @@ qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
             !speed_ok(s->speed_hi_deg) || !(s->speed_lo_deg <= s->speed_hi_deg))
             return QF_ERR_PARAM;
         /* the generator of the 2-knot form (header) */
-        qf_status st = line_weights(s->slow, s->slow_length, s->slow_ahead, n, a[0]);
+        qf_status st = line_weights(s->coef.kernel.slow, s->slow_length, s->slow_ahead, n, a[0]);
         if (st != QF_OK) return st;
-        st = line_weights(s->fast, s->fast_length, s->fast_ahead, n, a[1]);
+        st = line_weights(s->coef.kernel.fast, s->fast_length, s->fast_ahead, n, a[1]);
         if (st != QF_OK) return st;
         knots = 2;
         knot_deg[0] = s->speed_lo_deg;
@@ -282,12 +289,21 @@ static qf_status set_binomial(float *kernel, int *length, const char *value)
 qf_status qf_adaptive_set(qf_adaptive_settings *s, const char *key, const char *value)
 {
     if (!s || !key || !value) return QF_ERR_NULL;
-    if (qfp_eq(key, "slow")) return set_kernel(s->slow, &s->slow_length, value);
-    if (qfp_eq(key, "fast")) return set_kernel(s->fast, &s->fast_length, value);
-    if (qfp_eq(key, "slow_ramp")) return set_ramp(s->slow, &s->slow_length, value);
-    if (qfp_eq(key, "fast_ramp")) return set_ramp(s->fast, &s->fast_length, value);
-    if (qfp_eq(key, "slow_binomial")) return set_binomial(s->slow, &s->slow_length, value);
-    if (qfp_eq(key, "fast_binomial")) return set_binomial(s->fast, &s->fast_length, value);
+    /* the kernels share their storage with the explicit weights (header) */
+    const int generator = s->knot_count == 0;
+    float *slow = s->coef.kernel.slow, *fast = s->coef.kernel.fast;
+    if (qfp_eq(key, "slow"))
+        return generator ? set_kernel(slow, &s->slow_length, value) : QF_ERR_PARAM;
+    if (qfp_eq(key, "fast"))
+        return generator ? set_kernel(fast, &s->fast_length, value) : QF_ERR_PARAM;
+    if (qfp_eq(key, "slow_ramp"))
+        return generator ? set_ramp(slow, &s->slow_length, value) : QF_ERR_PARAM;
+    if (qfp_eq(key, "fast_ramp"))
+        return generator ? set_ramp(fast, &s->fast_length, value) : QF_ERR_PARAM;
+    if (qfp_eq(key, "slow_binomial"))
+        return generator ? set_binomial(slow, &s->slow_length, value) : QF_ERR_PARAM;
+    if (qfp_eq(key, "fast_binomial"))
+        return generator ? set_binomial(fast, &s->fast_length, value) : QF_ERR_PARAM;
     if (qfp_eq(key, "slow_ahead")) return set_float(&s->slow_ahead, value, ahead_ok);
     if (qfp_eq(key, "fast_ahead")) return set_float(&s->fast_ahead, value, ahead_ok);
     if (qfp_eq(key, "ahead")) {
@@ -310,6 +326,13 @@ qf_status qf_adaptive_set(qf_adaptive_settings *s, const char *key, const char *
         if (qfp_float_list(value, v, QF_ADAPTIVE_MAX_KNOTS, &count) != QF_OK) return QF_ERR_PARAM;
         for (int j = 0; j < count; j++)
             if (!speed_ok(v[j]) || (j > 0 && !(v[j - 1] <= v[j]))) return QF_ERR_PARAM;
+        if (generator) { /* the kernels leave the shared storage: no stale weights */
+            for (int j = 0; j < QF_ADAPTIVE_MAX_KNOTS; j++) {
+                s->weight_length[j] = 0;
+                for (int k = 0; k < QF_ADAPTIVE_MAX_KNOT_TAPS; k++)
+                    s->coef.weights[j][k] = 0.0f;
+            }
+        }
         for (int j = 0; j < QF_ADAPTIVE_MAX_KNOTS; j++)
             s->knots_deg[j] = j < count ? v[j] : 0.0f;
         s->knot_count = count;
@@ -319,13 +342,14 @@ qf_status qf_adaptive_set(qf_adaptive_settings *s, const char *key, const char *
         /* "weights0" .. "weights3": the digit names the knot */
         const char name[] = {'w', 'e', 'i', 'g', 'h', 't', 's', (char)('0' + j), '\0'};
         if (!qfp_eq(key, name)) continue;
-        float v[QF_ADAPTIVE_MAX_TAPS];
+        float v[QF_ADAPTIVE_MAX_KNOT_TAPS];
         int count = 0;
-        if (qfp_float_list(value, v, QF_ADAPTIVE_MAX_TAPS, &count) != QF_OK ||
+        if (j >= s->knot_count ||
+            qfp_float_list(value, v, QF_ADAPTIVE_MAX_KNOT_TAPS, &count) != QF_OK ||
             !weights_ok(v, count))
             return QF_ERR_PARAM;
-        for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
-            s->weights[j][k] = k < count ? v[k] : 0.0f;
+        for (int k = 0; k < QF_ADAPTIVE_MAX_KNOT_TAPS; k++)
+            s->coef.weights[j][k] = k < count ? v[k] : 0.0f;
         s->weight_length[j] = count;
         return QF_OK;
     }

@@ -186,6 +186,7 @@ DEFAULTS = {
 }
 ADAPTIVE_MAX_TAPS = 32  # QF_ADAPTIVE_MAX_TAPS: the window of n + 1 samples fits QF_MAX_TAPS
 ADAPTIVE_MAX_KNOTS = 4  # QF_ADAPTIVE_MAX_KNOTS
+ADAPTIVE_MAX_KNOT_TAPS = 2 * ADAPTIVE_MAX_TAPS // ADAPTIVE_MAX_KNOTS  # QF_ADAPTIVE_MAX_KNOT_TAPS
 ADAPTIVE_MAX_ABS_WEIGHT = 256.0  # QF_ADAPTIVE_MAX_ABS_WEIGHT: bound on sum |A_k| of a set
 
 
@@ -227,6 +228,9 @@ def _set_family_key(c: Config, key: str, value: str) -> None:
             s[key] = _parse_float(value)
         else:
             raise SettingsError(f"unknown oneeuro key {key!r}")
+    elif f == "adaptive" and s["knots"] is not None and key in (
+            "slow", "fast", "slow_binomial", "fast_binomial", "slow_ramp", "fast_ramp"):
+        raise SettingsError("adaptive kernel keys are not allowed after knots= (shared storage)")
     elif f == "adaptive":
         if key in ("slow", "fast"):
             a = np.array([_parse_float(x) for x in value.split(",")], dtype=np.float64)
@@ -256,11 +260,16 @@ def _set_family_key(c: Config, key: str, value: str) -> None:
             if not 1 <= len(a) <= ADAPTIVE_MAX_KNOTS or not np.all((a >= 0) & (a <= 180)) \
                     or np.any(np.diff(a) < 0):
                 raise SettingsError("knots: 1..4 non-decreasing speeds in [0, 180]")
+            if s["knots"] is None:
+                s["weights"] = {}  # from the generator form: no sets yet
             s["knots"] = a
         elif key.startswith("weights") and key[7:] in [str(j) for j in range(ADAPTIVE_MAX_KNOTS)]:
+            if s["knots"] is None or int(key[7:]) >= len(s["knots"]):
+                raise SettingsError("weightsJ needs knots= with more than J knots first")
             a = np.array([_parse_float(x) for x in value.split(",")], dtype=np.float64)
-            if not 1 <= len(a) <= ADAPTIVE_MAX_TAPS or not np.sum(np.abs(a)) <= ADAPTIVE_MAX_ABS_WEIGHT:
-                raise SettingsError("weights: 1..QF_ADAPTIVE_MAX_TAPS, sum |A| bounded")
+            if not 1 <= len(a) <= ADAPTIVE_MAX_KNOT_TAPS or \
+                    not np.sum(np.abs(a)) <= ADAPTIVE_MAX_ABS_WEIGHT:
+                raise SettingsError("weights: 1..QF_ADAPTIVE_MAX_KNOT_TAPS, sum |A| bounded")
             s["weights"] = {**s["weights"], int(key[7:]): a}
         else:
             raise SettingsError(f"unknown adaptive key {key!r}")

@@ -22,7 +22,11 @@ consecutive samples halved (insensitive to slow drift).
 
 The candidates are grids of the adaptive filter, the Kalman filter with model
 prediction, and the 1€ filter with the velocity predictor (the same C library
-through the binding); the lowest estimated error wins. Writes PREFIX.settings,
+through the binding), plus the adaptive filter with 4 speed knots whose weights
+are fitted by least squares on the motion capture without truth
+(fit_knot_weights: the measured sample h ahead as target for h >= 1, the known
+noise cross-moment for h = 0); the lowest estimated error wins (the fitted
+candidate's estimate is 2-fold cross-fitted). Writes PREFIX.settings,
 PREFIX.h (QF_TUNED_SETTINGS) and PREFIX.json (every candidate's estimate).
 """
 
@@ -132,7 +136,7 @@ FIT_KNOTS = 4
 FIT_KNOT_QUANTILES = (0.1, 0.4, 0.7, 0.95)
 FIT_SPEED_WINDOW = 4
 # speed_lag: 1 for the truth-free h = 0 fit (its moment needs a speed blind to the
-# newest sample's noise), else 0 (the newest sample sharpens the speed: 0.5-2 % lower
+# newest sample's noise), else 0 (the newest sample sharpens the speed: 1.2-2.4 % lower
 # error at h >= 1, docs/tuning.md §5)
 FIT_RIDGE = 1e-4
 
@@ -180,7 +184,7 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
       E[x_{i,k} · y_i] = E|n_i|²/4 = noise3/4 for every k (noise3 = 3 s², full angle).
       The right-hand side is c_{j,k} = Σ_i φ_j(s_i) noise3/4 — exact only if s_i does not
       contain n_i, hence speed_lag = 1 (the default there; docs/tuning.md §5 measures
-      the bias of lag 0: 6-13 % more error at 1° noise).
+      the bias of lag 0: 11-32 % more error at 1° noise).
     Knots: quantiles FIT_KNOT_QUANTILES of the measured speed on `index`."""
     if speed_lag is None:
         speed_lag = default_speed_lag(h, target is not None)
@@ -364,22 +368,25 @@ def table(conds: Dict[str, dict], lookaheads: Sequence[int] = (0, 1, 2),
 
 def _costs(bench_json: Optional[Path], bounds: Optional[Path]) -> Dict[str, str]:
     out = {}
-    ns = {}
+    bench = {}
     if bench_json and bench_json.is_file():
-        ns = {r["filter"]: r["ns_per_sample"]
-              for r in json.loads(bench_json.read_text()).get("filters", [])}
+        bench = {r["filter"]: r for r in json.loads(bench_json.read_text()).get("filters", [])}
+    fitted = next((name for name in bench if name.startswith("adaptive knots=")), None)
     fw = {}
     if bounds and bounds.is_file():
         for ln in bounds.read_text().splitlines():
             p = ln.split()
             if len(p) == 4 and not ln.startswith("#") and p[1] == "O2":
                 fw[(p[0], p[2])] = int(p[3])
-    for fam in TABLE_FAMILIES:
+    for fam in TABLE_FAMILIES + ("adaptive, fitted",):
         parts = []
-        if COST_ROWS[fam] in ns:
-            parts.append(f"{ns[COST_ROWS[fam]]:.0f} ns (x86)")
+        row = bench.get(fitted) if fam == "adaptive, fitted" else bench.get(COST_ROWS[fam])
+        if row:
+            ir = row.get("instructions_per_step")
+            parts.append(f"{row['ns_per_sample']:.0f} ns (x86)"
+                         + (f", {ir:.0f} instr (x86)" if ir else ""))
         for target in ("m0plus", "m4f"):
-            if (target, FW_ROWS[fam]) in fw:
+            if fam in FW_ROWS and (target, FW_ROWS[fam]) in fw:
                 parts.append(f"≤ {fw[(target, FW_ROWS[fam])]} instr ({target})")
         out[fam] = ", ".join(parts) if parts else "–"
     return out
@@ -410,10 +417,11 @@ def table_markdown(rows: List[dict], bench_json: Optional[Path] = None,
             f"{r['auto_deg'] / r['adaptive_oracle_deg']:.3f}", f"{r['adaptive_deg']:.4f}",
             f"{r['kalman_deg']:.4f}", f"{r['oneeuro_deg']:.4f}"]) + " |")
     cost = _costs(bench_json, bounds)
-    md += ["", "Cost per step (default settings of each family; the 1€ row without the "
+    md += ["", "Cost per step (default settings of each family; \"adaptive, fitted\": the "
+           "shape qf-tune fits, 4 knots × 15 offsets, speed lag 1; the 1€ row without the "
            "predictor's share; Cortex-M: the bound of port/cortex-m/bounds.txt):", "",
            "| filter | cost per step |", "|---|---|"]
-    md += [f"| {fam} | {cost[fam]} |" for fam in TABLE_FAMILIES]
+    md += [f"| {fam} | {cost[fam]} |" for fam in TABLE_FAMILIES + ("adaptive, fitted",)]
     md += ["", "Settings picked (qf-tune / truth-tuned adaptive / Kalman / 1€; fitted knot "
            "weights abbreviated, in full in beyond.json):", ""]
     for r in rows:

@@ -21,8 +21,12 @@
  * (degrees per sample), each with its own weights A^(j)_1..A^(j)_n. At speed
  * v the weights are the piecewise-linear interpolation between the adjacent
  * knots (hat functions phi_j(v), a partition of unity; constant beyond the
- * end knots), so the output is continuous in v:
+ * end knots), so the output is continuous in v (a repeated knot is a step):
  *     A_k(v) = sum_j phi_j(v) A^(j)_k.
+ * This is the speed-adaptive oracle's structure (host_tools/qfilter/oracle.py)
+ * with continuous instead of hard bands; qf-tune fits the weights of 4 knots
+ * x 15 offsets from a rest and a motion capture without ground truth, within
+ * 1 % of that oracle on head motion (docs/tuning.md §5).
  * The slow/fast keys above are the generator of the 2-knot case: knots
  * speed_lo, speed_hi with A^(0) = A_slow, A^(1) = A_fast (bit-identical
  * output). When `knots` is given, the explicit weights are used and the
@@ -46,11 +50,15 @@
  *   speed_lag=L       newest samples the speed skips, 0..n - M (default 0)
  *   knots=s0,s1,...   1..QF_ADAPTIVE_MAX_KNOTS speeds (degrees per sample,
  *                     non-decreasing, in [0, 180]); selects the explicit form
- *   weights0=A1,A2,.. the weights of knot 0 (likewise weights1, weights2, ...):
- *                     A_1..A_n on x_1..x_n, i.e. newest-but-one sample first
- *                     (the opposite order of the slow/fast kernels); every
- *                     knot's set the same length n, finite, sum |A_k| <=
+ *                     (from the generator form: the kernels are dropped)
+ *   weights0=A1,A2,.. the weights of knot 0 (likewise weights1, ..., up to
+ *                     knot K - 1; only after knots=): A_1..A_n on x_1..x_n,
+ *                     i.e. newest-but-one sample first (the opposite order of
+ *                     the slow/fast kernels); every knot's set the same length
+ *                     n <= QF_ADAPTIVE_MAX_KNOT_TAPS, finite, sum |A_k| <=
  *                     QF_ADAPTIVE_MAX_ABS_WEIGHT
+ * The kernel keys (slow, fast, *_ramp, *_binomial) are QF_ERR_PARAM in the
+ * explicit form: the forms share their storage (qf_adaptive_coefficients).
  */
 #ifndef QFILTER_ADAPTIVE_H
 #define QFILTER_ADAPTIVE_H
@@ -64,18 +72,32 @@ extern "C" {
 /* the window is n + 1 samples, so it fits the library's QF_MAX_TAPS */
 #define QF_ADAPTIVE_MAX_TAPS (QF_MAX_TAPS - 1)
 #define QF_ADAPTIVE_WINDOW   QF_MAX_TAPS
-/* speed knots of the explicit form: 4 is what qf-tune fits (quartiles) */
+/* speed knots of the explicit form: 4 is what qf-tune fits */
 #define QF_ADAPTIVE_MAX_KNOTS 4
+/* offsets per weight set of the explicit form: the sets fill the storage of
+ * the two kernels (2 x QF_ADAPTIVE_MAX_TAPS floats, 16 with QF_MAX_TAPS 33) */
+#define QF_ADAPTIVE_MAX_KNOT_TAPS (2 * QF_ADAPTIVE_MAX_TAPS / QF_ADAPTIVE_MAX_KNOTS)
 /* Bound on sum_k |A^(j)_k| of explicit weights: it admits every straight-line
  * extrapolation the generator can make (the shortest line read 64 samples
  * ahead has sum |A| = 2*64 + 1 = 129) and keeps the float32 rounding of the
  * offset sum_k A_k x_k (|x_k| <= pi/2) below 256 * 1.6 * 6e-8 = 2.5e-5 rad. */
 #define QF_ADAPTIVE_MAX_ABS_WEIGHT 256.0f
 
+/* The two forms share their coefficient storage (the settings live in every
+ * qf_config, which the 16 KB-RAM Cortex-M0+ target holds): the generator's
+ * two kernels, or up to QF_ADAPTIVE_MAX_KNOTS weight sets of at most
+ * QF_ADAPTIVE_MAX_KNOT_TAPS offsets each. knot_count says which is live. */
+typedef union qf_adaptive_coefficients {
+    struct {
+        float slow[QF_ADAPTIVE_MAX_TAPS]; /* oldest first, non-zero finite sum */
+        float fast[QF_ADAPTIVE_MAX_TAPS]; /* oldest first, non-zero finite sum */
+    } kernel;                             /* knot_count == 0 */
+    float weights[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_KNOT_TAPS]; /* A_1..A_n at k - 1 */
+} qf_adaptive_coefficients;
+
 typedef struct qf_adaptive_settings {
     int slow_length, fast_length;             /* taps, 1..QF_ADAPTIVE_MAX_TAPS */
-    float slow[QF_ADAPTIVE_MAX_TAPS];         /* oldest first, non-zero finite sum */
-    float fast[QF_ADAPTIVE_MAX_TAPS];         /* oldest first, non-zero finite sum */
+    qf_adaptive_coefficients coef;            /* kernels or explicit weights */
     float slow_ahead, fast_ahead;             /* look-ahead in samples, [0, 64] */
     float speed_lo_deg, speed_hi_deg;         /* degrees per sample */
     int speed_window;                         /* M, 1..n - speed_lag */
@@ -83,7 +105,6 @@ typedef struct qf_adaptive_settings {
     int knot_count;                           /* 0: slow/fast generator; 1..MAX_KNOTS: explicit */
     float knots_deg[QF_ADAPTIVE_MAX_KNOTS];   /* degrees per sample, non-decreasing */
     int weight_length[QF_ADAPTIVE_MAX_KNOTS]; /* n of each set (0: not given) */
-    float weights[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS]; /* A_1..A_n, index k - 1 */
     qf_guard_settings guard;
 } qf_adaptive_settings;
 

@@ -29,7 +29,14 @@
 #define RATE_HZ 120.0
 
 /* non-default chains measured as well, if their family is registered */
-static const char *const extra_configs[] = {"spfir predict=2 trace=5", "kalman model=ca"};
+static const char *const extra_configs[] = {
+    "spfir predict=2 trace=5", "kalman model=ca",
+    /* the shape qf-tune fits (4 knots x 15 offsets, speed lag 1); the cost does
+     * not depend on the weight values */
+    "adaptive knots=0.1,0.3,0.6,1 weights0=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0 "
+    "weights1=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0"
+    " weights2=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0 weights3=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0 speed_window=4 "
+    "speed_lag=1"};
 
 static const size_t family_bytes[] = {
 #define QF_FAMILY(name, NAME) sizeof(qf_##name),
@@ -45,7 +52,7 @@ static const char *const family_step[] = {
 #define MAX_CONFIGS (QF_FILTER_COUNT + (int)(sizeof extra_configs / sizeof extra_configs[0]))
 
 typedef struct bench_config {
-    char text[128];
+    char text[256];
     qf_config config;
 } bench_config;
 

@@ -274,8 +274,8 @@ static void test_settings(void **state)
     assert_int_equal(qf_adaptive_set(&s, "ahead", "1.5"), QF_OK);
     assert_true(s.slow_ahead == 1.5f && s.fast_ahead == 1.5f);
     assert_int_equal(qf_adaptive_set(&s, "fast_binomial", "2"), QF_OK);
-    assert_true(s.fast_length == 3 && s.fast[0] == 0.25f && s.fast[1] == 0.5f &&
-                s.fast[2] == 0.25f);
+    assert_true(s.fast_length == 3 && s.coef.kernel.fast[0] == 0.25f &&
+                s.coef.kernel.fast[1] == 0.5f && s.coef.kernel.fast[2] == 0.25f);
     assert_int_equal(qf_adaptive_set(&s, "slow", "1,0,3"), QF_OK);
     assert_int_equal(s.slow_length, 3);
     /* cross-checks at init: the speed window exceeds the kernels, lo > hi,
@@ -465,17 +465,50 @@ static void test_explicit_bad_values(void **state)
 {
     qf_adaptive_settings s = qf_adaptive_defaults;
     const char *bad[][2] = {
-        {"knots", "2,1"},    {"knots", "-0.1"},    {"knots", "181"},        {"knots", "1,2,3,4,5"},
-        {"knots", "nan"},    {"knots", ""},        {"knots", "1,,2"},       {"weights0", "0.1,nan"},
-        {"weights0", "inf"}, {"weights0", "300"},  {"weights1", "200,-57"}, {"weights4", "0.1"},
-        {"weights", "0.1"},  {"weightsx", "0.1"},  {"weights00", "0.1"},    {"speed_lag", "-1"},
-        {"speed_lag", "32"}, {"speed_lag", "1.5"},
+        {"knots", "2,1"},    {"knots", "-0.1"},    {"knots", "181"},    {"knots", "1,2,3,4,5"},
+        {"knots", "nan"},    {"knots", ""},        {"knots", "1,,2"},   {"speed_lag", "-1"},
+        {"speed_lag", "32"}, {"speed_lag", "1.5"}, {"weights0", "0.5"}, /* before knots= (generator
+                                                                           form: the storage holds
+                                                                           kernels) */
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
         assert_int_equal(qf_adaptive_set(&s, bad[i][0], bad[i][1]), QF_ERR_PARAM);
     assert_memory_equal(&s, &qf_adaptive_defaults, sizeof s); /* failed sets change nothing */
-    /* the sum bound is inclusive: 256 exactly is accepted */
+    set_ok(&s, "knots", "1,2,3,4");
+    qf_adaptive_settings before = s;
+    const char *bad_weights[][2] = {
+        {"weights0", "0.1,nan"},
+        {"weights0", "inf"},
+        {"weights0", "300"},
+        {"weights1", "200,-57"},
+        {"weights4", "0.1"},
+        {"weights", "0.1"},
+        {"weightsx", "0.1"},
+        {"weights00", "0.1"},
+        {"weights0", ""},
+        {"weights0", "0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0"}, /* 17 > QF_ADAPTIVE_MAX_KNOT_TAPS */
+    };
+    for (size_t i = 0; i < sizeof bad_weights / sizeof bad_weights[0]; i++)
+        assert_int_equal(qf_adaptive_set(&s, bad_weights[i][0], bad_weights[i][1]), QF_ERR_PARAM);
+    assert_memory_equal(&s, &before, sizeof s);
+    /* the sum bound is inclusive: 256 exactly is accepted; 16 offsets fit */
     set_ok(&s, "weights0", "128,-128");
+    set_ok(&s, "weights3", "0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0.5");
+    /* the explicit form: sets only for the knots given, and no kernel keys
+     * (they share the storage) */
+    set_ok(&s, "knots", "1");
+    assert_int_equal(qf_adaptive_set(&s, "weights1", "0.5"), QF_ERR_PARAM);
+    const char *kernel_keys[] = {"slow",      "fast",          "slow_ramp",
+                                 "fast_ramp", "slow_binomial", "fast_binomial"};
+    for (int i = 0; i < 6; i++)
+        assert_int_equal(qf_adaptive_set(&s, kernel_keys[i], "2"), QF_ERR_PARAM);
+    /* knots= again keeps the weights of the explicit form; from the generator
+     * form it starts with no sets (nothing stale from the kernels) */
+    set_ok(&s, "knots", "1,2,3,4");
+    assert_true(s.weight_length[3] == 16 && s.coef.weights[3][15] == 0.5f);
+    s = qf_adaptive_defaults;
+    set_ok(&s, "knots", "1,2");
+    assert_true(s.weight_length[0] == 0 && s.weight_length[1] == 0 && s.coef.weights[0][0] == 0.0f);
     /* cross-checks at init: a missing set, sets of different lengths, a speed
      * window (plus lag) beyond the sets, corrupted fields */
     qf_adaptive f;
@@ -503,10 +536,10 @@ static void test_explicit_bad_values(void **state)
     t.knot_count = -1;
     assert_int_equal(qf_adaptive_init(&f, &t), QF_ERR_PARAM);
     t = s;
-    t.weights[1][2] = NAN;
+    t.coef.weights[1][2] = NAN;
     assert_int_equal(qf_adaptive_init(&f, &t), QF_ERR_PARAM);
     t = s;
-    t.weights[0][0] = 1e30f;
+    t.coef.weights[0][0] = 1e30f;
     assert_int_equal(qf_adaptive_init(&f, &t), QF_ERR_PARAM);
     t = s;
     t.knots_deg[0] = NAN;
@@ -557,7 +590,7 @@ static void test_chain_long_explicit_text(void **state)
     assert_int_equal(qf_config_parse(&c, text, &err), QF_OK);
     assert_int_equal(c.s.adaptive.knot_count, 4);
     assert_int_equal(c.s.adaptive.weight_length[3], 15);
-    assert_true(c.s.adaptive.weights[3][14] == (float)(-1.23456789e-05 * 4 * 15));
+    assert_true(c.s.adaptive.coef.weights[3][14] == (float)(-1.23456789e-05 * 4 * 15));
     qf_chain ch;
     assert_int_equal(qf_chain_init(&ch, &c), QF_OK);
 }
