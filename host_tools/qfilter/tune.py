@@ -139,6 +139,7 @@ FIT_SPEED_WINDOW = 4
 # newest sample's noise), else 0 (the newest sample sharpens the speed: 1.2-2.4 % lower
 # error at h >= 1, docs/tuning.md §5)
 FIT_RIDGE = 1e-4
+FIT_MIN_SAMPLES = 10 * FIT_KNOTS * (FIT_TAPS - 1)  # 3 rows (axes) per sample: 30 per weight
 
 
 @dataclass
@@ -242,7 +243,8 @@ def tune(rest: qd.Stream, motion: qd.Stream, h: int, families: Optional[Sequence
         if families and fam not in families:
             continue
         res.append(Estimate(s, fam, estimate_error(s, motion.t_ns, motion.q, noise3, h, idx)))
-    if not families or "adaptive" in families:
+    # the fitted candidate needs rows enough for its 60 weights (and both cross-fit halves)
+    if (not families or "adaptive" in families) and len(idx) >= FIT_MIN_SAMPLES:
         res.append(fitted_candidate(motion, noise3, h, idx))
     res.sort(key=lambda e: e.rms_deg)
     return res

@@ -158,7 +158,7 @@ def test_h0_moment_needs_a_speed_blind_to_the_newest_sample(white_capture):
     assert _heldout(c, biased, 0)[0] > 1.1 * _heldout(c, truth_fit, 0)[0]
 
 
-def test_fitted_settings_round_trip_and_match_the_reference(white_capture):
+def test_fitted_settings_round_trip_and_match_the_reference(white_capture, tmp_path):
     # the settings text parses in the C library (qf_config_parse via the binding) and in
     # the independent float64 reference, and both run the same filter
     from qfilter import reference as ref
@@ -178,6 +178,10 @@ def test_fitted_settings_round_trip_and_match_the_reference(white_capture):
         np.testing.assert_allclose(parsed["weights"][j], fit.weights[j], rtol=1e-6, atol=1e-9)
     # knots and weights are float32 in the library (and the reference parser)
     np.testing.assert_allclose(parsed["knots"], fit.knots_deg, rtol=1e-7)
+    # qf-tune's outputs: the settings file and the C header carry the text unchanged
+    paths = qt.write_outputs([qt.Estimate(text, "adaptive", 0.5)], tmp_path / "fit", 1, 0.8)
+    assert paths["settings"].read_text().splitlines()[1] == text
+    assert f'QF_TUNED_SETTINGS[] = "{text}";' in paths["header"].read_text()
 
 
 def test_cross_fitted_estimate_tracks_the_truth_error(white_capture):
