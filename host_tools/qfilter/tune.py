@@ -315,7 +315,8 @@ def main(argv=None) -> int:
 # ---- the measurement of docs/tuning.md ("beyond the thesis") --------------------
 TABLE_FAMILIES = ("adaptive", "kalman", "oneeuro")
 COST_ROWS = {"adaptive": "adaptive", "kalman": "kalman", "oneeuro": "oneeuro"}
-FW_ROWS = {"adaptive": "adaptive16", "kalman": "kalman_cv", "oneeuro": "oneeuro"}
+FW_ROWS = {"adaptive": "adaptive16", "kalman": "kalman_cv", "oneeuro": "oneeuro",
+           "adaptive, fitted": "adaptive_fit"}
 
 
 def table(conds: Dict[str, dict], lookaheads: Sequence[int] = (0, 1, 2),
