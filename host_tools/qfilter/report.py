@@ -369,10 +369,10 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--conditions", nargs="*", default=None, help="subset of conditions")
     ap.add_argument("--bench", type=Path, default=ROOT / "build" / "bench" / "bench.json")
-    ap.add_argument("--beyond", action="store_true",
-                    help="also the oracle bounds, qf-tune and the adaptive filter on the "
-                         "head-motion conditions (beyond.md; about 1 min per condition and "
-                         "look-ahead)")
+    ap.add_argument("--beyond", action=argparse.BooleanOptionalAction, default=True,
+                    help="the oracle bounds, qf-tune and the adaptive filter on the "
+                         "head-motion conditions (beyond.md; about 40 s per condition and "
+                         "look-ahead; --no-beyond skips it)")
     args = ap.parse_args(argv)
     t0 = time.time()
     out = args.out
