@@ -145,29 +145,96 @@ static inline int qfi_fx_normalise64(const int64_t v[4], qf_fx_quat *out)
     return 1;
 }
 
-/* Hamilton product of unit quaternions (components <= 1 + 2^-29): each
- * sum of four int64 products stays below 2^62. */
+/* ---- products for ARMv6-M (Cortex-M0/M0+): MULS only ------------------------
+ * ARMv6-M has no long multiply, so an exact 32 x 32 -> 64-bit product costs
+ * four MULS and a 64-bit sum (~40 instructions with the call). The kernels
+ * of a filter step therefore use a 3-MULS product on split operands,
+ * v = h 2^16 + l with l in [-2^15, 2^15) (signed low half, so the dropped
+ * l l' term has mean 0):
+ *     (a b) >> 30 ~ 4 ah bh + (ah bl + al bh) >> 14,
+ * dropping al bl / 2^30 (|.| <= 1 ulp = 2^-30 per product). The same
+ * integer formula runs on every target (host, M3, M4, M0+), so outputs stay
+ * bit-identical between the host and every firmware. Operands are split
+ * once and reused by every product they enter. Preconditions: |v| <=
+ * 2^31 - 2^15 (every caller's operand is a unit component or a Q1.30/Q3.28
+ * value far inside its range). */
+typedef struct qfi_fx_sp {
+    int32_t h, l;
+} qfi_fx_sp;
+
+static inline qfi_fx_sp qfi_fx_split(int32_t v)
+{
+    qfi_fx_sp s;
+    s.l = (int32_t)((v & 0xFFFF) ^ 0x8000) - 0x8000; /* sign-extended low half */
+    s.h = (v - s.l) >> 16;                           /* exact: v - l is a multiple of 2^16 */
+    return s;
+}
+
+/* (a b) >> sh for 16 <= sh <= 32 from split operands when |ah bh| 2^(32 - sh)
+ * fits int32: error below 2 ulp of the result (dropped al bl, two floors). */
+static inline int32_t qfi_fx_mulsp(qfi_fx_sp a, qfi_fx_sp b, int sh)
+{
+    return a.h * b.h * (1 << (32 - sh)) + ((a.h * b.l) >> (sh - 16)) + ((a.l * b.h) >> (sh - 16));
+}
+
+/* qfi_fx_mulsp with the two cross terms rounded to nearest (error below
+ * 1 ulp + the dropped al bl; 0 for a zero operand) */
+static inline int32_t qfi_fx_mulsp_rn(qfi_fx_sp a, qfi_fx_sp b, int sh)
+{
+    const int32_t half = 1 << (sh - 17);
+    return a.h * b.h * (1 << (32 - sh)) + ((a.h * b.l + half) >> (sh - 16)) +
+           ((a.l * b.h + half) >> (sh - 16));
+}
+
+/* sum of four signed products of split unit components, Q1.30: the sign
+ * pattern s1..s3 (+-1, constants after inlining) applies to terms 1..3.
+ * hh, and the two cross sums, are each bounded by Cauchy-Schwarz:
+ * |sum ah bh| <= (2^14 + 2)^2, |sum ah bl| <= (2^14 + 2) 2^16 < 2^31, so
+ * each fits int32; the cross sums are shifted before they are added.
+ * Error: the dropped sum al bl' <= |aL| |bL| / 2^30 <= 4 ulp, the floors
+ * -2..0 ulp, +1 recentres them: |error| <= 5 ulp (4.7e-9). */
+static inline int32_t qfi_fx_dot4sp(const qfi_fx_sp a[4], qfi_fx_sp b0, qfi_fx_sp b1, qfi_fx_sp b2,
+                                    qfi_fx_sp b3, int s1, int s2, int s3)
+{
+    const int32_t hh =
+        a[0].h * b0.h + s1 * (a[1].h * b1.h) + s2 * (a[2].h * b2.h) + s3 * (a[3].h * b3.h);
+    const int32_t hl =
+        a[0].h * b0.l + s1 * (a[1].h * b1.l) + s2 * (a[2].h * b2.l) + s3 * (a[3].h * b3.l);
+    const int32_t lh =
+        a[0].l * b0.h + s1 * (a[1].l * b1.h) + s2 * (a[2].l * b2.h) + s3 * (a[3].l * b3.h);
+    return hh * 4 + (hl >> 14) + (lh >> 14) + 1;
+}
+
+/* Hamilton product of unit quaternions (components <= 1 + 2^-29), by
+ * qfi_fx_dot4sp: |error| <= 5 ulp per component, |result| <= 1 + 2^-27,
+ * so no saturation is needed. */
 static inline qf_fx_quat qfi_fx_mul_unit(qf_fx_quat a, qf_fx_quat b)
 {
-    const int64_t w = qfi_fx_mul64(a.w, b.w) - qfi_fx_mul64(a.x, b.x) - qfi_fx_mul64(a.y, b.y) -
-                      qfi_fx_mul64(a.z, b.z);
-    const int64_t x = qfi_fx_mul64(a.w, b.x) + qfi_fx_mul64(a.x, b.w) + qfi_fx_mul64(a.y, b.z) -
-                      qfi_fx_mul64(a.z, b.y);
-    const int64_t y = qfi_fx_mul64(a.w, b.y) - qfi_fx_mul64(a.x, b.z) + qfi_fx_mul64(a.y, b.w) +
-                      qfi_fx_mul64(a.z, b.x);
-    const int64_t z = qfi_fx_mul64(a.w, b.z) + qfi_fx_mul64(a.x, b.y) - qfi_fx_mul64(a.y, b.x) +
-                      qfi_fx_mul64(a.z, b.w);
-    const int64_t h = (int64_t)1 << 29;
-    qf_fx_quat r = {qfi_fx_sat32((w + h) >> 30), qfi_fx_sat32((x + h) >> 30),
-                    qfi_fx_sat32((y + h) >> 30), qfi_fx_sat32((z + h) >> 30)};
+    const qfi_fx_sp A[4] = {qfi_fx_split(a.w), qfi_fx_split(a.x), qfi_fx_split(a.y),
+                            qfi_fx_split(a.z)};
+    const qfi_fx_sp bw = qfi_fx_split(b.w), bx = qfi_fx_split(b.x), by = qfi_fx_split(b.y),
+                    bz = qfi_fx_split(b.z);
+    qf_fx_quat r;
+    r.w = qfi_fx_dot4sp(A, bw, bx, by, bz, -1, -1, -1);
+    r.x = qfi_fx_dot4sp(A, bx, bw, bz, by, 1, 1, -1);
+    r.y = qfi_fx_dot4sp(A, by, bz, bw, bx, -1, 1, 1);
+    r.z = qfi_fx_dot4sp(A, bz, by, bx, bw, 1, -1, 1);
     return r;
 }
 
-/* conj(a) b for unit a, b */
+/* conj(a) b for unit a, b (the same products with a's vector part negated) */
 static inline qf_fx_quat qfi_fx_between_unit(qf_fx_quat a, qf_fx_quat b)
 {
-    const qf_fx_quat c = {a.w, qfi_fx_neg(a.x), qfi_fx_neg(a.y), qfi_fx_neg(a.z)};
-    return qfi_fx_mul_unit(c, b);
+    const qfi_fx_sp A[4] = {qfi_fx_split(a.w), qfi_fx_split(a.x), qfi_fx_split(a.y),
+                            qfi_fx_split(a.z)};
+    const qfi_fx_sp bw = qfi_fx_split(b.w), bx = qfi_fx_split(b.x), by = qfi_fx_split(b.y),
+                    bz = qfi_fx_split(b.z);
+    qf_fx_quat r;
+    r.w = qfi_fx_dot4sp(A, bw, bx, by, bz, 1, 1, 1);
+    r.x = qfi_fx_dot4sp(A, bx, bw, bz, by, -1, -1, 1);
+    r.y = qfi_fx_dot4sp(A, by, bz, bw, bx, 1, -1, -1);
+    r.z = qfi_fx_dot4sp(A, bz, by, bx, bw, -1, 1, -1);
+    return r;
 }
 
 /* src/fx_quat.c */

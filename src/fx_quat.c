@@ -30,10 +30,19 @@
  * asin(sqrt t)/sqrt t on [0, 0.1465] (x^2 <= sin^2(pi/8)): 2.1e-11;
  * cos(sqrt t) and sin(sqrt t)/sqrt t on [0, 0.62] (|v| <= pi/4 and a
  * reduced angle's rounding margin): 2.5e-10 and 3.0e-10. */
-static const int32_t asin_coef[7] = {1073741824, 178956968, 80530943, 47922580,
-                                     32856411,   21779146,  28832493};
 static const int32_t cos_coef[5] = {1073741824, -536870908, 44739188, -1491062, 26175};
 static const int32_t sinc_coef[5] = {1073741824, -178956970, 8947844, -213022, 2918};
+
+/* G(u) = theta / sin(theta) with cos(theta) = 1 - u, u in [0, 1] (theta in
+ * [0, pi/2], the short arc): analytic in u up to its singularity at u = 2
+ * (theta = pi), so one degree-10 polynomial covers the whole arc (a plain
+ * least-squares fit on Chebyshev nodes errs 2.8e-9). The coefficients are
+ * refitted against the integer evaluation (Horner with qfi_fx_mulsp, whose
+ * floors lose about 1 ulp per step; three rounds of fitting the residual),
+ * which errs <= 1.3e-8 over [0, 1] (relative: G >= 1) and 9e-10 at
+ * u = 1 (theta = pi/2). Largest partial sum pi/2 < 2. */
+static const int32_t log_coef[11] = {1073741825, 357913589, 143181291, 61106146,  29253016, 3433844,
+                                     30417241,   -39821593, 46197643,  -26564356, 7771068};
 
 #define PIO2_Q30        1686629713
 #define PIO2_Q60        1811004864519280640LL
@@ -53,18 +62,6 @@ static inline int32_t horner(const int32_t *c, int n, int32_t t)
     return acc;
 }
 
-/* asin-based angle factor: 2 asin(x) / x for x^2 = a2 / (4 u), u = (1 + b)/2,
- * returned with 1/sqrt(u): P(x^2) / sqrt(u), Q1.30 (about 1..1.2) */
-static inline int32_t half_angle_factor(uint64_t a2_q60, int32_t b)
-{
-    const uint64_t u = (uint64_t)(((int64_t)QF_FX_ONE + b) >> 1);     /* Q30, in [1/2, 1] */
-    const int32_t rr = (int32_t)qfi_fx_rsqrt_q30(u, 30);              /* 1/sqrt(u) < 1.42 */
-    const int32_t rr2 = (int32_t)((qfi_fx_mul64(rr, rr)) >> 30);      /* 1/u <= 1.18 (b >= 0.707) */
-    const int32_t a2 = (int32_t)(a2_q60 >> 30);                       /* a^2 <= 1, Q30 */
-    const int32_t x2 = (int32_t)((qfi_fx_mul64(a2, rr2)) >> 32);      /* a^2 / (4u), Q30 */
-    return (int32_t)(((int64_t)horner(asin_coef, 7, x2) * rr) >> 30); /* Q30, <= 1.2 */
-}
-
 qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
 {
     int32_t w = q.w, x = q.x, y = q.y, z = q.z;
@@ -74,26 +71,17 @@ qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
         y = qfi_fx_neg(y);
         z = qfi_fx_neg(z);
     }
-    const uint64_t s2 = (uint64_t)(qfi_fx_mul64(x, x)) + (uint64_t)(qfi_fx_mul64(y, y)) +
-                        (uint64_t)(qfi_fx_mul64(z, z)); /* Q60 */
-    const uint64_t w2 = (uint64_t)(qfi_fx_mul64(w, w));
-    int32_t k;       /* log = v k */
-    int k_frac = 30; /* theta <= pi/4: k <= 1.11 in Q1.30; beyond k <= 2.22 in Q2.29 */
-    if (w2 >= s2) {
-        k = half_angle_factor(s2, w); /* theta / s directly */
-    } else {
-        /* theta = pi/2 - phi, sin(phi) = w, cos(phi) = s, phi <= pi/4 */
-        const int32_t rs = (int32_t)qfi_fx_rsqrt_q30(s2, 60);                   /* 1/s <= 1.42 */
-        const int32_t s = (int32_t)(((int64_t)(int32_t)(s2 >> 30) * rs) >> 30); /* s, Q30 */
-        const int32_t f = half_angle_factor(w2, s);                             /* phi / w */
-        const int32_t phi = (int32_t)((qfi_fx_mul64(w, f)) >> 30);              /* Q30 */
-        k = (int32_t)((qfi_fx_mul64((PIO2_Q30 - phi), rs)) >> 31);
-        k_frac = 29;
-    }
-    const int sh = k_frac + 2; /* Q30 x Q(k_frac) -> Q28 */
-    qf_fx_vec3 v = {qfi_fx_sat32((qfi_fx_mul64(x, k)) >> sh),
-                    qfi_fx_sat32((qfi_fx_mul64(y, k)) >> sh),
-                    qfi_fx_sat32((qfi_fx_mul64(z, k)) >> sh)};
+    /* log q = v theta / sin(theta) = v G(1 - w): one polynomial over the
+     * whole short arc, no square root (see log_coef) */
+    const qfi_fx_sp zs = qfi_fx_split(QF_FX_ONE - w);
+    int32_t g = log_coef[10];
+    for (int k = 9; k >= 0; k--)
+        g = log_coef[k] + qfi_fx_mulsp(qfi_fx_split(g), zs, 30);
+    const qfi_fx_sp gs = qfi_fx_split(g);
+    /* Q1.30 x Q1.30 -> Q3.28, rounded (a zero component stays zero) */
+    qf_fx_vec3 v = {qfi_fx_mulsp_rn(qfi_fx_split(x), gs, 32),
+                    qfi_fx_mulsp_rn(qfi_fx_split(y), gs, 32),
+                    qfi_fx_mulsp_rn(qfi_fx_split(z), gs, 32)};
     return v;
 }
 
