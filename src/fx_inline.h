@@ -186,6 +186,17 @@ static inline int32_t qfi_fx_mulsp_rn(qfi_fx_sp a, qfi_fx_sp b, int sh)
            ((a.l * b.h + half) >> (sh - 16));
 }
 
+/* (a b + 2^(sh-1)) >> sh, 16 < sh <= 30, from split operands with the
+ * fourth product al bl included: |error| <= 1 ulp (the last step of a
+ * polynomial, where the error is not damped by later steps, and products
+ * whose result has few integer bits). Needs |ah bh| 2^(32 - sh) < 2^31
+ * and |ah bl| + |al bh| < 2^31 - 2^15. */
+static inline int32_t qfi_fx_mulsp4(qfi_fx_sp a, qfi_fx_sp b, int sh)
+{
+    return a.h * b.h * (1 << (32 - sh)) +
+           ((a.h * b.l + a.l * b.h + ((a.l * b.l) >> 16) + (1 << (sh - 17))) >> (sh - 16));
+}
+
 /* sum of four signed products of split unit components, Q1.30: the sign
  * pattern s1..s3 (+-1, constants after inlining) applies to terms 1..3.
  * hh, and the two cross sums, are each bounded by Cauchy-Schwarz:

@@ -49,8 +49,6 @@ static const int32_t log_coef[11] = {1073741825, 357913589, 143181291, 61106146,
 #define PIO2_Q30_HI     ((int64_t)(PIO2_Q60 >> 30))
 #define PIO2_Q30_LO     ((int64_t)(PIO2_Q60 & 0x3FFFFFFFLL))
 #define TWO_OVER_PI_Q21 1335088
-/* (pi/4)^2 in Q56: the small-angle branch of exp */
-#define PIO4_SQ_Q56 44448746703040240ULL
 
 /* sum c_k t^k in Q1.30 for 0 <= t < 1: every partial sum stays below 2 in
  * magnitude, so the products are 32 x 32 bits */
@@ -85,16 +83,81 @@ qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
     return v;
 }
 
-/* exp for |v| <= pi/4 + a little: v Q3.28 components, n2 = |v|^2 Q56 */
-static qf_fx_quat exp_small(const int32_t v[3], uint64_t n2)
+/* cos(2 sqrt u) and sin(2 sqrt u) / (2 sqrt u), u = (theta/2)^2 in Q1.30 up to
+ * (pi/4)^2 (theta <= pi/2): degree 5, refitted against this integer
+ * evaluation (qfi_fx_mulsp steps, the last qfi_fx_mulsp4): <= 1.8e-9 and
+ * 1.7e-9 over [0, (pi/4)^2]; 1 at u = 0 exactly. Partial sums in
+ * [-2, 2/3] (cos) and [-2/3, 2/15] (sinc). */
+static const int32_t cos_u_coef[6] = {1073741824, -2147483620, 715827355,
+                                      -95440050,  6805932,     -286374};
+static const int32_t sinc_u_coef[6] = {1073741824, -715827880, 143165545,
+                                       -13634574,  756688,     -26322};
+
+static int32_t poly_u(const int32_t c[6], qfi_fx_sp u)
 {
-    const int32_t t = (int32_t)(n2 >> 26); /* Q30, < 0.62 */
-    const int32_t c = horner(cos_coef, 5, t);
-    const int32_t s = horner(sinc_coef, 5, t);
-    qf_fx_quat q = {qfi_fx_sat32(c), qfi_fx_sat32((qfi_fx_mul64(v[0], s)) >> 28),
-                    qfi_fx_sat32((qfi_fx_mul64(v[1], s)) >> 28),
-                    qfi_fx_sat32((qfi_fx_mul64(v[2], s)) >> 28)};
-    return q;
+    int32_t acc = c[5];
+    for (int k = 4; k >= 1; k--)
+        acc = c[k] + qfi_fx_mulsp(qfi_fx_split(acc), u, 30);
+    return c[0] + qfi_fx_mulsp4(qfi_fx_split(acc), u, 30);
+}
+
+/* |v|^2 >> sh for Q3.28 components, rounded to within 1 ulp: the exact
+ * square sum of the split halves. sh = 28 (|v_c| <= pi/2) gives (|v|/2)^2
+ * in Q1.30, sh = 30 (|v_c| <= pi) (|v|/4)^2; every partial sum fits int32
+ * (h <= 12868, 3 h^2 2^(32 - sh) < 2^31) and the low squares uint32. */
+static int32_t half_angle_sq(const int32_t v[3], int sh)
+{
+    int32_t hh = 0, hl = 0;
+    uint32_t ll = 0;
+    for (int c = 0; c < 3; c++) {
+        const qfi_fx_sp s = qfi_fx_split(v[c]);
+        hh += s.h * s.h;
+        hl += s.h * s.l;
+        ll += (uint32_t)(s.l * s.l);
+    }
+    return hh * (1 << (32 - sh)) + ((hl + (1 << (sh - 18))) >> (sh - 17)) +
+           (int32_t)((ll + (1u << (sh - 1))) >> sh);
+}
+
+#define PIO2_Q28    421657428 /* pi/2 in Q3.28 */
+#define PI_Q28      843314857 /* pi */
+#define PIO4_SQ_Q30 662337939 /* (pi/4)^2 in Q1.30 */
+
+/* exp(v) for |v| <= pi (Q3.28 components), or 0 when |v| is beyond: up to
+ * pi/2 from the polynomials directly (u = (|v|/2)^2), beyond from the half
+ * angle and exp(v) = exp(v/2)^2 = (2 c^2 - 1, 2 c s v/2), c = cos|v/2| <=
+ * cos(pi/4), so no product overflows. */
+static int exp_poly(const int32_t v[3], qf_fx_quat *out)
+{
+    int32_t m = 0;
+    for (int c = 0; c < 3; c++) {
+        const int32_t a = v[c] < 0 ? qfi_fx_neg(v[c]) : v[c];
+        m = a > m ? a : m;
+    }
+    if (m > PI_Q28) return 0;
+    int half = m > PIO2_Q28;
+    int32_t u = half ? 0 : half_angle_sq(v, 28);
+    if (half || u > PIO4_SQ_Q30) {
+        half = 1;
+        u = half_angle_sq(v, 30);
+        if (u > PIO4_SQ_Q30) return 0;
+    }
+    const qfi_fx_sp us = qfi_fx_split(u);
+    const int32_t c = poly_u(cos_u_coef, us);
+    const qfi_fx_sp sc = qfi_fx_split(poly_u(sinc_u_coef, us));
+    const int sh = half ? 29 : 28; /* Q3.28 x Q1.30 -> Q1.30, halved when half */
+    qf_fx_quat q = {c, qfi_fx_mulsp4(qfi_fx_split(v[0]), sc, sh),
+                    qfi_fx_mulsp4(qfi_fx_split(v[1]), sc, sh),
+                    qfi_fx_mulsp4(qfi_fx_split(v[2]), sc, sh)};
+    if (half) {
+        const qfi_fx_sp cs = qfi_fx_split(c);
+        q.w = qfi_fx_mulsp_rn(cs, cs, 29) - QF_FX_ONE;
+        q.x = qfi_fx_mulsp_rn(cs, qfi_fx_split(q.x), 29);
+        q.y = qfi_fx_mulsp_rn(cs, qfi_fx_split(q.y), 29);
+        q.z = qfi_fx_mulsp_rn(cs, qfi_fx_split(q.z), 29);
+    }
+    *out = q;
+    return 1;
 }
 
 /* exp(tau v) for any angle: v != 0 gives the axis, theta = tau |v| */
@@ -156,23 +219,24 @@ static uint64_t norm2_vec(const int32_t v[3])
 qf_fx_quat qfi_fx_exp(qf_fx_vec3 v)
 {
     const int32_t c[3] = {v.x, v.y, v.z};
-    const uint64_t n2 = norm2_vec(c);
-    if (n2 <= PIO4_SQ_Q56) return exp_small(c, n2);
-    return exp_large(c, n2, QF_FX_TAU_ONE);
+    qf_fx_quat q;
+    if (exp_poly(c, &q)) return q;
+    return exp_large(c, norm2_vec(c), QF_FX_TAU_ONE);
 }
 
 qf_fx_quat qfi_fx_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
 {
     if (tau_q24 <= 0) return QF_FX_QUAT_IDENTITY;
     const int32_t c[3] = {v.x, v.y, v.z};
+    if (tau_q24 == QF_FX_TAU_ONE) return qfi_fx_exp(v);
     const int64_t s0 = (qfi_fx_mul64(c[0], tau_q24)) >> 24,
                   s1 = (qfi_fx_mul64(c[1], tau_q24)) >> 24,
                   s2 = (qfi_fx_mul64(c[2], tau_q24)) >> 24;
-    const int64_t lim = (int64_t)1 << 29; /* 2 rad per component: the square sum fits */
-    if (s0 < lim && s0 > -lim && s1 < lim && s1 > -lim && s2 < lim && s2 > -lim) {
+    const int64_t lim = PI_Q28; /* the polynomial range */
+    if (s0 <= lim && s0 >= -lim && s1 <= lim && s1 >= -lim && s2 <= lim && s2 >= -lim) {
         const int32_t s[3] = {(int32_t)s0, (int32_t)s1, (int32_t)s2};
-        const uint64_t n2 = norm2_vec(s);
-        if (n2 <= PIO4_SQ_Q56) return exp_small(s, n2);
+        qf_fx_quat q;
+        if (exp_poly(s, &q)) return q;
     }
     return exp_large(c, norm2_vec(c), tau_q24);
 }
