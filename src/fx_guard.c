@@ -8,6 +8,34 @@
 #define Q58 288230376151711744.0
 #define Q60 1152921504606846976.0
 
+/* 1/sqrt(1 + e) for |q| within the default unit tolerance, |q| in
+ * [0.95, 1.05] (e = |q|^2 - 1 in [-0.0975, 0.1025]): degree 6, refitted
+ * against its integer evaluation (Horner with qfi_fx_mulsp; tools: numpy):
+ * relative error <= 3e-9, 1 exactly at e = 0. A tenth of the cost of the
+ * general seed + two Newton steps on ARMv6-M, whose 64-bit products take
+ * four MULS each. */
+static const int32_t rsqrt1p_coef[7] = {1073741824, -536870935, 402653101, -335524868,
+                                        293620910,  -268166828, 242738115};
+#define RSQRT1P_E_LO (-104689827) /* (0.95^2 - 1) in Q1.30 */
+#define RSQRT1P_E_HI 110058536    /* (1.05^2 - 1) */
+
+/* q / |q| for an admitted q (n2 = |q|^2 in Q58): the polynomial near unit
+ * length, the general normaliser beyond (tolerances above 0.05) */
+static qf_fx_quat unit_of(qf_fx_quat q, uint64_t n2)
+{
+    const int64_t e = ((int64_t)n2 - ((int64_t)1 << 58)) >> 28; /* Q1.30 */
+    if (e < RSQRT1P_E_LO || e > RSQRT1P_E_HI) return qfi_fx_scale_unit(q, n2);
+    const qfi_fx_sp es = qfi_fx_split((int32_t)e);
+    int32_t r = rsqrt1p_coef[6];
+    for (int k = 5; k >= 0; k--)
+        r = rsqrt1p_coef[k] + qfi_fx_mulsp(qfi_fx_split(r), es, 30);
+    const qfi_fx_sp rs = qfi_fx_split(r);
+    qf_fx_quat u = {
+        qfi_fx_mulsp_rn(qfi_fx_split(q.w), rs, 30), qfi_fx_mulsp_rn(qfi_fx_split(q.x), rs, 30),
+        qfi_fx_mulsp_rn(qfi_fx_split(q.y), rs, 30), qfi_fx_mulsp_rn(qfi_fx_split(q.z), rs, 30)};
+    return u;
+}
+
 qf_status qf_fx_guard_init(qf_fx_guard *g, const qf_guard_settings *settings)
 {
     if (!g) return QF_ERR_NULL;
@@ -52,7 +80,7 @@ qf_status qf_fx_guard_admit(qf_fx_guard *g, const qf_fx_sample *in, qf_fx_quat *
     if (!(n2 >= g->norm2_lo_q58 && n2 <= g->norm2_hi_q58))
         return n2 < QFI_FX_MIN_NORM2_Q58 ? QF_REJECT_ZERO : QF_REJECT_NONUNIT;
     qf_status st = QF_WARMUP;
-    qf_fx_quat u = qfi_fx_scale_unit(in->q, n2);
+    qf_fx_quat u = unit_of(in->q, n2);
     if (g->started) {
         const int64_t t = in->t_ns, t_prev = g->t_prev_ns;
         if (t <= t_prev) return QF_REJECT_TIME;
