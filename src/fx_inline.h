@@ -197,6 +197,24 @@ static inline int32_t qfi_fx_mulsp4(qfi_fx_sp a, qfi_fx_sp b, int sh)
            ((a.h * b.l + a.l * b.h + ((a.l * b.l) >> 16) + (1 << (sh - 17))) >> (sh - 16));
 }
 
+/* sum_k t_k x_k >> sh for a vec3 ring, each product by qfi_fx_mulsp_rn,
+ * summed in int32: for callers that have bounded every product (|t| < 4,
+ * |x_c| <= pi/2 + 1e-8 in Q3.28, so |th xh| 2^(32 - sh) < 2^31 for
+ * sh >= 29) and the whole sum (sum |t| |x| below the output range) at
+ * init. Error <= 2 ulp per term, unbiased; 0 when every x is 0. */
+static inline qf_fx_vec3 qfi_fx_tap_sum32(const int32_t *t, const qf_fx_vec3 *x, int n, int sh)
+{
+    int32_t sx = 0, sy = 0, sz = 0;
+    for (int k = 0; k < n; k++) {
+        const qfi_fx_sp ts = qfi_fx_split(t[k]);
+        sx += qfi_fx_mulsp_rn(ts, qfi_fx_split(x[k].x), sh);
+        sy += qfi_fx_mulsp_rn(ts, qfi_fx_split(x[k].y), sh);
+        sz += qfi_fx_mulsp_rn(ts, qfi_fx_split(x[k].z), sh);
+    }
+    const qf_fx_vec3 r = {sx, sy, sz};
+    return r;
+}
+
 /* sum of four signed products of split unit components, Q1.30: the sign
  * pattern s1..s3 (+-1, constants after inlining) applies to terms 1..3.
  * hh, and the two cross sums, are each bounded by Cauchy-Schwarz:

@@ -94,22 +94,19 @@ qf_status qf_fx_predict_step(qf_fx_predict *p, qf_status upstream, const qf_fx_p
         p->q_last = in->q;
         p->p_last = in->p;
         if (p->count < n) p->count++;
-        /* weights sum to 1: each weighted sum stays within its format */
-        int64_t vx = 0, vy = 0, vz = 0, dx = 0, dy = 0, dz = 0;
+        /* weights are >= 0 and sum to 1: each weighted sum stays within its
+         * format. The logs (|v| <= pi/2) by split products in int32; the
+         * displacements (up to the whole int32 range) by exact products. */
         const qf_fx_vec3 *vv = &p->v[p->head + 1];
         const qf_fx_pos *dd = &p->dp[p->head + 1];
+        p->vbar = qfi_fx_tap_sum32(p->w, vv, n, 30);
+        int64_t dx = 0, dy = 0, dz = 0;
         for (int k = 0; k < n; k++) {
             const int32_t w = p->w[k]; /* 32 x 32 bit products */
-            vx += qfi_fx_mul64(w, vv[k].x);
-            vy += qfi_fx_mul64(w, vv[k].y);
-            vz += qfi_fx_mul64(w, vv[k].z);
             dx += qfi_fx_mul64(w, dd[k].x);
             dy += qfi_fx_mul64(w, dd[k].y);
             dz += qfi_fx_mul64(w, dd[k].z);
         }
-        p->vbar.x = qfi_fx_sat32(vx >> 30);
-        p->vbar.y = qfi_fx_sat32(vy >> 30);
-        p->vbar.z = qfi_fx_sat32(vz >> 30);
         p->dbar =
             qfi_fx_pos(qfi_fx_sat32(dx >> 30), qfi_fx_sat32(dy >> 30), qfi_fx_sat32(dz >> 30));
     }

@@ -56,6 +56,13 @@ qf_status qf_fx_spfir_init(qf_fx_spfir *f, const qf_fx_spfir_settings *settings)
     if (st != QF_OK) return st;
     st = qf_fx_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
+    /* the mask sum fits Q3.28 in int32 when sum |b| pi/2 < 8 (every
+     * displacement is a short-arc log, |omega| <= pi/2), with room for the
+     * rounding of the 32 terms */
+    float sum_b = 0.0f;
+    for (int k = 0; k < past + future; k++)
+        sum_b += fabsf((float)f->b[k] / 536870912.0f);
+    f->mask_sum32 = sum_b <= 5.0f;
     f->past = past;
     f->future = future;
     f->n = past + future + 1;
@@ -129,15 +136,21 @@ qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *o
     f->omega[h] = f->omega[h + n] = w;
     f->q[h] = f->q[h + n] = q;
     /* eq. 3.12: sum over the last n-1 displacements with the mask b */
-    int64_t gx = 0, gy = 0, gz = 0;
     const qf_fx_vec3 *om = &f->omega[h + 2];
-    for (int k = 0; k < n - 1; k++) {
-        gx += qfi_fx_mul64(f->b[k], om[k].x);
-        gy += qfi_fx_mul64(f->b[k], om[k].y);
-        gz += qfi_fx_mul64(f->b[k], om[k].z);
+    qf_fx_vec3 gain;
+    if (f->mask_sum32) {
+        gain = qfi_fx_tap_sum32(f->b, om, n - 1, 29); /* Q2.29 x Q3.28 -> Q3.28 */
+    } else {
+        int64_t gx = 0, gy = 0, gz = 0;
+        for (int k = 0; k < n - 1; k++) {
+            gx += qfi_fx_mul64(f->b[k], om[k].x);
+            gy += qfi_fx_mul64(f->b[k], om[k].y);
+            gz += qfi_fx_mul64(f->b[k], om[k].z);
+        }
+        gain.x = qfi_fx_sat32(gx >> 29);
+        gain.y = qfi_fx_sat32(gy >> 29);
+        gain.z = qfi_fx_sat32(gz >> 29);
     }
-    const qf_fx_vec3 gain = {qfi_fx_sat32(gx >> 29), qfi_fx_sat32(gy >> 29),
-                             qfi_fx_sat32(gz >> 29)};
     f->last.q = qfi_fx_mul_unit(f->q[h + 1 + f->past], qfi_fx_exp(gain));
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, p);
