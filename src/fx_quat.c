@@ -244,20 +244,35 @@ qf_fx_quat qfi_fx_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
 #if defined(__ARM_ARCH_6M__)
 /* a b = ah bh 2^32 + (ah bl + al bh) 2^16 + al bl with 16-bit halves (ah, bh
  * signed, al, bl unsigned): each partial product fits 32 bits, so MULS
- * gives it exactly */
+ * gives it exactly. The two middle products are added to the (hi, lo)
+ * words with an explicit carry: gcc's int64 arithmetic on ARMv6-M spills,
+ * this form is 30 instructions instead of 42. */
 int64_t qfi_fx_mul64_v6m(int32_t a, int32_t b)
 {
     const int32_t ah = a >> 16, bh = b >> 16;
     const int32_t al = (int32_t)((uint32_t)a & 0xFFFFu), bl = (int32_t)((uint32_t)b & 0xFFFFu);
-    const int64_t mid = (int64_t)(ah * bl) + (int64_t)(al * bh); /* each |.| < 2^31 */
-    return (int64_t)(ah * bh) * 4294967296LL + mid * 65536 + (int64_t)((uint32_t)al * (uint32_t)bl);
+    uint32_t lo = (uint32_t)al * (uint32_t)bl;
+    int32_t hi = ah * bh;
+    const int32_t m1 = ah * bl, m2 = al * bh; /* each |.| < 2^31 */
+    uint32_t t = lo + ((uint32_t)m1 << 16);
+    hi += (m1 >> 16) + (t < lo);
+    lo = t;
+    t = lo + ((uint32_t)m2 << 16);
+    hi += (m2 >> 16) + (t < lo);
+    return (int64_t)(((uint64_t)(uint32_t)hi << 32) | t);
 }
 
 uint64_t qfi_fx_umul64_v6m(uint32_t a, uint32_t b)
 {
     const uint32_t ah = a >> 16, bh = b >> 16, al = a & 0xFFFFu, bl = b & 0xFFFFu;
-    const uint64_t mid = (uint64_t)(ah * bl) + (uint64_t)(al * bh);
-    return ((uint64_t)(ah * bh) << 32) + (mid << 16) + (uint64_t)(al * bl);
+    uint32_t lo = al * bl, hi = ah * bh;
+    const uint32_t m1 = ah * bl, m2 = al * bh;
+    uint32_t t = lo + (m1 << 16);
+    hi += (m1 >> 16) + (t < lo);
+    lo = t;
+    t = lo + (m2 << 16);
+    hi += (m2 >> 16) + (t < lo);
+    return ((uint64_t)hi << 32) | t;
 }
 #endif
 
