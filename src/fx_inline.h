@@ -165,8 +165,8 @@ typedef struct qfi_fx_sp {
 static inline qfi_fx_sp qfi_fx_split(int32_t v)
 {
     qfi_fx_sp s;
-    s.l = (int32_t)((v & 0xFFFF) ^ 0x8000) - 0x8000; /* sign-extended low half */
-    s.h = (v - s.l) >> 16;                           /* exact: v - l is a multiple of 2^16 */
+    s.l = (int16_t)v;      /* the low half, sign-extended (modular conversion, one SXTH) */
+    s.h = (v - s.l) >> 16; /* exact: v - l is a multiple of 2^16 */
     return s;
 }
 
@@ -197,19 +197,28 @@ static inline int32_t qfi_fx_mulsp4(qfi_fx_sp a, qfi_fx_sp b, int sh)
            ((a.h * b.l + a.l * b.h + ((a.l * b.l) >> 16) + (1 << (sh - 17))) >> (sh - 16));
 }
 
-/* sum_k t_k x_k >> sh for a vec3 ring, each product by qfi_fx_mulsp_rn,
+/* (a b + 2^(sh-1)) >> sh, 16 < sh <= 30, dropping al bl, with one rounding
+ * of the two cross terms together: needs |ah bl| + |al bh| < 2^31 - 2^15
+ * and |ah bh| 2^(32 - sh) < 2^31. |error| <= 1.5 ulp; 0 for a zero operand. */
+static inline int32_t qfi_fx_mulsp_rn1(qfi_fx_sp a, qfi_fx_sp b, int sh)
+{
+    return a.h * b.h * (1 << (32 - sh)) + ((a.h * b.l + a.l * b.h + (1 << (sh - 17))) >> (sh - 16));
+}
+
+/* sum_k t_k x_k >> sh for a vec3 ring, each product by qfi_fx_mulsp_rn1,
  * summed in int32: for callers that have bounded every product (|t| < 4,
  * |x_c| <= pi/2 + 1e-8 in Q3.28, so |th xh| 2^(32 - sh) < 2^31 for
- * sh >= 29) and the whole sum (sum |t| |x| below the output range) at
- * init. Error <= 2 ulp per term, unbiased; 0 when every x is 0. */
+ * sh >= 29 and |th xl| + |tl xh| < 2^30 + 2^28) and the whole sum
+ * (sum |t| |x| below the output range) at init. Error <= 1.5 ulp per
+ * term, unbiased; 0 when every x is 0. */
 static inline qf_fx_vec3 qfi_fx_tap_sum32(const int32_t *t, const qf_fx_vec3 *x, int n, int sh)
 {
     int32_t sx = 0, sy = 0, sz = 0;
     for (int k = 0; k < n; k++) {
         const qfi_fx_sp ts = qfi_fx_split(t[k]);
-        sx += qfi_fx_mulsp_rn(ts, qfi_fx_split(x[k].x), sh);
-        sy += qfi_fx_mulsp_rn(ts, qfi_fx_split(x[k].y), sh);
-        sz += qfi_fx_mulsp_rn(ts, qfi_fx_split(x[k].z), sh);
+        sx += qfi_fx_mulsp_rn1(ts, qfi_fx_split(x[k].x), sh);
+        sy += qfi_fx_mulsp_rn1(ts, qfi_fx_split(x[k].y), sh);
+        sz += qfi_fx_mulsp_rn1(ts, qfi_fx_split(x[k].z), sh);
     }
     const qf_fx_vec3 r = {sx, sy, sz};
     return r;
