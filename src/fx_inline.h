@@ -171,14 +171,17 @@ static inline qfi_fx_sp qfi_fx_split(int32_t v)
 }
 
 /* (a b) >> sh for 16 <= sh <= 32 from split operands when |ah bh| 2^(32 - sh)
- * fits int32: error below 2 ulp of the result (dropped al bl, two floors). */
+ * fits int32: error in (-2 - d, d] ulp of the result, two floors and the
+ * dropped al bl (d = 2^(30 - sh): |al bl| <= 2^30), so |error| < 3 ulp at
+ * sh = 30 (the Horner steps). */
 static inline int32_t qfi_fx_mulsp(qfi_fx_sp a, qfi_fx_sp b, int sh)
 {
     return a.h * b.h * (1 << (32 - sh)) + ((a.h * b.l) >> (sh - 16)) + ((a.l * b.h) >> (sh - 16));
 }
 
-/* qfi_fx_mulsp with the two cross terms rounded to nearest (error below
- * 1 ulp + the dropped al bl; 0 for a zero operand) */
+/* qfi_fx_mulsp with the two cross terms rounded to nearest: |error| <= 1 +
+ * 2^(30 - sh) ulp (two roundings, the dropped al bl); 0 for a zero
+ * operand. */
 static inline int32_t qfi_fx_mulsp_rn(qfi_fx_sp a, qfi_fx_sp b, int sh)
 {
     const int32_t half = 1 << (sh - 17);
@@ -199,7 +202,8 @@ static inline int32_t qfi_fx_mulsp4(qfi_fx_sp a, qfi_fx_sp b, int sh)
 
 /* (a b + 2^(sh-1)) >> sh, 16 < sh <= 30, dropping al bl, with one rounding
  * of the two cross terms together: needs |ah bl| + |al bh| < 2^31 - 2^15
- * and |ah bh| 2^(32 - sh) < 2^31. |error| <= 1.5 ulp; 0 for a zero operand. */
+ * and |ah bh| 2^(32 - sh) < 2^31. |error| <= 0.5 + 2^(30 - sh) ulp; 0 for a
+ * zero operand. */
 static inline int32_t qfi_fx_mulsp_rn1(qfi_fx_sp a, qfi_fx_sp b, int sh)
 {
     return a.h * b.h * (1 << (32 - sh)) + ((a.h * b.l + a.l * b.h + (1 << (sh - 17))) >> (sh - 16));

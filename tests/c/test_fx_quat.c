@@ -2,7 +2,9 @@
  * against double precision, over the whole range and at the extremes. */
 #include "testutil.h"
 
+#include "fx_inline.h" /* the internal split-product kernels */
 #include "qfilter/fx.h"
+#include "qfilter/fx_guard.h"
 
 #define Q30 1073741824.0
 #define Q28 268435456.0
@@ -178,6 +180,7 @@ static void test_log_whole_range(void **state)
         for (int c = 0; c < 3; c++)
             worst = fmax(worst, fabs(got[c] - sg * Q[c + 1] * k));
     }
+    print_message("log error: %.2g rad\n", worst);
     assert_true(worst <= 2e-8);
     /* exact 180-degree rotation: |log| = pi/2 */
     qf_fx_vec3 l = qf_fx_quat_log(fxq(0, 0, 1, 0));
@@ -275,6 +278,129 @@ static void test_log_exp_roundtrip(void **state)
     }
 }
 
+/* The split products (src/fx_inline.h) against exact integer products:
+ * the error bounds their comments state, over random operands within
+ * each one's preconditions and at the corners. */
+static void test_split_products(void **state)
+{
+    (void)state;
+    uint64_t st = 21;
+    double e_sp = 0, e_rn = 0, e_rn1 = 0, e_sp4 = 0;
+    for (int i = 0; i < 200000; i++) {
+        /* unit-range operands (|a|, |b| <= 1 + 2^-20 in Q1.30), corners included */
+        int32_t a = (int32_t)lrint((2 * tu_rand(&st) - 1) * Q30);
+        int32_t b = (int32_t)lrint((2 * tu_rand(&st) - 1) * Q30);
+        if (i % 7 == 0) a = i % 2 ? (1 << 30) : -(1 << 30);
+        if (i % 11 == 0) b = i % 3 ? 0xFFFF : -0x8000;
+        const qfi_fx_sp as = qfi_fx_split(a), bs = qfi_fx_split(b);
+        assert_true((int64_t)as.h * 65536 + as.l == a && as.l >= -32768 && as.l < 32768);
+        const double exact = (double)a * (double)b / Q30; /* in ulp of Q1.30 */
+        e_sp = fmax(e_sp, fabs(qfi_fx_mulsp(as, bs, 30) - exact));
+        e_rn = fmax(e_rn, fabs(qfi_fx_mulsp_rn(as, bs, 30) - exact));
+        e_rn1 = fmax(e_rn1, fabs(qfi_fx_mulsp_rn1(as, bs, 30) - exact));
+        e_sp4 = fmax(e_sp4, fabs(qfi_fx_mulsp4(as, bs, 30) - exact));
+    }
+    print_message("split products, ulp: mulsp %.2f rn %.2f rn1 %.2f sp4 %.2f\n", e_sp, e_rn, e_rn1,
+                  e_sp4);
+    assert_true(e_sp < 2.0 + 1.0); /* two floors and the dropped al bl (<= 1 ulp) */
+    assert_true(e_rn < 1.0 + 1.0); /* two roundings and al bl */
+    assert_true(e_rn1 < 1.5);      /* one rounding, al bl */
+    assert_true(e_sp4 <= 1.0);     /* one rounding, al bl included */
+    const qfi_fx_sp z = qfi_fx_split(0), one = qfi_fx_split(1 << 30);
+    assert_int_equal(qfi_fx_mulsp_rn(z, one, 30), 0); /* zero stays zero */
+    assert_int_equal(qfi_fx_mulsp_rn1(one, z, 30), 0);
+    assert_int_equal(qfi_fx_mulsp4(one, one, 30), 1 << 30);
+}
+
+/* The internal unit quaternion product and between (three MULS per term):
+ * <= 5 ulp per component against double precision, including the
+ * identity and +-1 components. */
+static void test_unit_product_kernels(void **state)
+{
+    (void)state;
+    uint64_t st = 9;
+    double worst = 0;
+    for (int i = 0; i < 50000; i++) {
+        double a[4], b[4];
+        unit_random(&st, a);
+        unit_random(&st, b);
+        if (i % 13 == 0) a[0] = 1, a[1] = a[2] = a[3] = 0;
+        if (i % 17 == 0) b[0] = 0, b[1] = -1, b[2] = b[3] = 0;
+        const qf_fx_quat fa = fxq(a[0], a[1], a[2], a[3]), fb = fxq(b[0], b[1], b[2], b[3]);
+        const double A[4] = {fx_comp(fa.w), fx_comp(fa.x), fx_comp(fa.y), fx_comp(fa.z)};
+        const double B[4] = {fx_comp(fb.w), fx_comp(fb.x), fx_comp(fb.y), fx_comp(fb.z)};
+        const double m[4] = {A[0] * B[0] - A[1] * B[1] - A[2] * B[2] - A[3] * B[3],
+                             A[0] * B[1] + A[1] * B[0] + A[2] * B[3] - A[3] * B[2],
+                             A[0] * B[2] - A[1] * B[3] + A[2] * B[0] + A[3] * B[1],
+                             A[0] * B[3] + A[1] * B[2] - A[2] * B[1] + A[3] * B[0]};
+        const double c[4] = {A[0] * B[0] + A[1] * B[1] + A[2] * B[2] + A[3] * B[3],
+                             A[0] * B[1] - A[1] * B[0] - A[2] * B[3] + A[3] * B[2],
+                             A[0] * B[2] + A[1] * B[3] - A[2] * B[0] - A[3] * B[1],
+                             A[0] * B[3] - A[1] * B[2] + A[2] * B[1] - A[3] * B[0]};
+        const qf_fx_quat fm = qfi_fx_mul_unit(fa, fb), fc = qfi_fx_between_unit(fa, fb);
+        const int32_t gm[4] = {fm.w, fm.x, fm.y, fm.z}, gc[4] = {fc.w, fc.x, fc.y, fc.z};
+        for (int k = 0; k < 4; k++) {
+            worst = fmax(worst, fabs(fx_comp(gm[k]) - m[k]) * Q30);
+            worst = fmax(worst, fabs(fx_comp(gc[k]) - c[k]) * Q30);
+        }
+    }
+    print_message("unit product kernels: %.2f ulp\n", worst);
+    assert_true(worst <= 5.0);
+}
+
+/* exp between pi/4 and pi: the direct polynomials up to pi/2, the half
+ * angle and doubling beyond (the predictor's tau |v| for tau <= 2) */
+static void test_exp_up_to_pi(void **state)
+{
+    (void)state;
+    uint64_t st = 13;
+    double lo = 0, hi = 0;
+    for (int i = 0; i < 60000; i++) {
+        double u[3] = {2 * tu_rand(&st) - 1, 2 * tu_rand(&st) - 1, 2 * tu_rand(&st) - 1};
+        const double n0 = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        const double r = (PI / 4 + (PI - PI / 4) * tu_rand(&st)) / n0;
+        qf_fx_vec3 v = {(int32_t)lrint(u[0] * r * Q28), (int32_t)lrint(u[1] * r * Q28),
+                        (int32_t)lrint(u[2] * r * Q28)};
+        const double e = exp_error(v, 1.0, qf_fx_quat_exp(v));
+        if (n0 * r <= PI / 2)
+            lo = fmax(lo, e);
+        else
+            hi = fmax(hi, e);
+    }
+    print_message("exp error: pi/4..pi/2 %.2g, pi/2..pi %.2g\n", lo, hi);
+    assert_true(lo <= 4e-9);
+    assert_true(hi <= 8e-9);
+}
+
+/* The guard's normaliser within the default tolerance (a polynomial for
+ * 1/sqrt(1 + e)): unit to within 4 ulp, the direction kept. */
+static void test_guard_normalises_near_unit(void **state)
+{
+    (void)state;
+    qf_fx_guard g;
+    assert_int_equal(qf_fx_guard_init(&g, NULL), QF_OK);
+    uint64_t st = 17;
+    double worst = 0;
+    for (int i = 0; i < 20000; i++) {
+        double u[4];
+        unit_random(&st, u);
+        const double scale = 0.9501 + 0.0998 * tu_rand(&st); /* |q| in [0.95, 1.05] */
+        qf_fx_sample s = {
+            1000 + i, fxq(u[0] * scale, u[1] * scale, u[2] * scale, u[3] * scale), {0, 0, 0}, 0};
+        qf_fx_quat q;
+        qf_fx_pos p;
+        qf_fx_guard_reset(&g);
+        assert_int_equal(qf_fx_guard_admit(&g, &s, &q, &p), QF_WARMUP);
+        const double in[4] = {fx_comp(s.q.w), fx_comp(s.q.x), fx_comp(s.q.y), fx_comp(s.q.z)};
+        const double n = sqrt(in[0] * in[0] + in[1] * in[1] + in[2] * in[2] + in[3] * in[3]);
+        const int32_t o[4] = {q.w, q.x, q.y, q.z};
+        for (int k = 0; k < 4; k++)
+            worst = fmax(worst, fabs(fx_comp(o[k]) - in[k] / n) * Q30);
+    }
+    print_message("guard normalisation near unit: %.2f ulp\n", worst);
+    assert_true(worst <= 4.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -284,6 +410,10 @@ int main(void)
         cmocka_unit_test(test_log_whole_range),
         cmocka_unit_test(test_exp_whole_range),
         cmocka_unit_test(test_log_exp_roundtrip),
+        cmocka_unit_test(test_split_products),
+        cmocka_unit_test(test_unit_product_kernels),
+        cmocka_unit_test(test_exp_up_to_pi),
+        cmocka_unit_test(test_guard_normalises_near_unit),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
