@@ -229,6 +229,21 @@ qf_fx_quat qfi_fx_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
     if (tau_q24 <= 0) return QF_FX_QUAT_IDENTITY;
     const int32_t c[3] = {v.x, v.y, v.z};
     if (tau_q24 == QF_FX_TAU_ONE) return qfi_fx_exp(v);
+    if ((tau_q24 & 0xFFFFFF) == 0) {
+        /* an integer horizon k: tau v = k v exactly (the general path below
+         * gives the same values), one MULS per component when |k v_c| stays
+         * below pi: (|v_c| >> 16) k < pi 2^12 bounds |v_c| k below 2^30 */
+        const int32_t k = tau_q24 >> 24;
+        int32_t s[3];
+        int small = 1;
+        for (int i = 0; i < 3; i++) {
+            const int32_t a = c[i] < 0 ? qfi_fx_neg(c[i]) : c[i];
+            small = small && (a >> 16) * k < (PI_Q28 >> 16);
+            s[i] = small ? c[i] * k : 0;
+        }
+        qf_fx_quat q;
+        if (small && exp_poly(s, &q)) return q;
+    }
     const int64_t s0 = (qfi_fx_mul64(c[0], tau_q24)) >> 24,
                   s1 = (qfi_fx_mul64(c[1], tau_q24)) >> 24,
                   s2 = (qfi_fx_mul64(c[2], tau_q24)) >> 24;

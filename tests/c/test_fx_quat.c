@@ -367,6 +367,15 @@ static void test_exp_up_to_pi(void **state)
         else
             hi = fmax(hi, e);
     }
+    /* an integer horizon scales v exactly: exp_scaled(v, 2) is exp(2 v) bit for bit */
+    for (int i = 0; i < 2000; i++) {
+        const qf_fx_vec3 v = {(int32_t)lrint((2 * tu_rand(&st) - 1) * 0.85 * Q28),
+                              (int32_t)lrint((2 * tu_rand(&st) - 1) * 0.85 * Q28),
+                              (int32_t)lrint((2 * tu_rand(&st) - 1) * 0.85 * Q28)};
+        const qf_fx_vec3 v2 = {2 * v.x, 2 * v.y, 2 * v.z};
+        const qf_fx_quat a = qf_fx_quat_exp_scaled(v, 2 << 24), b = qf_fx_quat_exp(v2);
+        assert_true(a.w == b.w && a.x == b.x && a.y == b.y && a.z == b.z);
+    }
     print_message("exp error: pi/4..pi/2 %.2g, pi/2..pi %.2g\n", lo, hi);
     assert_true(lo <= 4e-9);
     assert_true(hi <= 8e-9);
