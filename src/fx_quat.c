@@ -1,35 +1,37 @@
 /*
  * Fixed-point quaternion functions and conversions (formats: qfilter/fx.h).
  *
- * log (half-angle vector of the shorter of q, -q). For unit q = (w, v),
- * w >= 0, s = |v| = sin(theta), theta = atan2(s, w) in [0, pi/2]. With the
- * half-angle identity sin(theta/2) = x, x^2 = (1 - w)/2 = s^2 / (2 (1 + w))
- * (the second form keeps full precision for small angles, where 1 - w
- * cancels), theta = 2 asin(x) and
- *     log q = v theta / s = v P(x^2) / sqrt((1 + w)/2),   P(t) = asin(sqrt t)/sqrt t,
- * because x / s = 1 / sqrt(2 (1 + w)). For theta <= pi/4 (w >= s) this
- * needs x^2 <= sin^2(pi/8) = 0.1464, where a degree-6 polynomial for P
- * errs below 3e-11; beyond, the roles of w and s swap (theta = pi/2 - phi,
- * sin(phi) = w, cos(phi) = s) and phi takes the same polynomial, with s
- * and 1/s from one more 1/sqrt. No division, no data-dependent loop.
+ * The kernels of a filter step are built for ARMv6-M (Cortex-M0/M0+, MULS
+ * only: src/fx_inline.h's split products) and run unchanged on every
+ * target, so every build gives the same bits.
  *
- * exp: for |v| <= pi/4, cos|v| and sin|v|/|v| by degree-4 polynomials in
- * |v|^2 (error < 3e-10); beyond, |v| and the axis from
- * 1/sqrt(|v|^2), the angle (Q30, int64) reduced modulo pi/2 against pi/2
- * in Q60 (error 2^-30 rad per quarter turn), the same polynomials on the
- * remainder and the quadrant's signs.
+ * log (half-angle vector of the shorter of q, -q). For unit q = (w, v),
+ * w >= 0 after the sign choice, theta = acos(w) in [0, pi/2] and
+ *     log q = v theta / sin(theta) = v G(1 - w),
+ * G(u) = theta / sin(theta) at cos(theta) = 1 - u, analytic in u up to
+ * u = 2 (theta = pi): one degree-10 polynomial covers the whole short arc
+ * (relative error <= 1.3e-8), with neither a square root nor a division
+ * (G is smooth, so 1 - w needs no extra precision at small angles: G(u) =
+ * 1 + u/3 + ..., and v carries the angle). This replaced the half-angle
+ * asin series with a 1/sqrt (seed + two Newton steps), which on ARMv6-M
+ * cost 3.5 times as much.
+ *
+ * exp: for |v| <= pi/2, cos|v| and sin|v|/|v| by degree-5 polynomials in
+ * u = (|v|/2)^2 <= (pi/4)^2; for pi/2 < |v| <= pi the same on v/2 and
+ * exp(v) = exp(v/2)^2 = (2 c^2 - 1, 2 c s); beyond (exp_scaled with large
+ * horizons, huge kernels), |v| and the axis from 1/sqrt(|v|^2), the angle
+ * (Q30, int64) reduced modulo pi/2 against pi/2 in Q60 (error 2^-30 rad
+ * per quarter turn), polynomials on the remainder and the quadrant's signs.
  */
 #include <math.h>
 
 #include "fx_inline.h"
 
-/* Polynomials in t, Q1.30, lowest power first: least-squares fits on 4000
- * Chebyshev nodes of the interval (near-minimax; tools: numpy polyfit),
- * fewer terms than the Taylor series for the same accuracy. Max error with
- * the coefficients rounded to Q1.30, over a dense grid:
- * asin(sqrt t)/sqrt t on [0, 0.1465] (x^2 <= sin^2(pi/8)): 2.1e-11;
- * cos(sqrt t) and sin(sqrt t)/sqrt t on [0, 0.62] (|v| <= pi/4 and a
- * reduced angle's rounding margin): 2.5e-10 and 3.0e-10. */
+/* exp beyond pi (exp_large): polynomials in t = phi^2, Q1.30, lowest power
+ * first, least-squares fits on 4000 Chebyshev nodes (near-minimax; tools:
+ * numpy polyfit). Max error with the coefficients rounded to Q1.30, over a
+ * dense grid: cos(sqrt t) and sin(sqrt t)/sqrt t on [0, 0.62] (a reduced
+ * angle |phi| <= pi/4 and its rounding margin): 2.5e-10 and 3.0e-10. */
 static const int32_t cos_coef[5] = {1073741824, -536870908, 44739188, -1491062, 26175};
 static const int32_t sinc_coef[5] = {1073741824, -178956970, 8947844, -213022, 2918};
 
