@@ -14,14 +14,14 @@
  * square shifted right by 2 so four of them cannot overflow) is degenerate */
 #define QFI_FX_MIN_NORM2_Q58 288230u
 
-/* Exact 32 x 32 -> 64-bit products: every product of the fixed-point
- * kernels goes through these two, one SMULL/UMULL on ARMv7-M (M3, M4) and
- * x86-64. ARMv6-M (M0/M0+) has no long multiply: gcc would call the
- * general 64 x 64 __aeabi_lmul on sign-extended operands (about 50
- * instructions with the set-up); src/fx_quat.c has an exact 32 x 32 form
- * from four 16 x 16 MULS, out of line: 1-3 % faster steps (make profile);
- * inlined everywhere it made the Lee–Shin step 3 % slower (code size,
- * register pressure). */
+/* Exact 32 x 32 -> 64-bit products, where a result needs the full range or
+ * exactness (guard decisions, positions, DES and Kalman updates, the public
+ * qf_fx_quat_mul): one SMULL/UMULL on ARMv7-M (M3, M4) and x86-64. ARMv6-M
+ * (M0/M0+) has no long multiply: gcc would call the general 64 x 64
+ * __aeabi_lmul on sign-extended operands; src/fx_quat.c has an exact
+ * 32 x 32 form from four 16 x 16 MULS with an explicit carry, out of line
+ * (30 instructions; inlined, gcc's int64 code spills). The filter step's
+ * other products are the split products below. */
 #if defined(__ARM_ARCH_6M__)
 int64_t qfi_fx_mul64_v6m(int32_t a, int32_t b);
 uint64_t qfi_fx_umul64_v6m(uint32_t a, uint32_t b);
@@ -165,8 +165,11 @@ typedef struct qfi_fx_sp {
 static inline qfi_fx_sp qfi_fx_split(int32_t v)
 {
     qfi_fx_sp s;
-    s.l = (int16_t)v;      /* the low half, sign-extended (modular conversion, one SXTH) */
-    s.h = (v - s.l) >> 16; /* exact: v - l is a multiple of 2^16 */
+    s.l = (int16_t)v; /* the low half, sign-extended (modular conversion, one SXTH) */
+    /* exact: v - l is a multiple of 2^16; an arithmetic shift on every supported
+     * compiler (implementation-defined, not undefined, for negative values) */
+    // cppcheck-suppress shiftNegativeLHS
+    s.h = (v - s.l) >> 16;
     return s;
 }
 

@@ -77,6 +77,8 @@ static void test_families_match_float(void **state)
     compare_with_float("spfir", 1.0, 0.01, 2e-6, 4e-6);
     compare_with_float("spfir kernel=1,4,6,4,1 predict=2 trace=5", 2.0, 0.01, 4e-6, 4e-6);
     compare_with_float("spfir asymmetric=4 predict=1", 2.0, 0.01, 4e-6, 4e-6);
+    /* sum |b| = 6 > 5: the mask sum in exact int64 instead of int32 split products */
+    compare_with_float("spfir kernel=1,1,1,1,1,1,1,1,1,1,1,1,1 future=0", 1.0, 0.01, 2e-6, 4e-6);
     compare_with_float("epfir kernel=1,6,15,20,15 future=1", 1.0, 0.01, 2e-6, 4e-6);
     compare_with_float("des alpha=0.3 tau=1", 1.0, 0.01, 2e-6, 1e-5);
     compare_with_float("des alpha=0.5 tau=1.5 interp=slerp", 1.0, 0.01, 2e-6, 1e-5);
