@@ -17,8 +17,12 @@
  *   qf_fx_pos   positions Q11.20 metres: [-2048, 2048) m at 0.95 um.
  *   gains, taps, weights: Q1.30 (their magnitudes stay <= 2 by construction,
  *               checked at init); horizons tau Q7.24 ([0, 64] samples).
- * Intermediates are int64; every product of two int32 operands is exact
- * in int64 and sums are pre-shifted so that they cannot overflow. Where a
+ * Intermediates are int64, or int32 with a proven bound. The filter step's
+ * kernels use products built for ARMv6-M (Cortex-M0/M0+: MULS only), three
+ * 16 x 16 MULS per Q1.30 product with an error of a few 2^-30, the same
+ * integer formula on every target (bit-identical outputs everywhere);
+ * exact 64-bit products where exactness or range matters (guard
+ * decisions, positions, these public functions' products). Where a
  * result can leave its format (positions far out, a Kalman state
  * overshooting) it saturates instead of wrapping; docs/fixed-point.md lists
  * where and what the filters do then.
@@ -31,9 +35,10 @@
  * said otherwise and never fail on any int32 input: out-of-range values
  * saturate. Error bounds, measured over the whole range against double
  * precision by tests/c/test_fx_quat.c: mul, between <= 2 ulp per component;
- * normalise <= 4 ulp; log <= 2e-8 rad (input rounding included); exp
- * <= 4e-9 per component for |v| <= pi/4 and <= 2e-8 beyond; exp_scaled
- * <= 1e-8 x max(1, tau |v|) (the angle reduction modulo pi/2 is int64).
+ * normalise <= 4 ulp; log <= 2e-8 rad (input rounding included; measured
+ * 1.5e-8); exp <= 4e-9 per component for |v| <= pi/2, <= 8e-9 up to pi and
+ * <= 2e-8 beyond; exp_scaled <= 1e-8 x max(1, tau |v|) (the angle reduction
+ * modulo pi/2 is int64).
  */
 #ifndef QFILTER_FX_H
 #define QFILTER_FX_H
