@@ -231,6 +231,45 @@ static inline qf_fx_vec3 qfi_fx_tap_sum32(const int32_t *t, const qf_fx_vec3 *x,
     return r;
 }
 
+/* 1 when every tap has zero low 16 bits (t = th 2^16: dyadic taps such as
+ * binomial/16 masks, kernels and weights), which qfi_fx_tap_sum_pos_t16
+ * needs */
+static inline int qfi_fx_taps16(const int32_t *t, int n)
+{
+    int ok = 1;
+    for (int k = 0; k < n; k++)
+        ok = ok && (t[k] & 0xFFFF) == 0;
+    return ok;
+}
+
+/* sum_k t_k x_k >> 30 over a position ring, exact (the same value as the
+ * int64 sum of qfi_fx_mul64) and saturated, for taps with zero low halves
+ * and sum |t| <= 3.99 (checked at init): t x = th xh 2^32 + th xl 2^16 with
+ * x = xh 2^16 + xl (xl signed, xh <= 2^15 for any int32), so two MULS per
+ * term and two int32 sums, |sum th xh| <= 3.99 2^14 2^15 < 2^31 and the
+ * same for sum th xl; floor(S / 2^30) = 4 sum th xh + floor(sum th xl / 2^14).
+ * xh = (x >> 16) - (xl >> 31) has no overflow for any int32 x. */
+static inline qf_fx_pos qfi_fx_tap_sum_pos_t16(const int32_t *t, const qf_fx_pos *x, int n)
+{
+    int32_t hx = 0, lx = 0, hy = 0, ly = 0, hz = 0, lz = 0;
+    for (int k = 0; k < n; k++) {
+        const int32_t th = t[k] >> 16;
+        int32_t l = (int16_t)x[k].x;
+        hx += th * ((x[k].x >> 16) - (l >> 31));
+        lx += th * l;
+        l = (int16_t)x[k].y;
+        hy += th * ((x[k].y >> 16) - (l >> 31));
+        ly += th * l;
+        l = (int16_t)x[k].z;
+        hz += th * ((x[k].z >> 16) - (l >> 31));
+        lz += th * l;
+    }
+    const qf_fx_pos r = {qfi_fx_sat32((int64_t)hx * 4 + (lx >> 14)),
+                         qfi_fx_sat32((int64_t)hy * 4 + (ly >> 14)),
+                         qfi_fx_sat32((int64_t)hz * 4 + (lz >> 14))};
+    return r;
+}
+
 /* sum of four signed products of split unit components, Q1.30: the sign
  * pattern s1..s3 (+-1, constants after inlining) applies to terms 1..3.
  * hh, and the two cross sums, are each bounded by Cauchy-Schwarz:

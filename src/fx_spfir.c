@@ -63,6 +63,7 @@ qf_status qf_fx_spfir_init(qf_fx_spfir *f, const qf_fx_spfir_settings *settings)
     for (int k = 0; k < past + future; k++)
         sum_b += fabsf((float)f->b[k] / 536870912.0f);
     f->mask_sum32 = sum_b <= 5.0f;
+    f->taps16 = qfi_fx_taps16(f->a, past + future + 1);
     f->past = past;
     f->future = future;
     f->n = past + future + 1;
@@ -155,15 +156,19 @@ qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *o
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, p);
         f->p[h] = f->p[h + n] = p;
-        int64_t px = 0, py = 0, pz = 0;
         const qf_fx_pos *pp = &f->p[h + 1];
-        for (int k = 0; k < n; k++) {
-            px += qfi_fx_mul64(f->a[k], pp[k].x);
-            py += qfi_fx_mul64(f->a[k], pp[k].y);
-            pz += qfi_fx_mul64(f->a[k], pp[k].z);
+        if (f->taps16) {
+            f->last.p = qfi_fx_tap_sum_pos_t16(f->a, pp, n); /* exact, two MULS per term */
+        } else {
+            int64_t px = 0, py = 0, pz = 0;
+            for (int k = 0; k < n; k++) {
+                px += qfi_fx_mul64(f->a[k], pp[k].x);
+                py += qfi_fx_mul64(f->a[k], pp[k].y);
+                pz += qfi_fx_mul64(f->a[k], pp[k].z);
+            }
+            f->last.p =
+                qfi_fx_pos(qfi_fx_sat32(px >> 30), qfi_fx_sat32(py >> 30), qfi_fx_sat32(pz >> 30));
         }
-        f->last.p =
-            qfi_fx_pos(qfi_fx_sat32(px >> 30), qfi_fx_sat32(py >> 30), qfi_fx_sat32(pz >> 30));
     } else {
         f->last.p = p;
     }

@@ -21,6 +21,7 @@ typedef struct qf_fx_predict {
     qf_predict_settings settings;
     int32_t tau_q24;
     int32_t w[QF_MAX_TRACE]; /* weights, oldest first, Q1.30 */
+    int w16;                 /* every weight has zero low 16 bits (2-MULS position sums) */
     qf_fx_vec3 v[2 * QF_MAX_TRACE];
     qf_fx_pos dp[2 * QF_MAX_TRACE];
     int head, count, started;

@@ -31,6 +31,7 @@ typedef struct qf_fx_spfir {
     int32_t a[QF_MAX_TAPS]; /* normalised kernel, Q1.30 */
     int32_t b[QF_MAX_TAPS]; /* offset mask (eq. 3.10), Q2.29 */
     int mask_sum32;         /* sum |b| <= 5: the mask sum fits int32 (set at init) */
+    int taps16;             /* every a has zero low 16 bits: exact 2-MULS position sums */
     qf_fx_vec3 omega[2 * QF_MAX_TAPS];
     qf_fx_quat q[2 * QF_MAX_TAPS];
     qf_fx_pos p[2 * QF_MAX_TAPS];

@@ -312,6 +312,45 @@ static void test_split_products(void **state)
     assert_int_equal(qfi_fx_mulsp4(one, one, 30), 1 << 30);
 }
 
+/* The exact two-MULS position sums for taps with zero low halves against
+ * the int64 sum of exact products, over the whole int32 range of positions
+ * and taps up to sum |t| = 3.99. */
+static void test_tap_sums_t16_exact(void **state)
+{
+    (void)state;
+    uint64_t st = 23;
+    for (int i = 0; i < 20000; i++) {
+        const int n = 1 + (int)(tu_rand(&st) * 9);
+        int32_t t[9];
+        qf_fx_pos x[9];
+        double budget = 3.99;
+        for (int k = 0; k < n; k++) {
+            /* multiples of 2^-14 (zero low halves in Q1.30), |t| < 2 */
+            double v = (2 * tu_rand(&st) - 1) * fmin(1.999, budget);
+            t[k] = (int32_t)lrint(v * 16384.0) * 65536;
+            budget -= fabs(t[k] / Q30);
+            const int32_t corner[4] = {INT32_MAX, INT32_MIN, INT32_MAX - 32767, -32768};
+            x[k].x =
+                i % 5 == 0 ? corner[k % 4] : (int32_t)(tu_rand(&st) * 4294967295.0 - 2147483648.0);
+            x[k].y = (int32_t)(tu_rand(&st) * 4294967295.0 - 2147483648.0);
+            x[k].z = i % 7 == 0 ? corner[(k + 1) % 4] : (int32_t)((2 * tu_rand(&st) - 1) * 1e6);
+        }
+        assert_int_equal(qfi_fx_taps16(t, n), 1);
+        int64_t sx = 0, sy = 0, sz = 0;
+        for (int k = 0; k < n; k++) {
+            sx += (int64_t)t[k] * x[k].x;
+            sy += (int64_t)t[k] * x[k].y;
+            sz += (int64_t)t[k] * x[k].z;
+        }
+        const qf_fx_pos r = qfi_fx_tap_sum_pos_t16(t, x, n);
+        assert_int_equal(r.x, qfi_fx_sat32(sx >> 30));
+        assert_int_equal(r.y, qfi_fx_sat32(sy >> 30));
+        assert_int_equal(r.z, qfi_fx_sat32(sz >> 30));
+    }
+    const int32_t odd[2] = {1 << 30, 3};
+    assert_int_equal(qfi_fx_taps16(odd, 2), 0);
+}
+
 /* The internal unit quaternion product and between (three MULS per term):
  * <= 5 ulp per component against double precision, including the
  * identity and +-1 components. */
@@ -420,6 +459,7 @@ int main(void)
         cmocka_unit_test(test_exp_whole_range),
         cmocka_unit_test(test_log_exp_roundtrip),
         cmocka_unit_test(test_split_products),
+        cmocka_unit_test(test_tap_sums_t16_exact),
         cmocka_unit_test(test_unit_product_kernels),
         cmocka_unit_test(test_exp_up_to_pi),
         cmocka_unit_test(test_guard_normalises_near_unit),
