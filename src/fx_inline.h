@@ -248,20 +248,20 @@ static inline int qfi_fx_taps16(const int32_t *t, int n)
  * x = xh 2^16 + xl (xl signed, xh <= 2^15 for any int32), so two MULS per
  * term and two int32 sums, |sum th xh| <= 3.99 2^14 2^15 < 2^31 and the
  * same for sum th xl; floor(S / 2^30) = 4 sum th xh + floor(sum th xl / 2^14).
- * xh = (x >> 16) - (xl >> 31) has no overflow for any int32 x. */
+ * xh = (x >> 16) + (xl < 0) has no overflow for any int32 x. */
 static inline qf_fx_pos qfi_fx_tap_sum_pos_t16(const int32_t *t, const qf_fx_pos *x, int n)
 {
     int32_t hx = 0, lx = 0, hy = 0, ly = 0, hz = 0, lz = 0;
     for (int k = 0; k < n; k++) {
         const int32_t th = t[k] >> 16;
         int32_t l = (int16_t)x[k].x;
-        hx += th * ((x[k].x >> 16) - (l >> 31));
+        hx += th * ((x[k].x >> 16) + (int32_t)((uint32_t)l >> 31));
         lx += th * l;
         l = (int16_t)x[k].y;
-        hy += th * ((x[k].y >> 16) - (l >> 31));
+        hy += th * ((x[k].y >> 16) + (int32_t)((uint32_t)l >> 31));
         ly += th * l;
         l = (int16_t)x[k].z;
-        hz += th * ((x[k].z >> 16) - (l >> 31));
+        hz += th * ((x[k].z >> 16) + (int32_t)((uint32_t)l >> 31));
         lz += th * l;
     }
     const qf_fx_pos r = {qfi_fx_sat32((int64_t)hx * 4 + (lx >> 14)),
