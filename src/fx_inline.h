@@ -231,6 +231,15 @@ static inline qf_fx_vec3 qfi_fx_tap_sum32(const int32_t *t, const qf_fx_vec3 *x,
     return r;
 }
 
+/* 1 where a 32 x 32 -> 64-bit product takes several instructions (ARMv6-M):
+ * there, exact sums whose taps allow it use qfi_fx_tap_sum_pos_t16 instead
+ * (the same values, so the choice is invisible in the outputs) */
+#if defined(__ARM_ARCH_6M__)
+#define QFI_FX_NO_LONG_MUL 1
+#else
+#define QFI_FX_NO_LONG_MUL 0
+#endif
+
 /* 1 when every tap has zero low 16 bits (t = th 2^16: dyadic taps such as
  * binomial/16 masks, kernels and weights), which qfi_fx_tap_sum_pos_t16
  * needs */

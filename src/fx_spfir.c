@@ -157,7 +157,7 @@ qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *o
         if (!f->position_started) restart_position(f, p);
         f->p[h] = f->p[h + n] = p;
         const qf_fx_pos *pp = &f->p[h + 1];
-        if (f->taps16) {
+        if (QFI_FX_NO_LONG_MUL && f->taps16) {
             f->last.p = qfi_fx_tap_sum_pos_t16(f->a, pp, n); /* exact, two MULS per term */
         } else {
             int64_t px = 0, py = 0, pz = 0;
