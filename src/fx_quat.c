@@ -1,47 +1,56 @@
 /*
  * Fixed-point quaternion functions and conversions (formats: qfilter/fx.h).
  *
- * log (half-angle vector of the shorter of q, -q). For unit q = (w, v),
- * w >= 0, s = |v| = sin(theta), theta = atan2(s, w) in [0, pi/2]. With the
- * half-angle identity sin(theta/2) = x, x^2 = (1 - w)/2 = s^2 / (2 (1 + w))
- * (the second form keeps full precision for small angles, where 1 - w
- * cancels), theta = 2 asin(x) and
- *     log q = v theta / s = v P(x^2) / sqrt((1 + w)/2),   P(t) = asin(sqrt t)/sqrt t,
- * because x / s = 1 / sqrt(2 (1 + w)). For theta <= pi/4 (w >= s) this
- * needs x^2 <= sin^2(pi/8) = 0.1464, where a degree-6 polynomial for P
- * errs below 3e-11; beyond, the roles of w and s swap (theta = pi/2 - phi,
- * sin(phi) = w, cos(phi) = s) and phi takes the same polynomial, with s
- * and 1/s from one more 1/sqrt. No division, no data-dependent loop.
+ * The kernels of a filter step are built for ARMv6-M (Cortex-M0/M0+, MULS
+ * only: src/fx_inline.h's split products) and run unchanged on every
+ * target, so every build gives the same bits.
  *
- * exp: for |v| <= pi/4, cos|v| and sin|v|/|v| by degree-4 polynomials in
- * |v|^2 (error < 3e-10); beyond, |v| and the axis from
- * 1/sqrt(|v|^2), the angle (Q30, int64) reduced modulo pi/2 against pi/2
- * in Q60 (error 2^-30 rad per quarter turn), the same polynomials on the
- * remainder and the quadrant's signs.
+ * log (half-angle vector of the shorter of q, -q). For unit q = (w, v),
+ * w >= 0 after the sign choice, theta = acos(w) in [0, pi/2] and
+ *     log q = v theta / sin(theta) = v G(1 - w),
+ * G(u) = theta / sin(theta) at cos(theta) = 1 - u, analytic in u up to
+ * u = 2 (theta = pi): one degree-10 polynomial covers the whole short arc
+ * (relative error <= 1.3e-8), with neither a square root nor a division
+ * (G is smooth, so 1 - w needs no extra precision at small angles: G(u) =
+ * 1 + u/3 + ..., and v carries the angle). This replaced the half-angle
+ * asin series with a 1/sqrt (seed + two Newton steps), which on ARMv6-M
+ * cost 3.5 times as much.
+ *
+ * exp: for |v| <= pi/2, cos|v| and sin|v|/|v| by degree-5 polynomials in
+ * u = (|v|/2)^2 <= (pi/4)^2; for pi/2 < |v| <= pi the same on v/2 and
+ * exp(v) = exp(v/2)^2 = (2 c^2 - 1, 2 c s); beyond (exp_scaled with large
+ * horizons, huge kernels), |v| and the axis from 1/sqrt(|v|^2), the angle
+ * (Q30, int64) reduced modulo pi/2 against pi/2 in Q60 (error 2^-30 rad
+ * per quarter turn), polynomials on the remainder and the quadrant's signs.
  */
 #include <math.h>
 
 #include "fx_inline.h"
 
-/* Polynomials in t, Q1.30, lowest power first: least-squares fits on 4000
- * Chebyshev nodes of the interval (near-minimax; tools: numpy polyfit),
- * fewer terms than the Taylor series for the same accuracy. Max error with
- * the coefficients rounded to Q1.30, over a dense grid:
- * asin(sqrt t)/sqrt t on [0, 0.1465] (x^2 <= sin^2(pi/8)): 2.1e-11;
- * cos(sqrt t) and sin(sqrt t)/sqrt t on [0, 0.62] (|v| <= pi/4 and a
- * reduced angle's rounding margin): 2.5e-10 and 3.0e-10. */
-static const int32_t asin_coef[7] = {1073741824, 178956968, 80530943, 47922580,
-                                     32856411,   21779146,  28832493};
+/* exp beyond pi (exp_large): polynomials in t = phi^2, Q1.30, lowest power
+ * first, least-squares fits on 4000 Chebyshev nodes (near-minimax; tools:
+ * numpy polyfit). Max error with the coefficients rounded to Q1.30, over a
+ * dense grid: cos(sqrt t) and sin(sqrt t)/sqrt t on [0, 0.62] (a reduced
+ * angle |phi| <= pi/4 and its rounding margin): 2.5e-10 and 3.0e-10. */
 static const int32_t cos_coef[5] = {1073741824, -536870908, 44739188, -1491062, 26175};
 static const int32_t sinc_coef[5] = {1073741824, -178956970, 8947844, -213022, 2918};
+
+/* G(u) = theta / sin(theta) with cos(theta) = 1 - u, u in [0, 1] (theta in
+ * [0, pi/2], the short arc): analytic in u up to its singularity at u = 2
+ * (theta = pi), so one degree-10 polynomial covers the whole arc (a plain
+ * least-squares fit on Chebyshev nodes errs 2.8e-9). The coefficients are
+ * refitted against the integer evaluation (Horner with qfi_fx_mulsp, whose
+ * floors lose about 1 ulp per step; three rounds of fitting the residual),
+ * which errs <= 1.3e-8 over [0, 1] (relative: G >= 1) and 9e-10 at
+ * u = 1 (theta = pi/2). Largest partial sum pi/2 < 2. */
+static const int32_t log_coef[11] = {1073741825, 357913589, 143181291, 61106146,  29253016, 3433844,
+                                     30417241,   -39821593, 46197643,  -26564356, 7771068};
 
 #define PIO2_Q30        1686629713
 #define PIO2_Q60        1811004864519280640LL
 #define PIO2_Q30_HI     ((int64_t)(PIO2_Q60 >> 30))
 #define PIO2_Q30_LO     ((int64_t)(PIO2_Q60 & 0x3FFFFFFFLL))
 #define TWO_OVER_PI_Q21 1335088
-/* (pi/4)^2 in Q56: the small-angle branch of exp */
-#define PIO4_SQ_Q56 44448746703040240ULL
 
 /* sum c_k t^k in Q1.30 for 0 <= t < 1: every partial sum stays below 2 in
  * magnitude, so the products are 32 x 32 bits */
@@ -53,18 +62,6 @@ static inline int32_t horner(const int32_t *c, int n, int32_t t)
     return acc;
 }
 
-/* asin-based angle factor: 2 asin(x) / x for x^2 = a2 / (4 u), u = (1 + b)/2,
- * returned with 1/sqrt(u): P(x^2) / sqrt(u), Q1.30 (about 1..1.2) */
-static inline int32_t half_angle_factor(uint64_t a2_q60, int32_t b)
-{
-    const uint64_t u = (uint64_t)(((int64_t)QF_FX_ONE + b) >> 1);     /* Q30, in [1/2, 1] */
-    const int32_t rr = (int32_t)qfi_fx_rsqrt_q30(u, 30);              /* 1/sqrt(u) < 1.42 */
-    const int32_t rr2 = (int32_t)((qfi_fx_mul64(rr, rr)) >> 30);      /* 1/u <= 1.18 (b >= 0.707) */
-    const int32_t a2 = (int32_t)(a2_q60 >> 30);                       /* a^2 <= 1, Q30 */
-    const int32_t x2 = (int32_t)((qfi_fx_mul64(a2, rr2)) >> 32);      /* a^2 / (4u), Q30 */
-    return (int32_t)(((int64_t)horner(asin_coef, 7, x2) * rr) >> 30); /* Q30, <= 1.2 */
-}
-
 qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
 {
     int32_t w = q.w, x = q.x, y = q.y, z = q.z;
@@ -74,39 +71,95 @@ qf_fx_vec3 qfi_fx_log(qf_fx_quat q)
         y = qfi_fx_neg(y);
         z = qfi_fx_neg(z);
     }
-    const uint64_t s2 = (uint64_t)(qfi_fx_mul64(x, x)) + (uint64_t)(qfi_fx_mul64(y, y)) +
-                        (uint64_t)(qfi_fx_mul64(z, z)); /* Q60 */
-    const uint64_t w2 = (uint64_t)(qfi_fx_mul64(w, w));
-    int32_t k;       /* log = v k */
-    int k_frac = 30; /* theta <= pi/4: k <= 1.11 in Q1.30; beyond k <= 2.22 in Q2.29 */
-    if (w2 >= s2) {
-        k = half_angle_factor(s2, w); /* theta / s directly */
-    } else {
-        /* theta = pi/2 - phi, sin(phi) = w, cos(phi) = s, phi <= pi/4 */
-        const int32_t rs = (int32_t)qfi_fx_rsqrt_q30(s2, 60);                   /* 1/s <= 1.42 */
-        const int32_t s = (int32_t)(((int64_t)(int32_t)(s2 >> 30) * rs) >> 30); /* s, Q30 */
-        const int32_t f = half_angle_factor(w2, s);                             /* phi / w */
-        const int32_t phi = (int32_t)((qfi_fx_mul64(w, f)) >> 30);              /* Q30 */
-        k = (int32_t)((qfi_fx_mul64((PIO2_Q30 - phi), rs)) >> 31);
-        k_frac = 29;
-    }
-    const int sh = k_frac + 2; /* Q30 x Q(k_frac) -> Q28 */
-    qf_fx_vec3 v = {qfi_fx_sat32((qfi_fx_mul64(x, k)) >> sh),
-                    qfi_fx_sat32((qfi_fx_mul64(y, k)) >> sh),
-                    qfi_fx_sat32((qfi_fx_mul64(z, k)) >> sh)};
+    /* log q = v theta / sin(theta) = v G(1 - w): one polynomial over the
+     * whole short arc, no square root (see log_coef) */
+    const qfi_fx_sp zs = qfi_fx_split(QF_FX_ONE - w);
+    int32_t g = log_coef[10];
+    for (int k = 9; k >= 0; k--)
+        g = log_coef[k] + qfi_fx_mulsp(qfi_fx_split(g), zs, 30);
+    const qfi_fx_sp gs = qfi_fx_split(g);
+    /* Q1.30 x Q1.30 -> Q3.28, rounded (a zero component stays zero) */
+    qf_fx_vec3 v = {qfi_fx_mulsp_rn(qfi_fx_split(x), gs, 32),
+                    qfi_fx_mulsp_rn(qfi_fx_split(y), gs, 32),
+                    qfi_fx_mulsp_rn(qfi_fx_split(z), gs, 32)};
     return v;
 }
 
-/* exp for |v| <= pi/4 + a little: v Q3.28 components, n2 = |v|^2 Q56 */
-static qf_fx_quat exp_small(const int32_t v[3], uint64_t n2)
+/* cos(2 sqrt u) and sin(2 sqrt u) / (2 sqrt u), u = (theta/2)^2 in Q1.30 up to
+ * (pi/4)^2 (theta <= pi/2): degree 5, refitted against this integer
+ * evaluation (qfi_fx_mulsp steps, the last qfi_fx_mulsp4): <= 1.8e-9 and
+ * 1.7e-9 over [0, (pi/4)^2]; 1 at u = 0 exactly. Partial sums in
+ * [-2, 2/3] (cos) and [-2/3, 2/15] (sinc). */
+static const int32_t cos_u_coef[6] = {1073741824, -2147483620, 715827355,
+                                      -95440050,  6805932,     -286374};
+static const int32_t sinc_u_coef[6] = {1073741824, -715827880, 143165545,
+                                       -13634574,  756688,     -26322};
+
+static int32_t poly_u(const int32_t c[6], qfi_fx_sp u)
 {
-    const int32_t t = (int32_t)(n2 >> 26); /* Q30, < 0.62 */
-    const int32_t c = horner(cos_coef, 5, t);
-    const int32_t s = horner(sinc_coef, 5, t);
-    qf_fx_quat q = {qfi_fx_sat32(c), qfi_fx_sat32((qfi_fx_mul64(v[0], s)) >> 28),
-                    qfi_fx_sat32((qfi_fx_mul64(v[1], s)) >> 28),
-                    qfi_fx_sat32((qfi_fx_mul64(v[2], s)) >> 28)};
-    return q;
+    int32_t acc = c[5];
+    for (int k = 4; k >= 1; k--)
+        acc = c[k] + qfi_fx_mulsp(qfi_fx_split(acc), u, 30);
+    return c[0] + qfi_fx_mulsp4(qfi_fx_split(acc), u, 30);
+}
+
+/* |v|^2 >> sh for Q3.28 components, rounded to within 1 ulp: the exact
+ * square sum of the split halves. sh = 28 (|v_c| <= pi/2) gives (|v|/2)^2
+ * in Q1.30, sh = 30 (|v_c| <= pi) (|v|/4)^2; every partial sum fits int32
+ * (h <= 12868, 3 h^2 2^(32 - sh) < 2^31) and the low squares uint32. */
+static int32_t half_angle_sq(const int32_t v[3], int sh)
+{
+    int32_t hh = 0, hl = 0;
+    uint32_t ll = 0;
+    for (int c = 0; c < 3; c++) {
+        const qfi_fx_sp s = qfi_fx_split(v[c]);
+        hh += s.h * s.h;
+        hl += s.h * s.l;
+        ll += (uint32_t)(s.l * s.l);
+    }
+    return hh * (1 << (32 - sh)) + ((hl + (1 << (sh - 18))) >> (sh - 17)) +
+           (int32_t)((ll + (1u << (sh - 1))) >> sh);
+}
+
+#define PIO2_Q28    421657428 /* pi/2 in Q3.28 */
+#define PI_Q28      843314857 /* pi */
+#define PIO4_SQ_Q30 662337939 /* (pi/4)^2 in Q1.30 */
+
+/* exp(v) for |v| <= pi (Q3.28 components), or 0 when |v| is beyond: up to
+ * pi/2 from the polynomials directly (u = (|v|/2)^2), beyond from the half
+ * angle and exp(v) = exp(v/2)^2 = (2 c^2 - 1, 2 c s v/2), c = cos|v/2| <=
+ * cos(pi/4), so no product overflows. */
+static int exp_poly(const int32_t v[3], qf_fx_quat *out)
+{
+    int32_t m = 0;
+    for (int c = 0; c < 3; c++) {
+        const int32_t a = v[c] < 0 ? qfi_fx_neg(v[c]) : v[c];
+        m = a > m ? a : m;
+    }
+    if (m > PI_Q28) return 0;
+    int half = m > PIO2_Q28;
+    int32_t u = half ? 0 : half_angle_sq(v, 28);
+    if (half || u > PIO4_SQ_Q30) {
+        half = 1;
+        u = half_angle_sq(v, 30);
+        if (u > PIO4_SQ_Q30) return 0;
+    }
+    const qfi_fx_sp us = qfi_fx_split(u);
+    const int32_t c = poly_u(cos_u_coef, us);
+    const qfi_fx_sp sc = qfi_fx_split(poly_u(sinc_u_coef, us));
+    const int sh = half ? 29 : 28; /* Q3.28 x Q1.30 -> Q1.30, halved when half */
+    qf_fx_quat q = {c, qfi_fx_mulsp4(qfi_fx_split(v[0]), sc, sh),
+                    qfi_fx_mulsp4(qfi_fx_split(v[1]), sc, sh),
+                    qfi_fx_mulsp4(qfi_fx_split(v[2]), sc, sh)};
+    if (half) {
+        const qfi_fx_sp cs = qfi_fx_split(c);
+        q.w = qfi_fx_mulsp_rn(cs, cs, 29) - QF_FX_ONE;
+        q.x = qfi_fx_mulsp_rn(cs, qfi_fx_split(q.x), 29);
+        q.y = qfi_fx_mulsp_rn(cs, qfi_fx_split(q.y), 29);
+        q.z = qfi_fx_mulsp_rn(cs, qfi_fx_split(q.z), 29);
+    }
+    *out = q;
+    return 1;
 }
 
 /* exp(tau v) for any angle: v != 0 gives the axis, theta = tau |v| */
@@ -168,23 +221,39 @@ static uint64_t norm2_vec(const int32_t v[3])
 qf_fx_quat qfi_fx_exp(qf_fx_vec3 v)
 {
     const int32_t c[3] = {v.x, v.y, v.z};
-    const uint64_t n2 = norm2_vec(c);
-    if (n2 <= PIO4_SQ_Q56) return exp_small(c, n2);
-    return exp_large(c, n2, QF_FX_TAU_ONE);
+    qf_fx_quat q;
+    if (exp_poly(c, &q)) return q;
+    return exp_large(c, norm2_vec(c), QF_FX_TAU_ONE);
 }
 
 qf_fx_quat qfi_fx_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
 {
     if (tau_q24 <= 0) return QF_FX_QUAT_IDENTITY;
     const int32_t c[3] = {v.x, v.y, v.z};
+    if (tau_q24 == QF_FX_TAU_ONE) return qfi_fx_exp(v);
+    if ((tau_q24 & 0xFFFFFF) == 0) {
+        /* an integer horizon k: tau v = k v exactly (the general path below
+         * gives the same values), one MULS per component when |k v_c| stays
+         * below pi: (|v_c| >> 16) k < pi 2^12 bounds |v_c| k below 2^30 */
+        const int32_t k = tau_q24 >> 24;
+        int32_t s[3];
+        int small = 1;
+        for (int i = 0; i < 3; i++) {
+            const int32_t a = c[i] < 0 ? qfi_fx_neg(c[i]) : c[i];
+            small = small && (a >> 16) * k < (PI_Q28 >> 16);
+            s[i] = small ? c[i] * k : 0;
+        }
+        qf_fx_quat q;
+        if (small && exp_poly(s, &q)) return q;
+    }
     const int64_t s0 = (qfi_fx_mul64(c[0], tau_q24)) >> 24,
                   s1 = (qfi_fx_mul64(c[1], tau_q24)) >> 24,
                   s2 = (qfi_fx_mul64(c[2], tau_q24)) >> 24;
-    const int64_t lim = (int64_t)1 << 29; /* 2 rad per component: the square sum fits */
-    if (s0 < lim && s0 > -lim && s1 < lim && s1 > -lim && s2 < lim && s2 > -lim) {
+    const int64_t lim = PI_Q28; /* the polynomial range */
+    if (s0 <= lim && s0 >= -lim && s1 <= lim && s1 >= -lim && s2 <= lim && s2 >= -lim) {
         const int32_t s[3] = {(int32_t)s0, (int32_t)s1, (int32_t)s2};
-        const uint64_t n2 = norm2_vec(s);
-        if (n2 <= PIO4_SQ_Q56) return exp_small(s, n2);
+        qf_fx_quat q;
+        if (exp_poly(s, &q)) return q;
     }
     return exp_large(c, norm2_vec(c), tau_q24);
 }
@@ -192,20 +261,35 @@ qf_fx_quat qfi_fx_exp_scaled(qf_fx_vec3 v, int32_t tau_q24)
 #if defined(__ARM_ARCH_6M__)
 /* a b = ah bh 2^32 + (ah bl + al bh) 2^16 + al bl with 16-bit halves (ah, bh
  * signed, al, bl unsigned): each partial product fits 32 bits, so MULS
- * gives it exactly */
+ * gives it exactly. The two middle products are added to the (hi, lo)
+ * words with an explicit carry: gcc's int64 arithmetic on ARMv6-M spills,
+ * this form is 30 instructions instead of 42. */
 int64_t qfi_fx_mul64_v6m(int32_t a, int32_t b)
 {
     const int32_t ah = a >> 16, bh = b >> 16;
     const int32_t al = (int32_t)((uint32_t)a & 0xFFFFu), bl = (int32_t)((uint32_t)b & 0xFFFFu);
-    const int64_t mid = (int64_t)(ah * bl) + (int64_t)(al * bh); /* each |.| < 2^31 */
-    return (int64_t)(ah * bh) * 4294967296LL + mid * 65536 + (int64_t)((uint32_t)al * (uint32_t)bl);
+    uint32_t lo = (uint32_t)al * (uint32_t)bl;
+    int32_t hi = ah * bh;
+    const int32_t m1 = ah * bl, m2 = al * bh; /* each |.| < 2^31 */
+    uint32_t t = lo + ((uint32_t)m1 << 16);
+    hi += (m1 >> 16) + (t < lo);
+    lo = t;
+    t = lo + ((uint32_t)m2 << 16);
+    hi += (m2 >> 16) + (t < lo);
+    return (int64_t)(((uint64_t)(uint32_t)hi << 32) | t);
 }
 
 uint64_t qfi_fx_umul64_v6m(uint32_t a, uint32_t b)
 {
     const uint32_t ah = a >> 16, bh = b >> 16, al = a & 0xFFFFu, bl = b & 0xFFFFu;
-    const uint64_t mid = (uint64_t)(ah * bl) + (uint64_t)(al * bh);
-    return ((uint64_t)(ah * bh) << 32) + (mid << 16) + (uint64_t)(al * bl);
+    uint32_t lo = al * bl, hi = ah * bh;
+    const uint32_t m1 = ah * bl, m2 = al * bh;
+    uint32_t t = lo + (m1 << 16);
+    hi += (m1 >> 16) + (t < lo);
+    lo = t;
+    t = lo + (m2 << 16);
+    hi += (m2 >> 16) + (t < lo);
+    return ((uint64_t)hi << 32) | t;
 }
 #endif
 
