@@ -5,7 +5,6 @@
 
 #define MS 1000000LL
 
-
 /* Smooth wandering rotation: each step turns by a slowly varying small
  * rotation (up to ~3 degrees). */
 static void smooth_sequence(qf_quat *q, int n, uint64_t seed)
