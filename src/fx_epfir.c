@@ -27,6 +27,7 @@ qf_status qf_fx_epfir_init(qf_fx_epfir *f, const qf_fx_epfir_settings *settings)
     f->past = past;
     f->future = future;
     f->n = past + future + 1;
+    f->taps16 = qfi_fx_taps16(f->a, f->n);
     qf_fx_epfir_reset(f);
     return QF_OK;
 }
@@ -104,15 +105,7 @@ qf_status qf_fx_epfir_step(qf_fx_epfir *f, const qf_fx_sample *in, qf_fx_pose *o
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, p);
         f->p[h] = f->p[h + n] = p;
-        int64_t px = 0, py = 0, pz = 0;
-        const qf_fx_pos *pp = &f->p[h + 1];
-        for (int k = 0; k < n; k++) {
-            px += qfi_fx_mul64(f->a[k], pp[k].x);
-            py += qfi_fx_mul64(f->a[k], pp[k].y);
-            pz += qfi_fx_mul64(f->a[k], pp[k].z);
-        }
-        f->last.p =
-            qfi_fx_pos(qfi_fx_sat32(px >> 30), qfi_fx_sat32(py >> 30), qfi_fx_sat32(pz >> 30));
+        f->last.p = qfi_fx_pos_tap_sum(f->a, &f->p[h + 1], n, f->taps16);
     } else {
         f->last.p = p;
     }

@@ -342,4 +342,21 @@ static inline qf_fx_pos qfi_fx_pos(int32_t x, int32_t y, int32_t z)
     return p;
 }
 
+/* sum_k t_k x_k >> 30 over a position window, exact and saturated (the FIR
+ * kernels and the predictor's trace weights, Q1.30, sum |t| <= 3.99 checked
+ * at init): on ARMv6-M two MULS per term when every tap has zero low halves
+ * (taps16 = qfi_fx_taps16(t, n), set at init), else 32 x 32 -> 64-bit
+ * products; both give the same value */
+static inline qf_fx_pos qfi_fx_pos_tap_sum(const int32_t *t, const qf_fx_pos *x, int n, int taps16)
+{
+    if (QFI_FX_NO_LONG_MUL && taps16) return qfi_fx_tap_sum_pos_t16(t, x, n);
+    int64_t sx = 0, sy = 0, sz = 0;
+    for (int k = 0; k < n; k++) {
+        sx += qfi_fx_mul64(t[k], x[k].x);
+        sy += qfi_fx_mul64(t[k], x[k].y);
+        sz += qfi_fx_mul64(t[k], x[k].z);
+    }
+    return qfi_fx_pos(qfi_fx_sat32(sx >> 30), qfi_fx_sat32(sy >> 30), qfi_fx_sat32(sz >> 30));
+}
+
 #endif

@@ -101,19 +101,7 @@ qf_status qf_fx_predict_step(qf_fx_predict *p, qf_status upstream, const qf_fx_p
         const qf_fx_vec3 *vv = &p->v[p->head + 1];
         const qf_fx_pos *dd = &p->dp[p->head + 1];
         p->vbar = qfi_fx_tap_sum32(p->w, vv, n, 30);
-        if (QFI_FX_NO_LONG_MUL && p->w16) {
-            p->dbar = qfi_fx_tap_sum_pos_t16(p->w, dd, n); /* exact, two MULS per term */
-        } else {
-            int64_t dx = 0, dy = 0, dz = 0;
-            for (int k = 0; k < n; k++) {
-                const int32_t w = p->w[k]; /* 32 x 32 bit products */
-                dx += qfi_fx_mul64(w, dd[k].x);
-                dy += qfi_fx_mul64(w, dd[k].y);
-                dz += qfi_fx_mul64(w, dd[k].z);
-            }
-            p->dbar =
-                qfi_fx_pos(qfi_fx_sat32(dx >> 30), qfi_fx_sat32(dy >> 30), qfi_fx_sat32(dz >> 30));
-        }
+        p->dbar = qfi_fx_pos_tap_sum(p->w, dd, n, p->w16);
     }
     extrapolate(p);
     *out = p->last;

@@ -156,19 +156,7 @@ qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *o
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, p);
         f->p[h] = f->p[h + n] = p;
-        const qf_fx_pos *pp = &f->p[h + 1];
-        if (QFI_FX_NO_LONG_MUL && f->taps16) {
-            f->last.p = qfi_fx_tap_sum_pos_t16(f->a, pp, n); /* exact, two MULS per term */
-        } else {
-            int64_t px = 0, py = 0, pz = 0;
-            for (int k = 0; k < n; k++) {
-                px += qfi_fx_mul64(f->a[k], pp[k].x);
-                py += qfi_fx_mul64(f->a[k], pp[k].y);
-                pz += qfi_fx_mul64(f->a[k], pp[k].z);
-            }
-            f->last.p =
-                qfi_fx_pos(qfi_fx_sat32(px >> 30), qfi_fx_sat32(py >> 30), qfi_fx_sat32(pz >> 30));
-        }
+        f->last.p = qfi_fx_pos_tap_sum(f->a, &f->p[h + 1], n, f->taps16);
     } else {
         f->last.p = p;
     }

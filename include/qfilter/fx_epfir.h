@@ -21,6 +21,7 @@ typedef struct qf_fx_epfir {
     qf_fx_guard guard;
     int past, future, n, head, count, position_started;
     int32_t a[QF_MAX_TAPS]; /* Q1.30 */
+    int taps16;             /* every a has zero low 16 bits: exact 2-MULS position sums */
     qf_fx_quat q[2 * QF_MAX_TAPS];
     qf_fx_pos p[2 * QF_MAX_TAPS];
     qf_fx_pose last;
