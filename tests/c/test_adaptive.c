@@ -141,43 +141,6 @@ static void check_rejection_with(const qf_adaptive_settings *settings, bad_fn ba
     assert_memory_equal(clean, dirty, sizeof clean);
 }
 
-static void check_rejection_is_invisible(bad_fn bad, qf_status expect)
-{
-    check_rejection_with(NULL, bad, expect);
-}
-
-static void test_repeated_timestamp(void **state)
-{
-    check_rejection_is_invisible(repeat_ts, QF_REJECT_TIME);
-    check_rejection_is_invisible(repeat_identical, QF_REJECT_TIME);
-}
-static void test_backward_time(void **state)
-{
-    check_rejection_is_invisible(backwards, QF_REJECT_TIME);
-}
-static void test_nonfinite(void **state)
-{
-    check_rejection_is_invisible(nan_q, QF_REJECT_NONFINITE);
-    check_rejection_is_invisible(inf_p, QF_REJECT_NONFINITE);
-}
-static void test_zero_nonunit_lost(void **state)
-{
-    check_rejection_is_invisible(zero_q, QF_REJECT_ZERO);
-    check_rejection_is_invisible(nonunit_q, QF_REJECT_NONUNIT);
-    check_rejection_is_invisible(lost, QF_REJECT_LOST);
-}
-
-static void test_before_first_sample(void **state)
-{
-    qf_adaptive f = make(NULL);
-    qf_sample s = tu_sample(100, QF_QUAT_IDENTITY);
-    s.q.x = NAN;
-    qf_pose out;
-    assert_int_equal(qf_adaptive_step(&f, &s, &out), QF_REJECT_NONFINITE);
-    assert_memory_equal(&out.q, &QF_QUAT_IDENTITY, sizeof out.q);
-    assert_true(out.p.x == 0.0f && out.p.y == 0.0f && out.p.z == 0.0f);
-}
-
 /* A reset restarts the history on the sample: the output is the sample and
  * the warm-up of n + 1 samples starts again; reset() forgets everything. */
 static void test_resets(void **state)
@@ -601,11 +564,6 @@ int main(void)
         cmocka_unit_test(test_constant_velocity_is_extrapolated_exactly),
         cmocka_unit_test(test_constant_input_is_fixed_point),
         cmocka_unit_test(test_blend_extremes),
-        cmocka_unit_test(test_repeated_timestamp),
-        cmocka_unit_test(test_backward_time),
-        cmocka_unit_test(test_nonfinite),
-        cmocka_unit_test(test_zero_nonunit_lost),
-        cmocka_unit_test(test_before_first_sample),
         cmocka_unit_test(test_resets),
         cmocka_unit_test(test_positions),
         cmocka_unit_test(test_extremes_stay_finite),

@@ -49,7 +49,7 @@ static void test_bad_samples_leave_no_trace(void **state)
     static qf_chain clean, dirty, before;
     for (int predict = 0; predict <= 1; predict++) {
         for (int f = 0; f < QF_FILTER_COUNT; f++) {
-            for (int kind = 0; kind < 8; kind++) {
+            for (int kind = 0; kind < 9; kind++) {
                 init_chain(&clean, (qf_family)f, predict);
                 init_chain(&dirty, (qf_family)f, predict);
                 for (int i = 0; i < N_SAMPLES; i++) {
@@ -61,7 +61,7 @@ static void test_bad_samples_leave_no_trace(void **state)
                     assert_memory_equal(&a, &b, sizeof a);
                     assert_pose_finite(&a);
                     if (i != 50) continue;
-                    qf_sample bad = s; /* same timestamp: a repeat */
+                    qf_sample bad = s; /* kind 0: the sample repeated */
                     qf_status expect = QF_REJECT_TIME;
                     switch (kind) {
                     case 0:
@@ -98,6 +98,10 @@ static void test_bad_samples_leave_no_trace(void **state)
                         bad.t_ns += 1;
                         bad.p.z = -INFINITY;
                         expect = QF_REJECT_NONFINITE;
+                        break;
+                    case 8: /* the same time with new data */
+                        bad.q = qf_quat_mul(tu_axis_angle(0, 1, 0, 0.1), s.q);
+                        bad.p.x += 1.0f;
                         break;
                     }
                     qf_pose held;

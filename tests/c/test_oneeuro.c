@@ -5,12 +5,6 @@
 
 #define DT_NS 8333333 /* 120 Hz */
 
-static qf_vec3 test_position(int i)
-{
-    qf_vec3 p = {0.1f * sinf(0.05f * (float)i), 1.6f + 0.01f * (float)(i % 7), -0.3f};
-    return p;
-}
-
 static float norm3(qf_vec3 v) { return sqrtf(v.x * v.x + v.y * v.y + v.z * v.z); }
 
 static qf_oneeuro make(float min_cutoff, float beta)
@@ -23,7 +17,7 @@ static qf_oneeuro make(float min_cutoff, float beta)
     return f;
 }
 
-/* A smooth, noisy, non-planar rotation: the input of the bad-input tests. */
+/* A smooth, noisy, non-planar rotation. */
 static qf_quat wobble(int i, uint64_t *rng)
 {
     double t = i / 120.0;
@@ -94,76 +88,6 @@ static void test_higher_beta_less_lag(void **state)
     assert_true(lag1 < lag0);
     assert_true(lag2 < lag1);
     assert_true(lag2 > 0.0);
-}
-
-/* Runs n samples of wobble(); if extra_at >= 0 a bad sample built by `bad`
- * is inserted after sample extra_at. Returns the outputs of the n good ones. */
-#include "bad_samples.h"
-
-static void run(int n, int extra_at, bad_fn bad, qf_status expect, qf_pose *outs)
-{
-    qf_oneeuro f;
-    assert_int_equal(qf_oneeuro_init(&f, NULL), QF_OK);
-    uint64_t rng = 42;
-    qf_sample s;
-    for (int i = 0; i < n; i++) {
-        s = tu_sample(5000000 + (int64_t)i * DT_NS, wobble(i, &rng));
-        s.flags = QF_SAMPLE_POSITION;
-        s.p = test_position(i);
-        qf_oneeuro_step(&f, &s, &outs[i]);
-        assert_pose_finite(&outs[i]);
-        if (i == extra_at) {
-            qf_oneeuro before = f;
-            qf_sample b = bad(&s);
-            qf_pose o;
-            assert_int_equal(qf_oneeuro_step(&f, &b, &o), expect);
-            assert_memory_equal(&o, &outs[i], sizeof o);
-            assert_memory_equal(&before, &f, sizeof f);
-        }
-    }
-}
-
-static void check_rejection_is_invisible(bad_fn bad, qf_status expect)
-{
-    enum { N = 300 };
-    qf_pose clean[N], dirty[N];
-    run(N, -1, bad, expect, clean);
-    run(N, 100, bad, expect, dirty);
-    /* every later output finite and bit-identical to the run without it */
-    assert_memory_equal(clean, dirty, sizeof clean);
-}
-
-/* The famous bug: a 1€ filter that divides by dt = 0 emits NaN for ever. */
-static void test_repeated_timestamp(void **state)
-{
-    check_rejection_is_invisible(repeat_ts, QF_REJECT_TIME);
-    check_rejection_is_invisible(repeat_identical, QF_REJECT_TIME);
-}
-static void test_backward_time(void **state)
-{
-    check_rejection_is_invisible(backwards, QF_REJECT_TIME);
-}
-static void test_nonfinite(void **state)
-{
-    check_rejection_is_invisible(nan_q, QF_REJECT_NONFINITE);
-    check_rejection_is_invisible(inf_p, QF_REJECT_NONFINITE);
-}
-static void test_zero_nonunit_lost(void **state)
-{
-    check_rejection_is_invisible(zero_q, QF_REJECT_ZERO);
-    check_rejection_is_invisible(nonunit_q, QF_REJECT_NONUNIT);
-    check_rejection_is_invisible(lost, QF_REJECT_LOST);
-}
-
-static void test_before_first_sample(void **state)
-{
-    qf_oneeuro f = make(1.0f, 0.3f);
-    qf_sample s = tu_sample(100, QF_QUAT_IDENTITY);
-    s.q.x = NAN;
-    qf_pose out;
-    assert_int_equal(qf_oneeuro_step(&f, &s, &out), QF_REJECT_NONFINITE);
-    assert_memory_equal(&out.q, &QF_QUAT_IDENTITY, sizeof out.q);
-    assert_true(out.p.x == 0.0f && out.p.y == 0.0f && out.p.z == 0.0f);
 }
 
 /* A reset restarts on the sample: the output is the input, the velocity 0. */
@@ -352,11 +276,6 @@ int main(void)
         cmocka_unit_test(test_constant_input_is_fixed_point),
         cmocka_unit_test(test_step_response_monotone),
         cmocka_unit_test(test_higher_beta_less_lag),
-        cmocka_unit_test(test_repeated_timestamp),
-        cmocka_unit_test(test_backward_time),
-        cmocka_unit_test(test_nonfinite),
-        cmocka_unit_test(test_zero_nonunit_lost),
-        cmocka_unit_test(test_before_first_sample),
         cmocka_unit_test(test_jump_and_gap_reset),
         cmocka_unit_test(test_positions),
         cmocka_unit_test(test_extremes_stay_finite),
