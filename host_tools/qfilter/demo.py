@@ -143,11 +143,12 @@ def main(argv=None) -> int:
     # the settling after a turn does not count as "held still"
     pad = np.pad(speed, 15, mode="edge")
     slow = np.max([pad[k:k + len(speed)] for k in range(31)], axis=0) < 0.1
-    print(f"{'filter':<16} {'rms err (deg)':>13} {'rms slow (deg)':>14} {'lag (samples)':>13} "
-          f"{'lag (ms)':>9} {'max dev. golden (deg)':>22}")
     entries = read_settings(golden_dir / "settings.txt")
     names = {name for name, _ in entries}
     entries += [(fam, fam) for fam in families if fam not in names]
+    width = max(16, max(len(name) for name, _ in entries))
+    print(f"{'filter':<{width}} {'rms err (deg)':>13} {'rms slow (deg)':>14} {'lag (samples)':>13} "
+          f"{'lag (ms)':>9} {'max dev. golden (deg)':>22}")
     for fam, settings in entries:
         with tempfile.NamedTemporaryFile("w", suffix=".cfg", delete=False) as cfg:
             cfg.write(settings + "\n")
@@ -166,7 +167,7 @@ def main(argv=None) -> int:
         dev_s = "n/a" if dev is None else f"{dev:.2e}"
         if abs(lag) < 0.005:
             lag = 0.0  # print 0.00, not -0.00
-        print(f"{fam:<16} {err:>13.3f} {err_slow:>14.3f} {lag:>13.2f} {lag * mean_dt_ms:>9.1f} "
+        print(f"{fam:<{width}} {err:>13.3f} {err_slow:>14.3f} {lag:>13.2f} {lag * mean_dt_ms:>9.1f} "
               f"{dev_s:>22}")
     return 0
 
