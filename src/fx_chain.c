@@ -7,7 +7,7 @@
 int qf_fx_family_supported(qf_family family)
 {
     return family == QF_FILTER_NONE || family == QF_FILTER_SPFIR || family == QF_FILTER_EPFIR ||
-           family == QF_FILTER_DES || family == QF_FILTER_KALMAN;
+           family == QF_FILTER_DES || family == QF_FILTER_KALMAN || family == QF_FILTER_ONEEURO;
 }
 
 qf_status qf_fx_chain_init(qf_fx_chain *ch, const qf_config *c)
@@ -48,6 +48,12 @@ qf_status qf_fx_chain_init(qf_fx_chain *ch, const qf_config *c)
         st = qf_fx_kalman_init(&ch->f.kalman, &s);
         break;
     }
+    case QF_FILTER_ONEEURO: {
+        qf_oneeuro_settings s = c->s.oneeuro;
+        s.guard = c->guard;
+        st = qf_fx_oneeuro_init(&ch->f.oneeuro, &s);
+        break;
+    }
     default:
         break;
     }
@@ -75,6 +81,9 @@ void qf_fx_chain_reset(qf_fx_chain *ch)
     case QF_FILTER_KALMAN:
         qf_fx_kalman_reset(&ch->f.kalman);
         break;
+    case QF_FILTER_ONEEURO:
+        qf_fx_oneeuro_reset(&ch->f.oneeuro);
+        break;
     default:
         break;
     }
@@ -94,6 +103,8 @@ static qf_status family_step(qf_fx_chain *ch, const qf_fx_sample *in, qf_fx_pose
         return qf_fx_des_step(&ch->f.des, in, out);
     case QF_FILTER_KALMAN:
         return qf_fx_kalman_step(&ch->f.kalman, in, out);
+    case QF_FILTER_ONEEURO:
+        return qf_fx_oneeuro_step(&ch->f.oneeuro, in, out);
     default:
         return QF_ERR_PARAM;
     }
@@ -135,6 +146,9 @@ qf_status qf_fx_chain_last(const qf_fx_chain *ch, qf_fx_pose *out)
     case QF_FILTER_KALMAN:
         *out = ch->f.kalman.last;
         break;
+    case QF_FILTER_ONEEURO:
+        *out = ch->f.oneeuro.last;
+        break;
     default:
         return QF_ERR_PARAM;
     }
@@ -152,6 +166,8 @@ static const qf_fx_guard *chain_guard(const qf_fx_chain *ch)
         return &ch->f.des.guard;
     case QF_FILTER_KALMAN:
         return &ch->f.kalman.guard;
+    case QF_FILTER_ONEEURO:
+        return &ch->f.oneeuro.guard;
     default:
         return &ch->f.none.guard;
     }

@@ -3,11 +3,8 @@
  * qf_chain (qfilter/chain.h) and selected by the same settings text: parse
  * with qf_config_parse() and pass the qf_config here; init converts the
  * settings to the fixed-point formats once. Families: none, spfir, epfir,
- * des, kalman. The 1€ filter (oneeuro) has no fixed-point build: its
- * adaptive cutoff needs alpha = r / (1 + r) with r = 2π f_c dt, a division
- * per sample over a dynamic range (f_c = min_cutoff + beta |ω̂|, dt from
- * the timestamps, both unbounded) that no single Q format holds without a
- * per-sample normalisation; qf_fx_chain_init returns QF_ERR_PARAM for it.
+ * des, kalman, oneeuro (its adaptive cutoff by a per-sample reciprocal with
+ * exponent tracking, qfilter/fx_oneeuro.h).
  */
 #ifndef QFILTER_FX_CHAIN_H
 #define QFILTER_FX_CHAIN_H
@@ -19,6 +16,7 @@
 #include "qfilter/fx_epfir.h"
 #include "qfilter/fx_kalman.h"
 #include "qfilter/fx_none.h"
+#include "qfilter/fx_oneeuro.h"
 #include "qfilter/fx_predict.h"
 #include "qfilter/fx_spfir.h"
 
@@ -35,6 +33,7 @@ typedef struct qf_fx_chain {
         qf_fx_epfir epfir;
         qf_fx_des des;
         qf_fx_kalman kalman;
+        qf_fx_oneeuro oneeuro;
     } f;
     qf_fx_predict predictor;
 } qf_fx_chain;

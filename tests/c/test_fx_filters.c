@@ -212,7 +212,7 @@ static void test_settings_outside_fixed_point(void **state)
 {
     (void)state;
     static qf_fx_chain fx;
-    qf_config c = config("oneeuro");
+    qf_config c = config("adaptive"); /* no fixed-point build */
     assert_int_equal(qf_fx_family_supported(c.family), 0);
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
     c = config("spfir kernel=-3,1,5"); /* a = (-3,1,5)/3: tap 5/3 ok, sum |a| = 3 ok */
@@ -310,8 +310,14 @@ static void test_kalman_ca_covariance_freezes(void **state)
 static void test_chain_every_family(void **state)
 {
     (void)state;
-    const char *texts[] = {
-        "none", "spfir", "epfir", "des", "kalman", "spfir predict=1", "kalman model=ca predict=2"};
+    const char *texts[] = {"none",
+                           "spfir",
+                           "epfir",
+                           "des",
+                           "kalman",
+                           "spfir predict=1",
+                           "kalman model=ca predict=2",
+                           "oneeuro predict=2"};
     static qf_fx_chain fx;
     for (unsigned k = 0; k < sizeof texts / sizeof texts[0]; k++) {
         qf_config c = config(texts[k]);

@@ -20,7 +20,8 @@ MAX_DEG = 0.01
 
 # every fixed-point family, the predictor after the guard alone and after
 # both FIRs, the firmware's profiled settings, asymmetric and causal kernels, both DES
-# interpolations, both Kalman models
+# interpolations, both Kalman models, the 1€ filter (defaults; and another cutoff
+# trade-off with the predictor)
 SETTINGS = {
     "none": "none",
     "none_pred": "none predict=2 trace=4 trace_weights=uniform",
@@ -35,6 +36,8 @@ SETTINGS = {
     "edes": "des alpha=0.5 tau=1.5 interp=lerp",
     "kalman_cv": "kalman model=cv process=0.001 measure=0.1",
     "kalman_ca": "kalman model=ca process=0.0001 measure=0.01 tau=1.5",
+    "oneeuro": "oneeuro",
+    "oneeuro_pred": "oneeuro min_cutoff=0.5 beta=3 d_cutoff=2 beta_position=50 predict=2 trace=5",
 }
 
 
@@ -91,9 +94,9 @@ def test_fixed_point_matches_reference(name):
           f" ({row['datasets'][1]})  max |dp| {max(row['bundled'][3], row['datasets'][3]):.1e} m")
 
 
-def test_oneeuro_has_no_fixed_point_build():
+def test_family_without_fixed_point_build():
     with pytest.raises(qb.QfError):
-        qb.FxChain("oneeuro")
+        qb.FxChain("adaptive")
 
 
 def test_fixed_point_kernels_through_the_binding():
