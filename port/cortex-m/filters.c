@@ -37,13 +37,14 @@ const qfp_filter qfp_filters[] = {
      "0.00625,0.005,0.00375,0.0025,0.00125 "
      "speed_window=4 speed_lag=1"},
     /* the fixed-point build (qf_fx_chain, include/qfilter/fx_chain.h), same
-     * settings; oneeuro has no fixed-point build */
+     * settings */
     {"none_fx", "none"},
     {"spfir5_pred_fx", "spfir kernel=1,4,6,4,1 predict=2 trace=5"},
     {"epfir5_fx", "epfir kernel=1,4,6,4,1"},
     {"des_fx", "des alpha=0.3 tau=1"},
     {"kalman_cv_fx", "kalman model=cv process=0.001 measure=0.1"},
     {"kalman_ca_fx", "kalman model=ca process=0.001 measure=0.1"},
+    {"oneeuro_fx", "oneeuro min_cutoff=1 beta=0.5 d_cutoff=1"},
 };
 const unsigned qfp_filter_count = sizeof qfp_filters / sizeof qfp_filters[0];
 

@@ -37,6 +37,9 @@ size_t qfp_fx_ram(const qf_config *cfg)
     case QF_FILTER_KALMAN:
         n = sizeof(qf_fx_kalman);
         break;
+    case QF_FILTER_ONEEURO:
+        n = sizeof(qf_fx_oneeuro);
+        break;
     default:
         break;
     }
