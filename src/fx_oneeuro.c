@@ -112,9 +112,10 @@ static void step_position(qf_fx_oneeuro *f, qf_fx_pos p, qfi_fx_uf dt, qfi_fx_uf
     smooth3(f->v_hat, v, g_d);
     const qfi_fx_uf speed = qfi_fx_uf_norm3(f->v_hat, 20);
     const int32_t alpha = QF_FX_ONE - one_minus_alpha(dt, uf(f->k_min), uf(f->k_beta_p), speed);
-    /* p̂ + alpha (p - p̂) stays between p̂ and p: inside Q11.20 */
+    /* p̂ + alpha (p - p̂) stays between p̂ and p: inside Q11.20 (the sum in
+     * int64: p - p̂ and its scaled part may exceed int32) */
     for (int c = 0; c < 3; c++)
-        *hat[c] += (int32_t)qfi_fx_mul_q30_64(d[c], alpha);
+        *hat[c] = (int32_t)(*hat[c] + qfi_fx_mul_q30_64(d[c], alpha));
 }
 
 qf_status qf_fx_oneeuro_step(qf_fx_oneeuro *f, const qf_fx_sample *in, qf_fx_pose *out)
