@@ -160,7 +160,8 @@ qf_status qf_fx_oneeuro_step(qf_fx_oneeuro *f, const qf_fx_sample *in, qf_fx_pos
                              (int32_t)((qfi_fx_mul64(half.y, alpha) + (1 << 29)) >> 30),
                              (int32_t)((qfi_fx_mul64(half.z, alpha) + (1 << 29)) >> 30)};
     const qf_fx_quat moved = qfi_fx_mul_unit(f->last.q, qfi_fx_exp(step));
-    f->last.q = qfi_fx_scale_unit(moved, qfi_fx_norm2_q58(moved));
+    const uint64_t n2 = qfi_fx_norm2_q58(moved); /* 1 within a few ulp: never degenerate */
+    if (n2 >= QFI_FX_MIN_NORM2_Q58) f->last.q = qfi_fx_scale_unit(moved, n2);
     if (f->guard.has_position) step_position(f, p, dt, per_s, g_d);
     *out = f->last;
     return QF_OK;
