@@ -154,14 +154,18 @@ static inline int64_t qfi_fx_uf_scale(int64_t x, qfi_fx_uf a, int64_t limit)
     return v > limit ? limit : v < -limit ? -limit : v;
 }
 
-/* d a / 2^30 for |d| < 2^62 and a Q1.30 factor a in [0, 2^30], floored,
- * exact: d = h 2^30 + l with 0 <= l < 2^30, so |h a| < 2^63 and l a < 2^60 */
+/* d a / 2^30 rounded to nearest, for |d| < 2^62 and a Q1.30 factor a in
+ * [0, 2^30], exact: d = h 2^30 + l with 0 <= l < 2^30, so |h a| < 2^62 and
+ * l a < 2^60. Rounded, not floored: the 1€ states integrate this product
+ * over about 1/alpha steps, where a floor's bias of half an ulp per step
+ * added up to 1.2e-5 m on positions (measured against the authors'
+ * package, tests/py/test_fx_reference.py). */
 static inline int64_t qfi_fx_mul_q30_64(int64_t d, int32_t a)
 {
     // cppcheck-suppress shiftNegativeLHS
     const int64_t h = d >> 30;
     const int64_t l = d - h * ((int64_t)1 << 30);
-    return h * a + ((l * a) >> 30);
+    return h * a + ((l * a + ((int64_t)1 << 29)) >> 30);
 }
 
 /* |v| of an int64 vector with frac fractional bits, as a qfi_fx_uf: the

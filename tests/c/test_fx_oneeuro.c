@@ -104,9 +104,11 @@ static void test_mantissa_exponent_arithmetic(void **state)
     assert_true(qfi_fx_uf_scale(-((int64_t)1 << 32), big, (int64_t)1 << 61) == -((int64_t)1 << 61));
     assert_true(qfi_fx_uf_scale(12345, tiny, (int64_t)1 << 61) == 0);
     assert_true(qfi_fx_uf_scale(-3, one, 100) == -3);
-    /* the exact int64 x Q30 product */
+    /* the int64 x Q30 product, rounded to nearest (3.5 -> 4, -3.5 -> -3) */
     assert_true(qfi_fx_mul_q30_64(-((int64_t)1 << 61), QF_FX_ONE) == -((int64_t)1 << 61));
-    assert_true(qfi_fx_mul_q30_64(((int64_t)1 << 61) + 7, QF_FX_ONE / 2) == ((int64_t)1 << 60) + 3);
+    assert_true(qfi_fx_mul_q30_64(((int64_t)1 << 61) + 7, QF_FX_ONE / 2) == ((int64_t)1 << 60) + 4);
+    assert_true(qfi_fx_mul_q30_64(-7, QF_FX_ONE / 2) == -3);
+    assert_true(qfi_fx_mul_q30_64(-8, QF_FX_ONE / 4) == -2);
 }
 
 /* Smooth wobbling motion with noise and positions at 120 Hz, jittered

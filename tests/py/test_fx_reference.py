@@ -118,3 +118,48 @@ def test_fixed_point_kernels_through_the_binding():
         assert np.abs(v - rv).max() < 2e-8
         e = qb.lib.qf_fx_quat_exp(qb.fx_vec3(rv)).to_np()
         assert min(np.abs(e - qa).max(), np.abs(e + qa).max()) < 2e-8
+
+
+def _one_euro_authors(x, t_ns, mincutoff, beta, dcutoff):
+    """The authors' reference package (PyPI OneEuroFilter, float64)."""
+    from OneEuroFilter import OneEuroFilter
+
+    f = OneEuroFilter(freq=120.0, mincutoff=mincutoff, beta=beta, dcutoff=dcutoff)
+    return np.array([f(float(v), float(t) * 1e-9) for v, t in zip(x, t_ns)])
+
+
+@pytest.mark.parametrize("beta", [0.0, 0.5, 30.0])
+def test_fixed_point_oneeuro_against_authors_package(beta):
+    """The fixed-point 1€ filter against the authors' package (an oracle
+    nobody here wrote): a rotation about a fixed axis is exactly the scalar
+    1€ filter on the angle (docs/filters.md), and a position along x is the
+    scalar filter on x. 120 Hz with ±1 ms jitter, from t = 1 s (the package
+    takes t = 0 as "no timestamp")."""
+    rng = np.random.default_rng(81)
+    n = 1200
+    t_s = 1.0 + np.arange(n) / 120.0 + rng.uniform(-1e-3, 1e-3, n)
+    t_ns = np.round(t_s * 1e9).astype(np.int64)
+    s = np.arange(n) / 120.0
+    x = 0.4 * np.sin(1.3 * s) + 0.2 * np.sin(5.0 * s) * (s > 2) + 0.01 * rng.normal(size=n)
+    theta = 3.0 * x
+    axis = np.array([0.3, -0.5, 0.81])
+    axis /= np.linalg.norm(axis)
+    q = np.concatenate([np.cos(theta / 2)[:, None], np.sin(theta / 2)[:, None] * axis], axis=1)
+    p = np.stack([x, np.zeros(n), np.zeros(n)], axis=1)
+    st, qo, po = qb.FxChain(f"oneeuro min_cutoff=1 beta={beta} d_cutoff=1 "
+                            f"beta_position={beta}").run(t_ns, q, p)
+    assert all(qb.STATUS[k] == "ok" for k in st)
+    along = qo[:, 1:] @ axis
+    theta_out = 2.0 * np.arctan2(along, qo[:, 0])
+    err_angle = np.max(np.abs(theta_out - _one_euro_authors(theta, t_ns, 1.0, beta, 1.0)))
+    err_pos = np.max(np.abs(po[:, 0] - _one_euro_authors(x, t_ns, 1.0, beta, 1.0)))
+    print(f"\nfixed-point oneeuro beta={beta}: angle {err_angle:.2e} rad, position {err_pos:.2e} m")
+    # angle: the float32 output rounding (6e-8 relative) and the
+    # fixed-point steps (~1e-8 rad each, damped); measured <= 1.2e-7 rad.
+    # Positions: p̂ is kept in Q11.20 (ulp 9.5e-7 m) and rounded every step;
+    # with e <- (1 - alpha) e + u, u uniform in ±0.5 ulp and alpha ~ 0.05
+    # (1 Hz at 120 Hz) the error has sigma ~ 0.9 ulp, about 3 ulp at most
+    # over 1200 samples: measured <= 2.9e-6 m (a floored product, biased by
+    # half an ulp per step, gave 1.2e-5 m)
+    assert err_angle < 5e-7, err_angle
+    assert err_pos < 4e-6, err_pos
