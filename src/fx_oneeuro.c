@@ -155,11 +155,18 @@ qf_status qf_fx_oneeuro_step(qf_fx_oneeuro *f, const qf_fx_sample *in, qf_fx_pos
     const qfi_fx_uf speed = qfi_fx_uf_norm3(f->omega_hat, 28);
     const int32_t alpha = QF_FX_ONE - one_minus_alpha(dt, uf(f->k_min), uf(f->k_beta), speed);
     /* slerp(q̂, q, alpha) = q̂ exp(alpha log(q̂⁻¹ q)), renormalised so the
-     * products' rounding cannot drift q̂ off the unit sphere */
+     * products' rounding cannot drift q̂ off the unit sphere. The product
+     * is the exact one (int64 sums, rounded once), not the split-product
+     * kernel: q̂ integrates it with weight 1 - alpha, and at rest, where the
+     * operands barely change from step to step, the split product's
+     * dropped low-half terms (up to 5 ulp) act as a bias that adds up to
+     * about 1/alpha times itself (measured on a resting recording,
+     * min_cutoff 0.05 Hz: 8.7e-5 degrees against the float64 reference,
+     * 8.5e-6 with the exact product) */
     const qf_fx_vec3 step = {(int32_t)((qfi_fx_mul64(half.x, alpha) + (1 << 29)) >> 30),
                              (int32_t)((qfi_fx_mul64(half.y, alpha) + (1 << 29)) >> 30),
                              (int32_t)((qfi_fx_mul64(half.z, alpha) + (1 << 29)) >> 30)};
-    const qf_fx_quat moved = qfi_fx_mul_unit(f->last.q, qfi_fx_exp(step));
+    const qf_fx_quat moved = qf_fx_quat_mul(f->last.q, qfi_fx_exp(step));
     const uint64_t n2 = qfi_fx_norm2_q58(moved); /* 1 within a few ulp: never degenerate */
     if (n2 >= QFI_FX_MIN_NORM2_Q58) f->last.q = qfi_fx_scale_unit(moved, n2);
     if (f->guard.has_position) step_position(f, p, dt, per_s, g_d);

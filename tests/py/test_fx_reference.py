@@ -38,6 +38,10 @@ SETTINGS = {
     "kalman_ca": "kalman model=ca process=0.0001 measure=0.01 tau=1.5",
     "oneeuro": "oneeuro",
     "oneeuro_pred": "oneeuro min_cutoff=0.5 beta=3 d_cutoff=2 beta_position=50 predict=2 trace=5",
+    # alpha = 0.0026 at rest (120 Hz): q̂ integrates its rounding over ~400
+    # samples (with beta = 0 fast motion drives the lag to 180 degrees, where
+    # the short arc flips and the float builds diverge from float64 as well)
+    "oneeuro_slow": "oneeuro min_cutoff=0.05 beta=30 d_cutoff=2 beta_position=500",
 }
 
 
