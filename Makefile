@@ -85,7 +85,7 @@ test-asan: $(ASAN_BIN)
 
 # The library must build warning-free with clang too (and gcc above).
 test-clang:
-	$(MAKE) --no-print-directory BUILD=$(BUILD)/clang CC=clang lib tools
+	$(MAKE) --no-print-directory BUILD=$(BUILD)/clang CC=clang lib tools test-c
 
 # ---- host tools: capture reader, qf-replay, qfc-dump -----------------------
 HOST_DIR   := host_tools/c
