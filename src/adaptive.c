@@ -195,8 +195,8 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
     /* q_{i-k} sits at h + w - k (the window [h+1, h+w] is oldest..newest) */
     qf_vec3 x[QF_ADAPTIVE_MAX_TAPS];
     const qf_quat q_inv = qfi_conj(q);
-    /* the library's out-of-line log (the short arc of q_i^-1 q_{i-k}): one
-     * copy of the kernel keeps the step small enough for the M0+ flash */
+    /* the library's out-of-line log (the short arc of q_i^-1 q_{i-k}),
+     * called n times: one copy of the kernel keeps the step's code small */
     const int m = f->speed_window, lag = f->speed_lag;
     qf_vec3 xm = qfi_vec3(0.0f, 0.0f, 0.0f); /* x_M, M = speed_window <= n (init) */
     for (int k = 1; k <= n; k++) {
