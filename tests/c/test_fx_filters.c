@@ -19,26 +19,6 @@ static qf_config config(const char *text)
 
 static double quat_norm(qf_quat q) { return sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z); }
 
-/* Smooth wobbling motion with noise, positions, at 120 Hz. */
-static qf_sample motion(int i, uint64_t *st, double speed, double noise)
-{
-    double t = i / 120.0;
-    double ax = sin(0.7 * t) + 0.2, ay = cos(0.3 * t), az = 0.5;
-    double angle = speed * t + 0.3 * sin(2.0 * t);
-    qf_quat q = tu_axis_angle(ax, ay, az, angle);
-    qf_quat n = tu_axis_angle(tu_rand(st) - 0.5, tu_rand(st) - 0.5, tu_rand(st) - 0.5 + 1e-3,
-                              noise * tu_rand(st));
-    qf_quat r = {q.w * n.w - q.x * n.x - q.y * n.y - q.z * n.z,
-                 q.w * n.x + q.x * n.w + q.y * n.z - q.z * n.y,
-                 q.w * n.y - q.x * n.z + q.y * n.w + q.z * n.x,
-                 q.w * n.z + q.x * n.y - q.y * n.x + q.z * n.w};
-    if (i % 7 == 3) r = (qf_quat){-r.w, -r.x, -r.y, -r.z}; /* antipodal flips: silent */
-    qf_sample s = tu_sample(1000000 + (int64_t)i * 8333333, r);
-    s.flags = QF_SAMPLE_POSITION;
-    s.p = (qf_vec3){(float)sin(t), (float)(0.5 * cos(t)), (float)(1.6 + 0.01 * t)};
-    return s;
-}
-
 /* Run text through both builds; largest angle and position difference,
  * statuses identical. */
 static void compare_with_float(const char *text, double speed, double noise, double max_angle,
@@ -52,7 +32,7 @@ static void compare_with_float(const char *text, double speed, double noise, dou
     uint64_t st = 42;
     double worst = 0, worst_p = 0;
     for (int i = 0; i < 1500; i++) {
-        qf_sample s = motion(i, &st, speed, noise);
+        qf_sample s = tu_wobble(i, &st, speed, noise, 0, 0);
         qf_pose a, b;
         qf_status sa = qf_chain_step(&fl, &s, &a);
         qf_status sb = qf_fx_chain_step_float(&fx, &s, &b);
@@ -118,10 +98,7 @@ static void test_extremes_large_rotations(void **state)
             double a = i % 5 == 0 ? 3.14159265358979 : 3.1398;
             qf_quat step = tu_axis_angle(1.0, tu_rand(&st), 0.3, a);
             static qf_quat q = {1, 0, 0, 0};
-            qf_quat r = {q.w * step.w - q.x * step.x - q.y * step.y - q.z * step.z,
-                         q.w * step.x + q.x * step.w + q.y * step.z - q.z * step.y,
-                         q.w * step.y - q.x * step.z + q.y * step.w + q.z * step.x,
-                         q.w * step.z + q.x * step.y - q.y * step.x + q.z * step.w};
+            qf_quat r = tu_mul(q, step);
             double n = quat_norm(r);
             q = (qf_quat){(float)(r.w / n), (float)(r.x / n), (float)(r.y / n), (float)(r.z / n)};
             qf_sample s = tu_sample(1000 + (int64_t)i * 8333333, q);
@@ -336,7 +313,7 @@ static void test_chain_every_family(void **state)
         int32_t status[40];
         qf_status single[40];
         for (int i = 0; i < 40; i++)
-            in[i] = motion(i, &st, 1.0, 0.01);
+            in[i] = tu_wobble(i, &st, 1.0, 0.01, 0, 0);
         for (int i = 0; i < 40; i++)
             single[i] = qf_fx_chain_step_float(&fx, &in[i], &one[i]);
         qf_fx_chain_reset(&fx);

@@ -111,27 +111,6 @@ static void test_mantissa_exponent_arithmetic(void **state)
     assert_true(qfi_fx_mul_q30_64(-8, QF_FX_ONE / 4) == -2);
 }
 
-/* Smooth wobbling motion with noise and positions at 120 Hz, jittered
- * sample times. */
-static qf_sample motion(int i, uint64_t *st, double speed, double noise)
-{
-    double t = i / 120.0;
-    double ax = sin(0.7 * t) + 0.2, ay = cos(0.3 * t), az = 0.5;
-    double angle = speed * t + 0.3 * sin(2.0 * t);
-    qf_quat q = tu_axis_angle(ax, ay, az, angle);
-    qf_quat n = tu_axis_angle(tu_rand(st) - 0.5, tu_rand(st) - 0.5, tu_rand(st) - 0.5 + 1e-3,
-                              noise * tu_rand(st));
-    qf_quat r = {q.w * n.w - q.x * n.x - q.y * n.y - q.z * n.z,
-                 q.w * n.x + q.x * n.w + q.y * n.z - q.z * n.y,
-                 q.w * n.y - q.x * n.z + q.y * n.w + q.z * n.x,
-                 q.w * n.z + q.x * n.y - q.y * n.x + q.z * n.w};
-    if (i % 7 == 3) r = (qf_quat){-r.w, -r.x, -r.y, -r.z};
-    qf_sample s = tu_sample(1000000 + (int64_t)i * 8333333 + (int64_t)(tu_rand(st) * 1e6), r);
-    s.flags = i % 11 == 5 ? 0 : QF_SAMPLE_POSITION; /* some samples without a position */
-    s.p = (qf_vec3){(float)sin(t), (float)(0.5 * cos(t)), (float)(1.6 + 0.01 * t)};
-    return s;
-}
-
 /* The float build rounds to float32 (~1e-7 per operation): the difference
  * is its error. */
 static void test_matches_float(void **state)
@@ -151,7 +130,7 @@ static void test_matches_float(void **state)
         uint64_t st = 42;
         double worst = 0, worst_p = 0;
         for (int i = 0; i < 3000; i++) {
-            qf_sample s = motion(i, &st, 2.0, 0.02);
+            qf_sample s = tu_wobble(i, &st, 2.0, 0.02, 1, 11);
             if (i == 1500) s.t_ns += 400000000; /* a gap: reset_gap, restart */
             if (i >= 1500) s.t_ns += 400000000;
             qf_pose a, b;
@@ -180,7 +159,7 @@ static void test_alpha_limits(void **state)
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
     uint64_t st = 1;
     for (int i = 0; i < 200; i++) {
-        qf_sample s = motion(i, &st, 3.0, 0.05);
+        qf_sample s = tu_wobble(i, &st, 3.0, 0.05, 1, 11);
         qf_pose o;
         qf_status r = qf_fx_chain_step_float(&fx, &s, &o);
         assert_int_equal(r, QF_OK);
@@ -193,7 +172,7 @@ static void test_alpha_limits(void **state)
     st = 1;
     qf_pose first;
     for (int i = 0; i < 200; i++) {
-        qf_sample s = motion(i, &st, 3.0, 0.05);
+        qf_sample s = tu_wobble(i, &st, 3.0, 0.05, 1, 11);
         qf_pose o;
         assert_int_equal(qf_fx_chain_step_float(&fx, &s, &o), QF_OK);
         if (i == 0) first = o;
@@ -227,10 +206,7 @@ static void test_extremes(void **state)
         for (int i = 0; i < 600; i++) {
             const double a = i % 5 == 0 ? 3.14159265358979 : 3.1398;
             qf_quat step = tu_axis_angle(1.0, tu_rand(&st), 0.3, i % 3 ? a : 1e-7);
-            qf_quat r = {q.w * step.w - q.x * step.x - q.y * step.y - q.z * step.z,
-                         q.w * step.x + q.x * step.w + q.y * step.z - q.z * step.y,
-                         q.w * step.y - q.x * step.z + q.y * step.w + q.z * step.x,
-                         q.w * step.z + q.x * step.y - q.y * step.x + q.z * step.w};
+            qf_quat r = tu_mul(q, step);
             const double n = quat_norm(r);
             q = (qf_quat){(float)(r.w / n), (float)(r.x / n), (float)(r.y / n), (float)(r.z / n)};
             /* 1 ns apart mostly, three times 2^62 ns (the gap check is

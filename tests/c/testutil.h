@@ -58,6 +58,43 @@ static inline double tu_rand(uint64_t *state)
     return (double)((x * 2685821657736338717ull) >> 11) / 9007199254740992.0;
 }
 
+/* Hamilton product written out in the test (independent of the library's
+ * qf_quat_mul, whose fixed-point and float twins the tests compare). */
+static inline qf_quat tu_mul(qf_quat a, qf_quat b)
+{
+    qf_quat r = {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
+                 a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+                 a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+                 a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+    return r;
+}
+
+/* Smooth wobbling motion at 120 Hz (speed rad/s about a drifting axis) with
+ * random tangent noise of up to `noise` rad, an antipodal flip every 7th
+ * sample (silent by the guard's rule) and positions; `jitter` adds up to
+ * 1 ms of random sample-time jitter, and with no_position_every = K > 0
+ * every K-th sample (i % K == K / 2) carries no position. */
+static inline qf_sample tu_wobble(int i, uint64_t *st, double speed, double noise, int jitter,
+                                  int no_position_every)
+{
+    double t = i / 120.0;
+    double ax = sin(0.7 * t) + 0.2, ay = cos(0.3 * t), az = 0.5;
+    double angle = speed * t + 0.3 * sin(2.0 * t);
+    qf_quat q = tu_axis_angle(ax, ay, az, angle);
+    qf_quat n = tu_axis_angle(tu_rand(st) - 0.5, tu_rand(st) - 0.5, tu_rand(st) - 0.5 + 1e-3,
+                              noise * tu_rand(st));
+    qf_quat r = tu_mul(q, n);
+    if (i % 7 == 3) r = (qf_quat){-r.w, -r.x, -r.y, -r.z};
+    int64_t t_ns = 1000000 + (int64_t)i * 8333333;
+    if (jitter) t_ns += (int64_t)(tu_rand(st) * 1e6);
+    qf_sample s = tu_sample(t_ns, r);
+    s.flags = no_position_every > 0 && i % no_position_every == no_position_every / 2
+                  ? 0
+                  : QF_SAMPLE_POSITION;
+    s.p = (qf_vec3){(float)sin(t), (float)(0.5 * cos(t)), (float)(1.6 + 0.01 * t)};
+    return s;
+}
+
 #define assert_pose_finite(p) assert_true(tu_finite_pose(p))
 
 #endif
