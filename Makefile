@@ -30,13 +30,13 @@ DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrin
             gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm chromium \
             qemu-system-x86 busybox-static cpio kmod can-utils libusb-1.0-0-dev
 
-.PHONY: all lib tools captures fuzz-capture test test-c test-asan test-clang test-py deps venv bench demo sizes \
+.PHONY: all lib tools captures fuzz-capture test test-c test-asan test-clang test-py deps venv bench demo demo-all sizes \
         install uninstall clean lint coverage format help report
 
 all: lib tools
 
 help:
-	@echo "make demo      run the main job on the bundled default capture"
+	@echo "make demo      which filter, and what does it buy? (simulated head tracker; demo-all: every row)"
 	@echo "make report    design + sweeps + ranked tables/plots on every data condition (report/;"
 	@echo "               REPORT_ARGS=--full for the thesis grids)"
 	@echo "make tools     build/qf-replay and build/qfc-dump (host tools)"
@@ -142,7 +142,15 @@ captures: venv
 	$(VPY) -m qfilter.synth --preset default --out captures/synth_default
 	$(VPY) -m qfilter.synth --preset short --out captures/synth_short
 
-demo: tools venv
+# make demo: a simulated head tracker (qf-synth --preset head, into $(BUILD)/demo/),
+# every family swept and qf-tune run on it, a short table, a verdict and a picture;
+# make demo-all: the same with every swept setting, then every golden setting on the
+# bundled capture with its deviation from the golden file.
+demo: lib tools venv
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.demo --build $(BUILD)
+
+demo-all: lib tools venv
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.demo --build $(BUILD) --all
 	$(VPY) -m qfilter.demo --build $(BUILD) captures/synth_default.pss
 
 # ---- qf-view (host_tools/qfilter/viewer, docs/viewer.md) ------------------------

@@ -71,11 +71,27 @@ class SynthConfig:
     wander_hz: tuple = (0.05, 0.5)
     dropouts: int = 4  # runs on device 1 (device 0 gets one)
     dropout_len: tuple = (1, 4)
+    motion: str = "hand"  # "hand" (HandMotion) or "head" (HeadMotion)
+    # head motion only (HeadMotion; not written to a hand capture's truth header)
+    head_rest_s: tuple = (1.5, 3.0)  # held still
+    head_active_s: tuple = (4.0, 8.0)  # looking around: turns + sway
+    head_fixation_s: tuple = (0.3, 1.6)  # between two turns
+    head_turn_deg: tuple = (4.0, 60.0)  # log-uniform amplitude of a turn
+    head_sway_deg: tuple = (2.5, 1.5, 2.0)  # RMS (yaw, pitch, roll) of the sway while active
+    head_sway_hz: tuple = (0.1, 1.0)
+    head_rest_sway: float = 0.03  # sway left while held still (fraction)
 
 
 PRESETS = {
     "default": SynthConfig(),
     "short": SynthConfig(seed=3, duration_s=12.0, dropouts=2),
+    # a VR headset / optical head tracker at 60 Hz: head motion (HeadMotion), 0.5 deg
+    # white tangent noise (between docs/tuning.md's 0.3 and 1 deg conditions), a
+    # steady clock (0.3 ms jitter), a few 1-3 sample occlusions
+    "head": SynthConfig(seed=11, duration_s=20.0, t0_s=0.0, interval_mean_ms=1000.0 / 60,
+                        interval_std_ms=0.3, interval_corr=0.0, interval_min_ms=15.6,
+                        interval_max_ms=17.8, noise_deg=0.5, pos_noise_mm=0.3, dropouts=3,
+                        dropout_len=(1, 3), motion="head"),
 }
 # The presets' seeds were picked so that each bundled capture shows raw sign
 # flips (they occur only when the largest component changes, so some seeds
@@ -214,6 +230,114 @@ class HandMotion:
         return self.p0 + d
 
 
+def _smoothstep(u):
+    u = np.clip(u, 0.0, 1.0)
+    return u * u * (3 - 2 * u)
+
+
+class HeadMotion:
+    """Device 1's true pose for ``motion="head"``: a head (VR headset) that alternates
+    between being held still (``head_rest_s``) and looking around (``head_active_s``).
+
+    Looking around is a sequence of head turns (gaze shifts) with fixations between
+    them: amplitude log-uniform in ``head_turn_deg``, duration from the head-movement
+    main sequence, 0.2 s + 7.5 ms per degree (x0.85..1.2), minimum-jerk profile (peak
+    speed 1.875 x amplitude / duration), about an axis of the head frame that is mostly
+    yaw (y up), with some pitch pulled back towards level and a little roll; plus a
+    smooth sway (4 sinusoids per axis, ``head_sway_hz``, RMS ``head_sway_deg`` for
+    yaw, pitch, roll) that fades to ``head_rest_sway`` of itself over 0.5 s when the
+    head comes to rest. Calibrated against the OptiTrack head recording of VR play in
+    ../shared/datasets (speed median / p90 / p99 11.7 / 44 / 124 deg/s at 60 Hz, yaw
+    the largest axis): tests/py/test_synth.py compares the looking-around phases with
+    those figures."""
+
+    RAMP_S = 0.5
+
+    def __init__(self, cfg: SynthConfig, rng):
+        self.q_start = random_unit_quat(rng)
+        self.active = []  # (start, end) of the looking-around phases
+        self.turn_t0, self.turn_T, self.turn_vec = [], [], []
+        t = rng.uniform(*cfg.head_rest_s)
+        pitch = 0.0
+        lo, hi = (math.log(v) for v in cfg.head_turn_deg)
+        while t < cfg.duration_s + 1.0:
+            end = t + rng.uniform(*cfg.head_active_s)
+            self.active.append((t, end))
+            tc = t + rng.uniform(0.1, 0.4)
+            while True:
+                amp = math.exp(rng.uniform(lo, hi))
+                T = (0.2 + 0.0075 * amp) * rng.uniform(0.85, 1.2)
+                if tc + T > end:
+                    break
+                p_deg = float(np.clip(rng.normal(0.0, 0.2) * amp - 0.5 * pitch, -amp, amp))
+                pitch += p_deg
+                r_deg = rng.normal(0.0, 0.15) * amp
+                y_deg = math.sqrt(max(amp * amp - p_deg * p_deg - r_deg * r_deg, 0.0))
+                y_deg *= rng.choice([-1.0, 1.0])
+                self.turn_t0.append(tc)
+                self.turn_T.append(T)
+                self.turn_vec.append(np.radians([p_deg, y_deg, r_deg]))
+                tc += T + rng.uniform(*cfg.head_fixation_s)
+            t = end + rng.uniform(*cfg.head_rest_s)
+        self.turn_t0 = np.array(self.turn_t0)
+        self.turn_T = np.array(self.turn_T)
+        self.turn_vec = np.array(self.turn_vec).reshape(-1, 3)
+        ends = [self.q_start]
+        for v in self.turn_vec:
+            ends.append(qmul(ends[-1], qexp_rotvec(v)))
+        self.q_before = np.array(ends[:-1]).reshape(-1, 4)
+        n = 4
+        self.w_freq = rng.uniform(*cfg.head_sway_hz, size=(3, n))
+        self.w_phase = rng.uniform(0, 2 * np.pi, size=(3, n))
+        amp = rng.uniform(0.5, 1.0, size=(3, n))
+        rms = np.radians(np.asarray(cfg.head_sway_deg, dtype=float))[:, None]
+        self.w_amp = amp * rms / np.sqrt(0.5 * (amp**2).sum(axis=1, keepdims=True))
+        self.rest_sway = cfg.head_rest_sway
+        self.p0 = np.array([0.0, 1.65, 0.0])  # standing height, metres
+        self.p_freq = rng.uniform(0.05, 0.8, size=(3, 3))
+        self.p_phase = rng.uniform(0, 2 * np.pi, size=(3, 3))
+        self.p_amp = rng.uniform(0.005, 0.03, size=(3, 3))
+
+    def activity(self, t):
+        """1 while looking around, 0 while held still, smooth 0.5 s ramps between."""
+        t = np.asarray(t, dtype=np.float64)
+        e = np.zeros_like(t)
+        for a, b in self.active:
+            e += _smoothstep((t - a) / self.RAMP_S) * (1 - _smoothstep((t - b) / self.RAMP_S
+                                                                        + 1))
+        return e
+
+    def at_rest(self, t):
+        """True where the head is held still (no turn, sway at its rest level)."""
+        t = np.asarray(t, dtype=np.float64)
+        still = np.ones(t.shape, dtype=bool)
+        for a, b in self.active:
+            still &= (t < a) | (t > b)
+        return still
+
+    def orientation(self, t):
+        t = np.asarray(t, dtype=np.float64)
+        q = np.tile(self.q_start, (len(t), 1))
+        if len(self.turn_t0):
+            k = np.searchsorted(self.turn_t0, t, side="right") - 1
+            has = k >= 0
+            kk = np.clip(k, 0, None)
+            u = np.clip((t - self.turn_t0[kk]) / self.turn_T[kk], 0.0, 1.0)
+            s = u**3 * (10 - 15 * u + 6 * u * u)  # minimum-jerk profile
+            turn = qexp_rotvec(self.turn_vec[kk] * s[:, None])
+            q[has] = qmul(self.q_before[kk], turn)[has]
+        env = self.rest_sway + (1 - self.rest_sway) * self.activity(t)
+        sway = (self.w_amp[None] * np.sin(2 * np.pi * self.w_freq[None] * t[:, None, None]
+                                          + self.w_phase[None])).sum(axis=2)
+        return qmul(q, qexp_rotvec(sway * env[:, None]))
+
+    def position(self, t):
+        t = np.asarray(t, dtype=np.float64)
+        d = (self.p_amp[None] * np.sin(2 * np.pi * self.p_freq[None] * t[:, None, None]
+                                       + self.p_phase[None])).sum(axis=2)
+        return self.p0 + d
+
+
 def sample_times_ns(cfg: SynthConfig, rng) -> np.ndarray:
     n_max = int(cfg.duration_s * 1000 / cfg.interval_min_ms) + 2
     e = rng.normal(size=n_max)
@@ -252,7 +376,7 @@ def simulate(cfg: SynthConfig):
     t_ns = sample_times_ns(cfg, rng)
     t = (t_ns - t_ns[0]) * 1e-9
     n = len(t_ns)
-    hand = HandMotion(cfg, rng)
+    hand = HeadMotion(cfg, rng) if cfg.motion == "head" else HandMotion(cfg, rng)
     q_still = random_unit_quat(rng)
     p_still = np.array([-0.193, -0.185, 0.044])
     q_true = np.stack([np.tile(q_still, (n, 1)), hand.orientation(t)], axis=1)
@@ -267,8 +391,11 @@ def simulate(cfg: SynthConfig):
                      dropout_mask(n, cfg.dropouts, cfg.dropout_len, rng)], axis=1)
     q_meas[drop] = np.nan
     p_meas[drop] = np.nan
-    return dict(t_ns=t_ns, q_meas=q_meas, p_meas=p_meas, q_true=q_true, p_true=p_true,
-                dropout=drop)
+    out = dict(t_ns=t_ns, q_meas=q_meas, p_meas=p_meas, q_true=q_true, p_true=p_true,
+               dropout=drop)
+    if isinstance(hand, HeadMotion):
+        out["rest"] = hand.at_rest(t)
+    return out
 
 
 def write(cfg: SynthConfig, prefix) -> tuple:
@@ -283,13 +410,16 @@ def write(cfg: SynthConfig, prefix) -> tuple:
     comments = [
         "qf-synth ground truth of device 1 (moving) at the capture's sample times",
         "settings: " + " ".join(f"{f.name}={getattr(cfg, f.name)!r}".replace(" ", "")
-                                for f in fields(cfg)),
+                                for f in fields(cfg) if cfg.motion == "head"
+                                or not (f.name == "motion" or f.name.startswith("head_"))),
         "device 0 (held still): q=" + ",".join(f"{v:.9g}" for v in q0)
         + " p=" + ",".join(f"{v:.9g}" for v in p0),
     ]
-    qc.write_csv(truth, sim["t_ns"], sim["q_true"][:, 1], sim["p_true"][:, 1],
-                 extra={"dropout": sim["dropout"][:, 1].astype(np.int64)}, time_decimals=4,
-                 comments=comments)
+    extra = {"dropout": sim["dropout"][:, 1].astype(np.int64)}
+    if "rest" in sim:  # head motion: 1 where the head is held still
+        extra["rest"] = sim["rest"].astype(np.int64)
+    qc.write_csv(truth, sim["t_ns"], sim["q_true"][:, 1], sim["p_true"][:, 1], extra=extra,
+                 time_decimals=4, comments=comments)
     return pss, truth
 
 

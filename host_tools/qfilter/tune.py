@@ -230,22 +230,30 @@ def fitted_candidate(motion: qd.Stream, noise3: float, h: int, index: np.ndarray
     return Estimate(full.settings(), "adaptive", math.degrees(math.sqrt(mse / count)))
 
 
-def tune(rest: qd.Stream, motion: qd.Stream, h: int, families: Optional[Sequence[str]] = None
-         ) -> List[Estimate]:
-    """Every candidate's estimated error, best first. Never reads any truth."""
+def tune(rest: qd.Stream, motion: qd.Stream, h: int, families: Optional[Sequence[str]] = None,
+         progress=None) -> List[Estimate]:
+    """Every candidate's estimated error, best first. Never reads any truth.
+    progress(done, total, what): called before the first and after every candidate."""
     noise3 = noise_variance(rest)
     noise_deg = math.degrees(math.sqrt(noise3))
     idx = np.arange(qd.MAX_TAPS, len(motion.q))
     valid = np.all(np.isfinite(motion.q), axis=1)
     idx = idx[valid[idx]]
     res = []
-    for fam, s in candidates(h, noise_deg):
-        if families and fam not in families:
-            continue
+    grid = [(fam, s) for fam, s in candidates(h, noise_deg) if not families or fam in families]
+    fitted = (not families or "adaptive" in families) and len(idx) >= FIT_MIN_SAMPLES
+    total = len(grid) + int(fitted)
+    for k, (fam, s) in enumerate(grid):
+        if progress:
+            progress(k, total, fam)
         res.append(Estimate(s, fam, estimate_error(s, motion.t_ns, motion.q, noise3, h, idx)))
     # the fitted candidate needs rows enough for its 60 weights (and both cross-fit halves)
-    if (not families or "adaptive" in families) and len(idx) >= FIT_MIN_SAMPLES:
+    if fitted:
+        if progress:
+            progress(len(grid), total, "adaptive, fitted knot weights")
         res.append(fitted_candidate(motion, noise3, h, idx))
+    if progress:
+        progress(total, total, "done")
     res.sort(key=lambda e: e.rms_deg)
     return res
 
@@ -280,6 +288,26 @@ def lookahead_samples(text: str, motion: qd.Stream) -> int:
     return int(text)
 
 
+def _progress_bar():
+    """A tqdm bar on stderr for tune(progress=...): what is being estimated, k of N."""
+    state = {}
+
+    def progress(done, total, what):
+        from tqdm import tqdm
+
+        if "bar" not in state:
+            print(f"qf-tune: estimating the error of {total} candidates without truth "
+                  f"(one run each, two at look-ahead 0)", file=sys.stderr)
+            state["bar"] = tqdm(total=total, desc="qf-tune", unit="cand", file=sys.stderr)
+        bar = state["bar"]
+        bar.set_postfix_str(what, refresh=False)
+        bar.update(done - bar.n)
+        if done >= total:
+            bar.close()
+
+    return progress
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="qf-tune", description=__doc__.splitlines()[0])
     ap.add_argument("--rest", required=True, help="still capture (PATH or PATH:DEVICE)")
@@ -295,7 +323,7 @@ def main(argv=None) -> int:
         h = lookahead_samples(args.lookahead, motion)
         if h < 0:
             raise ValueError("the look-ahead must be >= 0")
-        res = tune(rest, motion, h, args.families)
+        res = tune(rest, motion, h, args.families, progress=_progress_bar())
         if not res:
             raise ValueError("no candidate")
     except (ValueError, OSError) as e:

@@ -167,3 +167,57 @@ def test_dropouts_are_nan_records(default):
     assert np.isnan(cap.p[nan1, 1]).all()
     assert np.isnan(cap.q[:, 0, 0]).sum() >= 1
     assert not np.isnan(truth.q).any()
+
+
+# ---- the head preset (make demo's capture) ----------------------------------------------
+def _speeds(t_ns, q):
+    r = rot(q)
+    return np.degrees((r[:-1].inv() * r[1:]).magnitude() / (np.diff(t_ns) * 1e-9))
+
+
+@pytest.fixture(scope="module")
+def head():
+    return synth.simulate(synth.PRESETS["head"])
+
+
+def test_head_preset_is_a_60_hz_tracker_with_the_stated_noise(head):
+    dt = np.diff(head["t_ns"]) * 1e-6
+    assert abs(np.mean(dt) - 1000 / 60) < 0.05 and dt.min() >= 15.6 and dt.max() <= 17.8
+    for d in range(2):
+        ok = ~head["dropout"][:, d]
+        err = np.degrees((rot(head["q_true"][ok, d]).inv() * rot(head["q_meas"][ok, d])).magnitude())
+        assert abs(np.sqrt(np.mean(err ** 2)) - 0.5) < 0.03
+    assert 1 <= head["dropout"][:, 1].sum() <= 9  # 3 runs of 1-3 samples (may overlap)
+
+
+def test_head_preset_moves_like_the_optitrack_head_recording(head):
+    from conftest import SHARED
+
+    sp = _speeds(head["t_ns"], head["q_true"][:, 1])
+    rest = head["rest"][1:] & head["rest"][:-1]
+    active = ~(head["rest"][1:] | head["rest"][:-1])
+    assert 0.2 < rest.mean() < 0.5  # held still about a third of the time
+    assert np.sqrt(np.mean(sp[rest] ** 2)) < 1.0  # deg/s: a residual sway only
+    got = np.percentile(sp[active], [50, 90, 99])
+    # the recording's figures at 60 Hz (every 2nd sample of the 120 Hz file): 11.7 / 44 / 124
+    want = np.array([11.7, 43.9, 123.5])
+    rec = SHARED / "datasets" / "vr_head_trajectory" / "optitrack_head_vr_gameplay_example0.csv"
+    if rec.is_file():  # measure them rather than trust the copy above
+        c = qc.read(rec)
+        want = np.percentile(_speeds(c.t_ns[::2], c.q[::2, 0]), [50, 90, 99])
+        assert np.allclose(want, [11.7, 43.9, 123.5], rtol=0.02)
+    assert np.all(got > 0.6 * want) and np.all(got < 1.6 * want), (got, want)
+    # yaw (the head frame's y axis) carries most of the motion, as in the recording
+    r = rot(head["q_true"][:, 1])
+    w = (r[:-1].inv() * r[1:]).as_rotvec()[active]
+    axis_rms = np.sqrt(np.mean(w ** 2, axis=0))
+    assert np.argmax(axis_rms) == 1 and axis_rms[1] > 1.5 * max(axis_rms[0], axis_rms[2])
+
+
+def test_head_truth_file_marks_the_rest_samples(tmp_path):
+    pss, truth = synth.write(synth.PRESETS["head"], tmp_path / "h")
+    lines = [ln for ln in truth.read_text().splitlines() if not ln.startswith("#")]
+    assert lines[0] == "t,qw,qx,qy,qz,px,py,pz,dropout,rest"
+    rest = np.array([ln.split(",")[-1] == "1" for ln in lines[1:]])
+    np.testing.assert_array_equal(rest, synth.simulate(synth.PRESETS["head"])["rest"])
+    assert qc.read(pss).ndev == 2
