@@ -419,28 +419,41 @@ def _plt():
 
 
 def plot_spectra(des: Design, signals, noises, path: Path) -> None:
-    """Figs 4.8/4.9: ΔΔT and angular-velocity spectra (dB) over ω/π."""
+    """Figs 4.8/4.9: ΔΔT and angular-velocity spectra (dB) over ω/π. A stream sampled
+    at a constant interval has no ΔΔT spectrum: when no stream has one, the figure is
+    the velocity spectra alone (and says so), not a column of empty panels."""
     plt = _plt()
     streams = list(signals) + list(noises)
     noise_ids = {id(s) for s in noises}
-    fig, axes = plt.subplots(len(streams), 2, figsize=(9, 2.2 * len(streams)), squeeze=False)
-    for row, s in zip(axes, streams):
-        om, p = interval_spectrum(s.t_ns, des.segment)
-        if np.max(p) > 0:
-            row[0].plot(om / np.pi, 10 * np.log10(np.maximum(p, np.max(p) * 1e-12)), lw=1)
-        else:
-            row[0].text(0.5, 0.5, "uniform sampling: ΔΔT = 0", ha="center", va="center",
-                        transform=row[0].transAxes)
-        row[0].set_ylabel("dB")
-        row[0].set_title(f"ΔΔT {s.name}", fontsize=8)
+    dtt = [interval_spectrum(s.t_ns, des.segment) for s in streams]
+    jitter = [bool(np.max(p) > 0) for _, p in dtt]
+    ncol = 2 if any(jitter) else 1
+    fig, axes = plt.subplots(len(streams), ncol, figsize=(4.8 * ncol + 0.6, 2.2 * len(streams)
+                                                         + 0.4), squeeze=False)
+    for row, s, (om, p), jit in zip(axes, streams, dtt, jitter):
+        if ncol == 2:
+            if jit:
+                row[0].plot(om / np.pi, 10 * np.log10(np.maximum(p, np.max(p) * 1e-12)), lw=1)
+            else:
+                row[0].text(0.5, 0.5, "constant sample interval: ΔΔT = 0", ha="center",
+                            va="center", transform=row[0].transAxes, fontsize=8)
+            row[0].set_ylabel("dB")
+            row[0].set_title(f"ΔΔT (sample-interval jitter) {s.name}", fontsize=8)
         om, p = velocity_spectrum(s.t_ns, s.q, des.segment, des.mean_interval)
-        row[1].plot(om / np.pi, 10 * np.log10(np.maximum(p, 1e-300)), lw=1,
-                    color="C1" if id(s) in noise_ids else "C0")
-        row[1].set_title(("V (noise only) " if id(s) in noise_ids else "V (signal+noise) ") + s.name,
-                         fontsize=8)
+        ax = row[-1]
+        ax.plot(om / np.pi, 10 * np.log10(np.maximum(p, 1e-300)), lw=1,
+                color="C1" if id(s) in noise_ids else "C0")
+        ax.set_ylabel("dB")
+        ax.set_title(("V (noise only) " if id(s) in noise_ids else "V (signal+noise) ") + s.name,
+                     fontsize=8)
     for ax in axes[-1]:
         ax.set_xlabel("ω/π (rad/sample)")
-    fig.tight_layout()
+    note = (("Sample-interval (ΔΔT) and angular-velocity (V) spectra" if ncol == 2 else
+             "Angular-velocity spectra V") + f", Welch segment {des.segment}."
+            + ("" if ncol == 2 else " Every stream has a constant sample\ninterval, so the "
+               "ΔΔT spectra of figs 4.8/4.9 are zero and not drawn."))
+    fig.suptitle(note, fontsize=8)
+    fig.tight_layout(rect=(0, 0, 1, 1 - (0.3 if ncol == 1 else 0.15) / fig.get_figheight()))
     fig.savefig(path, dpi=90)
     plt.close(fig)
 

@@ -265,8 +265,58 @@ def _plt():
     return plt
 
 
+# names a reader knows for the thesis's codes (the tables keep the codes, fig. 5.10)
+FAMILY_NAMES = {
+    "PFIR-sym": "Lee–Shin FIR + predictor",
+    "PFIR-asym": "Lee–Shin FIR, asymmetric kernel + predictor",
+    "EPFIR-sym": "Euclidean FIR + predictor",
+    "PDES": "predictive double exponential smoothing",
+    "KF-A": "Kalman, constant velocity",
+    "KF+A": "Kalman, constant acceleration",
+    "PKF-A": "Kalman + predictor",
+    "1€": "1€ filter",
+    "P1€": "1€ filter + predictor",
+    "none": "unfiltered",
+}
+METRIC_NAMES = {"noise_reduction_pct": "noise reduction (%)",
+                "lag_samples": "lag (samples; < 0 = ahead)",
+                "overshoot_deg": "deviation from the ideal (deg)",
+                "truth_rms_deg": "error to the truth (deg RMS)"}
+CLIP_PCT = (5, 95)
+LOG_RATIO = 10.0
+
+
+def family_name(code: str) -> str:
+    return f"{FAMILY_NAMES.get(code, code)} ({code})" if code in FAMILY_NAMES else code
+
+
+def _caption(fig, text: str) -> None:
+    fig.text(0.01, 0.01, text, fontsize=7, ha="left", va="bottom", wrap=True, color="0.25")
+
+
+def _colour_norm(fin: np.ndarray):
+    """(norm, extend, how) for one heatmap panel: a log scale for positive values spanning
+    more than a factor LOG_RATIO (one bad corner of the grid would otherwise flatten the
+    rest), else a linear scale clipped to the CLIP_PCT percentiles."""
+    from matplotlib.colors import LogNorm, Normalize
+
+    if not len(fin):
+        return Normalize(0.0, 1.0), "neither", "linear"
+    lo_v, hi_v = float(np.min(fin)), float(np.max(fin))
+    if lo_v > 0 and hi_v / lo_v > LOG_RATIO:
+        return LogNorm(lo_v, hi_v), "neither", "log"
+    lo, hi = (float(v) for v in np.percentile(fin, CLIP_PCT))
+    if hi <= lo:
+        lo, hi = lo_v, max(hi_v, lo_v + 1e-9)
+    extend = {(False, False): "neither", (True, False): "min", (False, True): "max",
+              (True, True): "both"}[(bool(np.any(fin < lo)), bool(np.any(fin > hi)))]
+    return Normalize(lo, hi, clip=True), extend, "clipped" if extend != "neither" else "linear"
+
+
 def heatmap(rows: List[dict], family: str, has_truth: bool, path: Path) -> bool:
-    """Figs 5.4–5.7: noise reduction, lag, overshoot (and truth error) over the grid."""
+    """Figs 5.4–5.7: noise reduction, lag, overshoot (and truth error) over the grid,
+    each panel on its own colour scale (_colour_norm, named in the panel's title and
+    explained in the caption); the cells print the unclipped values."""
     rs = [r for r in rows if r["family"] == family]
     if not rs:
         return False
@@ -276,32 +326,78 @@ def heatmap(rows: List[dict], family: str, has_truth: bool, path: Path) -> bool:
     if len(p1) < 2 or len(p2) < 2:
         return False
     mets = METRICS if has_truth else METRICS[:3]
-    titles = {"noise_reduction_pct": "noise reduction (%)", "lag_samples": "lag (samples)",
-              "overshoot_deg": "overshoot (deg)", "truth_rms_deg": "truth RMS (deg)"}
-    fig, axes = plt.subplots(1, len(mets), figsize=(3.6 * len(mets), 3.3))
+    fig, axes = plt.subplots(1, len(mets), figsize=(3.7 * len(mets), 4.0))
+    used = set()
     for ax, m in zip(axes, mets):
         z = np.full((len(p2), len(p1)), np.nan)
         for r in rs:
             z[p2.index(r["p2"]), p1.index(r["p1"])] = r[m]
-        im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis")
+        norm, extend, how = _colour_norm(z[np.isfinite(z)])
+        used.add(how)
+        im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis", norm=norm)
         for (i, j), v in np.ndenumerate(z):
             if np.isfinite(v) and len(p1) * len(p2) <= 64:
-                ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=6, color="w")
+                ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=6,
+                        color="k" if np.clip(norm(v), 0, 1) > 0.6 else "w")
         ax.set_xticks(range(len(p1)), [f"{v:.3g}" for v in p1], fontsize=6, rotation=45)
         ax.set_yticks(range(len(p2)), [f"{v:.3g}" for v in p2], fontsize=6)
         ax.set_xlabel(rs[0]["p1_name"], fontsize=8)
         ax.set_ylabel(rs[0]["p2_name"], fontsize=8)
-        ax.set_title(titles[m], fontsize=8)
-        fig.colorbar(im, ax=ax, fraction=0.046)
-    fig.suptitle(f"{family}: {rs[0]['condition']} (lighter = higher)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
+        ax.set_title(METRIC_NAMES[m] + {"log": "\n(log colour scale)",
+                                         "clipped": f"\n(colour clipped to {CLIP_PCT[0]}–"
+                                                    f"{CLIP_PCT[1]} %)",
+                                         "linear": "\n(linear colour scale)"}[how], fontsize=8)
+        cb = fig.colorbar(im, ax=ax, fraction=0.046, extend=extend)
+        if how == "log":
+            _plain_log(cb.ax, scale=False)
+    fig.suptitle(f"{family_name(family)}: {rs[0]['condition']} (lighter = higher)", fontsize=9)
+    notes = []
+    if "log" in used:
+        notes.append(f"'log colour scale': the panel's values span more than a factor "
+                     f"{LOG_RATIO:g}, so the colours are logarithmic")
+    if "clipped" in used:
+        notes.append(f"'colour clipped': the scale covers the {CLIP_PCT[0]}th–{CLIP_PCT[1]}th "
+                     f"percentile of the panel's cells; cells beyond take the end colour "
+                     f"(arrows on the colour bar)")
+    _caption(fig, "; ".join(notes + ["the numbers in the cells are the true values."]))
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.savefig(path, dpi=90)
     plt.close(fig)
     return True
 
 
+def _robust_limits(v: np.ndarray, log: bool):
+    """Axis limits holding the bulk of v: the 2-98 % range widened by 30 % of its span
+    (all of v when nothing lies beyond that)."""
+    v = np.asarray(v, dtype=float)
+    v = v[np.isfinite(v) & ((v > 0) if log else True)]
+    if not len(v):
+        return None
+    x = np.log10(v) if log else v
+    a, b = np.percentile(x, [2, 98])
+    span = max(b - a, 1e-9 if log else 1e-6)
+    lo, hi = max(x.min(), a - 0.3 * span), min(x.max(), b + 0.3 * span)
+    pad = 0.05 * max(hi - lo, span)
+    lo, hi = lo - pad, hi + pad
+    return (10 ** lo, 10 ** hi) if log else (lo, hi)
+
+
+def _plain_log(ax, axis: str = "y", scale: bool = True) -> None:
+    """A log axis labelled 0.5, 1, 2 rather than 5×10⁻¹, 10⁰, 2×10⁰."""
+    from matplotlib.ticker import FuncFormatter, LogLocator
+
+    if scale:
+        getattr(ax, f"set_{axis}scale")("log")
+    a = getattr(ax, f"{axis}axis")
+    a.set_major_locator(LogLocator(subs=(1.0, 1.5, 2.0, 3.0, 5.0, 7.0), numticks=12))
+    a.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    a.set_minor_formatter(FuncFormatter(lambda v, _: ""))
+
+
 def pareto(rows: List[dict], has_truth: bool, path: Path, region: bool = False) -> None:
-    """Fig 5.10 (all results) or 5.11 (lag < 0, noise reduction ≥ 70 %, overshoot ≤ 1.5°)."""
+    """Fig 5.10 (all results) or 5.11 (lag < 0, noise reduction ≥ 70 %, overshoot ≤ 1.5°).
+    The axes hold the bulk of the points (_robust_limits); points beyond are drawn on the
+    edge as triangles pointing outwards, and the caption counts them."""
     plt = _plt()
     if region:
         rows = [r for r in rows if r["lag_samples"] < 0 and r["noise_reduction_pct"] >= 70
@@ -310,53 +406,101 @@ def pareto(rows: List[dict], has_truth: bool, path: Path, region: bool = False) 
              ("noise_reduction_pct", "overshoot_deg")]
     if has_truth:
         pairs.append(("lag_samples", "truth_rms_deg"))
-    fig, axes = plt.subplots(1, len(pairs), figsize=(3.8 * len(pairs), 3.4))
-    for ax, (x, y) in zip(axes, pairs):
+    logs = {"overshoot_deg", "truth_rms_deg"}
+    fig, axes = plt.subplots(1, len(pairs), figsize=(3.6 * len(pairs) + 2.8, 3.7))
+    beyond = 0
+    handles = {}
+    for ax, (x, y) in zip(np.atleast_1d(axes), pairs):
+        xl = _robust_limits([r[x] for r in rows], x in logs) if rows else None
+        yl = _robust_limits([r[y] for r in rows], y in logs) if rows else None
         for k, f in enumerate(FAMILY_ORDER):
             rs = [r for r in rows if r["family"] == f]
-            if rs:
-                ax.scatter([r[x] for r in rs], [r[y] for r in rs], s=9, label=f,
-                           color=f"C{k}", marker="o" if "€" not in f else "x")
-        ax.set_xlabel(x, fontsize=8)
-        ax.set_ylabel(y, fontsize=8)
-        if y in ("overshoot_deg", "truth_rms_deg") and rows:
-            ax.set_yscale("log")
-    if rows:
-        axes[0].legend(fontsize=6)
+            if not rs:
+                continue
+            xs = np.array([r[x] for r in rs], dtype=float)
+            ys = np.array([r[y] for r in rs], dtype=float)
+            xc = np.clip(xs, *xl) if xl else xs
+            yc = np.clip(ys, *yl) if yl else ys
+            inside = (xc == xs) & (yc == ys)
+            mk = "x" if "€" in f else ("s" if f == "none" else "o")
+            h = ax.scatter(xc[inside], yc[inside], s=12 if f != "none" else 30, color=f"C{k}",
+                           marker=mk, label=family_name(f), zorder=3 if f == "none" else 2)
+            handles.setdefault(f, h)
+            for xi, yi, xo, yo in zip(xc[~inside], yc[~inside], xs[~inside], ys[~inside]):
+                tri = (">" if xo > xi else "<") if xo != xi else ("^" if yo > yi else "v")
+                ax.scatter([xi], [yi], s=22, color=f"C{k}", marker=tri, clip_on=False)
+                beyond += 1
+        if xl:
+            ax.set_xlim(*xl)
+        if yl:
+            ax.set_ylim(*yl)
+        if y in logs and rows:
+            _plain_log(ax)
+        ax.set_xlabel(METRIC_NAMES[x], fontsize=8)
+        ax.set_ylabel(METRIC_NAMES[y], fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+    if handles:
+        fig.legend([handles[f] for f in FAMILY_ORDER if f in handles],
+                   [family_name(f) for f in FAMILY_ORDER if f in handles],
+                   loc="center right", fontsize=7, frameon=False)
     cond = rows[0]["condition"] if rows else ""
-    fig.suptitle(("region lag<0, NR≥70 %, overshoot≤1.5°: " if region else "all results: ")
-                 + cond, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
+    fig.suptitle(("region lag < 0, noise reduction ≥ 70 %, deviation ≤ 1.5°: " if region
+                  else "every setting of the sweep: ") + cond, fontsize=9)
+    _caption(fig, "One point per setting; 'ideal' = the non-causal order-32 least-squares "
+             "filter (§5.1.3). "
+             + (f"{beyond} point(s) lie beyond the axes (drawn on the edge as triangles "
+                "pointing outwards) so that one outlying setting does not squeeze the rest."
+                if beyond else "All points are inside the axes.")
+             + ("" if rows else " No setting falls in this region."))
+    fig.tight_layout(rect=(0, 0.06, 1 - 2.8 / (3.6 * len(pairs) + 2.8), 1))
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
 def sph_vs_eucl(rows: List[dict], path: Path) -> bool:
     """Fig 5.9: RMS angle between Euclidean and spherical predictive FIR outputs, beside
-    their deviations from the ideal signal."""
+    their deviations from the ideal signal (spherical: filled circles, solid; Euclidean:
+    large hollow squares, dashed, drawn on top — where they coincide, the circles sit
+    inside the squares)."""
     rs = [r for r in rows if r["family"] == "EPFIR-sym" and "sph_eucl_diff_deg" in r]
     if not rs:
         return False
     plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.9))
+    rel = []
     for k, s in enumerate(sorted({r["p1"] for r in rs})):
         sel = sorted([r for r in rs if r["p1"] == s], key=lambda r: r["p2"])
         tr = [r["p2"] for r in sel]
-        axes[0].plot(tr, [r["sph_eucl_diff_deg"] for r in sel], "o-", color=f"C{k}",
-                     label=f"predict {s:g}")
-        axes[1].plot(tr, [r["sph_overshoot_deg"] for r in sel], "o-", color=f"C{k}",
-                     label=f"spherical, predict {s:g}")
-        axes[1].plot(tr, [r["overshoot_deg"] for r in sel], "x--", color=f"C{k}")
-    axes[0].set_title("RMS angle spherical vs Euclidean (deg)", fontsize=8)
-    axes[1].set_title("deviation from the ideal (deg): o spherical, x Euclidean", fontsize=8)
+        diff = [max(r["sph_eucl_diff_deg"], 1e-9) for r in sel]
+        axes[0].plot(tr, diff, "o-", color=f"C{k}", label=f"predict {s:g}")
+        sph = [r["sph_overshoot_deg"] for r in sel]
+        euc = [r["overshoot_deg"] for r in sel]
+        axes[1].plot(tr, sph, "o-", color=f"C{k}", ms=4, label=f"spherical, predict {s:g}")
+        axes[1].plot(tr, euc, "s--", color=f"C{k}", ms=9, mfc="none", mew=1.3, zorder=3,
+                     label=f"Euclidean, predict {s:g}")
+        rel += [abs(e - p) / p for e, p in zip(euc, sph) if p > 0]
+    axes[0].set_title("RMS angle between the spherical and the Euclidean output (deg)",
+                      fontsize=8)
+    axes[1].set_title("deviation from the ideal (deg): ● spherical, □ Euclidean", fontsize=8)
     for ax in axes:
-        ax.set_xlabel("trace length")
-        ax.set_yscale("log")
-        ax.legend(fontsize=6)
-    fig.tight_layout()
+        ax.set_xlabel("trace length (samples)")
+        _plain_log(ax)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=6)
+    axes[1].legend(fontsize=6, ncol=2)
+    _caption(fig, f"Predictive FIR with the designed symmetric kernel, tangent space (spfir) vs "
+             f"quaternion components (epfir), same settings. Their deviations from the ideal "
+             f"differ by at most {100 * max(rel, default=0):.2g} %, so the squares and circles "
+             f"coincide.")
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return True
+
+
+def _say(msg: str) -> None:
+    print(f"qf-report: {msg}", file=sys.stderr, flush=True)
 
 
 # ---- the report ---------------------------------------------------------------------
@@ -379,9 +523,13 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     shared = args.shared or next((b / "shared" for b in (ROOT.parent, ROOT.parents[1])
                                   if (b / "shared" / "datasets").is_dir()), ROOT.parent / "shared")
+    _say(f"reading the data conditions (bundled capture, {shared / 'datasets'}; resampling "
+         f"and noise for the head-motion ones)")
     conds = conditions(shared, args.conditions)
     payload, jobs, designs = {}, [], {}
-    for name, c in conds.items():
+    for k, (name, c) in enumerate(conds.items()):
+        _say(f"[{k + 1}/{len(conds)}] {name}: qf-design (spectra, gain, kernels; Welch "
+             f"segments {', '.join(map(str, qd.SEGMENTS))}) and its plots")
         d = out / name
         d.mkdir(exist_ok=True)
         des = qd.design(c["signals"], c["noises"], order=4, segment=qd.DEFAULT_SEGMENT,
@@ -434,7 +582,9 @@ def main(argv=None) -> int:
           % (" --full" if args.full else ", coarse grids; `--full` for the thesis grids",
              "" if cost else " — not present when this report was made")]
     summary = []
-    for name, c in conds.items():
+    for k, (name, c) in enumerate(conds.items()):
+        _say(f"[{k + 1}/{len(conds)}] {name}: tables, heatmaps, Pareto overviews, "
+             f"spherical vs Euclidean")
         has_truth = c["truth"] is not None
         rs = [r for r in rows if r["condition"] == name]
         d = out / name
@@ -526,7 +676,9 @@ def main(argv=None) -> int:
         from . import tune as qt
 
         heads = {k: v for k, v in conds.items() if k.startswith("head")}
-        brows = qt.table(heads)
+        _say(f"beyond the thesis: oracles, qf-tune and the tuned families on {len(heads)} "
+             f"head-motion conditions x 3 look-aheads (about 40 s each; --no-beyond skips it)")
+        brows = qt.table(heads, say=_say)
         btab = qt.table_markdown(brows, args.bench, ROOT / "port" / "cortex-m" / "bounds.txt")
         (out / "beyond.md").write_text("# Oracle bounds, qf-tune and the adaptive filter\n\n"
                                        + btab)

@@ -348,14 +348,15 @@ FW_ROWS = {"adaptive": "adaptive16", "kalman": "kalman_cv", "oneeuro": "oneeuro"
 
 
 def table(conds: Dict[str, dict], lookaheads: Sequence[int] = (0, 1, 2),
-          progress=None) -> List[dict]:
+          progress=None, say=None) -> List[dict]:
     """Per condition (with truth and a still capture) × look-ahead: both oracles
     (fit on the first half), the qf-tune recommendation (from the still capture
     and the first half of the motion capture, no truth), and each family tuned
     on its grid with the truth of the first half (adaptive: also the knot weights
     fitted to the truth of the first half); all scored against the truth on the
-    second half."""
+    second half. say(text): told what each step is doing (progress)."""
     rows = []
+    say = say or (lambda text: None)
     for name, c in conds.items():
         if c.get("truth") is None or not c.get("noises"):
             continue
@@ -364,9 +365,12 @@ def table(conds: Dict[str, dict], lookaheads: Sequence[int] = (0, 1, 2),
         half = n // 2
         first = qd.Stream(ev.t_ns[:half], ev.q[:half], ev.name + " first half")
         for h in lookaheads:
+            say(f"{name} look-ahead {h}: the oracles (least squares with the truth)")
             orc = qo.fit(ev.q, truth, h)
             fit_idx = np.arange(qd.MAX_TAPS, half - h)
+            say(f"{name} look-ahead {h}: qf-tune on the still capture and the first half")
             auto = tune(c["noises"][0], first, h)
+            say(f"{name} look-ahead {h}: every family's grid tuned with the truth")
             best = {}
             for fam, s in candidates(h, 0.0):
                 st, out = run_chain(s, ev.t_ns, ev.q)
