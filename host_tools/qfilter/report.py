@@ -394,10 +394,11 @@ def _plain_log(ax, axis: str = "y", scale: bool = True) -> None:
     a.set_minor_formatter(FuncFormatter(lambda v, _: ""))
 
 
-def pareto(rows: List[dict], has_truth: bool, path: Path, region: bool = False) -> None:
+def pareto(rows: List[dict], has_truth: bool, path: Path, region: bool = False) -> int:
     """Fig 5.10 (all results) or 5.11 (lag < 0, noise reduction ≥ 70 %, overshoot ≤ 1.5°).
     The axes hold the bulk of the points (_robust_limits); points beyond are drawn on the
-    edge as triangles pointing outwards, and the caption counts them."""
+    edge as triangles pointing outwards, and the caption counts them (returned: the
+    number of points drawn on an edge, summed over the panels)."""
     plt = _plt()
     if region:
         rows = [r for r in rows if r["lag_samples"] < 0 and r["noise_reduction_pct"] >= 70
@@ -456,6 +457,7 @@ def pareto(rows: List[dict], has_truth: bool, path: Path, region: bool = False) 
     fig.tight_layout(rect=(0, 0.06, 1 - 2.8 / (3.6 * len(pairs) + 2.8), 1))
     fig.savefig(path, dpi=100)
     plt.close(fig)
+    return beyond
 
 
 def sph_vs_eucl(rows: List[dict], path: Path) -> bool:

@@ -356,6 +356,7 @@ def table(conds: Dict[str, dict], lookaheads: Sequence[int] = (0, 1, 2),
     fitted to the truth of the first half); all scored against the truth on the
     second half. say(text): told what each step is doing (progress)."""
     rows = []
+    verbose = say is not None
     say = say or (lambda text: None)
     for name, c in conds.items():
         if c.get("truth") is None or not c.get("noises"):
@@ -369,10 +370,15 @@ def table(conds: Dict[str, dict], lookaheads: Sequence[int] = (0, 1, 2),
             orc = qo.fit(ev.q, truth, h)
             fit_idx = np.arange(qd.MAX_TAPS, half - h)
             say(f"{name} look-ahead {h}: qf-tune on the still capture and the first half")
-            auto = tune(c["noises"][0], first, h)
+            auto = tune(c["noises"][0], first, h, progress=_progress_bar() if verbose else None)
             say(f"{name} look-ahead {h}: every family's grid tuned with the truth")
             best = {}
-            for fam, s in candidates(h, 0.0):
+            grid = candidates(h, 0.0)
+            if verbose:
+                from tqdm import tqdm
+
+                grid = tqdm(grid, desc="truth-tuned grids", unit="run", file=sys.stderr)
+            for fam, s in grid:
                 st, out = run_chain(s, ev.t_ns, ev.q)
                 ok = st == 0
                 e_fit = qo.score(out, truth, h, fit_idx, ok)
@@ -481,7 +487,8 @@ def table_main(argv=None) -> int:
     args = ap.parse_args(argv)
     conds = qr.conditions(args.shared, args.conditions)
     rows = table(conds, progress=lambda r: print(json.dumps(
-        {k: v for k, v in r.items() if not k.endswith("settings")}), file=sys.stderr))
+        {k: v for k, v in r.items() if not k.endswith("settings")}), file=sys.stderr),
+        say=lambda text: print(f"qf-tune --table: {text}", file=sys.stderr, flush=True))
     args.out.mkdir(parents=True, exist_ok=True)
     md = table_markdown(rows, args.bench, qr.ROOT / "port" / "cortex-m" / "bounds.txt")
     (args.out / "beyond.md").write_text("# Speed-adaptive filter, auto-tuning and the oracle "

@@ -53,3 +53,69 @@ def test_best_per_family_keeps_lag_le_0_and_ranks_by_truth():
     assert qr.best_per_family(rows, False)[0]["overshoot_deg"] == 0.9
     anylag = {r["family"]: r for r in qr.best_per_family(rows, True, None)}
     assert anylag["KF-A"]["truth_rms_deg"] == 0.1
+
+
+# ---- the plots' scales and names ------------------------------------------------------
+def test_legend_names_every_family():
+    for code in qr.FAMILY_ORDER:
+        name = qr.family_name(code)
+        assert code in name and len(name) > len(code) + 3  # a readable name, the code beside
+
+
+def test_robust_limits_leave_one_outlier_out():
+    rng = np.random.default_rng(1)
+    v = rng.uniform(-1, 2, 200)
+    lo, hi = qr._robust_limits(np.r_[v, 22.0], log=False)
+    assert v.max() < hi < 4 and lo < v.min()  # the bulk inside, the 22-sample lag not
+    lo, hi = qr._robust_limits(v, log=False)
+    assert lo < v.min() and hi > v.max()  # nothing is cut without an outlier
+    pos = rng.uniform(0.6, 2.0, 200)
+    lo, hi = qr._robust_limits(np.r_[pos, 8.5], log=True)
+    assert pos.max() < hi < 5 and 0 < lo < pos.min()
+
+
+def test_heatmap_colour_scale_is_log_or_clipped():
+    from matplotlib.colors import LogNorm
+
+    norm, extend, how = qr._colour_norm(np.array([0.12, 0.19, 0.35, 1.4, 2.9, 5.2, 8.4, 22.0]))
+    assert how == "log" and isinstance(norm, LogNorm) and extend == "neither"
+    vals = np.r_[np.linspace(60, 99, 19), 10.0]
+    norm, extend, how = qr._colour_norm(vals)
+    assert how == "clipped" and extend in ("min", "both")
+    assert norm.vmin > 10 and norm.vmin >= np.percentile(vals, 5) - 1e-9
+    norm, extend, how = qr._colour_norm(np.array([-0.5, 0.0, 0.5, 1.0]))
+    assert how in ("linear", "clipped")  # signed values: never a log scale
+
+
+def test_pareto_draws_outliers_on_the_edge(tmp_path):
+    rows = [_row("PDES", lag, 80 + lag, 0.8 + 0.1 * lag, 0.9 + 0.1 * lag)
+            for lag in np.linspace(-1, 1, 30)]
+    rows = [dict(r, condition="c") for r in rows]
+    assert qr.pareto(rows, True, tmp_path / "a.png") == 0
+    out = rows + [dict(_row("1€", 22.0, 95, 8.4, 8.5), condition="c")]
+    # the 22-sample lag is beyond the lag axis of all three lag panels; its deviation and
+    # error are beyond their axes too, so it sits on an edge in every panel
+    assert qr.pareto(out, True, tmp_path / "b.png") == 4
+    assert (tmp_path / "b.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_spectra_leave_out_the_empty_interval_column(tmp_path):
+    import struct
+    from types import SimpleNamespace
+
+    from qfilter import design as qd
+
+    rng = np.random.default_rng(2)
+    n = 600
+    q = Rotation.from_rotvec(rng.normal(scale=0.01, size=(n, 3))).as_quat()[:, [3, 0, 1, 2]]
+    uniform = (np.arange(n) * 16_666_667).astype(np.int64)
+    jitter = np.cumsum(rng.integers(25_000_000, 40_000_000, n)).astype(np.int64)
+    des = SimpleNamespace(segment=128, mean_interval=False)
+
+    def width(path):
+        return struct.unpack(">I", path.read_bytes()[16:20])[0]
+
+    a, b = tmp_path / "uniform.png", tmp_path / "jitter.png"
+    qd.plot_spectra(des, [qd.Stream(uniform, q, "m")], [qd.Stream(uniform, q, "s")], a)
+    qd.plot_spectra(des, [qd.Stream(jitter, q, "m")], [qd.Stream(jitter, q, "s")], b)
+    assert width(a) < 0.6 * width(b)  # one column of panels instead of two
