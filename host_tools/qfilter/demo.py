@@ -297,7 +297,11 @@ def best_rows(results: Dict[str, dict], tuned: str) -> List[dict]:
         if fam not in best or m["error_deg"] < best[fam]["error_deg"]:
             best[fam] = dict(m, settings=s, name=label(s), how="best at lag ≤ 0")
     rows = list(best.values())
-    rows.append(dict(results[tuned], settings=tuned, name=label(tuned), how="qf-tune's pick"))
+    same = [r for r in rows if r["settings"] == tuned]
+    if same:  # one row, both reasons
+        same[0]["how"] = "qf-tune's pick, best at lag ≤ 0"
+    else:
+        rows.append(dict(results[tuned], settings=tuned, name=label(tuned), how="qf-tune's pick"))
     rows.sort(key=lambda r: r["error_deg"])
     return [dict(results["none"], settings="none", name="unfiltered", how="")] + rows
 
@@ -337,7 +341,7 @@ def verdict(rows: List[dict], tuned_path: Optional[str] = None) -> str:
     lag = win["lag_ms"]
     lag_s = ("no lag" if abs(lag) < 0.05 else f"{lag:.1f} ms of lag" if lag > 0
              else f"{-lag:.1f} ms ahead")
-    where = (f"qf-tune's pick, {tuned_path}" if win["how"] == "qf-tune's pick" and tuned_path
+    where = (f"{win['how']}, {tuned_path}" if win["how"].startswith("qf-tune") and tuned_path
              else f"{win['how']}, settings of row 1")
     alt = ""
     if (len(rows) > 2 and win["lag_samples"] > 0 >= rows[2]["lag_samples"]
@@ -517,10 +521,9 @@ def run_demo(args) -> int:
     from . import binding as qb
 
     smooth = "spfir binomial=4"
-    _, q_smooth, _ = qb.Chain(smooth).run(cap.t_ns, cap.q[:, 1])
+    st_smooth, q_smooth, _ = qb.Chain(smooth).run(cap.t_ns, cap.q[:, 1])
     st_win, q_win, _ = qb.Chain(rows[1]["settings"]).run(cap.t_ns, cap.q[:, 1])
-    lag_smooth = results.get(smooth) or row_metrics(*qb.Chain(smooth).run(cap.t_ns, cap.q[:, 1])[:2],
-                                                    truth_q, rest, dt_ms)
+    lag_smooth = row_metrics(st_smooth, q_smooth, truth_q, rest, dt_ms)
     png = out / "demo.png"
     picture(png, cap.t_ns, qc_hold(cap.q[:, 1]), truth_q, rest, st_win == 0,
             [(f"smoothed only: {label(smooth)}, binomial 4 (lag {lag_smooth['lag_ms']:.0f} ms)",

@@ -290,8 +290,14 @@ def family_name(code: str) -> str:
     return f"{FAMILY_NAMES.get(code, code)} ({code})" if code in FAMILY_NAMES else code
 
 
-def _caption(fig, text: str) -> None:
-    fig.text(0.01, 0.01, text, fontsize=7, ha="left", va="bottom", wrap=True, color="0.25")
+def _caption(fig, text: str, width: int = 0) -> None:
+    """A caption under the panels, broken into lines of about `width` characters
+    (default: from the figure's width)."""
+    import textwrap
+
+    width = width or int(fig.get_figwidth() * 17)
+    fig.text(0.01, 0.01, "\n".join(textwrap.wrap(text, width)), fontsize=7, ha="left",
+             va="bottom", color="0.25")
 
 
 def _colour_norm(fin: np.ndarray):
@@ -360,7 +366,8 @@ def heatmap(rows: List[dict], family: str, has_truth: bool, path: Path) -> bool:
                      f"percentile of the panel's cells; cells beyond take the end colour "
                      f"(arrows on the colour bar)")
     _caption(fig, "; ".join(notes + ["the numbers in the cells are the true values."]))
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    # a fixed layout: tight_layout measured every text twice (half the figure's time)
+    fig.subplots_adjust(left=0.045, right=0.975, bottom=0.2, top=0.84, wspace=0.42)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return True
@@ -383,13 +390,17 @@ def _robust_limits(v: np.ndarray, log: bool):
 
 
 def _plain_log(ax, axis: str = "y", scale: bool = True) -> None:
-    """A log axis labelled 0.5, 1, 2 rather than 5×10⁻¹, 10⁰, 2×10⁰."""
+    """A log axis labelled 0.5, 1, 2 rather than 5×10⁻¹, 10⁰, 2×10⁰ (1, 2, 5 per decade
+    over more than a decade, finer within one)."""
     from matplotlib.ticker import FuncFormatter, LogLocator
 
     if scale:
         getattr(ax, f"set_{axis}scale")("log")
+    lo, hi = getattr(ax, f"get_{axis}lim")()
+    decades = np.log10(hi / lo) if lo > 0 and hi > lo else 2.0
+    subs = (1.0, 2.0, 5.0) if decades > 1.2 else (1.0, 1.5, 2.0, 3.0, 5.0, 7.0)
     a = getattr(ax, f"{axis}axis")
-    a.set_major_locator(LogLocator(subs=(1.0, 1.5, 2.0, 3.0, 5.0, 7.0), numticks=12))
+    a.set_major_locator(LogLocator(subs=subs, numticks=12))
     a.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
     a.set_minor_formatter(FuncFormatter(lambda v, _: ""))
 
@@ -454,7 +465,9 @@ def pareto(rows: List[dict], has_truth: bool, path: Path, region: bool = False) 
                 "pointing outwards) so that one outlying setting does not squeeze the rest."
                 if beyond else "All points are inside the axes.")
              + ("" if rows else " No setting falls in this region."))
-    fig.tight_layout(rect=(0, 0.06, 1 - 2.8 / (3.6 * len(pairs) + 2.8), 1))
+    width = 3.6 * len(pairs) + 2.8
+    fig.subplots_adjust(left=0.5 / width, right=1 - 3.0 / width, bottom=0.22, top=0.9,
+                        wspace=0.32)
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return beyond
@@ -495,7 +508,7 @@ def sph_vs_eucl(rows: List[dict], path: Path) -> bool:
              f"quaternion components (epfir), same settings. Their deviations from the ideal "
              f"differ by at most {100 * max(rel, default=0):.2g} %, so the squares and circles "
              f"coincide.")
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.22, top=0.9, wspace=0.2)
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return True

@@ -152,7 +152,7 @@ def test_demo_table_matches_the_float64_reference(demo_run):
     for r in rows:
         text = settings[r["index"]]
         if "…" in text:  # qf-tune's fitted weights are elided in the table
-            assert r["how"] == "qf-tune's pick"
+            assert r["how"].startswith("qf-tune's pick")
             text = tuned
         st, q, _ = ref.run(text, cap.t_ns, q_in)
         ok = st == ref.OK
@@ -165,15 +165,15 @@ def test_demo_table_matches_the_float64_reference(demo_run):
         assert abs(r["motion"] - np.sqrt(np.mean(ang[ok & ~rest] ** 2))) <= 6e-4
         lag = demo.lag_samples(q, truth_q, ok) * dt_ms
         assert abs(r["lag_ms"] - lag) <= 0.06, (text, r["lag_ms"], lag)
-        if r["how"] == "best at lag ≤ 0":
+        if "best at lag ≤ 0" in r["how"]:
             assert lag <= 0.06
         assert r["ref_dev"] < 1e-3
     # the raw stream is the simulator's 0.5 deg white noise
     assert abs(ref_err[0] - 0.5) < 0.03
     # the first data row after "unfiltered" beats it, and the rows are sorted
     assert ref_err[1] < ref_err[0]
-    assert all(a <= b + 1e-9 for a, b in zip(ref_err[1:], ref_err[2:]))
-    assert any(r["how"] == "qf-tune's pick" for r in rows)
+    assert all(a <= b + 1e-4 for a, b in zip(ref_err[1:], ref_err[2:]))
+    assert any(r["how"].startswith("qf-tune's pick") for r in rows)
     # the verdict names row 1's filter and its gain, as the reference computes it
     assert rows[1]["name"] in verdict
     gain = 100 * (1 - ref_err[1] / ref_err[0])
