@@ -290,14 +290,15 @@ def family_name(code: str) -> str:
     return f"{FAMILY_NAMES.get(code, code)} ({code})" if code in FAMILY_NAMES else code
 
 
-def _caption(fig, text: str, width: int = 0) -> None:
+def _caption(fig, text: str, width: int = 0) -> float:
     """A caption under the panels, broken into lines of about `width` characters
-    (default: from the figure's width)."""
+    (default: from the figure's width); returns the height it takes (figure fraction)."""
     import textwrap
 
     width = width or int(fig.get_figwidth() * 17)
-    fig.text(0.01, 0.01, "\n".join(textwrap.wrap(text, width)), fontsize=7, ha="left",
-             va="bottom", color="0.25")
+    lines = textwrap.wrap(text, width)
+    fig.text(0.01, 0.01, "\n".join(lines), fontsize=7, ha="left", va="bottom", color="0.25")
+    return (0.1 + 0.125 * len(lines)) / fig.get_figheight()
 
 
 def _colour_norm(fin: np.ndarray):
@@ -343,7 +344,8 @@ def heatmap(rows: List[dict], family: str, has_truth: bool, path: Path) -> bool:
         im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis", norm=norm)
         for (i, j), v in np.ndenumerate(z):
             if np.isfinite(v) and len(p1) * len(p2) <= 64:
-                ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=6,
+                ax.text(j, i, f"{v:.0f}" if 99.5 <= abs(v) < 1e4 else f"{v:.2g}", ha="center",
+                        va="center", fontsize=6,
                         color="k" if np.clip(norm(v), 0, 1) > 0.6 else "w")
         ax.set_xticks(range(len(p1)), [f"{v:.3g}" for v in p1], fontsize=6, rotation=45)
         ax.set_yticks(range(len(p2)), [f"{v:.3g}" for v in p2], fontsize=6)
@@ -365,9 +367,10 @@ def heatmap(rows: List[dict], family: str, has_truth: bool, path: Path) -> bool:
         notes.append(f"'colour clipped': the scale covers the {CLIP_PCT[0]}th–{CLIP_PCT[1]}th "
                      f"percentile of the panel's cells; cells beyond take the end colour "
                      f"(arrows on the colour bar)")
-    _caption(fig, "; ".join(notes + ["the numbers in the cells are the true values."]))
+    cap = _caption(fig, "; ".join(notes + ["the numbers in the cells are the true values."]))
     # a fixed layout: tight_layout measured every text twice (half the figure's time)
-    fig.subplots_adjust(left=0.045, right=0.975, bottom=0.2, top=0.84, wspace=0.42)
+    fig.subplots_adjust(left=0.045, right=0.95, bottom=cap + 0.72 / fig.get_figheight(),
+                        top=0.84, wspace=0.42)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return True
@@ -459,15 +462,15 @@ def pareto(rows: List[dict], has_truth: bool, path: Path, region: bool = False) 
     cond = rows[0]["condition"] if rows else ""
     fig.suptitle(("region lag < 0, noise reduction ≥ 70 %, deviation ≤ 1.5°: " if region
                   else "every setting of the sweep: ") + cond, fontsize=9)
-    _caption(fig, "One point per setting; 'ideal' = the non-causal order-32 least-squares "
+    cap = _caption(fig, "One point per setting; 'ideal' = the non-causal order-32 least-squares "
              "filter (§5.1.3). "
              + (f"{beyond} point(s) lie beyond the axes (drawn on the edge as triangles "
                 "pointing outwards) so that one outlying setting does not squeeze the rest."
                 if beyond else "All points are inside the axes.")
              + ("" if rows else " No setting falls in this region."))
     width = 3.6 * len(pairs) + 2.8
-    fig.subplots_adjust(left=0.5 / width, right=1 - 3.0 / width, bottom=0.22, top=0.9,
-                        wspace=0.32)
+    fig.subplots_adjust(left=0.75 / width, right=1 - 3.0 / width,
+                        bottom=cap + 0.45 / fig.get_figheight(), top=0.9, wspace=0.32)
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return beyond
@@ -504,11 +507,12 @@ def sph_vs_eucl(rows: List[dict], path: Path) -> bool:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=6)
     axes[1].legend(fontsize=6, ncol=2)
-    _caption(fig, f"Predictive FIR with the designed symmetric kernel, tangent space (spfir) vs "
+    cap = _caption(fig, f"Predictive FIR with the designed symmetric kernel, tangent space (spfir) vs "
              f"quaternion components (epfir), same settings. Their deviations from the ideal "
              f"differ by at most {100 * max(rel, default=0):.2g} %, so the squares and circles "
              f"coincide.")
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.22, top=0.9, wspace=0.2)
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=cap + 0.45 / fig.get_figheight(),
+                        top=0.9, wspace=0.2)
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return True
@@ -622,8 +626,10 @@ def main(argv=None) -> int:
             fn = f"heatmap_{fam.replace('€', 'euro').replace('+', 'p')}.png"
             if heatmap(rs, fam, has_truth, d / fn):
                 figs.append(fn)
+                _say(f"    {name}/{fn}")
         pareto(rs, has_truth, d / "pareto_all.png")
         pareto(rs, has_truth, d / "pareto_region.png", region=True)
+        _say(f"    {name}/pareto_all.png, pareto_region.png")
         sve = sph_vs_eucl(rs, d / "sph_vs_eucl.png")
         cons = des.constraints
         sec = [f"\n## {name}\n", c["description"] + ".\n",
