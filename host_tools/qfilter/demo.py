@@ -485,11 +485,15 @@ def run_demo(args) -> int:
     with ctx.Pool(max(1, args.workers)) as pool:
         _say(f"[2/5] qf-tune --rest {capture}:0 --motion {capture}:1 --lookahead 0 "
              f"(it never sees the truth), in the background")
-        parts = [pool.apply_async(_tune_job, (k,)) for k in range(len(TUNE_PARTS))]
+        # the largest qf-tune part first, then the sweep, then the other parts: the sweep
+        # starts at once on the second worker (tasks are taken in submission order)
+        parts = [pool.apply_async(_tune_job, (0,))]
         _say(f"[3/5] sweeping {len(grid)} settings of {len(FAMILY_LABEL) - 1} families on "
              f"device 1 (the C library through the binding)")
-        for s, m in tqdm(pool.imap_unordered(_sweep_job, grid, chunksize=4), total=len(grid),
-                         desc="sweep", unit="run", file=sys.stderr, disable=args.quiet):
+        sweep = pool.imap_unordered(_sweep_job, grid, chunksize=4)
+        parts += [pool.apply_async(_tune_job, (k,)) for k in range(1, len(TUNE_PARTS))]
+        for s, m in tqdm(sweep, total=len(grid), desc="sweep", unit="run", file=sys.stderr,
+                         disable=args.quiet):
             results[s] = m
         _say("[4/5] waiting for qf-tune's candidates (one run each, two at look-ahead 0)")
         bar = tqdm(desc="qf-tune", unit="cand", file=sys.stderr, disable=args.quiet)
