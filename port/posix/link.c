@@ -9,7 +9,9 @@
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
+#include <arpa/inet.h>
 #include <netdb.h>
+#include <netinet/in.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
@@ -40,101 +42,6 @@ static int copy_str(char *dst, size_t cap, const char *src, size_t n)
     return 0;
 }
 
-int qfl_parse(qfl_link *l, const char *spec, int output)
-{
-    memset(l, 0, sizeof *l);
-    l->fd = -1;
-    l->output = output;
-    l->csv_device = 0;
-    l->backoff_max_ns = QFL_BACKOFF_MAX_NS;
-    qf_wire_stream_init(&l->stream);
-    if (strncmp(spec, "serial:", 7) == 0) {
-        const char *p = spec + 7, *comma = strrchr(p, ',');
-        l->kind = QFL_SERIAL;
-        l->baud = 115200;
-        if (comma) {
-            char *end;
-            long b = strtol(comma + 1, &end, 10);
-            if (*end || b <= 0 || b > 4000000) return set_err(l, "bad baud rate", comma + 1);
-            l->baud = (int)b;
-        }
-        size_t n = comma ? (size_t)(comma - p) : strlen(p);
-        if (n == 0 || copy_str(l->path, sizeof l->path, p, n)) return set_err(l, "bad path", spec);
-        return 0;
-    }
-    if (strncmp(spec, "udp:", 4) == 0) {
-        const char *p = spec + 4, *colon = strrchr(p, ':');
-        l->kind = QFL_UDP;
-        if (!colon && output) return set_err(l, "udp output needs HOST:PORT", spec);
-        const char *port = colon ? colon + 1 : p;
-        if (colon && copy_str(l->host, sizeof l->host, p, (size_t)(colon - p)))
-            return set_err(l, "host name too long", spec);
-        if (!*port || copy_str(l->port, sizeof l->port, port, strlen(port)))
-            return set_err(l, "bad port", spec);
-        if (l->host[0] == '[') { /* [::1]:PORT */
-            size_t hn = strlen(l->host);
-            if (hn < 2 || l->host[hn - 1] != ']') return set_err(l, "bad host", spec);
-            memmove(l->host, l->host + 1, hn - 2);
-            l->host[hn - 2] = '\0';
-        }
-        return 0;
-    }
-    if (strcmp(spec, "stdout") == 0 || strcmp(spec, "stdout:raw") == 0) {
-        if (!output) return set_err(l, "stdout is an output", NULL);
-        l->kind = QFL_STDOUT;
-        l->raw = spec[6] == ':';
-        return 0;
-    }
-    if (strncmp(spec, "file:", 5) == 0) {
-        if (output) return set_err(l, "file: is an input", NULL);
-        l->kind = QFL_FILE;
-        if (!spec[5] || copy_str(l->path, sizeof l->path, spec + 5, strlen(spec + 5)))
-            return set_err(l, "bad capture path", spec);
-        return 0;
-    }
-    if (strncmp(spec, "can:", 4) == 0) {
-        const char *p = spec + 4, *comma = strchr(p, ',');
-        size_t n = comma ? (size_t)(comma - p) : strlen(p);
-        l->kind = QFL_CAN;
-        l->can_base = QF_CAN_DEFAULT_BASE;
-        if (n == 0 || copy_str(l->iface, sizeof l->iface, p, n) || n >= IFNAMSIZ)
-            return set_err(l, "bad CAN interface", spec);
-        while (comma) {
-            const char *opt = comma + 1;
-            comma = strchr(opt, ',');
-            size_t on = comma ? (size_t)(comma - opt) : strlen(opt);
-            if (on == 2 && !strncmp(opt, "fd", 2)) {
-                l->can_fd = 1;
-            } else if (on > 5 && !strncmp(opt, "base=", 5)) {
-                char num[16], *end;
-                if (copy_str(num, sizeof num, opt + 5, on - 5)) return set_err(l, "bad base", spec);
-                long b = strtol(num, &end, 0);
-                if (*end || b < 0 || b > (long)QF_CAN_BASE_MAX)
-                    return set_err(l, "CAN base must be 0..0x3FF", spec);
-                l->can_base = (uint16_t)b;
-            } else {
-                return set_err(l, "unknown CAN option (fd, base=N)", spec);
-            }
-        }
-        return 0;
-    }
-    if (strncmp(spec, "usb:", 4) == 0) {
-        if (output) return set_err(l, "usb: is an input", NULL);
-        char *end;
-        unsigned long vid = strtoul(spec + 4, &end, 16);
-        if (end == spec + 4 || *end != ':' || vid > 0xFFFF) return set_err(l, "bad USB VID", spec);
-        const char *pid_text = end + 1;
-        unsigned long pid = strtoul(pid_text, &end, 16);
-        if (end == pid_text || *end || pid > 0xFFFF) return set_err(l, "bad USB PID", spec);
-        l->kind = QFL_USB;
-        l->usb_vid = (uint16_t)vid;
-        l->usb_pid = (uint16_t)pid;
-        qf_usb_rx_init(&l->usb_rx);
-        return 0;
-    }
-    return set_err(l, "unknown link (serial:, udp:, stdout, file:, can:, usb:)", spec);
-}
-
 static speed_t baud_constant(int baud)
 {
     static const struct {
@@ -149,10 +56,198 @@ static speed_t baud_constant(int baud)
     return B0;
 }
 
+/* ---- link specs: every check is here, before anything opens ---------------- */
+
+/* A decimal number of 1..9 digits in [lo, hi], nothing else (no sign, no
+ * spaces, no base prefix). */
+static int parse_dec(const char *t, size_t n, long lo, long hi, long *out)
+{
+    long v = 0;
+    if (n == 0 || n > 9) return -1;
+    for (size_t i = 0; i < n; i++) {
+        if (t[i] < '0' || t[i] > '9') return -1;
+        v = v * 10 + (t[i] - '0');
+    }
+    if (v < lo || v > hi) return -1;
+    *out = v;
+    return 0;
+}
+
+/* 1..4 hex digits, nothing else. */
+static int parse_hex16(const char *t, size_t n, uint16_t *out)
+{
+    unsigned v = 0;
+    if (n == 0 || n > 4) return -1;
+    for (size_t i = 0; i < n; i++) {
+        char c = t[i];
+        unsigned d = c >= '0' && c <= '9'   ? (unsigned)(c - '0')
+                     : c >= 'a' && c <= 'f' ? (unsigned)(c - 'a' + 10)
+                     : c >= 'A' && c <= 'F' ? (unsigned)(c - 'A' + 10)
+                                            : 16u;
+        if (d > 15) return -1;
+        v = v * 16u + d;
+    }
+    *out = (uint16_t)v;
+    return 0;
+}
+
+/* A host: an IPv4 literal (dotted quad, each part 0..255), an IPv6 literal,
+ * or a DNS name (labels of letters, digits and '-', 1..63 characters, not
+ * starting or ending with '-'; at most 253 characters; not all digits and
+ * dots, which would be a malformed IPv4 address). A name that does not
+ * resolve yet is a runtime matter (retried); a malformed one is a usage error. */
+static int valid_host(const char *h)
+{
+    unsigned char buf[sizeof(struct in6_addr)];
+    size_t n = strlen(h);
+    if (n == 0 || n > 253) return 0;
+    if (strchr(h, ':')) return inet_pton(AF_INET6, h, buf) == 1;
+    if (strspn(h, "0123456789.") == n) return inet_pton(AF_INET, h, buf) == 1;
+    for (const char *label = h; *label;) {
+        size_t ln = strcspn(label, ".");
+        if (ln == 0 || ln > 63 || label[0] == '-' || label[ln - 1] == '-') return 0;
+        for (size_t i = 0; i < ln; i++) {
+            char c = label[i];
+            if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                  c == '-'))
+                return 0;
+        }
+        label += ln;
+        if (*label == '.' && *++label == '\0') break; /* one trailing dot: a rooted name */
+    }
+    return 1;
+}
+
+/* A Linux interface name (dev_valid_name): 1..IFNAMSIZ-1 bytes, not "." or
+ * "..", no '/', ':' or white space. */
+static int valid_iface(const char *p, size_t n)
+{
+    if (n == 0 || n >= IFNAMSIZ) return 0;
+    if ((n == 1 && p[0] == '.') || (n == 2 && p[0] == '.' && p[1] == '.')) return 0;
+    for (size_t i = 0; i < n; i++)
+        if (p[i] == '/' || p[i] == ':' || p[i] == ' ' || (p[i] >= '\t' && p[i] <= '\r')) return 0;
+    return 1;
+}
+
+static int parse_serial(qfl_link *l, const char *spec)
+{
+    const char *p = spec + 7, *comma = strrchr(p, ',');
+    l->kind = QFL_SERIAL;
+    l->baud = 115200;
+    if (comma) {
+        long b;
+        const char *t = comma + 1;
+        if (parse_dec(t, strlen(t), 1, 4000000, &b) || baud_constant((int)b) == B0)
+            return set_err(l, "unsupported baud rate (9600..4000000, a standard rate)", spec);
+        l->baud = (int)b;
+    }
+    size_t n = comma ? (size_t)(comma - p) : strlen(p);
+    if (n == 0 || copy_str(l->path, sizeof l->path, p, n)) return set_err(l, "bad path", spec);
+    return 0;
+}
+
+static int parse_udp(qfl_link *l, const char *spec)
+{
+    const char *p = spec + 4, *colon = strrchr(p, ':');
+    long port;
+    l->kind = QFL_UDP;
+    if (!colon && l->output) return set_err(l, "udp output needs HOST:PORT", spec);
+    const char *port_text = colon ? colon + 1 : p;
+    if (parse_dec(port_text, strlen(port_text), 1, 65535, &port))
+        return set_err(l, "bad UDP port (1..65535)", spec);
+    snprintf(l->port, sizeof l->port, "%ld", port);
+    if (!colon) return 0; /* input on every address */
+    if (copy_str(l->host, sizeof l->host, p, (size_t)(colon - p)))
+        return set_err(l, "host name too long", spec);
+    if (l->host[0] == '[') { /* [::1]:PORT */
+        size_t hn = strlen(l->host);
+        if (hn < 2 || l->host[hn - 1] != ']') return set_err(l, "bad host", spec);
+        memmove(l->host, l->host + 1, hn - 2);
+        l->host[hn - 2] = '\0';
+    }
+    if (!valid_host(l->host))
+        return set_err(l, "bad host (an IPv4 or IPv6 address or a name)", spec);
+    return 0;
+}
+
+static int parse_can(qfl_link *l, const char *spec)
+{
+    const char *p = spec + 4, *comma = strchr(p, ',');
+    size_t n = comma ? (size_t)(comma - p) : strlen(p);
+    l->kind = QFL_CAN;
+    l->can_base = QF_CAN_DEFAULT_BASE;
+    if (!valid_iface(p, n) || copy_str(l->iface, sizeof l->iface, p, n))
+        return set_err(l, "bad CAN interface", spec);
+    while (comma) {
+        const char *opt = comma + 1;
+        comma = strchr(opt, ',');
+        size_t on = comma ? (size_t)(comma - opt) : strlen(opt);
+        if (on == 2 && !strncmp(opt, "fd", 2)) {
+            l->can_fd = 1;
+        } else if (on > 5 && !strncmp(opt, "base=", 5)) {
+            const char *num = opt + 5;
+            size_t nn = on - 5;
+            long b = -1; /* decimal or 0x hex */
+            uint16_t h;
+            if (nn > 2 && num[0] == '0' && (num[1] == 'x' || num[1] == 'X')) {
+                if (parse_hex16(num + 2, nn - 2, &h) == 0) b = h;
+            } else if (parse_dec(num, nn, 0, (long)QF_CAN_BASE_MAX, &b) != 0) {
+                b = -1;
+            }
+            if (b < 0 || b > (long)QF_CAN_BASE_MAX)
+                return set_err(l, "CAN base must be 0..0x3FF", spec);
+            l->can_base = (uint16_t)b;
+        } else {
+            return set_err(l, "unknown CAN option (fd, base=N)", spec);
+        }
+    }
+    return 0;
+}
+
+static int parse_usb(qfl_link *l, const char *spec)
+{
+    const char *p = spec + 4, *colon = strchr(p, ':');
+    if (l->output) return set_err(l, "usb: is an input", NULL);
+    if (!colon || parse_hex16(p, (size_t)(colon - p), &l->usb_vid))
+        return set_err(l, "bad USB VID (1..4 hex digits)", spec);
+    if (parse_hex16(colon + 1, strlen(colon + 1), &l->usb_pid))
+        return set_err(l, "bad USB PID (1..4 hex digits)", spec);
+    l->kind = QFL_USB;
+    qf_usb_rx_init(&l->usb_rx);
+    return 0;
+}
+
+int qfl_parse(qfl_link *l, const char *spec, int output)
+{
+    memset(l, 0, sizeof *l);
+    l->fd = -1;
+    l->output = output;
+    l->csv_device = 0;
+    l->backoff_max_ns = QFL_BACKOFF_MAX_NS;
+    qf_wire_stream_init(&l->stream);
+    if (strncmp(spec, "serial:", 7) == 0) return parse_serial(l, spec);
+    if (strncmp(spec, "udp:", 4) == 0) return parse_udp(l, spec);
+    if (strcmp(spec, "stdout") == 0 || strcmp(spec, "stdout:raw") == 0) {
+        if (!output) return set_err(l, "stdout is an output", NULL);
+        l->kind = QFL_STDOUT;
+        l->raw = spec[6] == ':';
+        return 0;
+    }
+    if (strncmp(spec, "file:", 5) == 0) {
+        if (output) return set_err(l, "file: is an input", NULL);
+        l->kind = QFL_FILE;
+        if (!spec[5] || copy_str(l->path, sizeof l->path, spec + 5, strlen(spec + 5)))
+            return set_err(l, "bad capture path", spec);
+        return 0;
+    }
+    if (strncmp(spec, "can:", 4) == 0) return parse_can(l, spec);
+    if (strncmp(spec, "usb:", 4) == 0) return parse_usb(l, spec);
+    return set_err(l, "unknown link (serial:, udp:, stdout, file:, can:, usb:)", spec);
+}
+
 static int open_serial(qfl_link *l)
 {
-    speed_t sp = baud_constant(l->baud);
-    if (sp == B0) return set_err(l, "unsupported baud rate", NULL);
+    speed_t sp = baud_constant(l->baud); /* checked by qfl_parse */
     int fd = open(l->path, O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) return set_err(l, l->path, strerror(errno));
     struct termios t;
@@ -357,6 +452,7 @@ int qfl_open(qfl_link *l)
 {
     int rc = 0;
     l->in_len = l->in_pos = 0;
+    l->dgram_open = 0;
     l->out_len = 0;
     /* a reconnect starts a fresh frame: the partial one is gone */
     qf_wire_stream_stats keep = l->stream.stats;
@@ -469,6 +565,32 @@ static int read_file_pose(qfl_link *l, qf_wire_pose *pose)
     return 1;
 }
 
+static uint64_t fnv1a(uint64_t h, const void *data, size_t n)
+{
+    const uint8_t *b = data;
+    for (size_t i = 0; i < n; i++)
+        h = (h ^ b[i]) * 1099511628211ull;
+    return h;
+}
+
+/* FNV-1a of the sender's family, address and port: equal keys, same
+ * socket. Never 0 (0: not a datagram link). */
+static uint64_t source_key(const struct sockaddr_storage *a)
+{
+    uint64_t h = fnv1a(14695981039346656037ull, &a->ss_family, sizeof a->ss_family);
+    if (a->ss_family == AF_INET) {
+        const struct sockaddr_in *v4 = (const struct sockaddr_in *)a;
+        h = fnv1a(h, &v4->sin_addr, sizeof v4->sin_addr);
+        h = fnv1a(h, &v4->sin_port, sizeof v4->sin_port);
+    } else if (a->ss_family == AF_INET6) {
+        const struct sockaddr_in6 *v6 = (const struct sockaddr_in6 *)a;
+        h = fnv1a(h, &v6->sin6_addr, sizeof v6->sin6_addr);
+        h = fnv1a(h, &v6->sin6_port, sizeof v6->sin6_port);
+        h = fnv1a(h, &v6->sin6_scope_id, sizeof v6->sin6_scope_id);
+    }
+    return h ? h : 1u;
+}
+
 int qfl_read_pose(qfl_link *l, qf_wire_pose *pose)
 {
     if (!l->is_up) return -1;
@@ -483,7 +605,29 @@ int qfl_read_pose(qfl_link *l, qf_wire_pose *pose)
             l->in_pos += used;
             if (got) return 1;
         }
-        ssize_t n = read(l->fd, l->in, sizeof l->in);
+        if (l->dgram_open) { /* its end ends the frame: cut short, it costs itself only */
+            static const uint8_t delimiter = 0;
+            l->dgram_open = 0;
+            if (l->stream.started) {
+                int got = qf_wire_stream_feed(&l->stream, &delimiter, 1, NULL, pose);
+                l->stream.stats.bytes--; /* not a byte that came in */
+                if (got) return 1;
+            }
+        }
+        ssize_t n;
+        if (l->kind == QFL_UDP) {
+            struct sockaddr_storage from;
+            memset(&from, 0, sizeof from);
+            socklen_t from_len = sizeof from;
+            n = recvfrom(l->fd, l->in, sizeof l->in, 0, (struct sockaddr *)&from, &from_len);
+            if (n >= 0) {
+                l->src_key = source_key(&from);
+                l->dgram_open = 1;
+                if (n == 0) continue; /* an empty datagram */
+            }
+        } else {
+            n = read(l->fd, l->in, sizeof l->in);
+        }
         if (n > 0) {
             l->in_len = (size_t)n;
             l->in_pos = 0;
@@ -492,7 +636,6 @@ int qfl_read_pose(qfl_link *l, qf_wire_pose *pose)
         }
         l->in_len = l->in_pos = 0;
         if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) return 0;
-        if (n == 0 && l->kind == QFL_UDP) return 0; /* an empty datagram */
         set_err(l, n == 0 ? "end of stream" : strerror(errno), l->path);
         return -1; /* EOF or EIO: the port went away (a pty whose master closed) */
     }

@@ -6,7 +6,8 @@
  *   kind        spec                     framing in / out
  *   serial      serial:PATH[,BAUD]       COBS byte stream (termios raw, 8N1)
  *   udp         udp:HOST:PORT (out)      one COBS frame + 0x00 per datagram
- *               udp:[HOST:]PORT (in)     datagrams fed to the COBS stream decoder
+ *               udp:[HOST:]PORT (in)     each datagram through the COBS stream
+ *                                        decoder on its own (ends a frame)
  *   stdout      stdout                   out: qf-replay's CSV (pose_csv.h);
  *                                        raw COBS bytes with stdout:raw
  *   file        file:CAPTURE             in: capture reader (capture.h), one pose
@@ -87,6 +88,12 @@ typedef struct qfl_link {
     qf_wire_stream stream;
     uint8_t in[QFL_IN_BUF];
     size_t in_len, in_pos;
+    /* UDP input: each datagram is decoded on its own (a partial frame at its
+     * end is finished there, never joined to the next datagram); src_key
+     * names the sender (address and port) of the pose just read, 0 on other
+     * links, so a new sender socket is seen (qf-bridge: restarts). */
+    int dgram_open;
+    uint64_t src_key;
     /* queued output bytes */
     uint8_t out[QFL_OUT_BUF];
     size_t out_len;
@@ -113,7 +120,11 @@ typedef struct qfl_link {
     char err[640];
 } qfl_link;
 
-/* Parse a spec (table above). Returns 0, or -1 with l->err set. */
+/* Parse a spec (table above) and check all of it: path, baud rate (one
+ * the serial code can set), UDP port (1..65535) and host (IPv4/IPv6 literal
+ * or a well-formed name), CAN interface name and options, USB VID:PID (1..4
+ * hex digits each). Returns 0, or -1 with l->err set (one line): a bad spec
+ * is found here, before anything opens, never retried. */
 int qfl_parse(qfl_link *l, const char *spec, int output);
 /* Open; 0 up, -1 failed (l->err says why; the caller may qfl_down()). */
 int qfl_open(qfl_link *l);

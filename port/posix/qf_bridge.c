@@ -9,8 +9,9 @@
  *             [--device N|all] [--retry-max-ms MS]
  *
  * Every input frame is decoded (port/wire), checked (sequence number per
- * device: duplicates and late frames are dropped and counted; a count far
- * behind means the sender restarted, and restarts the chain), filtered by
+ * device: duplicates and late frames are dropped and counted; a sender that
+ * restarted, shown by its run id, a new UDP source, a count far behind or
+ * a count behind with the time ahead, restarts the chain: seq_check()), filtered by
  * that device's own qf_chain (created on first sight, up to
  * QFB_MAX_DEVICES) and re-emitted with the same device and sequence number,
  * its qf_status in the status byte. Rejected samples are counted and go out
@@ -42,21 +43,37 @@
 #ifndef QFB_MAX_DEVICES
 #define QFB_MAX_DEVICES 32 /* filter chains held at once */
 #endif
-/* A frame at most this many sequence numbers behind the last one is late
- * (dropped as stale); further behind, the sender restarted (power cycle,
- * firmware reset): its chain restarts on the new stream. */
-#define QFB_REORDER_WINDOW 1024u
-#define CONFIG_MAX         65536
-#define HIST_BUCKETS       1024
+/* A frame at most this many sequence numbers behind the last one, and
+ * earlier in time, is late (dropped as stale); further behind, the sender
+ * restarted (power cycle, firmware reset): see seq_check(). */
+#ifndef QFB_REORDER_WINDOW
+#define QFB_REORDER_WINDOW 64u
+#endif
+#define CONFIG_MAX   65536
+#define HIST_BUCKETS 1024
 /* poses per loop turn when reading a capture: their serial bytes fit in
  * the half of the output queue that back-pressure keeps free */
 #define FILE_BATCH 64
 
 typedef struct device {
     uint8_t id;
+    uint8_t run; /* the sender's run id (wire.h), 0: none */
     uint32_t last_seq;
+    int64_t last_t; /* t_ns of the last frame filtered */
+    uint64_t src;   /* link source of that frame (qfl_link.src_key) */
     qf_chain chain;
 } device;
+
+typedef enum {
+    SEQ_RESTART_RUN_ID = 0, /* the four restart kinds index restarts_by[] */
+    SEQ_RESTART_SOURCE = 1,
+    SEQ_RESTART_SEQ = 2,
+    SEQ_RESTART_TIME = 3,
+    SEQ_RESTART_KINDS = 4,
+    SEQ_NEXT = 4,
+    SEQ_DUPLICATE,
+    SEQ_STALE
+} seq_verdict;
 
 typedef struct hist {
     uint64_t count[HIST_BUCKETS];
@@ -71,6 +88,7 @@ typedef struct bridge {
     int16_t slot_of[256]; /* device id -> index in dev[], -1 if none */
     uint64_t frames_in, frames_out, lost, duplicates, stale, seq_restarts, rejected, filter_errors,
         devices_over;
+    uint64_t restarts_by[SEQ_RESTART_KINDS]; /* seq_restarts by what showed them */
     hist proc;
 } bridge;
 
@@ -135,13 +153,19 @@ static void print_stats(const bridge *b)
             " crc_errors=%" PRIu64 " length_errors=%" PRIu64 " format_errors=%" PRIu64
             " cobs_errors=%" PRIu64 " oversize=%" PRIu64 " resyncs=%" PRIu64 " bytes_in=%" PRIu64
             " in_reconnects=%" PRIu64 " out_reconnects=%" PRIu64 " out_dropped=%" PRIu64
-            " proc_ns_p50=%" PRIu64 " proc_ns_p99=%" PRIu64 " proc_ns_max=%" PRIu64 "\n",
+            " proc_ns_p50=%" PRIu64 " proc_ns_p99=%" PRIu64 " proc_ns_max=%" PRIu64,
             b->frames_in, b->frames_out, b->ndev, b->lost, b->duplicates, b->stale, b->seq_restarts,
             b->rejected, b->filter_errors, b->devices_over, s->crc_errors, s->length_errors,
             s->format_errors, s->cobs_errors, s->oversize, s->resyncs, b->in.stats.bytes_in,
             b->in.stats.opens ? b->in.stats.opens - 1 : 0,
             b->out.stats.opens ? b->out.stats.opens - 1 : 0, b->out.stats.dropped_out,
             hist_quantile(&b->proc, 0.5), hist_quantile(&b->proc, 0.99), b->proc.max);
+    /* the same line: which rule recognised each restart (seq_check) */
+    fprintf(stderr,
+            " restarts_by_run_id=%" PRIu64 " restarts_by_source=%" PRIu64
+            " restarts_by_seq=%" PRIu64 " restarts_by_time=%" PRIu64 "\n",
+            b->restarts_by[SEQ_RESTART_RUN_ID], b->restarts_by[SEQ_RESTART_SOURCE],
+            b->restarts_by[SEQ_RESTART_SEQ], b->restarts_by[SEQ_RESTART_TIME]);
     const qfl_link_stats *ls = &b->in.stats;
     if (b->in.kind == QFL_CAN) {
         const qf_can_stats *c = &b->in.reasm.stats;
@@ -180,9 +204,32 @@ static device *device_for(bridge *b, uint8_t id, int *fresh)
     return d;
 }
 
+/* What one frame is to its device's stream. A restart is recognised from
+ * the first frame that shows it, by the first of:
+ *   - the run id changed (the sender says it started over, wire.h);
+ *   - the frame is behind and came from another sender socket (UDP: a new
+ *     process or socket is a new connection);
+ *   - it is more than QFB_REORDER_WINDOW behind;
+ *   - it is behind but later in time (the count started over, the clock
+ *     did not).
+ * A frame behind by at most the window and earlier in time is late (stale):
+ * without a run id, a tracker that restarts within the window after its
+ * start looks exactly like one (docs/wire-format.md). */
+static seq_verdict seq_check(const device *d, const qf_wire_pose *in, uint64_t src)
+{
+    uint32_t step = in->seq - d->last_seq, behind = d->last_seq - in->seq; /* modulo 2^32 */
+    if (qf_wire_run_id(in) != d->run) return SEQ_RESTART_RUN_ID;
+    if (step == 0) return SEQ_DUPLICATE; /* also a frame resent through a new socket */
+    if (step <= 0x80000000u) return SEQ_NEXT;
+    if (src != d->src) return SEQ_RESTART_SOURCE;
+    if (behind > QFB_REORDER_WINDOW) return SEQ_RESTART_SEQ;
+    if (in->t_ns > d->last_t) return SEQ_RESTART_TIME;
+    return SEQ_STALE; /* a little older than the last one: too late to use */
+}
+
 /* One input frame: sequence check, filter, emit. Returns -1 if the output
  * link went down. */
-static int process(bridge *b, const qf_wire_pose *in, int64_t t_read)
+static int process(bridge *b, const qf_wire_pose *in, uint64_t src, int64_t t_read)
 {
     b->frames_in++;
     int fresh;
@@ -192,23 +239,27 @@ static int process(bridge *b, const qf_wire_pose *in, int64_t t_read)
         return 0;
     }
     if (!fresh) {
-        uint32_t step = in->seq - d->last_seq; /* modulo 2^32 */
-        if (step == 0) {
+        seq_verdict v = seq_check(d, in, src);
+        if (v == SEQ_DUPLICATE) {
             b->duplicates++;
             return 0;
         }
-        if (step > 0x80000000u && d->last_seq - in->seq <= QFB_REORDER_WINDOW) {
-            b->stale++; /* a little older than the last one: too late to use */
+        if (v == SEQ_STALE) {
+            b->stale++;
             return 0;
         }
-        if (step > 0x80000000u) { /* far behind: the sender restarted its count */
+        if (v == SEQ_NEXT) {
+            b->lost += (uint32_t)(in->seq - d->last_seq) - 1u;
+        } else { /* the sender restarted: so does its chain */
             b->seq_restarts++;
+            b->restarts_by[v]++;
             qf_chain_reset(&d->chain);
-        } else {
-            b->lost += step - 1u;
         }
     }
     d->last_seq = in->seq;
+    d->last_t = in->t_ns;
+    d->run = qf_wire_run_id(in);
+    d->src = src;
     qf_sample s;
     qf_wire_to_sample(in, &s);
     qf_pose out;
@@ -261,7 +312,7 @@ static int drain_input(bridge *b, int limit)
     for (int i = 0; limit <= 0 || i < limit; i++) {
         int r = qfl_read_pose(&b->in, &p);
         if (r != 1) return r;
-        if (process(b, &p, qfl_now_ns()) != 0) {
+        if (process(b, &p, b->in.src_key, qfl_now_ns()) != 0) {
             fprintf(stderr, "qf-bridge: output down: %s\n", b->out.err);
             qfl_down(&b->out, qfl_now_ns());
         }

@@ -15,6 +15,9 @@
  *     --reorder P              send a frame after the next one, per frame
  *     --seed N                 fault generator seed (default 1)
  *     --fault-log FILE         one line per fault: damaged|duplicated|reordered DEV SEQ
+ *     --run-id N               the run id in every frame (wire.h): 1..255, or 0 to
+ *                              send none (a sender that predates it); default a
+ *                              random 1..255 per start, as a tracker's boot would
  *   CAN only (faults per CAN frame, within one record's frames):
  *     --interleave             fragments of a record's devices alternate
  *                              (d0 f0, d1 f0, d0 f1, ...) instead of pose by pose
@@ -326,6 +329,19 @@ static int unplug_replug(sim *s, const char *udc_path, long ms)
     return 0;
 }
 
+/* A run id 1..255 for this start (wire.h): from the kernel's random
+ * source, else from the clock and the pid. Two starts share one with
+ * probability 1/255; the bridge then falls back on the sequence numbers. */
+static long random_run_id(void)
+{
+    uint8_t r = 0;
+    FILE *f = fopen("/dev/urandom", "rb");
+    size_t got = f ? fread(&r, 1, 1, f) : 0;
+    if (f) fclose(f);
+    if (got != 1) r = (uint8_t)(qfl_now_ns() ^ (int64_t)getpid());
+    return 1 + (long)(r % 255u);
+}
+
 static void usage(FILE *f)
 {
     fputs("usage: qf-tracker-sim [options] CAPTURE\n"
@@ -337,6 +353,8 @@ static void usage(FILE *f)
           "  --duplicate P   --reorder P      per-frame fault probabilities\n"
           "  --seed N                   fault generator seed (default 1)\n"
           "  --fault-log FILE           one line per fault: damaged|duplicated|reordered DEV SEQ\n"
+          "  --run-id N                 run id in the frames, 0..255 (0: none; default random "
+          "1..255)\n"
           "  CAN: --interleave  --drop-fragments P  --bus-errors P (per CAN frame / record)\n"
           "  USB gadget: --unplug-at N --udc FILE [--unplug-ms MS] --usb-batch N --usb-no-pad\n",
           f);
@@ -359,6 +377,7 @@ int main(int argc, char **argv)
     long unplug_at = -1, unplug_ms = 500;
     const char *udc_path = NULL;
     int usb_no_pad = 0;
+    long run_id = -1; /* -1: random */
     s.usb_batch = 1;
     uint64_t seed = 1;
     for (int i = 1; i < argc; i++) {
@@ -417,6 +436,10 @@ int main(int argc, char **argv)
             char *end;
             seed = strtoull(v, &end, 10);
             bad = *end != '\0';
+        } else if (!strcmp(a, "--run-id")) {
+            char *end;
+            run_id = strtol(v, &end, 10);
+            bad = end == v || *end || run_id < 0 || run_id > 255;
         } else if (!strcmp(a, "--fault-log")) {
             log_path = v;
         } else {
@@ -437,6 +460,7 @@ int main(int argc, char **argv)
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     s.rng.s = (z ^ (z >> 31)) | 1u;
+    if (run_id < 0) run_id = random_run_id();
     if (unplug_at >= 0 && (!udc_path || strncmp(out_spec, "usbgadget:", 10) != 0)) {
         fprintf(stderr, "qf-tracker-sim: --unplug-at needs --out usbgadget: and --udc\n");
         return 2;
@@ -517,6 +541,7 @@ int main(int argc, char **argv)
                 p[d].flags |= QF_WIRE_F_POSITION;
                 p[d].p = rec.dev[d].p;
             }
+            p[d].status = (uint8_t)run_id;
             p[d].seq = index;
             p[d].t_ns = rec.t_ns;
             p[d].q = rec.dev[d].q;
@@ -535,12 +560,13 @@ int main(int argc, char **argv)
     qfc_close(&reader);
     if (s.fault_log) fclose(s.fault_log);
     fprintf(stderr,
-            "qf-tracker-sim: frames=%" PRIu64 " damaged=%" PRIu64 " duplicated=%" PRIu64
+            "qf-tracker-sim: run_id=%ld frames=%" PRIu64 " damaged=%" PRIu64 " duplicated=%" PRIu64
             " reordered=%" PRIu64 " bytes=%" PRIu64 " can_frames=%" PRIu64 " can_lost=%" PRIu64
             " bus_errors=%" PRIu64 " unplugs=%" PRIu64 " usb_enables=%" PRIu64
             " usb_resent=%" PRIu64 " usb_padded=%" PRIu64 "\n",
-            s.frames, s.damaged, s.duplicated, s.reordered, s.bytes, s.can_frames, s.can_lost,
-            s.bus_errors, s.unplugs, s.gadget.enables, s.gadget.resent, s.gadget.padded);
+            run_id, s.frames, s.damaged, s.duplicated, s.reordered, s.bytes, s.can_frames,
+            s.can_lost, s.bus_errors, s.unplugs, s.gadget.enables, s.gadget.resent,
+            s.gadget.padded);
     if (s.gadget_on) qfg_close(&s.gadget);
     if (s.out.kind != QFL_STDOUT) qfl_close(&s.out);
     return rc;

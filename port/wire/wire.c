@@ -129,6 +129,11 @@ qf_wire_result qf_wire_decode(const uint8_t *in, size_t n, qf_wire_pose *pose)
     return QF_WIRE_OK;
 }
 
+uint8_t qf_wire_run_id(const qf_wire_pose *w)
+{
+    return (w->flags & QF_WIRE_F_FILTERED) ? (uint8_t)QF_WIRE_RUN_NONE : w->status;
+}
+
 void qf_wire_to_sample(const qf_wire_pose *w, qf_sample *s)
 {
     s->t_ns = w->t_ns;

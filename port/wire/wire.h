@@ -9,8 +9,8 @@
  *   0  u8   version (QF_WIRE_VERSION)
  *   1  u8   device id
  *   2  u8   flags (QF_WIRE_F_*)
- *   3  u8   status: the qf_status of a filtered frame (QF_WIRE_F_FILTERED),
- *           0 in a tracker frame
+ *   3  u8   status: the qf_status of a filtered frame (QF_WIRE_F_FILTERED);
+ *           in a tracker frame the sender's run id (0: none)
  *   4  u32  sequence number, per device, wraps
  *   8  i64  timestamp, ns
  *   16 f32×3 position x, y, z (metres; zero without QF_WIRE_F_POSITION)
@@ -40,6 +40,16 @@ extern "C" {
 #define QF_WIRE_F_FILTERED 0x04u /* a filter output; status holds its qf_status */
 #define QF_WIRE_F_KNOWN    0x07u
 
+/* Run id: the status byte of a tracker frame (QF_WIRE_F_FILTERED clear).
+ * A sender that gives one picks a value 1..255 at each start, different
+ * from its previous run's (a boot counter, or random), and keeps it for the
+ * run; a receiver that sees it change knows the sender restarted (sequence
+ * and time start over) from the first frame of the new run, however short
+ * the previous run was. QF_WIRE_RUN_NONE (0): not given, as from senders
+ * that predate it; the receiver then falls back on the sequence numbers.
+ * Receivers that predate it ignore the byte (docs/wire-format.md). */
+#define QF_WIRE_RUN_NONE 0u
+
 /* Serial framing: COBS-encoded frame followed by a 0x00 delimiter. */
 #define QF_COBS_MAX_OVERHEAD(n) (((n) + 253u) / 254u)
 #define QF_WIRE_SERIAL_MAX      (QF_WIRE_FRAME_SIZE + QF_COBS_MAX_OVERHEAD(QF_WIRE_FRAME_SIZE) + 1u)
@@ -50,7 +60,7 @@ extern "C" {
 typedef struct qf_wire_pose {
     uint8_t device;
     uint8_t flags;  /* QF_WIRE_F_* */
-    uint8_t status; /* qf_status when QF_WIRE_F_FILTERED, else 0 */
+    uint8_t status; /* qf_status when QF_WIRE_F_FILTERED, else the run id */
     uint32_t seq;
     int64_t t_ns;
     qf_vec3 p;
@@ -135,6 +145,10 @@ void qf_wire_stream_init(qf_wire_stream *s);
  * *used is the number of bytes consumed (call again with the rest). */
 int qf_wire_stream_feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_t *used,
                         qf_wire_pose *pose);
+
+/* The sender's run id of a tracker frame; QF_WIRE_RUN_NONE for a filtered
+ * frame (its status byte is a qf_status) or a sender that gives none. */
+uint8_t qf_wire_run_id(const qf_wire_pose *w);
 
 /* Conversion between a wire pose and the library's sample/pose types. */
 /* Tracker frame -> filter input: t, q, p (QF_SAMPLE_POSITION if the

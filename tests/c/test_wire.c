@@ -170,6 +170,34 @@ static void test_sample_conversion(void **state)
     assert_true(w.p.z == 3.0f && (w.flags & QF_WIRE_F_POSITION));
 }
 
+/* The run id rides in a tracker frame's status byte: every value survives
+ * the frame and the CAN fragments; a filtered frame's status is never one. */
+static void test_run_id(void **state)
+{
+    for (unsigned run = 0; run <= 255; run++) {
+        qf_wire_pose w = sample_pose(3, 40 + run), d, c;
+        w.flags = QF_WIRE_F_VALID;
+        w.status = (uint8_t)run;
+        uint8_t b[QF_WIRE_FRAME_SIZE];
+        assert_int_equal(qf_wire_encode(&w, b, sizeof b), QF_WIRE_OK);
+        assert_int_equal(b[3], run);
+        assert_int_equal(qf_wire_decode(b, sizeof b, &d), QF_WIRE_OK);
+        assert_int_equal(qf_wire_run_id(&d), run);
+        qf_can_frame f[QF_CAN_FRAGMENTS];
+        qf_can_reasm r;
+        qf_can_reasm_init(&r, QF_CAN_DEFAULT_BASE);
+        size_t nf = qf_can_fragment(&w, QF_CAN_DEFAULT_BASE, f, QF_CAN_FRAGMENTS);
+        assert_int_equal(nf, QF_CAN_FRAGMENTS);
+        int got = 0;
+        for (size_t k = 0; k < nf; k++)
+            got += qf_can_reasm_push(&r, &f[k], &c);
+        assert_int_equal(got, 1);
+        assert_int_equal(qf_wire_run_id(&c), run);
+        w.flags |= QF_WIRE_F_FILTERED; /* the same byte is a qf_status now */
+        assert_int_equal(qf_wire_run_id(&w), QF_WIRE_RUN_NONE);
+    }
+}
+
 /* ---- COBS -------------------------------------------------------------------- */
 static void check_cobs(const uint8_t *raw, size_t n, const uint8_t *enc, size_t m)
 {
@@ -651,6 +679,7 @@ int main(void)
         cmocka_unit_test(test_frame_round_trip),
         cmocka_unit_test(test_frame_rejects),
         cmocka_unit_test(test_sample_conversion),
+        cmocka_unit_test(test_run_id),
         cmocka_unit_test(test_cobs_vectors),
         cmocka_unit_test(test_cobs_malformed),
         cmocka_unit_test(test_cobs_round_trip_random),

@@ -1,6 +1,7 @@
 /* libFuzzer target: the pose frame decoder. Any byte string either fails to
  * decode, or decodes to a pose that re-encodes to the very same bytes; and
- * any pose built from the input round-trips through encode/decode. */
+ * any pose built from the input round-trips through encode/decode, its run
+ * id (wire.h) included. */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,6 +17,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (qf_wire_decode(data, size, &p) == QF_WIRE_OK) {
         if (qf_wire_encode(&p, buf, sizeof buf) != QF_WIRE_OK) abort();
         if (size != sizeof buf || memcmp(buf, data, size) != 0) abort();
+        /* the run id is byte 3 of a tracker frame, never of a filtered one */
+        if (qf_wire_run_id(&p) != ((data[2] & QF_WIRE_F_FILTERED) ? QF_WIRE_RUN_NONE : data[3]))
+            abort();
     }
     if (size >= 44) { /* the bytes as the fields of a pose */
         memset(&p, 0, sizeof p);
