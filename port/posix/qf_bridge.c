@@ -419,7 +419,7 @@ int main(int argc, char **argv)
     } else {
         char *end;
         long d = strtol(device_opt, &end, 10);
-        if (*end || d < 0 || d > 255) {
+        if (end == device_opt || *end || d < 0 || d > 255) {
             fprintf(stderr, "qf-bridge: --device must be 0..255 or all\n");
             return 2;
         }

@@ -605,6 +605,10 @@ def test_bad_usage_and_help(tmp_path):
     assert b"unknown filter" in r.stderr
     r = run([BRIDGE, "--in", "bogus:x", "--out", "stdout"], "qf-bridge --in bogus:x", ok=(2,))
     assert b"unknown link" in r.stderr
+    for dev in ("", "256", "-1", "1x"):
+        r = run([BRIDGE, "--in", f"file:{tmp_path / 'x'}", "--out", "stdout", "--device", dev],
+                f"qf-bridge --device '{dev}'", ok=(2,))
+        assert b"--device" in r.stderr
 
 
 # ---- link specs: a bad one is a usage error (2, one line) before anything opens ----------
@@ -731,20 +735,20 @@ class Tracker:
             port, self.br = start_udp_bridge(settings)
             self.out, self.rate, self.stdout = f"udp:127.0.0.1:{port}", "realtime", None
 
-    def args(self, cap, run_id=None):
+    def args(self, cap, run_id=None, rate=None):
         extra = [] if run_id is None else ["--run-id", str(run_id)]
-        return [SIM, cap, "--out", self.out, "--rate", self.rate, *extra]
+        return [SIM, cap, "--out", self.out, "--rate", rate or self.rate, *extra]
 
     def send(self, cap, run_id=None):
         kw = {"stdout": self.stdout} if self.stdout is not None else {}
         return run(self.args(cap, run_id), f"qf-tracker-sim {Path(cap).name} over "
                    f"{self.transport}", timeout=60, **kw)
 
-    def start(self, cap, run_id=None):
-        proc = subprocess.Popen(list(map(str, self.args(cap, run_id))), stderr=subprocess.PIPE,
-                                stdout=self.stdout if self.stdout is not None
-                                else subprocess.DEVNULL)
-        return proc
+    def start(self, cap, rate):
+        """The simulator in the background (to be cut short)."""
+        return subprocess.Popen(list(map(str, self.args(cap, None, rate))),
+                                stderr=subprocess.PIPE, stdout=self.stdout
+                                if self.stdout is not None else subprocess.DEVNULL)
 
     def stop(self):
         try:
@@ -840,15 +844,13 @@ def test_sim_killed_and_run_again(tmp_path, transport):
     want_a, want_b = replay(a, STATEFUL), replay(b, STATEFUL)
     tr = Tracker(transport, tmp_path)
     try:
-        sim = tr.start(a) if transport == "udp" else None
-        if sim is None:  # over the pty, at the capture's pace too, so it can be cut short
-            sim = subprocess.Popen(list(map(str, [SIM, a, "--out", "stdout", "--rate",
-                                                  "realtime"])),
-                                   stdout=tr.pty.master, stderr=subprocess.PIPE)
-        _LOGS.append(("qf-tracker-sim (killed)", lambda: "(SIGKILLed: no summary)"))
-        tr.br.wait_for(lambda br: br.rows() > REORDER_WINDOW + 40, "rows of the first run")
-        sim.kill()
-        sim.wait(timeout=WAIT_S)
+        sim = tr.start(a, "realtime")  # at the capture's pace, so it can be cut short
+        try:
+            tr.br.wait_for(lambda br: br.rows() > REORDER_WINDOW + 40, "rows of the first run")
+        finally:
+            sim.kill()
+            err = sim.communicate(timeout=WAIT_S)[1].decode(errors="replace")
+            _LOGS.append(("qf-tracker-sim (first run, SIGKILLed)", lambda: err))
         time.sleep(0.2)  # whatever was in flight arrives
         k = tr.br.rows() - 1
         assert REORDER_WINDOW < k < 3000
