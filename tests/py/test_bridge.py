@@ -898,3 +898,42 @@ def test_sim_sends_a_run_id(capture):
         run_id = ids.pop()
         assert f"run_id={run_id} " in summary
         assert run_id == want if want is not None else 1 <= run_id <= 255
+
+
+def interleaved(cap, settings, ndev=2):
+    """qf-replay's rows of every device, record by record: the bridge's --device all."""
+    per = [run([REPLAY, "--filter", "none", *[a for s in settings for a in ("--set", s)],
+                "--device", str(d), cap], f"qf-replay --device {d}").stdout.split(b"\n")
+           for d in range(ndev)]
+    assert all(len(p) == len(per[0]) > 2 for p in per)  # one row per record and device
+    rows = [r for rec in zip(*(p[1:-1] for p in per)) for r in rec]
+    return per[0][0] + b"\n", b"".join(r + b"\n" for r in rows)
+
+
+@pytest.mark.parametrize("transport,run_ids,shown_by", [("pty", (None, None), "run_id"),
+                                                        ("udp", (0, 0), "source"),
+                                                        ("pty", (0, 0), "seq")])
+def test_two_device_tracker_restart(tmp_path, transport, run_ids, shown_by):
+    """The bundled two-device captures (synth_short, 724 frames, then synth_default, 3616
+    frames, both from t = 10 s): each device's chain restarts on its own first frame of the
+    new run, nothing of it is lost, and both devices' rows equal qf-replay's."""
+    a, b = ROOT / "captures" / "synth_short.pss", ROOT / "captures" / "synth_default.pss"
+    head, rows_a = interleaved(a, STATEFUL)
+    _, rows_b = interleaved(b, STATEFUL)
+    n_a, n_b = rows_a.count(b"\n"), rows_b.count(b"\n")
+    assert (n_a, n_b) == (724, 3616)
+    tr = Tracker(transport, tmp_path, [*STATEFUL, "--device", "all"])
+    tr.rate = "1000"  # records a second over UDP too: 2 datagrams a millisecond
+    try:
+        tr.send(a, run_ids[0])
+        tr.br.wait_rows(n_a + 1, "(the first run, both devices)")
+        tr.send(b, run_ids[1])
+        tr.br.wait_rows(n_a + n_b + 1, "(both runs, both devices)")
+    finally:
+        out, st = tr.stop()
+    assert out == head + rows_a + rows_b
+    if run_ids[0] is None and st["restarts_by_run_id"] == 0:
+        shown_by = "seq"  # the two random run ids were equal (1 in 255)
+    assert st["seq_restarts"] == 2 and st[f"restarts_by_{shown_by}"] == 2
+    assert st["stale"] == 0 and st["duplicates"] == 0 and st["lost"] == 0
+    assert st["devices"] == 2
