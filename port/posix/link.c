@@ -92,7 +92,8 @@ static int parse_hex16(const char *t, size_t n, uint16_t *out)
 }
 
 /* A host: an IPv4 literal (dotted quad, each part 0..255), an IPv6 literal,
- * or a DNS name (labels of letters, digits and '-', 1..63 characters, not
+ * or a DNS name (labels of letters, digits, '-' and '_' (container and
+ * service names have them), 1..63 characters, not
  * starting or ending with '-'; at most 253 characters; not all digits and
  * dots, which would be a malformed IPv4 address). A name that does not
  * resolve yet is a runtime matter (retried); a malformed one is a usage error. */
@@ -109,7 +110,7 @@ static int valid_host(const char *h)
         for (size_t i = 0; i < ln; i++) {
             char c = label[i];
             if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                  c == '-'))
+                  c == '-' || c == '_'))
                 return 0;
         }
         label += ln;

@@ -573,6 +573,7 @@ def test_output_port_vanishes_and_returns(capture, tmp_path):
         writer.start()  # live input: the consumer must read while the tracker sends
         first = read_frames(pout.master, half, "the first half")
         writer.join(timeout=WAIT_S)
+        assert not writer.is_alive(), f"the paced pty writer did not finish in {WAIT_S} s"
         assert [struct.unpack_from("<I", f, 4)[0] for f in first] == list(range(half))
         pout.close()
         pin.write(frame(half))  # this output hits the vanished port
@@ -583,6 +584,7 @@ def test_output_port_vanishes_and_returns(capture, tmp_path):
         writer.start()
         rest = read_frames(pout.master, n - half - 1, "the second half")
         writer.join(timeout=WAIT_S)
+        assert not writer.is_alive(), f"the paced pty writer did not finish in {WAIT_S} s"
         assert [struct.unpack_from("<I", f, 4)[0] for f in rest] == list(range(half + 1, n))
         assert rest and all(struct.unpack_from("<I", f, 44)[0] == crc32c(f[:44]) for f in rest)
     finally:
@@ -616,7 +618,7 @@ BAD_SPECS = [
     ("in", "udp:127.0.0.1:99999"), ("in", "udp:127.0.0.1:abc"), ("in", "udp:127.0.0.1:-1"),
     ("in", "udp:127.0.0.1:0"), ("in", "udp:127.0.0.1:"), ("in", "udp:127.0.0.1: 9000"),
     ("in", "udp:300.1.1.1:9000"), ("in", "udp:1.2.3:9000"), ("in", "udp::9000"),
-    ("in", "udp:[::1:9000"), ("in", "udp:[::g]:9000"), ("in", "udp:bad_name:9000"),
+    ("in", "udp:[::1:9000"), ("in", "udp:[::g]:9000"), ("in", "udp:a..b:9000"), ("in", "udp:bad name:9000"),
     ("in", "udp:-lead.example:9000"), ("in", "udp:99999"), ("in", "udp:"),
     ("out", "udp:127.0.0.1:99999"), ("out", "udp:300.1.1.1:9000"), ("out", "udp:9000"),
     ("out", "udp:localhost:abc"),
