@@ -61,6 +61,9 @@ typedef struct device {
     uint32_t last_seq;
     int64_t last_t; /* t_ns of the last frame filtered */
     uint64_t src;   /* link source of that frame (qfl_link.src_key) */
+    /* the run before the last restart: its late frames are stale, not a restart */
+    int prev_run; /* -1: no restart yet */
+    uint32_t prev_last_seq;
     qf_chain chain;
 } device;
 
@@ -199,6 +202,7 @@ static device *device_for(bridge *b, uint8_t id, int *fresh)
     device *d = &b->dev[b->ndev];
     if (qf_chain_init(&d->chain, &b->config) != QF_OK) return NULL; /* checked at start */
     d->id = id;
+    d->prev_run = -1;
     b->slot_of[id] = (int16_t)b->ndev++;
     *fresh = 1;
     return d;
@@ -212,13 +216,20 @@ static device *device_for(bridge *b, uint8_t id, int *fresh)
  *   - it is more than QFB_REORDER_WINDOW behind;
  *   - it is behind but later in time (the count started over, the clock
  *     did not).
- * A frame behind by at most the window and earlier in time is late (stale):
+ * A frame behind by at most the window and earlier in time is late (stale),
+ * as is one of the run before the last restart, at most the window behind
+ * that run's last frame (reordered across the restart).
  * without a run id, a tracker that restarts within the window after its
  * start looks exactly like one (docs/wire-format.md). */
 static seq_verdict seq_check(const device *d, const qf_wire_pose *in, uint64_t src)
 {
     uint32_t step = in->seq - d->last_seq, behind = d->last_seq - in->seq; /* modulo 2^32 */
-    if (qf_wire_run_id(in) != d->run) return SEQ_RESTART_RUN_ID;
+    uint8_t run = qf_wire_run_id(in);
+    if (run != d->run) { /* a late frame of the previous run is no new restart */
+        return (int)run == d->prev_run && d->prev_last_seq - in->seq <= QFB_REORDER_WINDOW
+                   ? SEQ_STALE
+                   : SEQ_RESTART_RUN_ID;
+    }
     if (step == 0) return SEQ_DUPLICATE; /* also a frame resent through a new socket */
     if (step <= 0x80000000u) return SEQ_NEXT;
     if (src != d->src) return SEQ_RESTART_SOURCE;
@@ -253,6 +264,8 @@ static int process(bridge *b, const qf_wire_pose *in, uint64_t src, int64_t t_re
         } else { /* the sender restarted: so does its chain */
             b->seq_restarts++;
             b->restarts_by[v]++;
+            d->prev_run = d->run;
+            d->prev_last_seq = d->last_seq;
             qf_chain_reset(&d->chain);
         }
     }

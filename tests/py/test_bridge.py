@@ -939,3 +939,32 @@ def test_two_device_tracker_restart(tmp_path, transport, run_ids, shown_by):
     assert st["seq_restarts"] == 2 and st[f"restarts_by_{shown_by}"] == 2
     assert st["stale"] == 0 and st["duplicates"] == 0 and st["lost"] == 0
     assert st["devices"] == 2
+
+
+def test_late_frame_of_the_previous_run_is_stale(tmp_path):
+    """Reordering across a restart: a frame of the old run that arrives after the new run's
+    first frames is late (stale), not another restart; the new run's output stays replay's.
+    Its positive first, on the same frames in order: nothing is stale."""
+    a, b = restart_captures(tmp_path, 100)
+    wire_a, _ = sim_bytes(a, "--run-id", "1")
+    wire_b, _ = sim_bytes(b, "--run-id", "2")
+    fa = lambda k: wire_a[1 + k * FRAME_BYTES:1 + (k + 1) * FRAME_BYTES]
+    a_short = tmp_path / "first_without_98.csv"  # what the bridge sees of the first run
+    lines = a.read_text().splitlines(keepends=True)
+    a_short.write_text("".join(lines[:1 + 98] + lines[1 + 99:]))
+    want_b = body(replay(b, STATEFUL))
+    cut = 1 + 5 * FRAME_BYTES  # the new run's first 5 frames
+    cases = [(wire_a + wire_b, 1101, replay(a, STATEFUL) + want_b, 0),
+             (wire_a[:1 + 98 * FRAME_BYTES] + fa(99) + wire_b[:cut] + fa(98) + wire_b[cut:],
+              1100, replay(a_short, STATEFUL) + want_b, 1)]
+    for stream, rows, want, stale in cases:
+        pty, br = start_bridge(tmp_path, STATEFUL)
+        try:
+            pty.write(stream)
+            br.wait_rows(rows, "(both runs)")
+        finally:
+            out, st = br.stop()
+            pty.close()
+        assert out == want
+        assert st["stale"] == stale and st["seq_restarts"] == 1
+        assert st["restarts_by_run_id"] == 1
