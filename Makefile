@@ -14,6 +14,15 @@ CFLAGS  ?= -O2
 QF_CFLAGS := $(WARN) $(CFLAGS) -fno-math-errno -Iinclude -Isrc
 LDLIBS  := -lm
 
+# An optional feature found at build time is a stamp: $(call qf_feature,NAME,WHAT)
+# writes WHAT (e.g. "libusb-1.0 1.0.26 -I... -lusb-1.0" or "none") to
+# $(BUILD)/config/NAME, only when it differs from what is there, and expands to
+# that path. Objects that depend on the feature depend on the stamp, so the
+# build's result does not depend on the order in which targets ran or on when
+# a package was installed (port/port.mk: QF_USB).
+qf_feature = $(shell mkdir -p $(BUILD)/config && f=$(BUILD)/config/$(1) && \
+  { printf '%s\n' '$(strip $(2))' | cmp -s - $$f || printf '%s\n' '$(strip $(2))' >$$f; } && echo $$f)
+
 LIB_SRC  := $(sort $(wildcard src/*.c))
 LIB_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
@@ -222,6 +231,7 @@ test: deps
 	sh tests/readme_example.sh $(BUILD)/readme
 	$(MAKE) --no-print-directory test-firmware
 	$(MAKE) --no-print-directory test-port
+	@cat $(BUILD)/qemu/can.time $(BUILD)/qemu/usb.time
 	@echo "all tests passed"
 
 include port/cortex-m/firmware.mk

@@ -66,18 +66,28 @@ POSIX_INC  := $(PORT_INC) -Iport/posix -Ihost_tools/c
 POSIX_HDR  := $(wildcard port/posix/*.h) $(WIRE_HDR) host_tools/c/capture.h host_tools/c/pose_csv.h
 POSIX_DEPS := $(BUILD)/posix/link.o $(BUILD)/posix/link_usb.o $(WIRE_OBJ) $(BUILD)/host/capture.o \
               $(BUILD)/host/pose_csv.o
-# The usb: link needs libusb-1.0 (pkg-config); without it qf-bridge is
-# built all the same and usb: reports that it is not available. `make test`
-# installs libusb-1.0-0-dev (DEB_PKGS) before this is evaluated.
+# The usb: link needs libusb-1.0 (pkg-config). QF_USB=auto (default) uses it
+# when pkg-config finds it, QF_USB=on requires it, QF_USB=off builds without
+# it (usb: is then a usage error that says so). What was found is a feature
+# stamp (config.mk), so installing or removing libusb-1.0-0-dev rebuilds the
+# objects that use it, whatever target built them first.
+QF_USB ?= auto
+ifneq ($(QF_USB),off)
 USB_CFLAGS := $(shell pkg-config --cflags libusb-1.0 2>/dev/null)
 USB_LIBS   := $(shell pkg-config --libs libusb-1.0 2>/dev/null)
-USB_DEF    := $(if $(USB_LIBS),-DQF_HAVE_LIBUSB)
+endif
+ifeq ($(QF_USB)$(USB_LIBS),on)
+$(error QF_USB=on, but pkg-config finds no libusb-1.0 (apt-get install libusb-1.0-0-dev))
+endif
+USB_DEF   := $(if $(USB_LIBS),-DQF_HAVE_LIBUSB)
+USB_STAMP := $(call qf_feature,usb,$(if $(USB_LIBS),libusb-1.0 $(shell pkg-config --modversion \
+               libusb-1.0 2>/dev/null) $(USB_CFLAGS) $(USB_LIBS),none))
 
 $(BUILD)/posix/%.o: port/posix/%.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
 	@mkdir -p $(@D)
 	$(CC) $(QF_CFLAGS) $(POSIX_INC) -c $< -o $@
 
-$(BUILD)/posix/link_usb.o: port/posix/link_usb.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
+$(BUILD)/posix/link_usb.o: port/posix/link_usb.c $(POSIX_HDR) $(wildcard include/qfilter/*.h) $(USB_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(QF_CFLAGS) $(POSIX_INC) $(USB_DEF) $(USB_CFLAGS) -c $< -o $@
 
@@ -107,7 +117,7 @@ $(ASAN_DIR)/posix/%.o: port/posix/%.c $(POSIX_HDR) $(wildcard include/qfilter/*.
 	@mkdir -p $(@D)
 	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(POSIX_INC) -c $< -o $@
 
-$(ASAN_DIR)/posix/link_usb.o: port/posix/link_usb.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
+$(ASAN_DIR)/posix/link_usb.o: port/posix/link_usb.c $(POSIX_HDR) $(wildcard include/qfilter/*.h) $(USB_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(POSIX_INC) $(USB_DEF) $(USB_CFLAGS) -c $< -o $@
 
@@ -153,6 +163,23 @@ test-qemu-can: $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay
 test-qemu-usb: $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay
 	sh tests/qemu/run.sh usb $(BUILD)
 
-test-qemu: test-qemu-can test-qemu-usb
+# Negative control of the USB suite's first case, after the suite passed: a
+# bridge built without libusb (QF_USB=off, its own build dir) must make the
+# suite fail within 60 s with the line that says so, not hang.
+NOUSB := $(BUILD)/nousb
+.PHONY: test-qemu-usb-nousb
+test-qemu-usb-nousb: test-qemu-usb
+	@$(MAKE) --no-print-directory BUILD=$(NOUSB) QF_USB=off $(NOUSB)/qf-bridge $(NOUSB)/qf-tracker-sim \
+	  $(NOUSB)/qf-replay >$(NOUSB).build.log 2>&1 || { tail -n 20 $(NOUSB).build.log; exit 1; }
+	@t0=$$(date +%s); \
+	if QF_QEMU_KERNEL_DIR=$(abspath $(BUILD))/qemu sh tests/qemu/run.sh usb $(NOUSB) >$(NOUSB).qemu.log 2>&1; then \
+	  echo "test-qemu-usb-nousb: FAILED: the USB suite passed with a bridge built without libusb"; exit 1; fi; \
+	t=$$(( $$(date +%s) - t0 )); \
+	line=$$(grep -o -m 1 'CASE usb_support FAIL .*no USB support.*' $(NOUSB).qemu.log) || \
+	  { echo "test-qemu-usb-nousb: FAILED: no line naming the missing USB support"; tail -n 20 $(NOUSB).qemu.log; exit 1; }; \
+	[ $$t -lt 60 ] || { echo "test-qemu-usb-nousb: FAILED: took $$t s (limit 60)"; exit 1; }; \
+	echo "test-qemu-usb-nousb: the suite failed as it must, in $$t s: $$line"
+
+test-qemu: test-qemu-can test-qemu-usb test-qemu-usb-nousb
 
 test-port: test-qemu

@@ -120,6 +120,12 @@ int qfl_parse(qfl_link *l, const char *spec, int output)
     }
     if (strncmp(spec, "usb:", 4) == 0) {
         if (output) return set_err(l, "usb: is an input", NULL);
+        /* a build without libusb can never open it: a usage error, not a retry */
+        if (!qfl_usb_supported())
+            return set_err(l,
+                           "usb: this build has no USB support (built without libusb-1.0: "
+                           "install libusb-1.0-0-dev, then make rebuilds it)",
+                           NULL);
         char *end;
         unsigned long vid = strtoul(spec + 4, &end, 16);
         if (end == spec + 4 || *end != ':' || vid > 0xFFFF) return set_err(l, "bad USB VID", spec);

@@ -143,6 +143,7 @@ int qfl_can_send_error(qfl_link *l, uint32_t err_class);
 /* The libusb link (link_usb.c), called through the functions above. Built
  * without libusb-1.0 (QF_HAVE_LIBUSB undefined), every open fails with a
  * message saying so. The pollable fd is an epoll set of libusb's fds. */
+int qfl_usb_supported(void); /* 1 if built with libusb-1.0 (QF_HAVE_LIBUSB) */
 int qfl_usb_open(qfl_link *l);
 void qfl_usb_close(qfl_link *l);
 int qfl_usb_read_pose(qfl_link *l, qf_wire_pose *pose);

@@ -24,6 +24,8 @@
 
 #ifndef QF_HAVE_LIBUSB
 
+int qfl_usb_supported(void) { return 0; }
+
 int qfl_usb_open(qfl_link *l)
 {
     snprintf(l->err, sizeof l->err, "usb: qf-bridge was built without libusb-1.0");
@@ -40,6 +42,8 @@ int qfl_usb_read_pose(qfl_link *l, qf_wire_pose *pose)
 }
 
 #else
+
+int qfl_usb_supported(void) { return 1; }
 
 #include <errno.h>
 #include <libusb.h>

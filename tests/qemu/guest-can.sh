@@ -1,18 +1,15 @@
+# SPDX-License-Identifier: MIT
 # Guest side of the SocketCAN tests (run by /init, busybox sh). Every case
 # prints "CASE name PASS|FAIL detail"; the exit status is the failure count.
 # The reference is always qf-replay on the same capture with the same
-# settings, run here with the same binary build.
+# settings, run here with the same binary build. Every wait is bounded
+# (/lib.sh): a simulator or canplayer run gets SIM_SECS, a bridge 5 s to
+# come up and 5 s to stop.
+. /lib.sh
 CAP=/data/synth_short.pss
 FILTER="--filter oneeuro"
-RATE=400 # records per second sent by the simulator
-fails=0
-pass() { echo "CASE $1 PASS $2"; }
-fail() {
-    echo "CASE $1 FAIL $2"
-    fails=$((fails + 1))
-}
-# stat_of FILE LINE KEY: a counter of the bridge's "qf-bridge: LINE ..." statistics line
-stat_of() { grep "qf-bridge: $2 " "$1" | sed -n "s/.* $3=\([0-9]*\).*/\1/p" | head -n 1; }
+RATE=400    # records per second sent by the simulator
+SIM_SECS=20 # one simulator run: 724 records at 400/s, about 2 s
 
 ip link add dev vcan0 type vcan && ip link set vcan0 mtu 72 && ip link set vcan0 up || {
     echo "CASE vcan_setup FAIL"
@@ -24,13 +21,20 @@ qf-replay $FILTER --device 0 $CAP >/tmp/ref0.csv
 qf-replay $FILTER --device 1 $CAP >/tmp/ref1.csv
 qf-replay --filter none --device 0 $CAP >/tmp/refnone0.csv
 
-# wait_up ERRFILE: until the bridge says its input is up (at most 5 s)
+# wait_up ERRFILE: until the bridge says its input is up (at most 5 s; a
+# bridge that is not up fails the case "bridge_up" and shows its stderr)
 wait_up() {
-    i=0
-    until grep -q 'input up' "$1" || [ $i -gt 100 ]; do
-        i=$((i + 1))
-        sleep 0.05
-    done
+    wait_for 5 "qf-bridge input up ($1)" grep -q 'input up' "$1" || {
+        fail bridge_up "$1"
+        show "$1"
+    }
+}
+# sim ARGS...: the tracker simulator in the foreground, at most SIM_SECS
+sim() {
+    timeout $SIM_SECS qf-tracker-sim "$@" || {
+        echo "GUEST-TIMEOUT or failure: qf-tracker-sim $* (rc $?)"
+        fail sim_run "qf-tracker-sim $*"
+    }
 }
 
 # start_bridges TAG SETTINGS...: one bridge per device on vcan0 (CAN is a
@@ -47,16 +51,17 @@ start_bridges() {
 }
 stop_bridges() {
     sleep 0.5 # let the last frames through
-    kill -TERM $B0 $B1
-    wait $B0 $B1
+    stop_pid $B0 "qf-bridge device 0"
+    stop_pid $B1 "qf-bridge device 1"
 }
 # same TAG DEV REF: the bridge output of device DEV equals REF
+# (REF must hold rows: two empty outputs are not a pass)
 same() {
-    if cmp -s /tmp/$1.$2.csv "$3"; then
+    if [ "$(wc -l <"$3")" -gt 1 ] && cmp -s /tmp/$1.$2.csv "$3"; then
         pass "$1_dev$2" "$(($(wc -l <"$3") - 1)) rows equal qf-replay"
     else
         fail "$1_dev$2" "differs from qf-replay ($(wc -l </tmp/$1.$2.csv) vs $(wc -l <"$3") lines)"
-        grep 'qf-bridge: ' /tmp/$1.$2.err
+        show /tmp/$1.$2.err /tmp/$1.sim
     fi
 }
 
@@ -64,10 +69,9 @@ same() {
 candump -L vcan0 >/tmp/classic.log &
 CD=$!
 start_bridges classic $FILTER
-qf-tracker-sim --out can:vcan0 --interleave --rate $RATE $CAP 2>/tmp/classic.sim
+sim --out can:vcan0 --interleave --rate $RATE $CAP 2>/tmp/classic.sim
 stop_bridges
-kill -TERM $CD
-wait $CD
+stop_pid $CD candump
 same classic 0 /tmp/ref0.csv
 same classic 1 /tmp/ref1.csv
 
@@ -75,13 +79,13 @@ same classic 1 /tmp/ref1.csv
 candump -L vcan0 >/tmp/fd.log &
 CD=$!
 start_bridges fd $FILTER
-qf-tracker-sim --out can:vcan0,fd --rate $RATE $CAP 2>/tmp/fd.sim
+sim --out can:vcan0,fd --rate $RATE $CAP 2>/tmp/fd.sim
 stop_bridges
-kill -TERM $CD
-wait $CD
+stop_pid $CD candump
 same fd 0 /tmp/ref0.csv
 same fd 1 /tmp/ref1.csv
-if grep -q '##' /tmp/fd.log && ! grep -q '##' /tmp/classic.log; then
+# (the classic log must hold frames, or "no FD frame in it" proves nothing)
+if grep -q '##' /tmp/fd.log && grep -q '#' /tmp/classic.log && ! grep -q '##' /tmp/classic.log; then
     pass fd_on_the_bus "candump shows FD frames (##) only in the FD run"
 else
     fail fd_on_the_bus "FD frames not where expected"
@@ -90,7 +94,7 @@ fi
 # 3. lossless faults: duplicated and reordered CAN frames, bus errors and
 # bus-off error frames on the bus; the output still equals qf-replay
 start_bridges faults $FILTER
-qf-tracker-sim --out can:vcan0 --interleave --rate $RATE --duplicate 0.05 --reorder 0.05 \
+sim --out can:vcan0 --interleave --rate $RATE --duplicate 0.05 --reorder 0.05 \
     --bus-errors 0.05 --fault-log /tmp/faults.log $CAP 2>/tmp/faults.sim
 stop_bridges
 same faults 0 /tmp/ref0.csv
@@ -111,11 +115,10 @@ fi
 qf-bridge --in can:vcan0 --out stdout --device 0 --filter none >/tmp/lost.0.csv 2>/tmp/lost.0.err &
 B0=$!
 wait_up /tmp/lost.0.err
-qf-tracker-sim --out can:vcan0 --interleave --rate $RATE --drop-fragments 0.03 --seed 7 \
+sim --out can:vcan0 --interleave --rate $RATE --drop-fragments 0.03 --seed 7 \
     --fault-log /tmp/lost.log $CAP 2>/tmp/lost.sim
 sleep 0.5
-kill -TERM $B0
-wait $B0
+stop_pid $B0 qf-bridge
 lost0=$(grep '^lost 0 ' /tmp/lost.log | uniq | wc -l)
 want=$(($(wc -l </tmp/refnone0.csv) - lost0))
 got=$(wc -l </tmp/lost.0.csv)
@@ -144,7 +147,7 @@ done
 
 # 6. canplayer replays the log onto the bus, the bridge filters it
 start_bridges player $FILTER
-canplayer -I /tmp/classic.log
+timeout $SIM_SECS canplayer -I /tmp/classic.log || fail canplayer_run "rc $?"
 stop_bridges
 same player 0 /tmp/ref0.csv
 same player 1 /tmp/ref1.csv
@@ -153,16 +156,15 @@ same player 1 /tmp/ref1.csv
 qf-bridge --in can:vcan0 --out stdout --device 0 --filter none >/tmp/down.0.csv 2>/tmp/down.0.err &
 B0=$!
 wait_up /tmp/down.0.err
-qf-tracker-sim --out can:vcan0 --rate 200 $CAP 2>/tmp/down.sim &
+timeout $SIM_SECS qf-tracker-sim --out can:vcan0 --rate 200 $CAP 2>/tmp/down.sim &
 S=$!
 sleep 0.6
 ip link set vcan0 down
 sleep 0.3
 ip link set vcan0 up
-wait $S
+wait_pid $S $SIM_SECS "the simulator (iface down/up)" || fail sim_run "iface down/up"
 sleep 0.5
-kill -TERM $B0
-wait $B0
+stop_pid $B0 qf-bridge
 # frames sent while the interface is down are lost (the guard may reject
 # the first one after the gap); the stream carries on to the capture's end
 rows=$(wc -l </tmp/down.0.csv)
@@ -184,12 +186,10 @@ CD=$!
 qf-bridge --in can:vcan0 --out can:vcan1,fd $FILTER 2>/tmp/bout.err &
 B0=$!
 wait_up /tmp/bout.err
-qf-tracker-sim --out can:vcan0 --interleave --rate $RATE $CAP 2>/tmp/bout.sim
+sim --out can:vcan0 --interleave --rate $RATE $CAP 2>/tmp/bout.sim
 sleep 0.5
-kill -TERM $B0
-wait $B0
-kill -TERM $CD
-wait $CD
+stop_pid $B0 qf-bridge
+stop_pid $CD candump
 qfc-dump --format candump /tmp/out.log >/tmp/out.dump
 for d in 0 1; do
     awk -F, -v d=$d 'NR > 1 && $2 == d { print $1 "," $3 "," $4 "," $5 "," $6 }' /tmp/out.dump >/tmp/out.$d

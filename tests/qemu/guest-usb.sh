@@ -1,20 +1,35 @@
+# SPDX-License-Identifier: MIT
 # Guest side of the USB tests (run by /init, busybox sh): a FunctionFS
 # gadget on dummy_hcd, its device side played by qf-tracker-sim, the host
 # side qf-bridge through libusb and the guest's usbcore. Every case prints
-# "CASE name PASS|FAIL detail"; the exit status is the failure count.
+# "CASE name PASS|FAIL detail"; the exit status is the failure count. Every
+# wait is bounded (/lib.sh); a failed case prints the simulator's and the
+# bridge's stderr.
+. /lib.sh
 CAP=/data/synth_short.pss
 FILTER="--filter oneeuro"
 VID=1d6b
 PID=0104
 G=/sys/kernel/config/usb_gadget/qf
 FFS=/dev/ffs-qf
-fails=0
-pass() { echo "CASE $1 PASS $2"; }
-fail() {
-    echo "CASE $1 FAIL $2"
-    fails=$((fails + 1))
-}
-stat_of() { grep "qf-bridge: $2 " "$1" | sed -n "s/.* $3=\([0-9]*\).*/\1/p" | head -n 1; }
+SIM_SECS=20 # one simulator run (362 frames a device at 400 frames/s: about 2 s)
+
+# A bridge that cannot open usb: at all (built without libusb) refuses the
+# link at once (exit 2, one line): stop here with that line instead of
+# running every case into it. One with libusb says the device is not there
+# yet and retries.
+probe_done() { ! running $P || grep -q 'input' /tmp/probe.err; }
+qf-bridge --in usb:$VID:$PID --out stdout --device 0 >/dev/null 2>/tmp/probe.err </dev/null &
+P=$!
+wait_for 5 "qf-bridge to open or refuse a usb: link" probe_done
+if running $P; then
+    stop_pid $P "the qf-bridge usb: probe"
+    pass usb_support "qf-bridge takes usb: links: $(head -n 1 /tmp/probe.err)"
+else
+    wait $P
+    fail usb_support "qf-bridge exited $? on a usb: link: $(cat /tmp/probe.err)"
+    exit $fails
+fi
 
 mount -t configfs none /sys/kernel/config
 mkdir -p $G/strings/0x409 $G/configs/c.1/strings/0x409 $G/functions/ffs.qf
@@ -37,7 +52,9 @@ qf-replay $FILTER --device 0 $CAP >/tmp/ref0.csv
 qf-replay $FILTER --device 1 $CAP >/tmp/ref1.csv
 
 # run TAG DEVICE SIM-OPTIONS...: device side, bind the UDC, host side; the
-# bridge prints device DEVICE
+# bridge prints device DEVICE. Fails the case TAG_run (and returns 1) if the
+# endpoints never appear, the simulator does not finish in SIM_SECS or fails,
+# or the bridge does not stop on SIGTERM.
 run() {
     tag=$1
     dev=$2
@@ -45,26 +62,35 @@ run() {
     echo "" >$G/UDC 2>/dev/null
     qf-tracker-sim --out usbgadget:$FFS --rate 400 "$@" ${RUNCAP:-$CAP} 2>/tmp/$tag.sim &
     S=$!
-    i=0
-    until [ -e $FFS/ep1 ] || [ $i -gt 100 ]; do
-        i=$((i + 1))
-        sleep 0.05
-    done
+    if ! wait_for 5 "FunctionFS endpoints of the simulator ($tag)" test -e $FFS/ep1; then
+        kill -KILL $S 2>/dev/null
+        fail "${tag}_run" "no $FFS/ep1"
+        show /tmp/$tag.sim
+        return 1
+    fi
     echo $UDC >$G/UDC
     qf-bridge --in usb:$VID:$PID --out stdout --device $dev --retry-max-ms 100 $FILTER \
         >/tmp/$tag.csv 2>/tmp/$tag.err &
     B=$!
-    wait $S
-    sleep 0.5
-    kill -TERM $B
-    wait $B
+    wait_pid $S $SIM_SECS "the simulator ($tag)"
+    src=$?
+    sleep 0.5 # let the last transfers through
+    stop_pid $B "qf-bridge ($tag)"
+    brc=$?
+    if [ $src != 0 ] || [ $brc != 0 ]; then
+        fail "${tag}_run" "simulator rc $src, bridge rc $brc"
+        show /tmp/$tag.sim /tmp/$tag.err
+        return 1
+    fi
 }
+# rows FILE: data rows of a CSV (its header not counted; 0 if absent)
+rows() { [ -s "$1" ] && echo $(($(wc -l <"$1") - 1)) || echo 0; }
 same() {
-    if cmp -s /tmp/$1.csv "$2"; then
-        pass "$1" "$(($(wc -l <"$2") - 1)) rows equal qf-replay; $3"
+    if [ "$(rows "$2")" -gt 0 ] && cmp -s /tmp/$1.csv "$2"; then
+        pass "$1" "$(rows "$2") rows equal qf-replay; $3"
     else
-        fail "$1" "differs from qf-replay ($(wc -l </tmp/$1.csv) vs $(wc -l <"$2") lines)"
-        cat /tmp/$1.err /tmp/$1.sim
+        fail "$1" "differs from qf-replay ($(rows /tmp/$1.csv) vs $(rows "$2") rows)"
+        show /tmp/$1.err /tmp/$1.sim
     fi
 }
 
@@ -96,16 +122,22 @@ head -n 256 $CAP >/tmp/cap256.pss
 qf-replay $FILTER --device 0 /tmp/cap256.pss >/tmp/ref256.csv
 RUNCAP=/tmp/cap256.pss run batched 0 --usb-batch 256
 same batched /tmp/ref256.csv "$(grep -o 'usb_padded=[0-9]*' /tmp/batched.sim)"
+padded_all=$(cmp -s /tmp/batched.csv /tmp/ref256.csv && echo yes)
 # negative control: without the padding the last transfer ends on a packet
 # boundary and the host's read waits for a ZLP that never comes, so the last
-# frames do not arrive (this is why the padding exists)
+# frames do not arrive (this is why the padding exists). It counts only when
+# the padded run of the same data delivered every row (above) and this one
+# delivered some rows: a dead link delivers none and proves nothing.
 RUNCAP=/tmp/cap256.pss run nopad 0 --usb-batch 256 --usb-no-pad
-got=$(($(wc -l </tmp/nopad.csv) - 1))
-want=$(($(wc -l </tmp/ref256.csv) - 1))
-if [ "$got" -lt "$want" ]; then
-    pass zlp_needed "unpadded: only $got of $want rows arrived (the last 12800-byte transfer never completed at the host)"
+got=$(rows /tmp/nopad.csv)
+want=$(rows /tmp/ref256.csv)
+if [ "$padded_all" != yes ]; then
+    fail zlp_needed "precondition: the padded run of the same data did not deliver all $want rows"
+elif [ "$got" -gt 0 ] && [ "$got" -lt "$want" ]; then
+    pass zlp_needed "unpadded: only $got of $want rows arrived (the last 12800-byte transfer never completed at the host); padded: all $want"
 else
-    fail zlp_needed "unpadded run delivered $got of $want rows: the padding would not be needed"
+    fail zlp_needed "unpadded run delivered $got of $want rows (want some but not all)"
+    show /tmp/nopad.err /tmp/nopad.sim
 fi
 RUNCAP=
 
