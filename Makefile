@@ -151,7 +151,8 @@ captures: venv
 	$(VPY) -m qfilter.synth --preset default --out captures/synth_default
 	$(VPY) -m qfilter.synth --preset short --out captures/synth_short
 
-demo: tools venv
+demo: deps-build
+	$(MAKE) --no-print-directory tools venv
 	$(VPY) -m qfilter.demo --build $(BUILD) captures/synth_default.pss
 
 # ---- qf-view (host_tools/qfilter/viewer, docs/viewer.md) ------------------------
@@ -190,7 +191,7 @@ $(BUILD)/libqf_batch.so: tests/c/tool_batch.c $(LIB_OBJ)
 
 test-py: lib tools venv $(BUILD)/libqf_batch.so
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) QF_BUILD=$(abspath $(BUILD)) \
-	  QF_BATCH_LIB=$(abspath $(BUILD)/libqf_batch.so) $(VPY) -m pytest -q tests/py
+	  QF_BATCH_LIB=$(abspath $(BUILD)/libqf_batch.so) QF_NO_SKIP=1 $(VPY) -m pytest -q tests/py
 
 # ---- golden results of the float64 reference, and the check against them --
 # `make golden` rewrites captures/golden/*.csv from captures/*.pss and
@@ -212,13 +213,24 @@ check-datasets: lib venv
 include port/port.mk
 
 # ---- everything ------------------------------------------------------------
-deps:
-	@missing=""; for p in $(DEB_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+# `make deps` installs the missing ones of DEB_PKGS; `make demo` first installs
+# the few the tools need (BUILD_PKGS), so what it builds is what `make test`
+# builds later.
+BUILD_PKGS := build-essential pkg-config python3-venv libusb-1.0-0-dev
+define install_missing
+	@missing=""; for p in $(1); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing:$$missing"; \
 	  if [ "$$(id -u)" = 0 ]; then SUDO=; else SUDO=sudo; fi; \
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
 	fi
+endef
+.PHONY: deps deps-build
+deps:
+	$(call install_missing,$(DEB_PKGS))
+
+deps-build:
+	$(call install_missing,$(BUILD_PKGS))
 
 test: deps
 	$(MAKE) --no-print-directory lib

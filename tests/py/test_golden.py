@@ -137,8 +137,12 @@ def test_bundled_captures_match_golden():
         pytest.skip("no bundled captures/*.pss yet (they come from the replay branch)")
     size = sum(f.stat().st_size for f in gd.CAPTURES.rglob("*") if f.is_file())
     assert size <= gd.SIZE_LIMIT, f"captures/ holds {size} bytes"
-    replay = ck.REPLAY if ck.REPLAY.exists() else None
-    results = ck.check_golden(gd.CAPTURES, replay=replay)
+    # both engines, every setting: a family skipped as unregistered, or no
+    # qf-replay, would pass this test without comparing anything
+    assert ck.REPLAY.exists(), f"{ck.REPLAY} not built (make tools)"
+    results = ck.check_golden(gd.CAPTURES, replay=ck.REPLAY)
+    assert results and not [r.name for r in results if r.skipped]
+    assert {r.engine for r in results} >= {"binding", "qf-replay"}, {r.engine for r in results}
     bad = [(r.name, r.engine, r.source, r.max_deg, r.status_mismatches, r.error, r.where) for r in results if r.failed]
     assert not bad
 
@@ -152,7 +156,7 @@ def test_datasets_reference_matches_c_library():
     results = ck.check_datasets(files=files, max_rows=500)
     sources = {r.source for r in results}
     assert len(sources) == len(files)
-    compared = [r for r in results if not r.skipped]
-    assert any(r.samples > 0 for r in compared)
+    assert not [r.name for r in results if r.skipped]
+    assert all(r.samples > 0 for r in results if not r.error)
     bad = [(r.name, r.source, r.max_deg, r.status_mismatches, r.max_pos, r.where) for r in results if r.failed]
     assert not bad
