@@ -129,7 +129,8 @@ def test_check_passes_on_fresh_golden_and_catches_corruption(capdir):
     gd.main(["--captures", str(capdir)])
     with open(capdir / "synthetic.pss", "a") as f:
         f.write("99.0000 : 0 0 0 ((1] 0 0 0)\n")
-    assert all("stale" in r.error for r in ck.check_golden(capdir, replay=None))
+    stale = ck.check_golden(capdir, replay=None)
+    assert stale and all("stale" in r.error for r in stale)
 
 
 def test_bundled_captures_match_golden():
