@@ -179,6 +179,12 @@ test-qemu-usb-nousb: test-qemu-usb
 	  { echo "test-qemu-usb-nousb: FAILED: no line naming the missing USB support"; tail -n 20 $(NOUSB).qemu.log; exit 1; }; \
 	[ $$t -lt 60 ] || { echo "test-qemu-usb-nousb: FAILED: took $$t s (limit 60)"; exit 1; }; \
 	echo "test-qemu-usb-nousb: the suite failed as it must, in $$t s: $$line"
+	@# the same build dir, libusb found again (as after apt-get install): the
+	@# feature stamp changes and the bridge is rebuilt with USB, no clean needed
+	@$(MAKE) --no-print-directory BUILD=$(NOUSB) $(NOUSB)/qf-bridge >>$(NOUSB).build.log 2>&1
+	@ldd $(NOUSB)/qf-bridge | grep -q libusb-1.0 || \
+	  { echo "test-qemu-usb-nousb: FAILED: the stamp did not rebuild qf-bridge with libusb"; exit 1; }
+	@echo "test-qemu-usb-nousb: stamp $$(cat $(NOUSB)/config/usb): qf-bridge rebuilt with libusb"
 
 test-qemu: test-qemu-can test-qemu-usb test-qemu-usb-nousb
 
