@@ -209,6 +209,12 @@ static int parse_usb(qfl_link *l, const char *spec)
 {
     const char *p = spec + 4, *colon = strchr(p, ':');
     if (l->output) return set_err(l, "usb: is an input", NULL);
+    /* a build without libusb can never open it: a usage error, not a retry */
+    if (!qfl_usb_supported())
+        return set_err(l,
+                       "usb: this build has no USB support (built without libusb-1.0: "
+                       "install libusb-1.0-0-dev, then make rebuilds it)",
+                       NULL);
     if (!colon || parse_hex16(p, (size_t)(colon - p), &l->usb_vid))
         return set_err(l, "bad USB VID (1..4 hex digits)", spec);
     if (parse_hex16(colon + 1, strlen(colon + 1), &l->usb_pid))

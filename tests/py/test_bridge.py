@@ -665,12 +665,19 @@ def test_good_link_specs_are_not_usage_errors(tmp_path):
             f"udp:[::1]:{port}", f"serial:{tmp_path / 'absent'},921600", "can:qfabsent0",
             "can:qfabsent0,fd,base=0x3FF", "can:qfabsent0,base=1023", "usb:1D6B:104"]
     for spec in good:
+        if spec.startswith("usb:") and not usb_supported():
+            continue  # a build without libusb: usb: itself is a usage error there
         br = Bridge(["--in", spec, "--out", "stdout", "--retry-max-ms", "100"])
         try:
             br.wait_for(lambda b: b.saw("input up") or b.saw("input not ready"),
                         f"'input up' or 'input not ready' for {spec}")
         finally:
             br.stop()  # rc 0: ran until told to stop
+
+
+def usb_supported():
+    r = run([BRIDGE, "--in", "usb:1d6b:zz", "--out", "stdout"], "probing usb: support", ok=(2,))
+    return b"no USB support" not in r.stderr
 
 
 # ---- UDP: every datagram a fresh decode ---------------------------------------------------
