@@ -157,7 +157,7 @@ lint: lint-port
 # fails a case, panics or hangs fails the target. Boot times in
 # $(BUILD)/qemu/*.time.
 .PHONY: test-qemu test-qemu-can test-qemu-usb
-test-qemu-can: $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay
+test-qemu-can: $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay $(BUILD)/qfc-dump
 	sh tests/qemu/run.sh can $(BUILD)
 
 test-qemu-usb: $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay
