@@ -51,6 +51,7 @@ fi
 qf-replay $FILTER --device 0 $CAP >/tmp/ref0.csv
 qf-replay $FILTER --device 1 $CAP >/tmp/ref1.csv
 
+bind_udc() { echo $UDC >$G/UDC 2>/dev/null; }
 # run TAG DEVICE SIM-OPTIONS...: device side, bind the UDC, host side; the
 # bridge prints device DEVICE. Fails the case TAG_run (and returns 1) if the
 # endpoints never appear, the simulator does not finish in SIM_SECS or fails,
@@ -68,7 +69,15 @@ run() {
         show /tmp/$tag.sim
         return 1
     fi
-    echo $UDC >$G/UDC
+    # the endpoints appear when the descriptors are written, the function is
+    # ready once the strings are too: binding in between fails (ENODEV), so
+    # retry the bind for a bounded time
+    if ! wait_for 5 "the UDC to bind the gadget ($tag)" bind_udc; then
+        kill -KILL $S 2>/dev/null
+        fail "${tag}_run" "the UDC did not bind"
+        show /tmp/$tag.sim
+        return 1
+    fi
     qf-bridge --in usb:$VID:$PID --out stdout --device $dev --retry-max-ms 100 $FILTER \
         >/tmp/$tag.csv 2>/tmp/$tag.err &
     B=$!
