@@ -87,6 +87,8 @@ def parse_seconds(text: str) -> int:
     digits = int((ipart + fpart) or "0")
     power = (int(exp) if exp else 0) - len(fpart) + 9  # value = digits * 10**power ns
     n_digits = len(str(digits))
+    if digits == 0:
+        return 0  # before any 10**power: "0e999999999" is 0, at once
     if power >= 0:
         if digits and n_digits + power > 19:
             raise ValueError(f"time out of range: {text!r}")

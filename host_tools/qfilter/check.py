@@ -214,6 +214,8 @@ def check_datasets(directory=DATASETS, settings_file=gd.SETTINGS, max_rows=None,
     results = []
     for path in files if files is not None else dataset_files(directory):
         cap = window(gd.read_capture(path), max_rows)
+        if len(cap.t_ns) == 0:
+            raise ValueError(f"{path}: no records")
         for name, text in settings:
             res = Result(name, "binding", f"{Path(path).parent.name}/{Path(path).name}")
             results.append(res)
@@ -271,9 +273,22 @@ def main(argv=None) -> int:
                     help="qf-replay binary (default build/qf-replay if it exists; 'none' to skip)")
     ap.add_argument("--strict", action="store_true", help="fail on skipped (unregistered) families")
     a = ap.parse_args(argv)
+    if a.max_rows is not None and a.max_rows < 1:
+        ap.error("--max-rows must be >= 1")
+    try:
+        return _run(a)
+    except (ValueError, OSError) as e:  # CaptureError is a ValueError
+        print(f"qf-check: {e}", file=sys.stderr)
+        return 1
+
+
+def _run(a) -> int:
     golden_dir = Path(a.golden) if a.golden else Path(a.captures) / "golden"
     settings_file = a.settings or golden_dir / "settings.txt"
     if a.datasets:
+        if not dataset_files(a.datasets):
+            print(f"qf-check: no *.csv dataset in {a.datasets}", file=sys.stderr)
+            return 1
         results = check_datasets(a.datasets, settings_file, a.max_rows)
     else:
         replay = a.replay if a.replay not in (None, "none") else None

@@ -46,9 +46,11 @@ import numpy as np
 from scipy import signal
 
 from . import capture as qc
+from . import usable
 
 SEGMENTS = (128, 256, 512)
 DEFAULT_SEGMENT = 256
+MIN_SEGMENT = 16  # the shortest Welch segment (9 frequency bins; refine() needs a few)
 MAX_TAPS = 33  # QF_MAX_TAPS of include/qfilter/types.h
 
 
@@ -84,11 +86,29 @@ def load_stream(spec: str, device: Optional[int] = None) -> Stream:
     return Stream(cap.t_ns.copy(), cap.q[:, dev].copy(), f"{Path(path).name}:{dev}")
 
 
+def usable_rows(q: np.ndarray) -> np.ndarray:
+    """The rows hold_valid keeps: finite and not (near) zero."""
+    q = np.asarray(q, dtype=np.float64)
+    return np.all(np.isfinite(q), axis=1) & (np.linalg.norm(np.nan_to_num(q), axis=1) > 1e-6)
+
+
+def check_stream(s: Stream, min_valid: int = MIN_SEGMENT + 1) -> None:
+    """Refuse a stream a spectrum cannot be estimated from (usable.Unusable): fewer than
+    `min_valid` recorded samples (MIN_SEGMENT angular velocities), or sample times
+    that do not increase."""
+    name = s.name or "capture"
+    n_ok = int(np.sum(usable_rows(s.q)))
+    if n_ok < min_valid:
+        what = "no records" if len(s.q) == 0 else f"{n_ok} usable samples of {len(s.q)}"
+        raise usable.Unusable(f"{name}: {what}; at least {min_valid} are needed")
+    usable.check_times(s.t_ns, name)
+
+
 def hold_valid(q: np.ndarray) -> np.ndarray:
     """Dropouts (non-finite rows) replaced by the previous valid sample (the first
     valid one before it), signs made continuous: what the guard lets through."""
     q = np.array(q, dtype=np.float64)
-    good = np.all(np.isfinite(q), axis=1) & (np.linalg.norm(np.nan_to_num(q), axis=1) > 1e-6)
+    good = usable_rows(q)
     if not np.any(good):
         raise ValueError("no valid sample")
     idx = np.where(good, np.arange(len(q)), 0)
@@ -137,6 +157,9 @@ def velocity_spectrum(t_ns, q, segment: int = DEFAULT_SEGMENT, mean_interval: bo
     """Welch power spectrum of the angular velocity, summed over the three axes.
     Returns (omega in rad/sample 0..π, power)."""
     v = angular_velocity(t_ns, q, mean_interval)
+    if len(v) < MIN_SEGMENT or segment < MIN_SEGMENT:
+        raise usable.Unusable(f"{len(v)} angular velocities, Welch segment {segment}: the "
+                              f"spectrum needs at least {MIN_SEGMENT} of each")
     nper = min(segment, len(v))
     om, p = signal.welch(v, fs=2 * np.pi, nperseg=nper, axis=0, detrend="constant")
     return om, p.sum(axis=1)
@@ -343,6 +366,8 @@ def design(signals: Sequence[Stream], noises: Sequence[Stream], order: int = 4,
     """§4.2.2 on every (signal, noise) pair, averaged, refined, fitted."""
     if not signals or not noises:
         raise ValueError("design needs at least one signal+noise and one noise-only capture")
+    for s in list(signals) + list(noises):
+        check_stream(s)
     pairs = []
     omega = None
     gains = []
@@ -371,6 +396,10 @@ def design(signals: Sequence[Stream], noises: Sequence[Stream], order: int = 4,
         kernels["asymmetric_binomial"] = {"taps": b.tolist(), "future": rb}
     if chosen not in kernels:
         raise ValueError(f"unknown kernel {chosen!r} (one of {', '.join(kernels)})")
+    names = ", ".join(s.name or "capture" for s in list(signals) + list(noises))
+    usable.require_finite({"gain": gain, "constraints": cons.to_dict(), "kernels": kernels},
+                          f"from {names} (the spectra are not finite: too few or too "
+                          "irregular samples)")
     return Design(segment, order, omega, gain, cons, kernels, pairs, chosen, mean_interval)
 
 
@@ -397,14 +426,18 @@ def c_header(des: Design, guard: str = "QF_DESIGNED_SETTINGS_H") -> str:
 
 
 def write_outputs(des: Design, prefix: Path) -> dict:
-    prefix.parent.mkdir(parents=True, exist_ok=True)
+    """PREFIX.json, .settings, .h; all texts are made (and the JSON checked finite)
+    before the first file is written; creates PREFIX's folder, not its parents."""
     paths = {"json": prefix.with_suffix(".json"), "settings": prefix.with_suffix(".settings"),
              "header": prefix.with_suffix(".h")}
-    paths["json"].write_text(json.dumps(des.to_dict(), indent=1) + "\n")
-    paths["settings"].write_text("# qf-design: %s kernel, order %d, Welch segment %d\n%s\n"
-                                 % (des.chosen, des.order, des.segment, des.settings_text()))
     guard = "QF_" + "".join(ch if ch.isalnum() else "_" for ch in prefix.name.upper()) + "_H"
-    paths["header"].write_text(c_header(des, guard))
+    texts = {"json": json.dumps(des.to_dict(), indent=1, allow_nan=False) + "\n",
+             "settings": "# qf-design: %s kernel, order %d, Welch segment %d\n%s\n"
+                         % (des.chosen, des.order, des.segment, des.settings_text()),
+             "header": c_header(des, guard)}
+    usable.make_output_dir(prefix.parent)
+    for key, path in paths.items():
+        path.write_text(texts[key])
     return paths
 
 
@@ -545,15 +578,29 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if not 1 <= args.order + 1 <= MAX_TAPS:
         ap.error(f"--order must be 0..{MAX_TAPS - 1}")
+    if args.segment < MIN_SEGMENT:
+        ap.error(f"--segment must be at least {MIN_SEGMENT} samples")
+    max_k = 2 * (MAX_TAPS - 1) // 3 // 2 * 2  # 1.5 K + 1 <= MAX_TAPS taps, K even
+    if args.asymmetric != 0 and not (2 <= args.asymmetric <= max_k and args.asymmetric % 2 == 0):
+        ap.error(f"--asymmetric must be an even number 2..{max_k} (0: none)")
+    if args.asymmetric == 0 and args.kernel.startswith("asymmetric"):
+        ap.error(f"--kernel {args.kernel} needs --asymmetric K")
+    for opt, problem in (("--out", usable.prefix_problem(args.out)),
+                         ("--plots", usable.output_dir_problem(args.plots) if args.plots else "")):
+        if problem:
+            ap.error(f"{opt}: {problem}")
     try:
         signals = [load_stream(s) for s in args.signal]
         noises = [load_stream(s) for s in args.noise]
         des = design(signals, noises, args.order, args.segment, args.asymmetric, args.kernel,
                      args.mean_interval)
+        designs = [design(signals, noises, args.order, s, args.asymmetric,
+                          mean_interval=args.mean_interval) for s in SEGMENTS
+                   ] if args.compare_segments else []
+        paths = write_outputs(des, args.out)
     except (ValueError, qc.CaptureError, OSError) as e:
         print(f"qf-design: {e}", file=sys.stderr)
         return 1
-    paths = write_outputs(des, args.out)
     c = des.constraints
     print(f"constraints (rad/sample): -3 dB at {c.omega_cut:.4f}, gain 1 on [0, {c.omega_slope:.4f}],"
           f" gain 0 on [{c.omega_zero:.4f}, {math.pi:.4f}]")
@@ -563,13 +610,11 @@ def main(argv=None) -> int:
     print(f"settings: {des.settings_text()}")
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     if args.plots:
-        args.plots.mkdir(parents=True, exist_ok=True)
+        usable.make_output_dir(args.plots)
         plot_spectra(des, signals, noises, args.plots / "spectra.png")
         plot_gains(des, args.plots / "gains.png")
         plot_kernels(des, args.plots / "kernels.png")
     if args.compare_segments:
-        designs = [design(signals, noises, args.order, s, args.asymmetric,
-                          mean_interval=args.mean_interval) for s in SEGMENTS]
         for d in designs:
             print(f"segment {d.segment:>4}: constrained "
                   + " ".join(f"{v:.4f}" for v in d.kernels["constrained"]["taps"])

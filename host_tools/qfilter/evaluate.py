@@ -38,6 +38,7 @@ from typing import Optional, Sequence
 import numpy as np
 from . import capture as qc
 from . import design as qd
+from . import usable
 
 IDEAL_ORDER = 32  # QF_MAX_TAPS - 1: the highest order the library's spfir runs
 STATUS_OK = 0
@@ -118,6 +119,8 @@ def lag_samples(out_q: np.ndarray, ref_q: np.ndarray, mask: np.ndarray,
         sel = idx[ref_valid[idx - s]]
         ms.append(np.mean(angle_rad(out_q[sel], ref_q[sel - s]) ** 2))
     ms = np.array(ms)
+    if not np.all(np.isfinite(ms)):  # a shift with no sample to compare: no estimate
+        return float("nan")
     k = int(np.argmin(ms))
     lag = float(shifts[k])
     if 0 < k < len(ms) - 1:
@@ -212,14 +215,28 @@ class Evaluator:
         return self.metrics(status, out_q)
 
 
-def align_truth(t_ns: np.ndarray, truth: qc.Capture, tol_ns: int = 500_000) -> np.ndarray:
+def align_truth(t_ns: np.ndarray, truth: qc.Capture, tol_ns: int = 500_000,
+                name: str = "the truth file") -> np.ndarray:
     """Truth rows at the capture's times (nearest within tol_ns; error otherwise)."""
     tt = truth.t_ns
-    j = np.clip(np.searchsorted(tt, t_ns), 1, len(tt) - 1)
-    j = np.where(np.abs(tt[j - 1] - t_ns) <= np.abs(tt[j] - t_ns), j - 1, j)
-    if np.any(np.abs(tt[j] - t_ns) > tol_ns):
-        raise ValueError("the truth file has no sample at some capture times")
-    return truth.q[j, 0]
+    if len(tt) == 0:
+        raise usable.Unusable(f"{name}: no records")
+    usable.check_times(tt, name)
+    if len(tt) == 1:
+        j = np.zeros(len(t_ns), dtype=np.int64)
+    else:
+        j = np.clip(np.searchsorted(tt, t_ns), 1, len(tt) - 1)
+        # |a - b| of int64 times as float64: no overflow for far-apart times
+        d0 = np.abs(tt[j - 1].astype(np.float64) - t_ns)
+        d1 = np.abs(tt[j].astype(np.float64) - t_ns)
+        j = np.where(d0 <= d1, j - 1, j)
+    if np.any(np.abs(tt[j].astype(np.float64) - t_ns) > tol_ns):
+        raise usable.Unusable(f"{name}: no sample at some capture times")
+    q = truth.q[j, 0]
+    if not np.all(qd.usable_rows(q)):
+        raise usable.Unusable(f"{name}: non-finite or zero quaternions at some capture "
+                              "times")
+    return q
 
 
 def residual_noise(t_ns: np.ndarray, q: np.ndarray, truth: np.ndarray) -> qd.Stream:
@@ -285,6 +302,21 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def design_constraints(path: Path) -> qd.Constraints:
+    """The constraints of a qf-design PREFIX.json (ValueError if it is not one)."""
+    try:
+        d = json.loads(path.read_text())["constraints"]
+        cons = qd.Constraints.from_dict(d)
+        vals = [float(cons.omega_cut), float(cons.omega_slope), float(cons.omega_zero)]
+    except (ValueError, KeyError, TypeError, IndexError) as e:
+        raise usable.Unusable(f"--design {path}: not a qf-design JSON ({type(e).__name__}: "
+                              f"{e})") from None
+    if usable.non_finite(vals) or not 0 <= cons.omega_slope < cons.omega_zero <= np.pi:
+        raise usable.Unusable(f"--design {path}: constraints out of range (need "
+                              "0 <= omega_slope < omega_zero <= pi)")
+    return cons
+
+
 def oracle_metrics(status: np.ndarray, out_q: np.ndarray, q: np.ndarray, truth: np.ndarray,
                    h: int, taps: int, bands: int) -> dict:
     """The filter's held-out error at look-ahead h beside both oracles' (oracle.py)."""
@@ -303,6 +335,12 @@ def main(argv=None) -> int:
     # options in command-line order, as qf-replay applies them
     argv = list(sys.argv[1:] if argv is None else argv)
     args = ap.parse_args(argv)
+    if args.device < 0:
+        ap.error("--device must be >= 0")
+    if args.segment < qd.MIN_SEGMENT:
+        ap.error(f"--segment must be at least {qd.MIN_SEGMENT} samples")
+    if args.lookahead < 0 or args.oracle_taps < 2 or args.oracle_bands < 1:
+        ap.error("--lookahead must be >= 0, --oracle-taps >= 2, --oracle-bands >= 1")
     ordered = []
     i = 0
     while i < len(argv):
@@ -327,9 +365,11 @@ def main(argv=None) -> int:
         if args.device >= cap.ndev:
             raise ValueError(f"--device {args.device}: the capture has {cap.ndev} devices")
         t_ns, q = cap.t_ns, cap.q[:, args.device]
-        truth = align_truth(t_ns, qc.read(args.truth, "csv")) if args.truth else None
+        qd.check_stream(qd.Stream(t_ns, q, str(args.capture)))
+        truth = (align_truth(t_ns, qc.read(args.truth, "csv"), name=f"--truth {args.truth}")
+                 if args.truth else None)
         if args.design:
-            cons = qd.Constraints.from_dict(json.loads(args.design.read_text())["constraints"])
+            cons = design_constraints(args.design)
         else:
             if args.noise:
                 noises = [qd.load_stream(s) for s in args.noise]
@@ -347,11 +387,14 @@ def main(argv=None) -> int:
                 raise ValueError("--oracle needs --truth")
             res.update(oracle_metrics(status, out_q, q, ev.truth, args.lookahead,
                                       args.oracle_taps, args.oracle_bands))
+        n_ok = int(np.sum((status == STATUS_OK) & ev.valid))
+        usable.require_finite(res, f"from {args.capture} ({n_ok} of {len(status)} samples with "
+                                   "status ok)")
     except (ValueError, OSError, qc.CaptureError) as e:
         print(f"qf-eval: {e}", file=sys.stderr)
         return 1
     if args.json:
-        print(json.dumps(res))
+        print(json.dumps(res, allow_nan=False))
     else:
         print(f"settings: {' '.join(settings.split())}")
         for k, v in res.items():

@@ -48,8 +48,10 @@ from pathlib import Path
 import numpy as np
 
 from . import capture as qc
+from . import usable
 
 TICK_NS = 100_000  # PSS time resolution: 0.1 ms
+MAX_DURATION_S = 86400.0  # a day (2.6 million samples at 30 Hz)
 
 
 @dataclass(frozen=True)
@@ -275,7 +277,7 @@ def write(cfg: SynthConfig, prefix) -> tuple:
     """Write PREFIX.pss and PREFIX.truth.csv; returns their paths."""
     sim = simulate(cfg)
     prefix = Path(prefix)
-    prefix.parent.mkdir(parents=True, exist_ok=True)
+    usable.make_output_dir(prefix.parent)
     pss = prefix.with_name(prefix.name + ".pss")
     truth = prefix.with_name(prefix.name + ".truth.csv")
     qc.write_pss(pss, sim["t_ns"], sim["q_meas"], sim["p_meas"])
@@ -310,8 +312,16 @@ def main(argv=None) -> int:
                               ("noise_deg", args.noise_deg), ("dropouts", args.dropouts))
             if v is not None}
     cfg = replace(cfg, **over)
-    if cfg.duration_s <= 0 or cfg.noise_deg < 0:
-        ap.error("duration must be > 0 and noise >= 0")
+    if not 1.0 <= cfg.duration_s <= MAX_DURATION_S:  # NaN fails too
+        ap.error(f"--duration must be 1..{MAX_DURATION_S:g} s")
+    if not 0.0 <= cfg.noise_deg <= 180.0:
+        ap.error("--noise-deg must be 0..180")
+    if cfg.seed < 0 or cfg.dropouts < 0:
+        ap.error("--seed and --dropouts must be >= 0")
+    problem = ("ends in a folder separator, not a file name" if args.out.endswith(("/", "\\"))
+               else usable.prefix_problem(Path(args.out)))
+    if problem:
+        ap.error(f"--out: {problem}")
     pss, truth = write(cfg, args.out)
     print(f"qf-synth: wrote {pss} ({pss.stat().st_size} bytes) and {truth} "
           f"({truth.stat().st_size} bytes)", file=sys.stderr)

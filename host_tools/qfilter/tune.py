@@ -45,6 +45,7 @@ import numpy as np
 
 from . import design as qd
 from . import oracle as qo
+from . import usable
 
 SEED = 1234
 
@@ -243,9 +244,12 @@ def tune(rest: qd.Stream, motion: qd.Stream, h: int, families: Optional[Sequence
         if families and fam not in families:
             continue
         res.append(Estimate(s, fam, estimate_error(s, motion.t_ns, motion.q, noise3, h, idx)))
-    # the fitted candidate needs rows enough for its 60 weights (and both cross-fit halves)
-    if (not families or "adaptive" in families) and len(idx) >= FIT_MIN_SAMPLES:
+    # the fitted candidate needs rows enough for its 60 weights (and both cross-fit
+    # halves, the later one h rows shorter)
+    if (not families or "adaptive" in families) and len(idx) >= FIT_MIN_SAMPLES + 2 * h:
         res.append(fitted_candidate(motion, noise3, h, idx))
+    # a candidate with no sample to estimate from (inf, NaN) is no candidate
+    res = [e for e in res if math.isfinite(e.rms_deg)]
     res.sort(key=lambda e: e.rms_deg)
     return res
 
@@ -258,18 +262,22 @@ def c_header(settings: str, guard: str, note: str) -> str:
 
 
 def write_outputs(results: List[Estimate], prefix: Path, h: int, noise_deg: float) -> dict:
-    prefix.parent.mkdir(parents=True, exist_ok=True)
+    """All three texts are made (the JSON checked finite) before the first file is
+    written; creates PREFIX's folder, not its parents."""
     best = results[0]
     note = (f"look-ahead {h} samples, tracker noise {noise_deg:.3f} deg RMS, estimated error "
             f"{best.rms_deg:.3f} deg")
     paths = {"settings": prefix.with_suffix(".settings"), "header": prefix.with_suffix(".h"),
              "json": prefix.with_suffix(".json")}
-    paths["settings"].write_text(f"# qf-tune: {note}\n{best.settings}\n")
     guard = "QF_" + "".join(ch if ch.isalnum() else "_" for ch in prefix.name.upper()) + "_H"
-    paths["header"].write_text(c_header(best.settings, guard, note))
-    paths["json"].write_text(json.dumps(
-        {"lookahead": h, "noise_deg": noise_deg,
-         "candidates": [e.__dict__ for e in results]}, indent=1) + "\n")
+    texts = {"settings": f"# qf-tune: {note}\n{best.settings}\n",
+             "header": c_header(best.settings, guard, note),
+             "json": json.dumps({"lookahead": h, "noise_deg": noise_deg,
+                                 "candidates": [e.__dict__ for e in results]},
+                                indent=1, allow_nan=False) + "\n"}
+    usable.make_output_dir(prefix.parent)
+    for key, path in paths.items():
+        path.write_text(texts[key])
     return paths
 
 
@@ -280,29 +288,49 @@ def lookahead_samples(text: str, motion: qd.Stream) -> int:
     return int(text)
 
 
+def lookahead_problem(text: str) -> str:
+    """'' if --lookahead TEXT is a count of samples >= 0 or milliseconds >= 0 (finite)."""
+    try:
+        v = float(text[:-2]) if text.endswith("ms") else int(text)
+    except ValueError:
+        return f"--lookahead: expected samples (2) or milliseconds (33ms), not {text!r}"
+    if not (math.isfinite(v) and 0 <= v <= 1e6):
+        return f"--lookahead must be 0..1e6, not {text!r}"
+    return ""
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="qf-tune", description=__doc__.splitlines()[0])
     ap.add_argument("--rest", required=True, help="still capture (PATH or PATH:DEVICE)")
     ap.add_argument("--motion", required=True, help="motion capture (PATH or PATH:DEVICE)")
     ap.add_argument("--lookahead", default="0", help="samples, or milliseconds as e.g. 33ms")
     ap.add_argument("--families", nargs="*", default=None,
+                    choices=["adaptive", "kalman", "oneeuro"],
                     help="restrict to some of: adaptive kalman oneeuro")
     ap.add_argument("--out", type=Path, default=Path("tuned"), help="output prefix")
     ap.add_argument("--top", type=int, default=5, help="candidates to print")
     args = ap.parse_args(argv)
+    out_problem = usable.prefix_problem(args.out)
+    for problem in (lookahead_problem(args.lookahead), out_problem and f"--out: {out_problem}"):
+        if problem:
+            ap.error(problem)
+    if args.top < 0:
+        ap.error("--top must be >= 0")
     try:
         rest, motion = qd.load_stream(args.rest), qd.load_stream(args.motion)
+        qd.check_stream(rest, 2)
+        qd.check_stream(motion, qd.MAX_TAPS + 1)
         h = lookahead_samples(args.lookahead, motion)
-        if h < 0:
-            raise ValueError("the look-ahead must be >= 0")
+        noise_deg = math.degrees(math.sqrt(noise_variance(rest)))
+        usable.require_finite({"the tracker noise": noise_deg}, f"from {rest.name}")
         res = tune(rest, motion, h, args.families)
         if not res:
-            raise ValueError("no candidate")
+            raise usable.Unusable(f"cannot estimate any candidate's error at look-ahead {h} "
+                                  f"from {motion.name} ({len(motion.q)} records)")
+        paths = write_outputs(res, args.out, h, noise_deg)
     except (ValueError, OSError) as e:
         print(f"qf-tune: {e}", file=sys.stderr)
         return 1
-    noise_deg = math.degrees(math.sqrt(noise_variance(rest)))
-    paths = write_outputs(res, args.out, h, noise_deg)
     print(f"noise {noise_deg:.3f} deg RMS, look-ahead {h} samples")
     for e in res[: args.top]:
         print(f"{e.rms_deg:8.4f} deg  {e.settings}")

@@ -20,16 +20,60 @@ The page exposes ``window.qfView`` for scripts and tests:
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from pathlib import Path
 
+from .. import usable
 from .session import VALUE_OPTIONS, SessionError, build_session
 
 ROOT = Path(__file__).resolve().parents[3]
 VIEW_OPTIONS = {"--host", "--port", "--build", "--live", "--export", "--start", "--duration",
                 "--fps", "--format-out"}
 VIEW_FLAGS = {"-h", "--help"}
+
+
+MAX_EXPORT_FRAMES = 3000  # --duration × --fps: 5 min at 10 fps
+
+
+class UsageError(SystemExit):
+    """A bad option (exit 2); main() prints the message as one line."""
+
+    def __init__(self, message: str):
+        super().__init__(2)
+        self.message = message
+
+    def __str__(self) -> str:
+        return self.message
+
+
+def _number(view: dict, opt: str, default: str) -> float:
+    text = view.get(opt, default)
+    try:
+        return float(text)
+    except ValueError:
+        raise UsageError(f"qf-view: {opt} must be a number, not {text!r}") from None
+
+
+def export_options(view: dict) -> dict:
+    """--start/--duration/--fps/--format-out of --export, checked (UsageError)."""
+    start = _number(view, "--start", "nan")
+    duration = _number(view, "--duration", "6")
+    fps = _number(view, "--fps", "10")
+    movie = view.get("--format-out", "gif")
+    if math.isinf(start):
+        raise UsageError("qf-view: --start must be a finite time (s)")
+    if not (math.isfinite(duration) and duration > 0 and math.isfinite(fps) and fps > 0):
+        raise UsageError("qf-view: --duration and --fps must be finite and > 0")
+    if duration * fps > MAX_EXPORT_FRAMES:
+        raise UsageError(f"qf-view: --duration × --fps is more than {MAX_EXPORT_FRAMES} frames")
+    if movie not in ("gif", "mp4", "none"):
+        raise UsageError("qf-view: --format-out must be gif, mp4 or none")
+    problem = usable.output_dir_problem(Path(view["--export"]))
+    if problem:
+        raise UsageError(f"qf-view: --export: {problem}")
+    return dict(start=start, duration=duration, fps=fps, movie=movie)
 
 
 def default_build() -> Path:
@@ -51,7 +95,7 @@ def split_argv(argv):
             raise SystemExit(0)
         if arg in VIEW_OPTIONS or arg in VALUE_OPTIONS:
             if i + 1 >= len(argv):
-                raise SystemExit(f"qf-view: option {arg} needs a value")
+                raise UsageError(f"qf-view: option {arg} needs a value")
             if arg in VIEW_OPTIONS:
                 view[arg] = argv[i + 1]
             else:
@@ -59,15 +103,23 @@ def split_argv(argv):
             i += 2
             continue
         if arg.startswith("--"):
-            raise SystemExit(f"qf-view: unknown option {arg!r} (qf-view --help)")
+            raise UsageError(f"qf-view: unknown option {arg!r} (qf-view --help)")
         if capture is not None:
-            raise SystemExit(f"qf-view: more than one capture ({capture}, {arg})")
+            raise UsageError(f"qf-view: more than one capture ({capture}, {arg})")
         capture = arg
         i += 1
     return view, capture, replay
 
 
 def main(argv=None) -> int:
+    try:
+        return _main(argv)
+    except UsageError as err:
+        print(err.message, file=sys.stderr)
+        return 2
+
+
+def _main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     view, capture, replay_args = split_argv(argv)
     build = Path(view.get("--build") or default_build())
@@ -76,7 +128,9 @@ def main(argv=None) -> int:
     try:
         port = int(view.get("--port", "8765"))
     except ValueError:
-        raise SystemExit("qf-view: --port must be an integer")
+        raise UsageError("qf-view: --port must be an integer")
+    if not 0 <= port <= 65535:
+        raise UsageError(f"qf-view: --port must be 0..65535, not {port}")
 
     from . import server
 
@@ -86,20 +140,22 @@ def main(argv=None) -> int:
             try:
                 device = int(replay_args[1])
             except ValueError:
-                raise SystemExit("qf-view: --device must be an integer")
+                raise UsageError("qf-view: --device must be an integer")
         elif capture is not None or replay_args:
-            raise SystemExit("qf-view: --live takes no capture and no qf-replay options but --device")
+            raise UsageError("qf-view: --live takes no capture and no qf-replay options but --device")
         from .live import LiveRelay, parse_endpoint
         try:
             udp_host, udp_port = parse_endpoint(view["--live"])
             relay = LiveRelay(udp_host, udp_port, device).start()
-        except (ValueError, OSError) as err:
+        except ValueError as err:
+            raise UsageError(f"qf-view: {err}")
+        except OSError as err:
             raise SystemExit(f"qf-view: {err}")
         state = server.ViewerState(relay=relay, live_spec=view["--live"])
         listen = "udp:%s:%d" % relay.address[:2]
     else:
         if capture is None:
-            raise SystemExit("qf-view: no capture given (qf-view --help)")
+            raise UsageError("qf-view: no capture given (qf-view --help)")
         capture_path = Path(capture)
 
         def build_fn(args):
@@ -107,14 +163,11 @@ def main(argv=None) -> int:
 
         if "--export" in view:
             from .export import export
+            options = export_options(view)
             try:
                 session = build_fn(replay_args)
-                files = export(session, Path(view["--export"]),
-                               start=float(view.get("--start", "nan")),
-                               duration=float(view.get("--duration", "6")),
-                               fps=float(view.get("--fps", "10")),
-                               movie=view.get("--format-out", "gif"))
-            except (SessionError, ValueError) as err:
+                files = export(session, Path(view["--export"]), **options)
+            except (SessionError, ValueError, OSError) as err:
                 raise SystemExit(f"qf-view: {err}")
             for f in files:
                 print(f)

@@ -23,6 +23,7 @@ from typing import List
 
 import numpy as np
 
+from .. import usable
 from .session import STREAMS, Session
 
 # as static/cube.js
@@ -118,15 +119,24 @@ def export(session: Session, outdir: Path, start: float = float("nan"), duration
         raise ValueError("--duration and --fps must be > 0")
     if movie not in ("gif", "mp4", "none"):
         raise ValueError("--format-out must be gif, mp4 or none")
+    if len(session.t) == 0:
+        raise ValueError(f"{session.capture}: no records")
     if math.isnan(start):
         start = _default_start(session, duration)
-    outdir.mkdir(parents=True, exist_ok=True)
-    for old in outdir.glob("frame_*.png"):
-        old.unlink()
+    if not math.isfinite(start):
+        raise ValueError("--start must be a finite time (s)")
     t = session.t
     n_frames = max(1, int(round(duration * fps)) + 1)
     times = start + np.arange(n_frames) / fps
-    times = times[times <= t[-1] + 1e-9]
+    times = times[(times >= t[0] - 1e-9) & (times <= t[-1] + 1e-9)]
+    if len(times) == 0:
+        raise ValueError(f"--start {start:g} s, --duration {duration:g} s: no frame within the "
+                         f"capture ({t[0]:.3f} .. {t[-1]:.3f} s)")
+    if movie == "mp4" and not animation.FFMpegWriter.isAvailable():
+        raise ValueError("--format-out mp4 needs ffmpeg (apt-get install ffmpeg); gif works without")
+    usable.make_output_dir(outdir)
+    for old in outdir.glob("frame_*.png"):
+        old.unlink()
     errors = session.errors()
     if session.truth is not None:
         chart = {k: v for k, v in errors.items() if k.endswith("truth")}
@@ -145,7 +155,7 @@ def export(session: Session, outdir: Path, start: float = float("nan"), duration
     window = (t >= lo) & (t <= hi)
     for label, v in chart.items():
         chart_ax.plot(t[window], v[window], color=COLORS[label], linewidth=1.2, label=label)
-    chart_ax.set_xlim(lo, hi)
+    chart_ax.set_xlim(lo, hi if hi > lo else lo + 1.0)  # one sample: a 1 s wide chart
     chart_ax.set_ylim(bottom=0)
     chart_ax.set_xlabel("t (s)")
     chart_ax.set_title(chart_title, fontsize=10, loc="left")
@@ -168,8 +178,6 @@ def export(session: Session, outdir: Path, start: float = float("nan"), duration
         writer = animation.PillowWriter(fps=fps)
         movie_path = outdir / "qf-view.gif"
     elif movie == "mp4":
-        if not animation.FFMpegWriter.isAvailable():
-            raise ValueError("--format-out mp4 needs ffmpeg (apt-get install ffmpeg); gif works without")
         writer = animation.FFMpegWriter(fps=fps)
         movie_path = outdir / "qf-view.mp4"
 

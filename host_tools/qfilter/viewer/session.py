@@ -237,7 +237,15 @@ def load_truth(capture: Path, device: int, t_ns: np.ndarray):
     path = capture.with_name(capture.stem + ".truth.csv")
     if not path.exists():
         return None, f"no ground truth ({path.name} not found)"
-    header = [ln for ln in path.read_text().splitlines()[:20] if ln.startswith("#")]
+    try:
+        return _load_truth(path, device, t_ns)
+    except (qc.CaptureError, ValueError, OSError) as err:  # shown on the page, not fatal
+        return None, f"no ground truth ({path.name} unusable: {err})"
+
+
+def _load_truth(path: Path, device: int, t_ns: np.ndarray):
+    with open(path, encoding="utf-8", errors="replace") as f:
+        header = [ln.rstrip("\n") for _, ln in zip(range(20), f) if ln.startswith("#")]
     truth_device = None
     for ln in header:
         m = _TRUTH_DEVICE.match(ln)
@@ -246,6 +254,8 @@ def load_truth(capture: Path, device: int, t_ns: np.ndarray):
         m = _STILL_DEVICE.match(ln)
         if m and int(m.group(1)) == device:
             q = np.array([float(v) for v in m.group(2).split(",")])
+            if q.shape != (4,) or not (np.all(np.isfinite(q)) and np.linalg.norm(q) > 0):
+                raise ValueError(f"device {device}'s still pose is not a quaternion")
             return np.tile(q / np.linalg.norm(q), (len(t_ns), 1)), f"{path.name} (device {device}, held still)"
     if truth_device is not None and truth_device != device:
         return None, f"no ground truth for device {device} ({path.name} is device {truth_device})"
@@ -254,7 +264,10 @@ def load_truth(capture: Path, device: int, t_ns: np.ndarray):
     if not all(int(t) in index for t in t_ns):
         return None, f"no ground truth ({path.name}: sample times differ from the capture)"
     q = cap.q[[index[int(t)] for t in t_ns], 0, :]
-    return q / np.linalg.norm(q, axis=1, keepdims=True), f"{path.name} (device {device})"
+    n = np.linalg.norm(q, axis=1, keepdims=True)
+    if not (np.all(np.isfinite(q)) and np.all(n > 0)):
+        raise ValueError("non-finite or zero quaternions at some capture times")
+    return q / n, f"{path.name} (device {device})"
 
 
 def build_session(replay: Path, capture: Path, replay_args: Sequence[str]) -> Session:
@@ -271,6 +284,8 @@ def build_session(replay: Path, capture: Path, replay_args: Sequence[str]) -> Se
         cap = qc.read(capture, fmt)
     except (qc.CaptureError, OSError) as err:
         raise SessionError(str(err)) from None
+    if len(cap) == 0:
+        raise SessionError(f"{capture}: no records")
     if not 0 <= device < cap.ndev:
         raise SessionError(f"--device {device}: the capture has {cap.ndev} device(s)")
     base = [("--device", str(device))]
