@@ -359,6 +359,9 @@ def format_pss_line(t_ns: int, q: np.ndarray, p: Optional[np.ndarray]) -> str:
 def write_pss(dest: Union[PathLike, TextIO], t_ns, q, p=None) -> None:
     """Write records as PSS lines. q: (N, ndev, 4) or (N, 4); p likewise or None."""
     t_ns = np.asarray(t_ns, dtype=np.int64)
+    if len(t_ns) == 0:  # no record: an empty file (reshape(0, -1, 4) is ambiguous)
+        _write_text(dest, "")
+        return
     q = np.asarray(q, dtype=np.float64).reshape(len(t_ns), -1, 4)
     if p is not None:
         p = np.asarray(p, dtype=np.float64).reshape(len(t_ns), -1, 3)

@@ -89,7 +89,8 @@ def load_stream(spec: str, device: Optional[int] = None) -> Stream:
 def usable_rows(q: np.ndarray) -> np.ndarray:
     """The rows hold_valid keeps: finite and not (near) zero."""
     q = np.asarray(q, dtype=np.float64)
-    return np.all(np.isfinite(q), axis=1) & (np.linalg.norm(np.nan_to_num(q), axis=1) > 1e-6)
+    finite = np.all(np.isfinite(q), axis=1)
+    return finite & (np.linalg.norm(np.where(finite[:, None], q, 0.0), axis=1) > 1e-6)
 
 
 def check_stream(s: Stream, min_valid: int = MIN_SEGMENT + 1) -> None:
@@ -242,7 +243,10 @@ def refine(omega: np.ndarray, gain: np.ndarray) -> Constraints:
 # ---- kernels -----------------------------------------------------------------
 def _normalise(h) -> np.ndarray:
     h = np.asarray(h, dtype=np.float64)
-    return h / h.sum()
+    total = h.sum()
+    if not (np.isfinite(total) and abs(total) > 1e-12):
+        raise usable.Unusable("a kernel's taps sum to 0 (no gain at frequency 0 to fit)")
+    return h / total
 
 
 def remez_constrained(order: int, cons: Constraints) -> np.ndarray:
@@ -382,6 +386,9 @@ def design(signals: Sequence[Stream], noises: Sequence[Stream], order: int = 4,
             pairs.append({"signal": c.name, "noise": n.name, "omega": om, "C": pc, "N": pn,
                           "gain": g_common})
     gain = np.mean(gains, axis=0)
+    if not np.all(np.isfinite(gain)) or not np.any(gain > 0):
+        raise usable.Unusable("no frequency where the signal captures have more power than the "
+                              "noise captures: no gain to design")
     cons = refine(omega, gain)
     kernels = {
         "constrained": {"taps": remez_constrained(order, cons).tolist(), "future": -1},

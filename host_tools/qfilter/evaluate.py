@@ -389,7 +389,8 @@ def main(argv=None) -> int:
                                       args.oracle_taps, args.oracle_bands))
         n_ok = int(np.sum((status == STATUS_OK) & ev.valid))
         usable.require_finite(res, f"from {args.capture} ({n_ok} of {len(status)} samples with "
-                                   "status ok)")
+                                   f"status ok; the lag needs more than "
+                                   f"{max(LAG_SHIFTS) - min(LAG_SHIFTS)})")
     except (ValueError, OSError, qc.CaptureError) as e:
         print(f"qf-eval: {e}", file=sys.stderr)
         return 1
