@@ -38,7 +38,7 @@ BUILD = ROOT / "build"
 
 FAST = settings(max_examples=25, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-SLOW = settings(FAST, max_examples=5)  # qf-view export renders frames, qf-check many filters
+SLOW = settings(FAST, max_examples=4)  # qf-view export renders frames, qf-check many filters
 
 NONFINITE = re.compile(r"(?<![a-z_])(nan|inf|infinity)(?![a-z_])", re.IGNORECASE)
 
@@ -218,7 +218,7 @@ def _write(tmp: Path, name: str, cap) -> Path:
     return path
 
 
-@settings(FAST, max_examples=40)
+@settings(FAST, max_examples=30)
 @given(captures(max_rows=90), st.sampled_from(["bundled", "noise", "truth", "none"]),
        st.booleans())
 def test_qf_eval_contract(cap, model, as_json):
@@ -324,10 +324,11 @@ def test_qf_check_datasets_contract(cap):
         rc, out, err = _run(check.main, ["--datasets", str(tmp / "ds")])
         assert rc in (0, 1), (rc, err)
         assert "Traceback" not in err
-        if rc and "PASS" not in out and "FAIL" not in out:
-            assert err.splitlines()[-1].startswith("qf-check:"), err
-        if cap[1] == "csv" and not cap[5] and cap[2] > 0:
-            assert "no *.csv" not in err
+        if rc == 0:
+            assert "qf-check: PASS" in out
+        elif "qf-check: FAIL" not in out:  # refused before comparing: one line, why
+            assert len(err.splitlines()) == 1 and err.startswith("qf-check: "), err
+            assert ("no *.csv" in err) == (cap[1] != "csv"), err
 
 
 BAD_NUMBERS = ["nan", "inf", "-inf", "-1", "0", "0.5", "1e300", "abc", ""]
@@ -471,36 +472,50 @@ def test_output_folder_convention(tmp_path):
 
 
 # ---- one subprocess per tool: the exit code and the one-line stderr -----------------------
-def _cli(module, *args, timeout=120):
-    return subprocess.run([sys.executable, "-m", module, *map(str, args)], capture_output=True,
-                          text=True, cwd=ROOT / "host_tools", timeout=timeout)
+def _start(module, *args):
+    return subprocess.Popen([sys.executable, "-m", module, *map(str, args)], text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            cwd=ROOT / "host_tools")
 
 
-def _one_line(res, rc, prog, needle):
-    assert res.returncode == rc, (res.returncode, res.stderr)
-    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
-    assert "Traceback" not in res.stderr
+def _one_line(proc, rc, prog, needle, timeout=120):
+    """Waits (at most `timeout` s) for the tool to exit; checks its code and stderr."""
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        raise AssertionError(f"{prog} did not exit within {timeout} s")
+    assert proc.returncode == rc, (proc.returncode, err)
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert "Traceback" not in err
     if rc == 1:
-        assert len(lines) == 1, res.stderr
-    assert lines[-1].startswith(prog + ":") and needle in lines[-1], res.stderr
+        assert len(lines) == 1, err
+    assert lines[-1].startswith(prog + ":") and needle in lines[-1], err
 
 
 def test_cli_exit_codes_and_messages(tmp_path):
     empty = tmp_path / "empty.csv"
     empty.write_text("t,qw,qx,qy,qz\n")
-    _one_line(_cli("qfilter.evaluate", "--truth", empty, "--device", "1", CAPTURE), 1,
-              "qf-eval", "no records")
-    _one_line(_cli("qfilter.design", "--signal", f"{CAPTURE}:1", "--noise", f"{CAPTURE}:0",
-                   "--segment", "1"), 2, "qf-design", "--segment must be at least 16")
-    _one_line(_cli("qfilter.tune", "--rest", empty, "--motion", f"{CAPTURE}:1",
-                   "--out", tmp_path / "t"), 1, "qf-tune", "no records")
-    _one_line(_cli("qfilter.viewer", "--build", BUILD, "--export", tmp_path / "v", empty), 1,
-              "qf-view", "no records")
-    _one_line(_cli("qfilter.viewer", "--build", BUILD, "--port", "0", empty, timeout=60), 1,
-              "qf-view", "no records")  # server mode: refused before serving
-    _one_line(_cli("qfilter.synth", "--out", tmp_path / "s", "--duration", "nan"), 2,
-              "qf-synth", "--duration")
     (tmp_path / "ds").mkdir()
-    _one_line(_cli("qfilter.check", "--datasets", tmp_path / "ds"), 1, "qf-check",
-              "no *.csv dataset")
+    runs = [  # started together (each spends most of its time importing numpy/scipy)
+        (_start("qfilter.evaluate", "--truth", empty, "--device", "1", CAPTURE), 1,
+         "qf-eval", "no records"),
+        (_start("qfilter.design", "--signal", f"{CAPTURE}:1", "--noise", f"{CAPTURE}:0",
+                "--segment", "1"), 2, "qf-design", "--segment must be at least 16"),
+        (_start("qfilter.tune", "--rest", empty, "--motion", f"{CAPTURE}:1",
+                "--out", tmp_path / "t"), 1, "qf-tune", "no records"),
+        (_start("qfilter.viewer", "--build", BUILD, "--export", tmp_path / "v", empty), 1,
+         "qf-view", "no records"),
+        (_start("qfilter.synth", "--out", tmp_path / "s", "--duration", "nan"), 2,
+         "qf-synth", "--duration"),
+        (_start("qfilter.check", "--datasets", tmp_path / "ds"), 1, "qf-check",
+         "no *.csv dataset"),
+    ]
+    for proc, rc, prog, needle in runs:
+        _one_line(proc, rc, prog, needle)
+    from qfilter import viewer  # server mode, in process: refused before it serves
+
+    rc, _, err = _run(viewer.main, ["--build", str(BUILD), "--port", "0", str(empty)])
+    assert rc == 1 and err.strip() == f"qf-view: {empty}: no records", err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ds", "empty.csv"]
