@@ -519,3 +519,125 @@ def test_cli_exit_codes_and_messages(tmp_path):
     rc, _, err = _run(viewer.main, ["--build", str(BUILD), "--port", "0", str(empty)])
     assert rc == 1 and err.strip() == f"qf-view: {empty}: no records", err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ds", "empty.csv"]
+
+
+# ---- every option of every tool with hostile values ------------------------------------------
+HOSTILE_VALUES = ["nan", "inf", "-inf", "-1", "0", "-0.5", "1e300", "", "abc",
+                  "/nonexistent/dir/x"]
+
+
+def _value_options(main):
+    """The options of an argparse tool that take one value, read from its --help (so an
+    option added later is swept too)."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):
+        main(["--help"])
+    return sorted(set(re.findall(r"^\s+(?:-\w, )?(--[a-z][a-z-]*) [A-Z{]", out.getvalue(),
+                                 re.M)))
+
+
+@contextlib.contextmanager
+def _cwd(path):
+    """A relative output path ('abc', 'nan') lands in the test's folder, not the repo."""
+    import os
+
+    old = os.getcwd()
+    os.chdir(path)
+    try:
+        yield
+    finally:
+        os.chdir(old)
+
+
+def _files(folder: Path):
+    return {p for p in folder.rglob("*") if p.is_file()}
+
+
+def _sweep(prog, main, base, opt, value, tmp: Path):
+    before = _files(tmp)
+    with _cwd(tmp):
+        rc, out, err = _run(main, base + [opt, value])
+    new = _files(tmp) - before
+    assert rc in (0, 1, 2), (opt, value, rc, err)
+    assert "Traceback" not in err
+    if rc:
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        assert lines and lines[-1].startswith(prog + ":"), (opt, value, err)
+        assert not new, (opt, value, sorted(new))
+        return
+    _finite_texts(p for p in new if p.suffix in (".json", ".settings", ".h"))
+    if "--json" in base:
+        _strict_json(out)
+
+
+def _motion40(tmp: Path) -> Path:
+    lines = [ln for ln in CAPTURE.read_text().splitlines() if ln.strip()]
+    path = tmp / "motion40.pss"
+    path.write_text("\n".join(lines[:40]) + "\n")
+    return path
+
+
+def _tool_cases():
+    from qfilter import check, design, evaluate, synth, tune
+
+    tools = {
+        "qf-design": (design.main, lambda tmp: ["--signal", f"{CAPTURE}:1", "--noise",
+                                                f"{CAPTURE}:0", "--out", str(tmp / "o" / "d")]),
+        "qf-eval": (evaluate.main, lambda tmp: [str(CAPTURE), "--device", "1", "--noise",
+                                                f"{CAPTURE}:0", "--filter", "des", "--json"]),
+        "qf-tune": (tune.main, lambda tmp: ["--rest", f"{CAPTURE}:0", "--motion",
+                                            f"{_motion40(tmp)}:1", "--families", "kalman",
+                                            "--out", str(tmp / "o" / "t")]),
+        "qf-synth": (synth.main, lambda tmp: ["--duration", "1", "--out", str(tmp / "o" / "s")]),
+        "qf-check": (check.main, lambda tmp: ["--datasets", str(_dataset_dir(tmp))]),
+    }
+    return [(prog, opt) for prog, (main, _) in tools.items() for opt in _value_options(main)
+            ], tools
+
+
+def _dataset_dir(tmp: Path) -> Path:
+    ds = tmp / "ds"
+    ds.mkdir(exist_ok=True)
+    rng = np.random.default_rng(7)
+    qc.write_csv(ds / "a.csv", _times("regular", 30, rng), _rows("walk", 30, rng))
+    return ds
+
+
+SWEPT, TOOLS = _tool_cases()
+
+
+def test_the_sweep_sees_every_tool_option():
+    """The --help parsing finds the options (a positive control for the sweep below)."""
+    names = {(p, o) for p, o in SWEPT}
+    for case in [("qf-design", "--segment"), ("qf-design", "--out"), ("qf-eval", "--truth"),
+                 ("qf-eval", "--oracle-bands"), ("qf-tune", "--lookahead"), ("qf-synth", "--seed"),
+                 ("qf-check", "--max-rows")]:
+        assert case in names
+    assert len(SWEPT) >= 45
+
+
+@settings(FAST, max_examples=60)
+@given(st.sampled_from(SWEPT), st.sampled_from(HOSTILE_VALUES))
+def test_every_option_with_a_hostile_value(case, value):
+    prog, opt = case
+    main, base = TOOLS[prog]
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        _sweep(prog, main, base(tmp), opt, value, tmp)
+
+
+VIEW_SWEPT = sorted({"--host", "--port", "--build", "--live", "--export", "--start",
+                     "--duration", "--fps", "--format-out", "--device", "--filter", "--config",
+                     "--set", "--kernel", "--predict", "--format"})
+
+
+@settings(SLOW, max_examples=10)
+@given(st.sampled_from(VIEW_SWEPT), st.sampled_from(HOSTILE_VALUES))
+def test_every_qf_view_option_with_a_hostile_value(opt, value):
+    from qfilter import viewer
+
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        base = ["--build", str(BUILD), "--export", str(tmp / "v"), "--duration", "0.1",
+                "--format-out", "none", str(CAPTURE)]
+        _sweep("qf-view", viewer.main, base, opt, value, tmp)
