@@ -388,9 +388,10 @@ def main(argv=None) -> int:
             res.update(oracle_metrics(status, out_q, q, ev.truth, args.lookahead,
                                       args.oracle_taps, args.oracle_bands))
         n_ok = int(np.sum((status == STATUS_OK) & ev.valid))
+        lag_hint = (f"; the lag needs more than {max(LAG_SHIFTS) - min(LAG_SHIFTS)}"
+                    if "lag_samples" in usable.non_finite(res) else "")
         usable.require_finite(res, f"from {args.capture} ({n_ok} of {len(status)} samples with "
-                                   f"status ok; the lag needs more than "
-                                   f"{max(LAG_SHIFTS) - min(LAG_SHIFTS)})")
+                                   f"status ok{lag_hint})")
     except (ValueError, OSError, qc.CaptureError) as e:
         print(f"qf-eval: {e}", file=sys.stderr)
         return 1

@@ -209,8 +209,9 @@ def golden_path(out_dir, capture: str, name: str) -> Path:
 
 def make_golden(captures, settings, out_dir, budget_bytes):
     """Write every golden file; returns {path: bytes}."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    from . import usable
+
+    out_dir = usable.make_output_dir(out_dir)  # its own folder, never missing parents
     results = []
     for cap in captures:
         for name, text in settings:
@@ -248,9 +249,23 @@ def main(argv=None) -> int:
     ap.add_argument("--budget-kb", type=float, default=None,
                     help="size budget of the golden files (default: 1 MB minus the captures, minus 5%%)")
     a = ap.parse_args(argv)
+    if a.budget_kb is not None and not 1 <= a.budget_kb <= 1e9:  # NaN fails too
+        ap.error("--budget-kb must be 1..1e9")
     out = Path(a.out) if a.out else Path(a.captures) / "golden"
-    settings = read_settings(a.settings or out / "settings.txt")
-    captures = find_captures(a.captures)
+    from . import usable
+
+    problem = usable.output_dir_problem(out)
+    if problem:
+        ap.error(f"--out: {problem}")
+    try:
+        settings = read_settings(a.settings or out / "settings.txt")
+        captures = find_captures(a.captures)
+        empty = [c.name for c in captures if len(c.t_ns) == 0]
+        if empty:
+            raise usable.Unusable(f"{a.captures}: no records in {', '.join(empty)}")
+    except (ValueError, OSError) as e:  # CaptureError is a ValueError
+        print(f"qf-golden: {e}", file=sys.stderr)
+        return 1
     if not captures:
         print(f"qf-golden: no *.pss capture in {a.captures}", file=sys.stderr)
         return 1

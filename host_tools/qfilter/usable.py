@@ -3,8 +3,9 @@
 
 The conventions every CLI follows:
 
-* a bad option value is a usage error: one line ``PROG: error: ...`` (argparse's
-  ``ap.error``), exit 2, before any input is read;
+* a bad option value is a usage error, exit 2, before any input is read: argparse's
+  usage and a last line ``PROG: error: ...`` (``ap.error``), or one line ``PROG: ...``
+  (qf-view, which splits its own arguments);
 * an input the tool cannot use (empty, too short, only dropouts, times that do
   not increase, a result that would not be a finite number) is one line
   ``PROG: ...``, exit 1;

@@ -578,7 +578,7 @@ def _motion40(tmp: Path) -> Path:
 
 
 def _tool_cases():
-    from qfilter import check, design, evaluate, synth, tune
+    from qfilter import check, design, evaluate, golden, synth, tune
 
     tools = {
         "qf-design": (design.main, lambda tmp: ["--signal", f"{CAPTURE}:1", "--noise",
@@ -590,6 +590,10 @@ def _tool_cases():
                                             "--out", str(tmp / "o" / "t")]),
         "qf-synth": (synth.main, lambda tmp: ["--duration", "1", "--out", str(tmp / "o" / "s")]),
         "qf-check": (check.main, lambda tmp: ["--datasets", str(_dataset_dir(tmp))]),
+        "qf-golden": (golden.main, lambda tmp: ["--captures", str(_motion40(tmp).parent),
+                                                "--out", str(tmp / "o"), "--settings",
+                                                str(ROOT / "captures" / "golden" /
+                                                    "settings.txt")]),
     }
     return [(prog, opt) for prog, (main, _) in tools.items() for opt in _value_options(main)
             ], tools
@@ -611,7 +615,7 @@ def test_the_sweep_sees_every_tool_option():
     names = {(p, o) for p, o in SWEPT}
     for case in [("qf-design", "--segment"), ("qf-design", "--out"), ("qf-eval", "--truth"),
                  ("qf-eval", "--oracle-bands"), ("qf-tune", "--lookahead"), ("qf-synth", "--seed"),
-                 ("qf-check", "--max-rows")]:
+                 ("qf-check", "--max-rows"), ("qf-golden", "--budget-kb")]:
         assert case in names
     assert len(SWEPT) >= 45
 
