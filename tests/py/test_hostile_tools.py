@@ -645,3 +645,51 @@ def test_every_qf_view_option_with_a_hostile_value(opt, value):
         base = ["--build", str(BUILD), "--export", str(tmp / "v"), "--duration", "0.1",
                 "--format-out", "none", str(CAPTURE)]
         _sweep("qf-view", viewer.main, base, opt, value, tmp)
+
+
+def test_qf_view_server_refuses_hostile_posts():
+    """The page's POST /api/session with hostile bodies: 400 and a JSON error each, the
+    session served before is still served after (no traceback, no dead handler)."""
+    import threading
+    import urllib.error
+    import urllib.request
+    from http.server import ThreadingHTTPServer
+
+    from qfilter.viewer import server
+    from qfilter.viewer.session import build_session
+
+    state = server.ViewerState(build=lambda args: build_session(BUILD / "qf-replay", CAPTURE,
+                                                                args))
+    first = state.load(["--device", "1"])
+    httpd = ThreadingHTTPServer(("127.0.0.1", 0), server.make_handler(state))
+    httpd.daemon_threads = True
+    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
+    thread.start()
+    url = "http://127.0.0.1:%d/api/session" % httpd.server_address[1]
+
+    def post(body: bytes, headers=None):
+        req = urllib.request.Request(url, data=body, method="POST", headers=headers or {})
+        try:
+            with urllib.request.urlopen(req, timeout=30) as res:
+                return res.status, json.loads(res.read())
+        except urllib.error.HTTPError as e:
+            return e.code, json.loads(e.read())
+
+    try:
+        code, doc = post(json.dumps({"args": "--device 1 --filter des"}).encode())
+        assert code == 200 and doc["replay_args"] == ["--device", "1", "--filter", "des"]
+        for body in [b"not json", b"[1, 2]", b'{"args": 5}', b'{"args": null}',
+                     b'{"args": "--device nan"}', b'{"args": "--device 9"}',
+                     b'{"args": "--filter bogus"}', b'{"args": "\\"unclosed"}',
+                     b"[" * 100000, b"\xff\xfe"]:
+            code, doc = post(body)
+            assert code == 400 and doc["error"], (body[:30], code, doc)
+        code, doc = post(b"{}", {"Content-Length": "-5"})
+        assert code == 400 and "Content-Length" in doc["error"]
+        with urllib.request.urlopen(url, timeout=30) as res:  # still the last good session
+            assert json.loads(res.read())["replay_args"] == ["--device", "1", "--filter", "des"]
+    finally:
+        httpd.shutdown()
+        httpd.server_close()
+        thread.join(timeout=10)
+    assert first

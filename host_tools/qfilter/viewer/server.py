@@ -33,6 +33,7 @@ CONTENT_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; c
                  ".css": "text/css; charset=utf-8", ".png": "image/png",
                  ".svg": "image/svg+xml"}
 SSE_KEEPALIVE_S = 10.0
+MAX_BODY = 1 << 20  # a POST body: settings text, never megabytes
 
 
 class ViewerState:
@@ -101,12 +102,16 @@ def make_handler(state: ViewerState):
         def do_POST(self):
             if self.path != "/api/session" or state.relay is not None:
                 return self._error(HTTPStatus.NOT_FOUND, "POST only to /api/session in replay mode")
-            length = int(self.headers.get("Content-Length") or 0)
             try:
+                length = int(self.headers.get("Content-Length") or 0)
+                if not 0 <= length <= MAX_BODY:
+                    raise ValueError(f"Content-Length {length} (0..{MAX_BODY})")
                 doc = json.loads(self.rfile.read(length) or b"{}")
+                if not isinstance(doc, dict) or not isinstance(doc.get("args", ""), str):
+                    raise ValueError('the body must be {"args": "qf-replay options"}')
                 args = shlex.split(doc.get("args", ""))
                 body = state.load(args)
-            except (ValueError, AttributeError) as err:
+            except (ValueError, RecursionError) as err:  # RecursionError: '[[[[...' JSON
                 return self._error(HTTPStatus.BAD_REQUEST, f"bad request: {err}")
             except SessionError as err:
                 return self._error(HTTPStatus.BAD_REQUEST, str(err))
