@@ -693,3 +693,27 @@ def test_qf_view_server_refuses_hostile_posts():
         httpd.server_close()
         thread.join(timeout=10)
     assert first
+
+
+@FAST
+@given(st.one_of(
+    st.binary(max_size=200),
+    st.lists(st.sampled_from(["0.5", "nan", "inf", "-inf", "1e999", "1", "0", "ok", "raw",
+                              "filtered", "x", ""]), max_size=10).map(
+        lambda f: ",".join(f).encode())))
+def test_qf_view_live_relay_publishes_only_finite_json(data):
+    """Any datagram: counted as malformed or published; every published pose is strict
+    JSON (the page's JSON.parse refuses NaN)."""
+    from qfilter.viewer.live import LiveRelay
+
+    relay = LiveRelay("127.0.0.1", 0)
+    try:
+        # positive control on the same relay: a good line with a NaN position is published
+        relay.feed(b"raw,1.5,1,0,0,0,ok,nan,0,0\n")
+        assert relay.latest["raw"]["q"] == [1.0, 0.0, 0.0, 0.0] and "p" not in relay.latest["raw"]
+        relay.feed(data)
+        for pose in relay.latest.values():
+            json.dumps(pose, allow_nan=False)
+        assert relay.stats["poses"] + relay.stats["malformed"] >= 1
+    finally:
+        relay.sock.close()

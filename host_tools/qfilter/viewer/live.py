@@ -197,6 +197,9 @@ class LiveRelay:
                 self._clients.remove(q)
 
     def publish(self, pose: dict) -> None:
+        if "p" in pose and not all(math.isfinite(v) for v in pose["p"]):
+            # position unknown: none, rather than a NaN the page's JSON.parse refuses
+            pose = {k: v for k, v in pose.items() if k != "p"}
         with self._lock:
             self.latest[pose["stream"]] = pose
             self.stats["poses"] += 1
