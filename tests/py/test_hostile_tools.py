@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings, strategies as st
+from hypothesis import HealthCheck, event, example, given, settings, strategies as st
 from hypothesis.errors import InvalidArgument
 
 from conftest import ROOT
@@ -176,14 +176,45 @@ def test_capture_reader_on_random_bytes(data):
     assert c.q.shape[0] == len(c.t_ns)
 
 
+def _decimal_ns(text: str):
+    """Oracle: decimal seconds -> ns with Python's decimal (half away from zero); None
+    if not a decimal number, 'range' if beyond int64."""
+    import decimal
+
+    if not re.fullmatch(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?", text):
+        return None
+    with decimal.localcontext() as ctx:
+        ctx.prec, ctx.Emax, ctx.Emin = 400, 10**6, -(10**6)
+        try:
+            d = decimal.Decimal(text) * 10**9
+        except (decimal.Overflow, decimal.InvalidOperation):
+            return "range"
+        if abs(d) > 2**63:
+            return "range"
+        ns = int(abs(d).quantize(decimal.Decimal(1), rounding=decimal.ROUND_HALF_UP))
+    ns = -ns if d < 0 else ns
+    return ns if -(2**63) < ns < 2**63 else "range"
+
+
 @FAST
-@given(st.text(alphabet="0123456789+-.eEnaifINF", max_size=30))
+@given(st.one_of(st.text(alphabet="0123456789+-.eEnaifINF", max_size=30),
+                 st.from_regex(r"[+-]?\d{0,21}(\.\d{0,21})?([eE][+-]?\d{1,4})?", fullmatch=True)))
+@example("0.0000000005")  # exact halves of a nanosecond round away from zero
+@example("-0.0000000005")
+@example("1.5e-9")
+@example("0.00000000049999")
+@example("9.223372036854775807")  # INT64_MAX ns
+@example("9.223372036854775808")
+@example("0e999999999")  # was 10**999999999 computed (a hang)
+@example("1e99999999999")
 def test_parse_seconds_is_exact_or_refuses(text):
+    expected = _decimal_ns(text)
     try:
         ns = qc.parse_seconds(text)
     except ValueError:
+        assert expected is None or expected == "range", (text, expected)
         return
-    assert -(2**63) <= ns <= 2**63 - 1
+    assert ns == expected, (text, ns, expected)
 
 
 @FAST
@@ -676,6 +707,8 @@ def test_qf_view_server_refuses_hostile_posts():
             return e.code, json.loads(e.read())
 
     try:
+        with urllib.request.urlopen(url, timeout=30) as res:  # what load() made is served
+            assert res.read() == first
         code, doc = post(json.dumps({"args": "--device 1 --filter des"}).encode())
         assert code == 200 and doc["replay_args"] == ["--device", "1", "--filter", "des"]
         for body in [b"not json", b"[1, 2]", b'{"args": 5}', b'{"args": null}',
@@ -692,7 +725,6 @@ def test_qf_view_server_refuses_hostile_posts():
         httpd.shutdown()
         httpd.server_close()
         thread.join(timeout=10)
-    assert first
 
 
 @FAST
