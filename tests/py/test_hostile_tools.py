@@ -749,3 +749,27 @@ def test_qf_view_live_relay_publishes_only_finite_json(data):
         assert relay.stats["poses"] + relay.stats["malformed"] >= 1
     finally:
         relay.sock.close()
+
+
+@settings(FAST, max_examples=40)
+@given(captures(max_rows=12))
+def test_python_and_c_readers_agree(cap):
+    """Differential: build/qf-replay (the C reader, host_tools/c/capture.c) and
+    qfilter.capture accept and refuse the same hostile files, and read the same times."""
+    text, fmt = cap[0], cap[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / f"c.{fmt}"
+        path.write_text(text)
+        res = subprocess.run([str(BUILD / "qf-replay"), "--filter", "none", str(path)],
+                             capture_output=True, text=True, timeout=60)
+        try:
+            c = qc.read(path)
+        except qc.CaptureError as e:
+            assert res.returncode == 1, (str(e), res.returncode, res.stdout[-200:])
+            # both name the same line
+            c_where = res.stderr.removeprefix("qf-replay: ").split(":")[:2]
+            assert c_where == str(e).split(":")[:2], (res.stderr, str(e))
+            return
+        assert res.returncode == 0, (res.stderr, len(c))
+        rows = [ln.split(",")[0] for ln in res.stdout.splitlines()[1:]]
+        assert [qc.parse_seconds(r) for r in rows] == [int(v) for v in c.t_ns]
