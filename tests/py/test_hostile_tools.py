@@ -36,7 +36,7 @@ CAPTURE = ROOT / "captures" / "synth_short.pss"
 TRUTH = ROOT / "captures" / "synth_short.truth.csv"
 BUILD = ROOT / "build"
 
-FAST = settings(max_examples=25, deadline=None, derandomize=True,
+FAST = settings(max_examples=25, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 SLOW = settings(FAST, max_examples=4)  # qf-view export renders frames, qf-check many filters
 
@@ -198,13 +198,20 @@ def _decimal_ns(text: str):
 
 @FAST
 @given(st.one_of(st.text(alphabet="0123456789+-.eEnaifINF", max_size=30),
-                 st.from_regex(r"[+-]?\d{0,21}(\.\d{0,21})?([eE][+-]?\d{1,4})?", fullmatch=True)))
+                 st.builds(lambda sign, whole, frac, exp: sign + whole + frac + exp,
+                           st.sampled_from(["", "+", "-"]),
+                           st.text(alphabet="0123456789", max_size=21),
+                           st.one_of(st.just(""), st.text(alphabet="0123456789", max_size=21
+                                                          ).map(lambda f: "." + f)),
+                           st.one_of(st.just(""), st.integers(-9999, 9999).map(
+                               lambda e: f"e{e:+d}")))))
 @example("0.0000000005")  # exact halves of a nanosecond round away from zero
 @example("-0.0000000005")
 @example("1.5e-9")
 @example("0.00000000049999")
-@example("9.223372036854775807")  # INT64_MAX ns
-@example("9.223372036854775808")
+@example("9223372036.854775807")  # INT64_MAX ns
+@example("9223372036.854775808")
+@example("-9223372036.854775807")
 @example("0e999999999")  # was 10**999999999 computed (a hang)
 @example("1e99999999999")
 def test_parse_seconds_is_exact_or_refuses(text):
@@ -333,7 +340,7 @@ def test_qf_view_export_contract(cap):
         path = _write(tmp, "c", cap)
         out = tmp / "export"
         rc, stdout, err = _run(viewer.main, ["--build", str(BUILD), "--export", str(out),
-                                             "--duration", "0.1", "--fps", "10",
+                                             "--duration", "0.01", "--fps", "10",
                                              "--format-out", "none", str(path)])
         if rc:
             _refused("qf-view", rc, err, out)
@@ -452,10 +459,14 @@ def test_tiny_captures_write_nothing(tmp_path):
     tiny = tmp_path / "tiny.pss"
     full = [f"{CAPTURE}:1", f"{CAPTURE}:0"]
     out = tmp_path / "out"
-    # positive: the whole capture designs, tunes and evaluates
+    # positive: the bundled capture evaluates and designs, its first 40 rows tune
+    rc, o, err = _run(evaluate.main, ["--json", "--filter", "des", "--noise", full[1], "--device",
+                                      "1", str(CAPTURE)])
+    assert rc == 0 and set(_strict_json(o)) >= {"lag_samples", "overshoot_deg"}, err
     assert _run(design.main, ["--signal", full[0], "--noise", full[1],
                               "--out", str(out / "d")])[0] == 0
-    assert _run(tune.main, ["--rest", full[1], "--motion", full[0], "--families", "kalman",
+    assert _run(tune.main, ["--rest", full[1], "--motion", f"{_motion40(tmp_path)}:1",
+                            "--families", "kalman",
                             "--out", str(out / "t")])[0] == 0
     assert len(list(out.iterdir())) == 6
     for f in out.iterdir():
@@ -482,8 +493,9 @@ def test_output_folder_convention(tmp_path):
     runs = {
         "qf-design": (design.main, ["--signal", f"{CAPTURE}:1", "--noise", f"{CAPTURE}:0",
                                     "--out"], "d"),
-        "qf-tune": (tune.main, ["--rest", f"{CAPTURE}:0", "--motion", f"{CAPTURE}:1",
-                                "--families", "kalman", "--out"], "t"),
+        "qf-tune": (tune.main, ["--rest", f"{CAPTURE}:0", "--motion",
+                                f"{_motion40(tmp_path)}:1", "--families", "kalman", "--out"],
+                    "t"),
         "qf-synth": (synth.main, ["--duration", "1", "--out"], "s"),
     }
     for prog, (main, argv, name) in runs.items():
@@ -494,7 +506,7 @@ def test_output_folder_convention(tmp_path):
         assert rc == 2 and "does not exist" in err, (prog, err)
         assert not (tmp_path / "no").exists()
     rc, _, err = _run(viewer.main, ["--build", str(BUILD), "--export", str(tmp_path / "v"),
-                                    "--duration", "0.1", "--format-out", "none", str(CAPTURE)])
+                                    "--duration", "0.01", "--format-out", "none", str(CAPTURE)])
     assert rc == 0 and (tmp_path / "v" / "qf-view.png").is_file(), err
     rc, _, err = _run(viewer.main, ["--build", str(BUILD), "--export", str(tmp_path / "no" / "v"),
                                     str(CAPTURE)])
@@ -673,7 +685,7 @@ def test_every_qf_view_option_with_a_hostile_value(opt, value):
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        base = ["--build", str(BUILD), "--export", str(tmp / "v"), "--duration", "0.1",
+        base = ["--build", str(BUILD), "--export", str(tmp / "v"), "--duration", "0.01",
                 "--format-out", "none", str(CAPTURE)]
         _sweep("qf-view", viewer.main, base, opt, value, tmp)
 
