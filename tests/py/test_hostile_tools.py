@@ -24,7 +24,6 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, event, example, given, settings, strategies as st
 from hypothesis.errors import InvalidArgument
 
