@@ -323,7 +323,11 @@ def main(argv=None) -> int:
         h = lookahead_samples(args.lookahead, motion)
         noise_deg = math.degrees(math.sqrt(noise_variance(rest)))
         usable.require_finite({"the tracker noise": noise_deg}, f"from {rest.name}")
-        res = tune(rest, motion, h, args.families)
+        try:
+            res = tune(rest, motion, h, args.families)
+        except _binding().QfError as e:  # e.g. a look-ahead beyond a family's maximum
+            raise usable.Unusable(f"--lookahead {h} samples: the library refuses a "
+                                  f"candidate: {e}") from None
         if not res:
             raise usable.Unusable(f"cannot estimate any candidate's error at look-ahead {h} "
                                   f"from {motion.name} ({len(motion.q)} records)")
