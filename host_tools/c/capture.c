@@ -240,11 +240,12 @@ int qfc_parse_seconds(const char *s, int64_t *t_ns)
     long p = (long)n_int - 1 + e + 9; /* power of the first digit */
     uint64_t acc = 0;
     int round_digit = 0;
-    const uint64_t lim = (uint64_t)INT64_MAX;
+    /* the magnitude limit: INT64_MIN is -(INT64_MAX + 1) and fits */
+    const uint64_t lim = (uint64_t)INT64_MAX + (neg ? 1u : 0u);
     for (size_t k = 0; k < n_int + n_frac; k++, p--) {
         int d = k < n_int ? s[mant_beg + k] - '0' : s[frac_beg + (k - n_int)] - '0';
         if (p >= 0) {
-            if (acc > (lim - (uint64_t)d) / 10) return -1;
+            if (acc > (lim - (uint64_t)d) / 10) return -2;
             acc = acc * 10 + (uint64_t)d;
         } else {
             if (p == -1) round_digit = d;
@@ -253,14 +254,17 @@ int qfc_parse_seconds(const char *s, int64_t *t_ns)
     }
     /* p is now the power of the position after the last digit used */
     for (; p >= 0; p--) {
-        if (acc > lim / 10) return -1;
+        if (acc > lim / 10) return -2;
         acc *= 10;
     }
     if (round_digit >= 5) {
-        if (acc >= lim) return -1;
+        if (acc >= lim) return -2;
         acc++;
     }
-    *t_ns = neg ? -(int64_t)acc : (int64_t)acc;
+    if (!neg)
+        *t_ns = (int64_t)acc;
+    else /* -acc without a signed overflow at INT64_MIN */
+        *t_ns = acc > (uint64_t)INT64_MAX ? INT64_MIN : -(int64_t)acc;
     return 0;
 }
 
@@ -315,8 +319,9 @@ static int parse_pss(qfc_reader *r, const char *line, qfc_record *rec)
     if (n == 0 || n >= sizeof tbuf) return fail(r, r->line, "malformed time");
     memcpy(tbuf, cur, n);
     tbuf[n] = '\0';
-    if (qfc_parse_seconds(tbuf, &rec->t_ns) != 0)
-        return fail(r, r->line, "malformed time: '%.*s'", n > 40 ? 40 : (int)n, cur);
+    const int ts = qfc_parse_seconds(tbuf, &rec->t_ns);
+    if (ts == -2) return fail(r, r->line, "time out of range: '%.*s'", n > 40 ? 40 : (int)n, cur);
+    if (ts != 0) return fail(r, r->line, "malformed time: '%.*s'", n > 40 ? 40 : (int)n, cur);
     cur += n;
     if (expect(r, &cur, ":") != 0) return -1;
     int ndev = 0;
@@ -413,8 +418,9 @@ static int parse_csv_row(qfc_reader *r, char *line, qfc_record *rec)
     if (n != r->csv_ncol)
         return fail(r, r->line, "expected %d fields as in the header, found %d", r->csv_ncol, n);
     int64_t t_ns;
-    if (qfc_parse_seconds(field[0], &t_ns) != 0)
-        return fail(r, r->line, "malformed number in column t: '%.40s'", field[0]);
+    const int ts = qfc_parse_seconds(field[0], &t_ns);
+    if (ts == -2) return fail(r, r->line, "number out of range in column t: '%.40s'", field[0]);
+    if (ts != 0) return fail(r, r->line, "malformed number in column t: '%.40s'", field[0]);
     int has_p = r->csv_col[5] >= 0;
     float v[8] = {0};
     for (int k = 1; k < (has_p ? 8 : 5); k++) {

@@ -121,7 +121,9 @@ void qfc_close(qfc_reader *r);
 int qfc_write_pss(FILE *f, const qfc_record *rec);
 
 /* Parse decimal seconds (whole string) into nanoseconds exactly as
- * described above. Returns 0, or -1 for malformed text or out of range. */
+ * described above. Returns 0; -1 for malformed text; -2 for a well-formed
+ * number whose nanoseconds do not fit int64 (INT64_MIN..INT64_MAX, both
+ * included). *t_ns is written only on 0. */
 int qfc_parse_seconds(const char *s, int64_t *t_ns);
 
 #ifdef __cplusplus

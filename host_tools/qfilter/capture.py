@@ -96,7 +96,7 @@ def parse_seconds(text: str) -> int:
     else:
         whole, rest = divmod(digits, 10**-power)
         ns = whole + (1 if 2 * rest >= 10**-power else 0)
-    if ns > INT64_MAX:
+    if ns > INT64_MAX + (sign == "-"):  # INT64_MIN = -(INT64_MAX + 1) fits
         raise ValueError(f"time out of range: {text!r}")
     return -ns if sign == "-" else ns
 

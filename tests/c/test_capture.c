@@ -127,6 +127,10 @@ static void test_seconds_exact(void **state)
         {"1e-30", 0},
         {"9223372036.854775807", INT64_MAX},
         {"-9223372036.854775807", -INT64_MAX},
+        {"-9223372036.854775808", INT64_MIN}, /* fits: the int64 range is asymmetric */
+        {"-9223372036.8547758075", INT64_MIN},
+        {"-9.223372036854775808e9", INT64_MIN},
+        {"-922337203685477580.8e-8", INT64_MIN},
         {"00000000000000000000000000001", INT64_C(1000000000)},
     };
     for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++) {
@@ -134,14 +138,68 @@ static void test_seconds_exact(void **state)
         if (qfc_parse_seconds(ok[i].text, &t) != 0) fail_msg("'%s' rejected", ok[i].text);
         if (t != ok[i].ns) fail_msg("'%s' -> %lld", ok[i].text, (long long)t);
     }
-    static const char *const bad[] = {"",     "abc",  "1.2.3", "nan",
-                                      "inf",  "1e",   "--1",   ".",
-                                      "1e+",  " 1",   "1 ",    "9223372036.8547758075",
-                                      "1e10", "0x10", "1,5"};
+    static const char *const bad[] = {"",    "abc", "1.2.3", "nan",  "inf",  "1e",
+                                      "--1", ".",   "1e+",   " 1",   "1 ",   "0x10",
+                                      "1,5", "-",   "e5",    "1e5x", "-nan", "+inf"};
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         int64_t t = 7;
-        if (qfc_parse_seconds(bad[i], &t) != -1) fail_msg("'%s' accepted", bad[i]);
+        if (qfc_parse_seconds(bad[i], &t) != -1) fail_msg("'%s' not malformed", bad[i]);
         assert_true(t == 7);
+    }
+    /* well-formed but beyond int64 ns: out of range (-2), not malformed */
+    static const char *const far[] = {"9223372036.854775808",
+                                      "9223372036.8547758075",
+                                      "-9223372036.854775809",
+                                      "-9223372036.8547758085",
+                                      "9.3e9",
+                                      "-9.3e9",
+                                      "1e10",
+                                      "1e1000000",
+                                      "-1e999999999999",
+                                      "18446744073.709551616",
+                                      "99999999999999999999",
+                                      "9223372037"};
+    for (size_t i = 0; i < sizeof far / sizeof far[0]; i++) {
+        int64_t t = 7;
+        if (qfc_parse_seconds(far[i], &t) != -2) fail_msg("'%s' not out of range", far[i]);
+        assert_true(t == 7);
+    }
+}
+
+/* Every int64 boundary, written in several spellings: the bound itself is
+ * accepted exactly, one nanosecond beyond it is out of range, for both
+ * signs (the class of the INT64_MIN case, not the one case). */
+static void test_seconds_int64_boundaries(void **state)
+{
+    static const struct {
+        int64_t ns;       /* the bound */
+        const char *mag;  /* its magnitude's digits */
+        const char *over; /* one ns beyond */
+    } bound[] = {{INT64_MAX, "9223372036854775807", "9223372036854775808"},
+                 {INT64_MIN, "9223372036854775808", "9223372036854775809"}};
+    char text[96];
+    for (size_t b = 0; b < 2; b++) {
+        const char *sign = bound[b].ns < 0 ? "-" : "";
+        for (int form = 0; form < 3; form++) {
+            for (int over = 0; over < 2; over++) {
+                const char *m = over ? bound[b].over : bound[b].mag;
+                if (form == 0) /* seconds with 9 decimals */
+                    snprintf(text, sizeof text, "%s%.10s.%s", sign, m, m + 10);
+                else if (form == 1) /* all digits as ns, exponent -9 */
+                    snprintf(text, sizeof text, "%s%se-9", sign, m);
+                else /* leading zeros and a scientific mantissa */
+                    snprintf(text, sizeof text, "%s000%.1s.%se9", sign, m, m + 1);
+                int64_t t = 7;
+                const int st = qfc_parse_seconds(text, &t);
+                if (over) {
+                    if (st != -2) fail_msg("'%s' gave %d, not out of range", text, st);
+                    assert_true(t == 7);
+                } else {
+                    if (st != 0) fail_msg("'%s' gave %d", text, st);
+                    if (t != bound[b].ns) fail_msg("'%s' -> %lld", text, (long long)t);
+                }
+            }
+        }
     }
 }
 
@@ -190,6 +248,13 @@ static void test_malformed_inputs(void **state)
     assert_error("t,qw,qx,qy,qz\n0,1,0,0,0,9\n", QFC_AUTO, "mem:2: expected 5 fields");
     assert_error("t,qw,qx,qy,qz\n0,1,,0,0\n", QFC_AUTO, "mem:2: malformed number in column qx");
     assert_error("t,qw,qx,qy,qz\nx,1,0,0,0\n", QFC_AUTO, "mem:2: malformed number in column t");
+    /* a time beyond int64 ns says so, in both formats */
+    assert_error("t,qw,qx,qy,qz\n9.3e9,1,0,0,0\n", QFC_AUTO,
+                 "mem:2: number out of range in column t: '9.3e9'");
+    assert_error("9.3e9 : 0 0 0 ((1] 0 0 0)\n", QFC_AUTO, "mem:1: time out of range: '9.3e9'");
+    assert_error("-9223372036.854775809 : 0 0 0 ((1] 0 0 0)\n", QFC_PSS, "time out of range");
+    assert_int_equal(count_records("-9223372036.854775808 : 0 0 0 ((1] 0 0 0)\n", QFC_PSS), 1);
+    assert_int_equal(count_records("t,qw,qx,qy,qz\n-9223372036.854775808,1,0,0,0\n", QFC_CSV), 1);
     assert_error("t,qw,qx,qy,qz\n0,1e99,0,0,0\n", QFC_AUTO, "mem:2: number out of range");
     assert_error("t,qx,qw,qy,qz\n", QFC_AUTO, "mem:1: CSV header must start with t,qw,qx,qy,qz");
     assert_error("t,qw,qx\n", QFC_CSV, "mem:1: CSV header must start");
@@ -367,6 +432,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_thesis_example_lines),
+        cmocka_unit_test(test_seconds_int64_boundaries),
         cmocka_unit_test(test_writer_reproduces_thesis_lines),
         cmocka_unit_test(test_writer_nan_negative_time_and_no_position),
         cmocka_unit_test(test_seconds_exact),
