@@ -190,11 +190,18 @@ test-py: lib tools venv $(BUILD)/libqf_batch.so
 # the C chain with the reference over every CSV in ../shared/datasets.
 .PHONY: golden check check-datasets
 
+# tests/golden_hostile/: a capture of broken timelines and out-of-range
+# positions (docs/filters.md, Guard) through the same settings, kept apart
+# from captures/ (its 1 MB budget).
+HOSTILE_GOLDEN := --captures tests/golden_hostile --settings captures/golden/settings.txt
+
 golden: venv
 	$(VPY) -m qfilter.golden
+	$(VPY) -m qfilter.golden $(HOSTILE_GOLDEN) --budget-kb 150
 
 check: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check $(HOSTILE_GOLDEN)
 
 check-datasets: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check --datasets

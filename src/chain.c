@@ -104,7 +104,8 @@ qf_status qf_config_set(qf_config *c, const char *key, const char *value)
     if (qfp_eq(key, "unit_tolerance")) return qfp_float(value, &c->guard.unit_tolerance);
     if (qfp_eq(key, "max_jump")) return qfp_float(value, &c->guard.max_jump_rad);
     if (qfp_eq(key, "max_gap_ms")) {
-        if (qfp_float(value, &f) != QF_OK || f > 9.0e9f) return QF_ERR_PARAM;
+        /* |f| <= 9e9 ms: f * 1e6 fits int64 (no float-to-integer overflow) */
+        if (qfp_float(value, &f) != QF_OK || !(f >= -9.0e9f && f <= 9.0e9f)) return QF_ERR_PARAM;
         c->guard.max_gap_ns = (int64_t)((double)f * 1e6);
         return QF_OK;
     }

@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "fx_inline.h"
+#include "guard_inline.h"
 
 /* 2^58 and 2^60 as doubles for the one-time conversions at init */
 #define Q58 288230376151711744.0
@@ -62,6 +63,8 @@ void qf_fx_guard_reset(qf_fx_guard *g)
     g->q_prev = QF_FX_QUAT_IDENTITY;
     g->has_position = 0;
     g->p_prev = qfi_fx_pos(0, 0, 0);
+    g->run = 0;
+    g->t_run_ns = 0;
 }
 
 qf_status qf_fx_guard_norm_status(const qf_fx_guard *g, qf_fx_quat q)
@@ -83,7 +86,16 @@ qf_status qf_fx_guard_admit(qf_fx_guard *g, const qf_fx_sample *in, qf_fx_quat *
     qf_fx_quat u = unit_of(in->q, n2);
     if (g->started) {
         const int64_t t = in->t_ns, t_prev = g->t_prev_ns;
-        if (t <= t_prev) return QF_REJECT_TIME;
+        st = QF_OK;
+        if (t <= t_prev) {
+            /* behind: rejected unless it completes a restarted timeline
+             * (rule 5 of guard.h, the float guard's code) */
+            if (qfi_guard_behind(t, t_prev, g->max_gap_u, &g->run, &g->t_run_ns) != QF_RESET_GAP)
+                return QF_REJECT_TIME;
+            st = QF_RESET_GAP;
+        } else if ((uint64_t)t - (uint64_t)t_prev > g->max_gap_u) {
+            st = QF_RESET_GAP;
+        }
         const qf_fx_quat r = g->q_prev;
         int64_t c = qfi_fx_mul64(r.w, u.w) + qfi_fx_mul64(r.x, u.x) + qfi_fx_mul64(r.y, u.y) +
                     qfi_fx_mul64(r.z, u.z); /* cos(angle/2), Q60 */
@@ -95,13 +107,10 @@ qf_status qf_fx_guard_admit(qf_fx_guard *g, const qf_fx_sample *in, qf_fx_quat *
             u.z = qfi_fx_neg(u.z);
             c = -c;
         }
-        st = QF_OK;
-        if ((uint64_t)t - (uint64_t)t_prev > g->max_gap_u)
-            st = QF_RESET_GAP;
-        else if (c < g->cos_half_jump_q60)
-            st = QF_RESET_JUMP;
+        if (st == QF_OK && c < g->cos_half_jump_q60) st = QF_RESET_JUMP;
     }
     g->started = 1;
+    g->run = 0;
     g->t_prev_ns = in->t_ns;
     g->q_prev = u;
     *q = u;

@@ -42,6 +42,26 @@ void qf_guard_reset(qf_guard *g)
     g->q_prev = QF_QUAT_IDENTITY;
     g->has_position = 0;
     g->p_prev = (qf_vec3){0.0f, 0.0f, 0.0f};
+    g->run = 0;
+    g->t_run_ns = 0;
+}
+
+qf_status qfi_guard_behind(int64_t t, int64_t t_prev, uint64_t max_gap_u, int *run,
+                           int64_t *t_run_ns)
+{
+    /* unsigned differences: no overflow for any pair of int64 times */
+    const uint64_t behind = (uint64_t)t_prev - (uint64_t)t; /* t <= t_prev */
+    /* a duplicate, or reordering within max_gap: not a new timeline */
+    if (behind <= (max_gap_u == UINT64_MAX ? 0u : max_gap_u)) return QF_REJECT_TIME;
+    if (*run > 0 && t == *t_run_ns) return QF_REJECT_TIME; /* a duplicate of the newest */
+    if (*run > 0 && t > *t_run_ns && (uint64_t)t - (uint64_t)*t_run_ns <= max_gap_u)
+        (*run)++;
+    else
+        *run = 1;
+    *t_run_ns = t;
+    if (*run < QF_GUARD_RESTART_RUN) return QF_REJECT_TIME;
+    *run = 0;
+    return QF_RESET_GAP;
 }
 
 qf_status qfi_guard_classify(qf_quat q, float n2)

@@ -15,6 +15,14 @@
 /* Slow path: why a squared norm failed the range test (guard.c). */
 qf_status qfi_guard_classify(qf_quat q, float n2);
 
+/* Slow path of rule 5 (guard.h), shared by the float and the fixed-point
+ * guard: a sample at t <= t_prev. Returns QF_REJECT_TIME, or QF_RESET_GAP
+ * when it is the QF_GUARD_RESTART_RUN-th sample in a row of a consistent
+ * timeline behind the accepted one (the guard then restarts on it). Updates
+ * only *run and *t_run_ns (the candidate run; reset to 0 on restart). */
+qf_status qfi_guard_behind(int64_t t, int64_t t_prev, uint64_t max_gap_u, int *run,
+                           int64_t *t_run_ns);
+
 /* Admit one sample (in must not be NULL). On acceptance (QF_OK, QF_WARMUP,
  * QF_RESET_*) *q is unit and sign-aligned and *p the position to filter;
  * on rejection nothing is written and the guard is untouched. */
@@ -33,15 +41,26 @@ static inline qf_status qfi_guard_admit(qf_guard *g, const qf_sample *in, qf_qua
         return QFI_IS_REJECT(why) ? why : QF_REJECT_NONUNIT;
     }
     const int has_p = (flags & QF_SAMPLE_POSITION) != 0;
-    /* x*0 is 0 for finite x and NaN for NaN/Inf */
-    if (has_p && !(in->p.x * 0.0f + in->p.y * 0.0f + in->p.z * 0.0f == 0.0f))
+    /* the position range (guard.h): false for NaN too, and for +-Inf */
+    if (has_p && !(fabsf(in->p.x) <= QF_POSITION_MAX && fabsf(in->p.y) <= QF_POSITION_MAX &&
+                   fabsf(in->p.z) <= QF_POSITION_MAX))
         return QF_REJECT_NONFINITE;
 
     qf_status st = QF_WARMUP; /* the first sample after init/reset starts */
     float inv = 1.0f / sqrtf(n2);
     if (g->started) {
         const int64_t t = in->t_ns, t_prev = g->t_prev_ns;
-        if (t <= t_prev) return QF_REJECT_TIME;
+        st = QF_OK;
+        if (t <= t_prev) {
+            /* behind: rejected, unless it completes a run of a restarted
+             * timeline (rule 5, guard.h) */
+            if (qfi_guard_behind(t, t_prev, g->max_gap_u, &g->run, &g->t_run_ns) != QF_RESET_GAP)
+                return QF_REJECT_TIME;
+            st = QF_RESET_GAP;
+        } else if ((uint64_t)t - (uint64_t)t_prev > g->max_gap_u) {
+            /* the gap in unsigned arithmetic: t > t_prev, so no overflow */
+            st = QF_RESET_GAP;
+        }
         /* cos(angle/2) to the previous sample; negative: take -q, the
          * representative nearest the previous one (|q - q_prev|^2 > 2, §3.2) */
         const qf_quat r = g->q_prev;
@@ -50,15 +69,11 @@ static inline qf_status qfi_guard_admit(qf_guard *g, const qf_sample *in, qf_qua
             inv = -inv;
             c = -c;
         }
-        st = QF_OK;
-        /* the gap in unsigned arithmetic: t > t_prev, so no overflow */
-        if ((uint64_t)t - (uint64_t)t_prev > g->max_gap_u)
-            st = QF_RESET_GAP;
-        else if (c < g->cos_half_jump)
-            st = QF_RESET_JUMP;
+        if (st == QF_OK && c < g->cos_half_jump) st = QF_RESET_JUMP;
     }
     const qf_quat u = qfi_quat(w * inv, x * inv, y * inv, z * inv);
     g->started = 1;
+    g->run = 0;
     g->t_prev_ns = in->t_ns;
     g->q_prev = u;
     *q = u;

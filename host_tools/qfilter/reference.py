@@ -35,6 +35,14 @@ ERR_NULL, ERR_PARAM = 16, 17
 SAMPLE_POSITION = 0x1
 SAMPLE_LOST = 0x2
 
+# the guard's position range (|component| <= QF_POSITION_MAX, the float32
+# value of 1e12) and the length of a restarted timeline's run before the
+# guard follows it (docs/filters.md, Guard)
+POSITION_MAX = float(np.float32(1e12))
+RESTART_RUN = 3
+# largest |max_gap_ms| the parser accepts (the ns value fits int64)
+MAX_GAP_MS_LIMIT = 9.0e9
+
 FAMILIES = ("none", "spfir", "epfir", "des", "kalman", "oneeuro", "adaptive")
 
 
@@ -312,7 +320,10 @@ def parse(text: str) -> Config:
                 elif key == "max_jump":
                     c.max_jump = _parse_float(value)
                 elif key == "max_gap_ms":
-                    c.max_gap_ns = int(_parse_float(value) * 1e6)
+                    ms = _parse_float(value)
+                    if not abs(ms) <= MAX_GAP_MS_LIMIT:
+                        raise SettingsError(f"max_gap_ms={value} outside +-9e9")
+                    c.max_gap_ns = int(ms * 1e6)
                 else:
                     _set_family_key(c, key, value)
             first = False
@@ -408,6 +419,7 @@ def guard(c: Config, t_ns, q, p=None, flags=None) -> Guarded:
     q_prev = None
     seg_has_p = False
     p_prev = np.zeros(3)
+    run, t_run = 0, 0  # the candidate run of a restarted timeline
     for i in range(n):
         fl = int(flags[i])
         with_p = bool(fl & SAMPLE_POSITION)
@@ -415,7 +427,8 @@ def guard(c: Config, t_ns, q, p=None, flags=None) -> Guarded:
         if fl & SAMPLE_LOST:
             status[i] = REJECT_LOST
             continue
-        if not np.all(np.isfinite(qi)) or (with_p and not np.all(np.isfinite(p[i]))):
+        # NaN fails the comparison: one test for non-finite and out of range
+        if not np.all(np.isfinite(qi)) or (with_p and not np.all(np.abs(p[i]) <= POSITION_MAX)):
             status[i] = REJECT_NONFINITE
             continue
         norm = math.sqrt(float(qi @ qi))
@@ -427,12 +440,31 @@ def guard(c: Config, t_ns, q, p=None, flags=None) -> Guarded:
             continue
         qi = qi / norm
         t = int(t_ns[i])
+        timeline_restart = False
         if started and t <= t_prev:
-            status[i] = REJECT_TIME
-            continue
+            # a restarted timeline: RESTART_RUN samples in a row, each more
+            # than max_gap behind the last accepted one (any amount without
+            # a gap limit), each later than the previous candidate by at most
+            # max_gap; a repeat of the newest candidate changes nothing
+            gap = c.max_gap_ns if c.max_gap_ns > 0 else None
+            if t_prev - t <= (gap or 0):
+                status[i] = REJECT_TIME  # duplicate or reordering
+                continue
+            if run and t == t_run:
+                status[i] = REJECT_TIME
+                continue
+            if run and t > t_run and (gap is None or t - t_run <= gap):
+                run += 1
+            else:
+                run = 1
+            t_run = t
+            if run < RESTART_RUN:
+                status[i] = REJECT_TIME
+                continue
+            timeline_restart = True
         if not started:
             st = WARMUP
-        elif c.max_gap_ns > 0 and t - t_prev > c.max_gap_ns:
+        elif timeline_restart or (c.max_gap_ns > 0 and t - t_prev > c.max_gap_ns):
             st = RESET_GAP
         else:
             st = OK
@@ -450,6 +482,7 @@ def guard(c: Config, t_ns, q, p=None, flags=None) -> Guarded:
             seg_has_p = True
             p_prev = p[i].copy()
         started = True
+        run = 0
         t_prev = t
         q_prev = qi
         status[i] = st

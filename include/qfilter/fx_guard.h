@@ -27,6 +27,8 @@ typedef struct qf_fx_guard {
     qf_fx_quat q_prev; /* last accepted, unit, sign-aligned */
     int has_position;
     qf_fx_pos p_prev;
+    int run;          /* restarted-timeline candidates in a row (guard.h rule 5) */
+    int64_t t_run_ns; /* time of the newest of them */
 } qf_fx_guard;
 
 /* Same validation as qf_guard_init; NULL selects qf_guard_defaults. */

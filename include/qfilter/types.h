@@ -68,8 +68,11 @@ typedef enum qf_status {
     QF_RESET_JUMP = 2,       /* rotation from the previous sample exceeded
                                 max_jump: filter restarted on this sample */
     QF_RESET_GAP = 3,        /* time since the previous sample exceeded
-                                max_gap: filter restarted on this sample */
-    QF_REJECT_NONFINITE = 4, /* NaN or Inf in the quaternion or position */
+                                max_gap, or the timeline restarted behind
+                                it (guard.h rule 5): filter restarted on
+                                this sample */
+    QF_REJECT_NONFINITE = 4, /* NaN or Inf in the quaternion or position,
+                                or a position beyond QF_POSITION_MAX */
     QF_REJECT_ZERO = 5,      /* quaternion of (near) zero length */
     QF_REJECT_NONUNIT = 6,   /* | |q| - 1 | above unit_tolerance */
     QF_REJECT_TIME = 7,      /* timestamp repeated or went backwards */

@@ -150,7 +150,8 @@ static void test_positions(void **state)
 }
 
 /* Hostile but admitted input: 1 ns apart, days apart, huge beta, positions
- * near FLT_MAX. Every output stays finite and unit. */
+ * at the edge of the guard's range (+-QF_POSITION_MAX). Every output stays
+ * finite and unit. */
 static void test_extremes_stay_finite(void **state)
 {
     qf_oneeuro_settings st = qf_oneeuro_defaults;
@@ -166,7 +167,7 @@ static void test_extremes_stay_finite(void **state)
     for (int i = 0; i < 400; i++) {
         qf_sample s = tu_sample(t, tu_axis_angle(1, 1, 0, 1.5 * tu_rand(&rng)));
         s.flags = QF_SAMPLE_POSITION;
-        s.p = (qf_vec3){(i & 1) ? FLT_MAX : -FLT_MAX, 1e-30f, (float)i};
+        s.p = (qf_vec3){(i & 1) ? QF_POSITION_MAX : -QF_POSITION_MAX, 1e-30f, (float)i};
         qf_status r = qf_oneeuro_step(&f, &s, &out);
         assert_false(qf_status_is_reject(r));
         assert_pose_finite(&out);

@@ -482,3 +482,49 @@ def test_reference_refuses_what_the_c_parser_refuses(settings):
         qb.Chain(settings)
     with pytest.raises(ref.SettingsError):
         ref.parse(settings)
+
+
+def test_guard_follows_a_restarted_timeline():
+    """docs/filters.md, Guard: three samples in a row more than max_gap behind
+    the last accepted one, each at most max_gap after the previous, restart
+    with reset_gap; duplicates, reordering within max_gap, descending or
+    sparse far-behind samples and interrupted runs never do."""
+    ms = 1_000_000
+    R, T = ref.REJECT_TIME, ref.RESET_GAP
+    rows = [
+        (1000 * ms, ref.OK),
+        (9_000_000_000_000 * ms, T),  # far future: a gap
+        (1010 * ms, R), (1020 * ms, R), (1030 * ms, T),  # the stream's own time again
+        (1030 * ms, R),  # duplicate
+        (1040 * ms, ref.OK),
+        (790 * ms, R), (790 * ms, R),  # exactly max_gap behind: reordering, never counts
+        (789 * ms, R), (500 * ms, R), (400 * ms, R),  # far behind, but descending
+        (100 * ms, R), (351 * ms, R), (602 * ms, R),  # steps beyond max_gap: new runs
+        (1050 * ms, ref.OK),  # ends any run
+        (10 * ms, R), (20 * ms, R), (1060 * ms, ref.OK), (30 * ms, R), (40 * ms, R),  # interrupted
+        (50 * ms, T),  # ... but this is the third in a row
+    ]
+    t = np.array([r[0] for r in rows], dtype=np.int64)
+    q = np.tile([1.0, 0, 0, 0], (len(rows), 1))
+    st, _, _ = ref.run("none", t, q)
+    assert list(st) == [r[1] for r in rows]
+    # without a gap limit, any amount behind counts
+    st, _, _ = ref.run("none max_gap_ms=0", np.array([10, 20, 5, 6, 7, 8]) * ms, q[:6])
+    assert list(st) == [ref.OK, ref.OK, R, R, T, ref.OK]
+
+
+def test_guard_position_range():
+    """|p| <= QF_POSITION_MAX (float32 1e12) per component; beyond, and NaN/Inf:
+    reject_nonfinite. The max_gap_ms setting is range-checked (int64 ns)."""
+    lim = float(np.float32(1e12))
+    ps = [[lim, -lim, 0], [np.nextafter(lim, np.inf), 0, 0], [0, -3e38, 0], [0, 0, np.nan], [1, 2, 3]]
+    t = np.arange(1, 6, dtype=np.int64) * 1_000_000
+    q = np.tile([1.0, 0, 0, 0], (5, 1))
+    st, _, po = ref.run("none", t, q, np.array(ps, dtype=np.float64))
+    nf = ref.REJECT_NONFINITE
+    assert list(st) == [ref.OK, nf, nf, nf, ref.OK]
+    np.testing.assert_array_equal(po[2], [lim, -lim, 0])
+    for bad in ("-1e30", "1e30", "9.1e9", "-9.1e9"):
+        with pytest.raises(ref.SettingsError):
+            ref.parse(f"none max_gap_ms={bad}")
+    assert ref.parse("none max_gap_ms=-9e9").max_gap_ns == int(float(np.float32(-9e9)) * 1e6)
