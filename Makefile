@@ -19,7 +19,7 @@ LIB_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/c/%.c=$(BUILD)/tests/%)
 ASAN_DIR := $(BUILD)/asan
-ASAN_FLAGS := -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+ASAN_FLAGS := -O1 -g -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer
 ASAN_OBJ := $(LIB_SRC:src/%.c=$(ASAN_DIR)/obj/%.o)
 ASAN_BIN := $(TEST_SRC:tests/c/%.c=$(ASAN_DIR)/tests/%)
 TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
@@ -131,7 +131,7 @@ FUZZ_ARGS ?= -max_total_time=60
 
 $(FUZZ_DIR)/fuzz_capture: tests/fuzz/fuzz_capture.c $(HOST_DIR)/capture.c $(HOST_HDR) $(HOST_WIRE_SRC)
 	@mkdir -p $(FUZZ_DIR)/corpus
-	clang $(WARN) -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+	clang $(WARN) -g -O1 -fsanitize=fuzzer,address,undefined,float-cast-overflow -fno-sanitize-recover=all \
 	  -fno-math-errno -Iinclude $(HOST_FLAGS) $< $(HOST_DIR)/capture.c $(HOST_WIRE_SRC) -o $@ -lm
 
 fuzz-capture: $(FUZZ_DIR)/fuzz_capture

@@ -31,13 +31,18 @@ FUZZ_CC        ?= clang
 FUZZ_RUNS      ?= 50000
 FUZZ_LONG_RUNS ?= 2000000
 FUZZ_SRC       := tests/fuzz/fuzz_frame.c tests/fuzz/fuzz_cobs_stream.c tests/fuzz/fuzz_can.c \
-                  tests/fuzz/fuzz_usb.c
+                  tests/fuzz/fuzz_usb.c tests/fuzz/fuzz_chain.c
 FUZZ_BIN       := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
-FUZZ_FLAGS     := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+FUZZ_FLAGS     := -g -O1 -fsanitize=fuzzer,address,undefined,float-cast-overflow -fno-sanitize-recover=all
 
 $(BUILD)/fuzz/fuzz_%: tests/fuzz/fuzz_%.c $(WIRE_SRC) $(WIRE_HDR)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(WARN) $(FUZZ_FLAGS) -Iinclude $(PORT_INC) $< $(WIRE_SRC) -o $@
+
+# the chain target links the library's sources (built with the fuzz flags)
+$(BUILD)/fuzz/fuzz_chain: tests/fuzz/fuzz_chain.c $(LIB_SRC) $(wildcard include/qfilter/*.h src/*.h)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(WARN) $(FUZZ_FLAGS) -fno-math-errno -Iinclude -Isrc $< $(LIB_SRC) -o $@ -lm
 
 define fuzz_run
 	@set -e; for b in $(FUZZ_BIN); do t=$${b##*/fuzz_}; \
