@@ -156,3 +156,20 @@ def test_datasets_reference_matches_c_library():
     assert any(r.samples > 0 for r in compared)
     bad = [(r.name, r.source, r.max_deg, r.status_mismatches, r.max_pos, r.where) for r in results if r.failed]
     assert not bad
+
+
+def test_hostile_capture_matches_golden():
+    """tests/golden_hostile (a far-future row, a restarted clock, duplicates,
+    reordering, far-behind rows that must not restart, positions beyond the
+    guard's range) through every setting: the C chain matches the golden
+    files of the reference (docs/filters.md, Guard), statuses included."""
+    hostile = gd.ROOT / "tests" / "golden_hostile"
+    replay = ck.REPLAY if ck.REPLAY.exists() else None
+    results = ck.check_golden(hostile, hostile / "golden", gd.SETTINGS, replay=replay)
+    assert results and not [r.name for r in results if r.skipped]
+    bad = [(r.name, r.engine, r.max_deg, r.status_mismatches, r.error, r.where) for r in results if r.failed]
+    assert not bad
+    # the golden rows hold the cases this capture is for
+    gold = gd.read_output(gd.golden_path(hostile / "golden", "time_and_range", "none"))
+    counts = {s: int(np.sum(gold.status == s)) for s in (ref.RESET_GAP, ref.REJECT_TIME, ref.REJECT_NONFINITE)}
+    assert counts == {ref.RESET_GAP: 3, ref.REJECT_TIME: 16, ref.REJECT_NONFINITE: 3}, counts
