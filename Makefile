@@ -28,7 +28,7 @@ LIB_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/c/%.c=$(BUILD)/tests/%)
 ASAN_DIR := $(BUILD)/asan
-ASAN_FLAGS := -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+ASAN_FLAGS := -O1 -g -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer
 ASAN_OBJ := $(LIB_SRC:src/%.c=$(ASAN_DIR)/obj/%.o)
 ASAN_BIN := $(TEST_SRC:tests/c/%.c=$(ASAN_DIR)/tests/%)
 TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
@@ -140,7 +140,7 @@ FUZZ_ARGS ?= -max_total_time=60
 
 $(FUZZ_DIR)/fuzz_capture: tests/fuzz/fuzz_capture.c $(HOST_DIR)/capture.c $(HOST_HDR) $(HOST_WIRE_SRC)
 	@mkdir -p $(FUZZ_DIR)/corpus
-	clang $(WARN) -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+	clang $(WARN) -g -O1 -fsanitize=fuzzer,address,undefined,float-cast-overflow -fno-sanitize-recover=all \
 	  -fno-math-errno -Iinclude $(HOST_FLAGS) $< $(HOST_DIR)/capture.c $(HOST_WIRE_SRC) -o $@ -lm
 
 fuzz-capture: $(FUZZ_DIR)/fuzz_capture
@@ -200,11 +200,18 @@ test-py: lib tools venv $(BUILD)/libqf_batch.so
 # the C chain with the reference over every CSV in ../shared/datasets.
 .PHONY: golden check check-datasets
 
+# tests/golden_hostile/: a capture of broken timelines and out-of-range
+# positions (docs/filters.md, Guard) through the same settings, kept apart
+# from captures/ (its 1 MB budget).
+HOSTILE_GOLDEN := --captures tests/golden_hostile --settings captures/golden/settings.txt
+
 golden: venv
 	$(VPY) -m qfilter.golden
+	$(VPY) -m qfilter.golden $(HOSTILE_GOLDEN) --budget-kb 150
 
 check: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check $(HOSTILE_GOLDEN)
 
 check-datasets: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check --datasets
