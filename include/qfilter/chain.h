@@ -84,6 +84,11 @@ qf_status qf_chain_step(qf_chain *ch, const qf_sample *in, qf_pose *out);
 /* Run without commit: the current output extrapolated by tau samples
  * (needs the predictor: QF_ERR_PARAM without one). State untouched. */
 qf_status qf_chain_peek(const qf_chain *ch, float tau, qf_pose *out);
+/* qf_chain_step over n samples in one call (bindings, batch work): out[i]
+ * and status[i] per sample (src/chain_batch.c). Stops at the first error
+ * status (QF_ERR_*) and returns it, else QF_OK; n == 0 does nothing. */
+qf_status qf_chain_run(qf_chain *ch, const qf_sample *in, size_t n, qf_pose *out,
+                       qf_status *status);
 /* sizeof(qf_chain), for bindings that allocate instances. */
 size_t qf_chain_sizeof(void);
 
