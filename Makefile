@@ -183,6 +183,12 @@ test-py: lib tools venv $(BUILD)/libqf_batch.so
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) QF_BUILD=$(abspath $(BUILD)) \
 	  QF_BATCH_LIB=$(abspath $(BUILD)/libqf_batch.so) $(VPY) -m pytest -q tests/py
 
+# ---- the Python distribution (pyproject.toml + setup.py at the root): the
+# wheel built, installed into a fresh venv outside the tree, tested there
+.PHONY: test-wheel
+test-wheel: tools
+	tests/wheel_check.sh "$(PYTHON)" $(abspath $(BUILD))
+
 # ---- golden results of the float64 reference, and the check against them --
 # `make golden` rewrites captures/golden/*.csv from captures/*.pss and
 # captures/golden/settings.txt; `make check` runs the C chain (binding, and
@@ -219,6 +225,7 @@ test: deps
 	$(MAKE) --no-print-directory test-asan
 	$(MAKE) --no-print-directory fuzz-capture FUZZ_ARGS="-runs=20000"
 	$(MAKE) --no-print-directory test-py
+	$(MAKE) --no-print-directory test-wheel
 	sh tests/readme_example.sh $(BUILD)/readme
 	$(MAKE) --no-print-directory test-firmware
 	$(MAKE) --no-print-directory test-port
@@ -244,8 +251,9 @@ $(BENCH_DIR):
 $(BENCH_DIR)/bench: tests/bench/bench.c $(BUILD)/libqfilter.a | $(BENCH_DIR)
 	$(CC) $(WARN) -O2 -fno-math-errno -Iinclude $< -o $@ $(BUILD)/libqfilter.a $(LDLIBS)
 
-bench: $(BENCH_DIR)/bench
+bench: $(BENCH_DIR)/bench lib venv
 	tests/bench/run_bench.sh $(BENCH_DIR)/bench $(BENCH_DIR)
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) tests/bench/py_batch.py $(BENCH_DIR)/bench.json
 
 $(BENCH_DIR)/sizes: tests/bench/sizes.c $(BUILD)/libqfilter.a | $(BENCH_DIR)
 	$(CC) $(WARN) -O2 -Iinclude $< -o $@ $(BUILD)/libqfilter.a $(LDLIBS)

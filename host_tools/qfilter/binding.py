@@ -1,8 +1,10 @@
 """Thin ctypes binding to libqfilter.so. Nothing here re-implements a filter:
 every number comes from the C library.
 
-The shared library is found through $QFILTER_LIB, else build/libqfilter.so
-next to the repository root.
+The shared library is, in this order: ``libqfilter.so`` inside this package
+(the wheel ships one, compiled from src/ with the Makefile's flags), the file
+named by $QFILTER_LIB, or build/libqfilter.so of the source checkout this
+package sits in.
 """
 from __future__ import annotations
 
@@ -12,12 +14,35 @@ from pathlib import Path
 
 import numpy as np
 
-_ROOT = Path(__file__).resolve().parents[2]
+_HERE = Path(__file__).resolve().parent
+_ROOT = _HERE.parents[1]
+LIB_NAME = "libqfilter.so"
+
+
+def library_candidates() -> list:
+    """Where the library is looked for, in order (see the module text)."""
+    out = [_HERE / LIB_NAME]
+    env = os.environ.get("QFILTER_LIB")
+    if env:
+        out.append(Path(env))
+    out.append(_ROOT / "build" / LIB_NAME)
+    return out
 
 
 def _load() -> C.CDLL:
-    path = os.environ.get("QFILTER_LIB") or str(_ROOT / "build" / "libqfilter.so")
-    return C.CDLL(path)
+    tried = []
+    for path in library_candidates():
+        if not path.is_file():
+            tried.append(f"{path} (not found)")
+            continue
+        try:
+            return C.CDLL(str(path))
+        except OSError as err:
+            tried.append(f"{path} ({err})")
+    raise ImportError(
+        "qfilter: cannot load the C library libqfilter.so; set QFILTER_LIB to its path "
+        "(e.g. QFILTER_LIB=build/libqfilter.so after `make lib`) or install the wheel, "
+        "which ships it. Tried: " + "; ".join(tried))
 
 
 lib = _load()
@@ -84,6 +109,7 @@ _sig("qf_chain_init", C.c_int, C.c_void_p, C.c_void_p)
 _sig("qf_chain_reset", None, C.c_void_p)
 _sig("qf_chain_step", C.c_int, C.c_void_p, C.POINTER(Sample), C.POINTER(Pose))
 _sig("qf_chain_peek", C.c_int, C.c_void_p, C.c_float, C.POINTER(Pose))
+_sig("qf_chain_run", C.c_int, C.c_void_p, C.c_void_p, C.c_size_t, C.c_void_p, C.c_void_p)
 
 
 def status_str(code: int) -> str:
@@ -170,7 +196,10 @@ def parse_config(settings: str):
         raise QfError(status_str(st))
     st = lib.qf_config_parse(cfg, settings.encode(), C.byref(err))
     if st:
-        raise QfError(f"bad settings at offset {err.value}: {settings!r} ({status_str(st)})")
+        from .options import explain_setting_error
+
+        raise QfError(f"bad settings {settings!r}: "
+                      f"{explain_setting_error(settings, err.value)}")
     return cfg
 
 
@@ -206,16 +235,27 @@ class Chain:
         st = lib.qf_chain_peek(self._chain, tau, C.byref(out))
         return st, out.q.to_np(), out.p.to_np()
 
-    def run(self, t_ns, q, p=None):
-        """Filter whole arrays: t_ns (N,), q (N,4), p (N,3) or None.
-        Returns (status (N,), q_out (N,4), p_out (N,3))."""
-        n = len(t_ns)
-        qs = np.empty((n, 4))
-        ps = np.empty((n, 3))
-        st = np.empty(n, dtype=np.int32)
-        for i in range(n):
-            st[i], qs[i], ps[i] = self.step(t_ns[i], q[i], None if p is None else p[i])
-        return st, qs, ps
+    def run(self, t_ns, q, p=None, flags=None):
+        """Filter whole arrays in one C call (qf_chain_run): t_ns (N,), q (N,4),
+        p (N,3) or None, flags (N,) or None (default: QF_SAMPLE_POSITION when
+        p is given). Returns (status (N,) int32, q_out (N,4), p_out (N,3)),
+        float64 holding the library's float32 outputs exactly."""
+        st, out = self.run_f32(t_ns, q, p, flags)
+        out = out.astype(np.float64)
+        return st, out[:, :4], out[:, 4:7]
+
+    def run_f32(self, t_ns, q, p=None, flags=None):
+        """As run, the outputs as the library wrote them: (status (N,) int32,
+        out (N,7) float32 = qw qx qy qz px py pz)."""
+        rec = _samples(t_ns, q, p, flags)
+        n = len(rec)
+        out = np.empty((n, 7), dtype=np.float32)
+        status = np.empty(n, dtype=np.int32)
+        st = lib.qf_chain_run(self._chain, rec.ctypes.data, n, out.ctypes.data,
+                              status.ctypes.data)
+        if st:
+            raise QfError(f"qf_chain_run: {status_str(st)}")
+        return status, out
 
 
 # ---- fixed-point build (include/qfilter/fx*.h) -------------------------------
@@ -255,13 +295,42 @@ _sig("qf_fx_chain_run_float", C.c_int, C.c_void_p, C.POINTER(Sample), C.c_size_t
      C.POINTER(Pose), C.POINTER(C.c_int32))
 
 
-# qf_sample as a numpy record (same layout as the ctypes Sample), so whole
-# captures convert without a Python loop
-_SAMPLE_DTYPE = np.dtype({"names": ["t_ns", "q", "p", "flags"],
-                          "formats": [np.int64, (np.float32, 4), (np.float32, 3), np.uint32],
-                          "offsets": [Sample.t_ns.offset, Sample.q.offset, Sample.p.offset,
-                                      Sample.flags.offset],
-                          "itemsize": C.sizeof(Sample)})
+# qf_sample as 10 float32 words (t_ns in words 0-1, q 2-5, p 6-8, flags 9)
+# and qf_pose as 7, so whole captures convert without a Python loop
+_SAMPLE_WORDS = 10
+assert (Sample.t_ns.offset, Sample.q.offset, Sample.p.offset, Sample.flags.offset,
+        C.sizeof(Sample), C.sizeof(Pose)) == (0, 8, 24, 36, 40, 28), "qf_sample layout"
+
+
+def _samples(t_ns, q, p=None, flags=None) -> np.ndarray:
+    """qf_sample records of whole arrays, as an (N, 10) float32 buffer with
+    qf_sample's layout (float64 inputs rounded to float32 as a C cast does)."""
+    t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
+    n = len(t)
+    q = np.asarray(q)
+    if q.shape != (n, 4):
+        raise ValueError(f"q must have shape ({n}, 4), not {q.shape}")
+    buf = np.empty((n, _SAMPLE_WORDS), dtype=np.float32)
+    buf[:, 0:2].view(np.int64)[:, 0] = t
+    buf[:, 2:6] = q
+    fl = buf[:, 9].view(np.uint32)
+    if flags is None:
+        fl[:] = 0
+    else:
+        f = np.asarray(flags, dtype=np.uint32)
+        if f.shape != (n,):
+            raise ValueError(f"flags must have shape ({n},), not {f.shape}")
+        fl[:] = f
+    if p is None:
+        buf[:, 6:9] = 0.0
+    else:
+        p = np.asarray(p)
+        if p.shape != (n, 3):
+            raise ValueError(f"p must have shape ({n}, 3), not {p.shape}")
+        buf[:, 6:9] = p
+        if flags is None:
+            fl[:] = SAMPLE_POSITION
+    return buf
 
 
 def fx_quat(a) -> FxQuat:
@@ -297,16 +366,8 @@ class FxChain:
     def run(self, t_ns, q, p=None, flags=None):
         """Whole arrays in one C call: t_ns (N,), q (N,4), p (N,3) or None,
         flags (N,) or None. Returns (status (N,), q_out (N,4), p_out (N,3))."""
-        n = len(t_ns)
-        rec = np.zeros(n, dtype=_SAMPLE_DTYPE)
-        rec["t_ns"] = np.asarray(t_ns, dtype=np.int64)
-        rec["q"] = np.asarray(q, dtype=np.float64)
-        fl = np.zeros(n, dtype=np.uint32) if flags is None else np.asarray(flags, dtype=np.uint32)
-        if p is not None:
-            rec["p"] = np.asarray(p, dtype=np.float64)
-            if flags is None:
-                fl = fl | SAMPLE_POSITION
-        rec["flags"] = fl
+        rec = _samples(t_ns, q, p, flags)
+        n = len(rec)
         samples = rec.ctypes.data_as(C.POINTER(Sample))
         outs = (Pose * n)()
         status = (C.c_int32 * n)()
