@@ -10,11 +10,15 @@
  * printed exactly); quaternion and position components are printed with
  * %.9g (float32 round-trips); status is qf_status_str().
  *
- * The tool holds no filter logic: every option is one key=value of the
+ * The tool holds no filter logic: every setting is one key=value of the
  * chain's settings text (include/qfilter/chain.h), applied with
  * qf_config_set() after the --config file, in command-line order, and the
- * filter is built with qf_chain_init(). Memory use is constant (one record
- * at a time), so captures of any length stream through.
+ * filter is built with qf_chain_init(). Options follow the syntax of every
+ * tool (tool_common.h): "--name VALUE", "--name=VALUE" and "name=VALUE" are
+ * the same, '-' and '_' in a name too, and any name that is not one of the
+ * tool's own options is a chain key ("--predict 2" = "predict=2"). Memory use
+ * is constant (one record at a time, after the first QFT_MOVE_WINDOW that the
+ * default device rule looks at), so captures of any length stream through.
  *
  * Exit status: 0 done, 1 bad input (capture or settings), 2 bad usage.
  */
@@ -27,41 +31,26 @@
 #include "capture.h"
 #include "pose_csv.h"
 #include "qfilter/qfilter.h"
+#include "tool_common.h"
 
 #define CONFIG_MAX 65536 /* bytes of a --config file */
 
-/* Options that are a chain key; the value is passed through unchanged. */
-static const struct {
-    const char *option, *key;
-} key_options[] = {
-    {"--kernel", "kernel"},
-    {"--future", "future"},
-    {"--predict", "predict"},
-    {"--trace", "trace"},
-    {"--trace-weights", "trace_weights"},
-    {"--alpha", "alpha"},
-    {"--tau", "tau"},
-    {"--interp", "interp"},
-    {"--model", "model"},
-    {"--process", "process"},
-    {"--measure", "measure"},
-    {"--min-cutoff", "min_cutoff"},
-    {"--beta", "beta"},
-    {"--d-cutoff", "d_cutoff"},
-};
-#define N_KEY_OPTIONS (sizeof key_options / sizeof key_options[0])
-
 static void usage(FILE *f)
 {
-    fputs("usage: qf-replay [options] CAPTURE   (CAPTURE '-' = stdin)\n"
+    fputs("usage: qf-replay [options] [KEY=VALUE ...] CAPTURE   (CAPTURE '-' = stdin)\n"
           "Replays a capture (PSS text, CSV t,qw,qx,qy,qz[,px,py,pz] or a candump -L log\n"
           "of qfilter CAN frames) through a filter\n"
           "chain; prints CSV t,qw,qx,qy,qz,status[,px,py,pz], one row per input sample.\n"
+          "Every option is also written NAME=VALUE or --NAME=VALUE; '-' and '_' in a\n"
+          "name are the same (--trace-weights uniform = trace_weights=uniform).\n"
           "  --format auto|pss|csv|candump  capture format (default auto)\n"
-          "  --device N               device of a multi-device PSS capture (default 0)\n"
+          "  --device N|auto          device of a multi-device capture (default auto: the\n"
+          "                           first device that moves more than 5 deg within the\n"
+          "                           first 512 records, else 0)\n"
           "  --filter NAME            filter family (see --list-filters; default none)\n"
           "  --config FILE            settings text (qf_config_parse), applied first\n"
           "  --set KEY=VALUE          any chain key (e.g. max_gap_ms=100)\n"
+          "  --KEY VALUE, KEY=VALUE   any settings key (--list-keys, docs/filters.md), e.g.\n"
           "  --kernel a,b,c           kernel=        --future R         future=\n"
           "  --predict TAU            predict=       --trace N          trace=\n"
           "  --trace-weights binomial|uniform        trace_weights=\n"
@@ -70,8 +59,12 @@ static void usage(FILE *f)
           "  --model cv|ca            model=         --process Q        process=\n"
           "  --measure R              measure=\n"
           "  --min-cutoff HZ          min_cutoff=    --beta B           beta=\n"
-          "  --d-cutoff HZ            d_cutoff=\n"
+          "  --d-cutoff HZ            d_cutoff=      --max-gap-ms MS    max_gap_ms=\n"
+          "  --unit-tolerance X, --max-jump RAD, --binomial N, --asymmetric K,\n"
+          "  --beta-position S, --knots/--weights0..3/--slow/--fast/... (adaptive)\n"
           "  --list-filters           print the registered families and exit\n"
+          "  --list-keys              print each family's keys and exit\n"
+          "  --version                print the version and exit\n"
           "  --help                   this text\n"
           "Options after --config override it. Exit: 0 ok, 1 bad input, 2 bad usage.\n",
           f);
@@ -127,7 +120,7 @@ int main(int argc, char **argv)
     int n_settings = 0;
     const char *capture = NULL, *config_path = NULL, *filter_name = NULL;
     qfc_format format = QFC_AUTO;
-    long device = 0;
+    long device = -1; /* auto */
 
     for (int i = 1; i < argc; i++) {
         const char *arg = argv[i];
@@ -135,33 +128,48 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         }
+        if (strcmp(arg, "--version") == 0) {
+            puts("qf-replay (qfilter) " QFT_VERSION);
+            return 0;
+        }
         if (strcmp(arg, "--list-filters") == 0) {
             for (int f = 0; f < QF_FILTER_COUNT; f++)
                 puts(qf_family_name((qf_family)f));
             return 0;
         }
-        if (arg[0] != '-' || strcmp(arg, "-") == 0) {
+        if (strcmp(arg, "--list-keys") == 0) {
+            printf("chain: %s\n", QFT_CHAIN_KEYS);
+            for (int f = 0; f < QF_FILTER_COUNT; f++) {
+                const char *keys = qft_family_keys(qf_family_name((qf_family)f));
+                printf("%s: %s\n", qf_family_name((qf_family)f), keys ? keys : "?");
+            }
+            return 0;
+        }
+        /* --opt VALUE, --opt=VALUE or opt=VALUE */
+        char name[64];
+        const char *value;
+        size_t word = qft_setting_word(arg);
+        const int dashed = arg[0] == '-' && arg[1] == '-' && arg[2] != '\0';
+        if (!dashed && !word) {
+            if (arg[0] == '-' && strcmp(arg, "-") != 0)
+                return die(2, "unknown option '%s' (see --help)", arg);
             if (capture) return die(2, "more than one capture given ('%s')", arg);
             capture = arg;
             continue;
         }
-        /* --opt VALUE or --opt=VALUE */
-        char name[64];
-        const char *value;
-        const char *eq = strchr(arg, '=');
+        const char *body = dashed ? arg + 2 : arg;
+        const char *eq = strchr(body, '=');
         if (eq) {
-            size_t n = (size_t)(eq - arg);
-            if (n >= sizeof name) return die(2, "unknown option '%s'", arg);
-            memcpy(name, arg, n);
-            name[n] = '\0';
+            if (qft_canon(body, (size_t)(eq - body), name, sizeof name) != 0)
+                return die(2, "unknown option '%s'", arg);
             value = eq + 1;
         } else {
-            if (strlen(arg) >= sizeof name) return die(2, "unknown option '%s'", arg);
-            snprintf(name, sizeof name, "%s", arg);
+            if (qft_canon(body, strlen(body), name, sizeof name) != 0)
+                return die(2, "unknown option '%s'", arg);
             if (i + 1 >= argc) return die(2, "option %s needs a value", arg);
             value = argv[++i];
         }
-        if (strcmp(name, "--format") == 0) {
+        if (strcmp(name, "format") == 0) {
             if (strcmp(value, "auto") == 0)
                 format = QFC_AUTO;
             else if (strcmp(value, "pss") == 0)
@@ -172,29 +180,35 @@ int main(int argc, char **argv)
                 format = QFC_CANDUMP;
             else
                 return die(2, "--format must be auto, pss, csv or candump, not '%s'", value);
-        } else if (strcmp(name, "--device") == 0) {
+        } else if (strcmp(name, "device") == 0) {
             char *end;
             device = strtol(value, &end, 10);
-            if (*value == '\0' || *end != '\0' || device < 0 || device >= QFC_MAX_DEVICES)
-                return die(2, "--device must be an integer 0..7, not '%s'", value);
-        } else if (strcmp(name, "--filter") == 0) {
+            if (strcmp(value, "auto") == 0)
+                device = -1;
+            else if (*value == '\0' || *end != '\0' || device < 0 || device >= QFC_MAX_DEVICES)
+                return die(2, "--device must be an integer 0..7 or auto, not '%s'", value);
+        } else if (strcmp(name, "filter") == 0) {
             filter_name = value;
-        } else if (strcmp(name, "--config") == 0) {
+        } else if (strcmp(name, "config") == 0) {
             config_path = value;
         } else {
-            const char *key = NULL;
-            for (size_t k = 0; k < N_KEY_OPTIONS; k++)
-                if (strcmp(name, key_options[k].option) == 0) key = key_options[k].key;
-            if (!key && strcmp(name, "--set") != 0)
-                return die(2, "unknown option '%s' (see --help)", name);
+            const int generic = strcmp(name, "set") == 0;
+            int known = generic;
+            for (int f = 0; f < QF_FILTER_COUNT && !known; f++)
+                known = qft_is_key(qf_family_name((qf_family)f), name);
+            if (!known)
+                return die(2,
+                           "unknown option '%s' (see --help): not an option of qf-replay nor a "
+                           "settings key; chain keys: %s; family keys: qf-replay --list-keys",
+                           arg, QFT_CHAIN_KEYS);
             if (n_settings == (int)(sizeof settings / sizeof settings[0]))
                 return die(2, "too many options");
             setting *s = &settings[n_settings++];
             s->option = argv[i - (eq ? 0 : 1)];
-            int w = key ? snprintf(s->kv, sizeof s->kv, "%s=%s", key, value)
-                        : snprintf(s->kv, sizeof s->kv, "%s", value);
-            if (w < 0 || (size_t)w >= sizeof s->kv) return die(2, "value of %s too long", name);
-            if (!key && !strchr(s->kv, '='))
+            int w = generic ? snprintf(s->kv, sizeof s->kv, "%s", value)
+                            : snprintf(s->kv, sizeof s->kv, "%s=%s", name, value);
+            if (w < 0 || (size_t)w >= sizeof s->kv) return die(2, "value of %s too long", arg);
+            if (generic && !strchr(s->kv, '='))
                 return die(2, "--set needs KEY=VALUE, not '%s'", value);
         }
     }
@@ -231,9 +245,18 @@ int main(int argc, char **argv)
         memcpy(kv, settings[k].kv, sizeof kv);
         char *eq = strchr(kv, '=');
         *eq = '\0';
-        if (qf_config_set(&config, kv, eq + 1) != QF_OK)
-            return die(2, "invalid setting %s=%s for filter %s (from %s)", kv, eq + 1,
-                       qf_family_name(config.family), settings[k].option);
+        if (qf_config_set(&config, kv, eq + 1) != QF_OK) {
+            const char *fam = qf_family_name(config.family);
+            if (qft_is_key(fam, kv))
+                return die(2, "invalid setting %s=%s for filter %s (from %s): bad value for key %s",
+                           kv, eq + 1, fam, settings[k].option, kv);
+            const char *keys = qft_family_keys(fam);
+            return die(2,
+                       "invalid setting %s=%s for filter %s (from %s): unknown key '%s'; keys of "
+                       "%s: %s; chain keys: %s; families: %s",
+                       kv, eq + 1, fam, settings[k].option, kv, fam,
+                       keys && *keys ? keys : "(none)", QFT_CHAIN_KEYS, QFT_FAMILIES);
+        }
     }
     static qf_chain chain;
     qf_status st = qf_chain_init(&chain, &config);
@@ -245,22 +268,36 @@ int main(int argc, char **argv)
     if (qfc_open(&reader, capture, format) != 0) return die(1, "%s", qfc_error(&reader));
     setvbuf(stdout, out_buf, _IOFBF, sizeof out_buf);
 
-    qfc_record rec;
-    int got = qfc_next(&reader, &rec);
+    /* the default device: the first QFT_MOVE_WINDOW records are read ahead
+     * (and kept) for the rule of tool_common.h */
+    static qfc_record window[QFT_MOVE_WINDOW];
+    int n_window = 0, got = 1;
+    qft_motion motion;
+    memset(&motion, 0, sizeof motion);
+    while (n_window < (device < 0 ? QFT_MOVE_WINDOW : 1) &&
+           (got = qfc_next(&reader, &window[n_window])) > 0)
+        qft_motion_add(&motion, &window[n_window++]);
+    if (device < 0) device = qft_motion_device(&motion);
     int has_p = 0;
-    if (got > 0) {
-        if (device >= rec.ndev) {
+    if (n_window > 0) {
+        if (device >= window[0].ndev) {
             qfc_close(&reader);
             return die(1, "--device %ld: the capture has fewer devices", device);
         }
-        has_p = rec.dev[device].has_p;
+        has_p = window[0].dev[device].has_p;
     }
     qfo_csv_header(stdout, has_p);
-    for (; got > 0; got = qfc_next(&reader, &rec)) {
+    qfc_record rec;
+    for (int k = 0; k < n_window || got > 0; k++) {
+        if (k >= n_window) {
+            got = qfc_next(&reader, &rec);
+            if (got <= 0) break;
+        }
+        const qfc_record *r = k < n_window ? &window[k] : &rec;
         qf_sample in;
-        in.t_ns = rec.t_ns;
-        in.q = rec.dev[device].q;
-        in.p = rec.dev[device].p;
+        in.t_ns = r->t_ns;
+        in.q = r->dev[device].q;
+        in.p = r->dev[device].p;
         in.flags = has_p ? QF_SAMPLE_POSITION : 0u;
         qf_pose out;
         st = qf_chain_step(&chain, &in, &out);
@@ -268,7 +305,7 @@ int main(int argc, char **argv)
             qfc_close(&reader);
             return die(1, "filter error %s", qf_status_str(st));
         }
-        qfo_csv_row(stdout, rec.t_ns, &out, st, has_p);
+        qfo_csv_row(stdout, r->t_ns, &out, st, has_p);
     }
     qfc_close(&reader);
     if (got < 0) {
