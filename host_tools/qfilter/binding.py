@@ -198,7 +198,7 @@ def parse_config(settings: str):
     if st:
         from .options import explain_setting_error
 
-        raise QfError(f"bad settings {settings!r}: "
+        raise QfError(f"bad settings {' '.join(settings.split())!r}: "
                       f"{explain_setting_error(settings, err.value)}")
     return cfg
 

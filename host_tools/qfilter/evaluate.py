@@ -44,13 +44,18 @@ STATUS_OK = 0
 REJECT_MIN = 4  # statuses 4..8 are reject_*
 LAG_SHIFTS = range(-20, 41)
 
-# qf-replay's options -> chain keys (host_tools/c/qf_replay.c)
+# qf-replay's named options -> chain keys (host_tools/c/qf_replay.c); every
+# other settings key is an option too (options.py: one syntax in every tool)
 REPLAY_OPTIONS = {
     "--kernel": "kernel", "--future": "future", "--predict": "predict", "--trace": "trace",
     "--trace-weights": "trace_weights", "--alpha": "alpha", "--tau": "tau",
     "--interp": "interp", "--model": "model", "--process": "process", "--measure": "measure",
     "--min-cutoff": "min_cutoff", "--beta": "beta", "--d-cutoff": "d_cutoff",
 }
+# qf-eval's own options (besides the settings keys), for options.normalize
+VALUE_OPTIONS = ("--device", "--format", "--filter", "--config", "--set", "--truth", "--design",
+                 "--noise", "--segment", "--lookahead", "--oracle-taps", "--oracle-bands")
+FLAG_OPTIONS = ("--json", "--oracle", "--help", "--version")
 
 
 def _binding():
@@ -256,33 +261,67 @@ def _binding_family_names():
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import options as qopt
+
     ap = argparse.ArgumentParser(
         prog="qf-eval", description="Evaluate one filter on one capture (thesis §5.1): noise "
-        "reduction %, lag (samples), overshoot (deg), RMS error to ground truth (deg).")
-    ap.add_argument("capture", type=Path)
+        "reduction %%, lag (samples), overshoot (deg), RMS error to ground truth (deg).",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Settings: every option is also written NAME=VALUE or --NAME=VALUE ('-' and '_' "
+        "alike), and every settings key is an option, applied after --config in command-line "
+        "order as qf-replay does: --predict 2 = predict=2 = --set predict=2.\n"
+        "  chain keys: " + ", ".join(qopt.CHAIN_KEYS) + "\n" +
+        "\n".join(f"  keys of {f}: {', '.join(k)}" for f, k in qopt.FAMILY_KEYS.items() if k) +
+        "\n(docs/filters.md has their meaning and defaults.)")
+    ap.add_argument("capture", type=Path, help="capture file (PSS, CSV or candump -L)")
+    ap.add_argument("--version", action="version", version=qopt.version_text("qf-eval"))
     ap.add_argument("--json", action="store_true", help="print one JSON object")
-    ap.add_argument("--device", type=int, default=0, help="device of a multi-device PSS")
-    ap.add_argument("--format", default="auto", choices=["auto", "pss", "csv"])
+    ap.add_argument("--device", default="auto", metavar="N|auto",
+                    help="device of a multi-device capture (default auto: the first device that "
+                         f"moves more than {qopt.MOVE_DEG:g} deg within the first "
+                         f"{qopt.MOVE_WINDOW} records, else 0; as in every tool)")
+    ap.add_argument("--format", default="auto", choices=["auto", "pss", "csv"],
+                    help="capture format (default auto)")
     ap.add_argument("--filter", default=None, help="filter family (default none)")
     ap.add_argument("--config", type=Path, default=None, help="settings file (qf_config_parse)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    for opt in REPLAY_OPTIONS:
-        ap.add_argument(opt, dest="opt_" + REPLAY_OPTIONS[opt], default=None, metavar="VALUE")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="any settings key (repeatable; the same as KEY=VALUE or --KEY VALUE)")
     ap.add_argument("--truth", type=Path, default=None, help="ground-truth CSV capture")
     g = ap.add_argument_group("gain model (one of; default: the truth residual)")
     g.add_argument("--design", type=Path, default=None, help="PREFIX.json written by qf-design")
     g.add_argument("--noise", action="append", default=[], metavar="CAPTURE",
                    help="noise-only capture (PATH or PATH:DEVICE); repeatable")
-    ap.add_argument("--segment", type=int, default=qd.DEFAULT_SEGMENT, help="Welch segment")
+    ap.add_argument("--segment", type=int, default=qd.DEFAULT_SEGMENT,
+                    help=f"Welch segment length in samples (default {qd.DEFAULT_SEGMENT})")
     o = ap.add_argument_group("oracle bound (needs --truth; host_tools/qfilter/oracle.py)")
     o.add_argument("--oracle", action="store_true",
                    help="fit the linear and speed-adaptive oracles on the first half and report "
                         "the filter's held-out error relative to both")
     o.add_argument("--lookahead", type=int, default=0, metavar="H",
                    help="score against the truth H samples ahead (default 0)")
-    o.add_argument("--oracle-taps", type=int, default=16, metavar="N")
-    o.add_argument("--oracle-bands", type=int, default=4, metavar="B")
+    o.add_argument("--oracle-taps", type=int, default=16, metavar="N",
+                   help="taps of the oracles' filters (default 16)")
+    o.add_argument("--oracle-bands", type=int, default=4, metavar="B",
+                   help="speed bands of the adaptive oracle (default 4)")
     return ap
+
+
+def parse_argv(argv):
+    """(argparse namespace, ordered (key, value) settings) of a qf-eval command
+    line in the syntax of every tool (options.py)."""
+    from . import options as qopt
+
+    ap = build_parser()
+    try:
+        norm = qopt.normalize(argv, VALUE_OPTIONS, FLAG_OPTIONS)
+    except qopt.OptionError as err:
+        ap.error(str(err))
+    args = ap.parse_args(norm)
+    try:
+        ordered = qopt.settings_pairs([("--set", v) for v in args.set])
+    except qopt.OptionError as err:
+        ap.error(str(err))
+    return args, ordered
 
 
 def oracle_metrics(status: np.ndarray, out_q: np.ndarray, q: np.ndarray, truth: np.ndarray,
@@ -299,34 +338,17 @@ def oracle_metrics(status: np.ndarray, out_q: np.ndarray, q: np.ndarray, truth: 
 
 
 def main(argv=None) -> int:
-    ap = build_parser()
-    # options in command-line order, as qf-replay applies them
+    from . import options as qopt
+
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = ap.parse_args(argv)
-    ordered = []
-    i = 0
-    while i < len(argv):
-        a = argv[i]
-        name, eq, val = a.partition("=")
-        if name in REPLAY_OPTIONS or name == "--set":
-            if not eq:
-                i += 1
-                val = argv[i] if i < len(argv) else ""
-            if name == "--set":
-                k, sep, v = val.partition("=")
-                if not sep:
-                    ap.error(f"--set needs KEY=VALUE, not {val!r}")
-                ordered.append((k, v))
-            else:
-                ordered.append((REPLAY_OPTIONS[name], val))
-        i += 1
+    args, ordered = parse_argv(argv)
     try:
         config_text = args.config.read_text() if args.config else None
         settings = settings_from_options(args.filter, config_text, ordered)
         cap = qc.read(args.capture, args.format)
-        if args.device >= cap.ndev:
-            raise ValueError(f"--device {args.device}: the capture has {cap.ndev} devices")
-        t_ns, q = cap.t_ns, cap.q[:, args.device]
+        device = (qopt.default_device(cap.q) if args.device == "auto"
+                  else qopt.parse_device(args.device, cap.ndev))
+        t_ns, q = cap.t_ns, cap.q[:, device]
         truth = align_truth(t_ns, qc.read(args.truth, "csv")) if args.truth else None
         if args.design:
             cons = qd.Constraints.from_dict(json.loads(args.design.read_text())["constraints"])

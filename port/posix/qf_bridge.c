@@ -6,7 +6,7 @@
  *             --out serial:PATH[,BAUD] | udp:HOST:PORT | stdout | stdout:raw
  *                  | can:IFACE[,fd]
  *             [--filter NAME [key=value ...]] [--config FILE]
- *             [--device N|all] [--retry-max-ms MS]
+ *             [--device N|all|auto] [--retry-max-ms MS] [--version]
  *
  * Every input frame is decoded (port/wire), checked (sequence number per
  * device: duplicates and late frames are dropped and counted; a count far
@@ -16,7 +16,9 @@
  * its qf_status in the status byte. Rejected samples are counted and go out
  * with the chain's held (finite) output and their reject_* status, never as
  * NaN. With --out stdout the rows are qf-replay's CSV (host_tools/c/
- * pose_csv.c, shared), for device 0 unless --device says otherwise.
+ * pose_csv.c, shared), for the device of --device (default auto: the rule
+ * of every tool, host_tools/c/tool_common.h). Options follow the syntax of
+ * every tool: "--name V", "--name=V" and "name=V" alike.
  *
  * One poll() loop, no threads. A serial port that disappears (EOF, EIO,
  * POLLHUP), a CAN interface that is deleted or a USB device that is
@@ -38,6 +40,7 @@
 #include "link.h"
 #include "pose_csv.h"
 #include "qfilter/qfilter.h"
+#include "tool_common.h"
 
 #ifndef QFB_MAX_DEVICES
 #define QFB_MAX_DEVICES 32 /* filter chains held at once */
@@ -236,7 +239,12 @@ static void usage(FILE *f)
           "         | can:IFACE[,fd]   (CAN options: fd, base=N; default base 0x0F5)\n"
           "  --filter NAME [key=value ...]  filter family and chain settings (chain.h)\n"
           "  --config FILE          settings text (qf_config_parse), applied after --filter\n"
-          "  --device N|all         device printed by --out stdout (default 0, like qf-replay)\n"
+          "  --device N|all|auto    device printed by --out stdout (default auto, as in every\n"
+          "                         tool: with --in file:, the first device that moves more\n"
+          "                         than 5 deg in the first 512 records; else 0)\n"
+          "  --KEY VALUE            any settings key, the same as KEY=VALUE (e.g. --predict 2)\n"
+          "  --version              print the version and exit\n"
+          "Every option is also written NAME=VALUE or --NAME=VALUE ('-' and '_' alike).\n"
           "  --retry-max-ms MS      reconnect backoff cap (default 1000)\n"
           "  --help                 this text\n"
           "One filter chain per device id. Statistics to stderr on SIGUSR1 and at exit.\n"
@@ -269,22 +277,81 @@ static int drain_input(bridge *b, int limit)
     return 1;
 }
 
+/* The settings syntax of every tool (host_tools/c/tool_common.h): argv with
+ * "--name=V" and "name=V" for the options below spelt "--name V" ('-' and
+ * '_' alike), and "--name V" / "--name=V" for any other name spelt as the
+ * settings word "name=V". Returns the new argc, -1 if too many words. */
+static int normalize_args(int argc, char **argv, char **out, int cap, char *buf, size_t buf_cap)
+{
+    static const char *const opts[] = {"in", "out", "filter", "config", "device", "retry_max_ms"};
+    size_t used = 0;
+    int n = 0;
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        const int dashed = i > 0 && a[0] == '-' && a[1] == '-' && a[2] != '\0';
+        const char *body = dashed ? a + 2 : (i > 0 && qft_setting_word(a)) ? a : NULL;
+        const char *eq = body ? strchr(body, '=') : NULL;
+        char nm[64];
+        if (n + 2 > cap) return -1;
+        if (!body || qft_canon(body, eq ? (size_t)(eq - body) : strlen(body), nm, sizeof nm)) {
+            out[n++] = argv[i];
+            continue;
+        }
+        int opt = 0;
+        for (size_t k = 0; k < sizeof opts / sizeof opts[0]; k++)
+            opt |= !strcmp(nm, opts[k]);
+        const char *value = eq ? eq + 1 : NULL;
+        if (!opt && (!dashed || !strcmp(nm, "help") || !strcmp(nm, "version"))) {
+            out[n++] = argv[i]; /* a settings word as it is, or a flag */
+            continue;
+        }
+        if (!opt && !value) {
+            if (i + 1 >= argc) {
+                out[n++] = argv[i]; /* "needs a value": reported as a bad argument */
+                continue;
+            }
+            value = argv[++i];
+        }
+        int w = opt ? snprintf(buf + used, buf_cap - used, "--%s", nm)
+                    : snprintf(buf + used, buf_cap - used, "%s=%s", nm, value);
+        if (w < 0 || (size_t)w >= buf_cap - used) return -1;
+        for (char *c = buf + used + 2; opt && *c; c++)
+            *c = *c == '_' ? '-' : *c;
+        out[n++] = buf + used;
+        used += (size_t)w + 1;
+        if (opt && value) out[n++] = (char *)(uintptr_t)value;
+    }
+    return n;
+}
+
 int main(int argc, char **argv)
 {
     static bridge b;
     static char config_text[CONFIG_MAX];
     static char kv_text[CONFIG_MAX];
     const char *in_spec = NULL, *out_spec = NULL, *filter = NULL, *config_path = NULL;
-    const char *device_opt = "0";
+    const char *device_opt = "auto";
     long retry_max_ms = 1000;
     size_t kv_len = 0;
     kv_text[0] = '\0';
+    static char *nargv[512];
+    static char nbuf[CONFIG_MAX];
+    argc =
+        normalize_args(argc, argv, nargv, (int)(sizeof nargv / sizeof nargv[0]), nbuf, sizeof nbuf);
+    if (argc < 0) {
+        fprintf(stderr, "qf-bridge: too many arguments\n");
+        return 2;
+    }
+    argv = nargv;
 
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *next = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
+            return 0;
+        } else if (!strcmp(a, "--version")) {
+            puts("qf-bridge (qfilter) " QFT_VERSION);
             return 0;
         } else if (!strcmp(a, "--in") && next) {
             in_spec = argv[++i];
@@ -346,8 +413,12 @@ int main(int argc, char **argv)
         }
     }
     if (qf_config_parse(&b.config, kv_text, &pos) != QF_OK) {
-        fprintf(stderr, "qf-bridge: invalid setting '%.*s'\n", (int)strcspn(kv_text + pos, " "),
-                kv_text + pos);
+        fprintf(stderr,
+                "qf-bridge: invalid setting '%.*s' for filter %s (chain keys: %s; keys of %s: %s; "
+                "families: %s)\n",
+                (int)strcspn(kv_text + pos, " "), kv_text + pos, qf_family_name(b.config.family),
+                QFT_CHAIN_KEYS, qf_family_name(b.config.family),
+                qft_family_keys(qf_family_name(b.config.family)), QFT_FAMILIES);
         return 2;
     }
     qf_status st = qf_chain_init(&b.dev[0].chain, &b.config);
@@ -365,11 +436,24 @@ int main(int argc, char **argv)
     }
     if (!strcmp(device_opt, "all")) {
         b.out.csv_device = -1;
+    } else if (!strcmp(device_opt, "auto")) {
+        /* the rule of every tool (tool_common.h) on a file input; a live
+         * link has no capture to look ahead in: device 0 */
+        static qfc_reader scan;
+        static qfc_record rec;
+        qft_motion m;
+        memset(&m, 0, sizeof m);
+        if (b.in.kind == QFL_FILE && qfc_open(&scan, b.in.path, QFC_AUTO) == 0) {
+            while (m.records < QFT_MOVE_WINDOW && qfc_next(&scan, &rec) > 0)
+                qft_motion_add(&m, &rec);
+            qfc_close(&scan);
+        }
+        b.out.csv_device = qft_motion_device(&m);
     } else {
         char *end;
         long d = strtol(device_opt, &end, 10);
         if (*end || d < 0 || d > 255) {
-            fprintf(stderr, "qf-bridge: --device must be 0..255 or all\n");
+            fprintf(stderr, "qf-bridge: --device must be 0..255, all or auto\n");
             return 2;
         }
         b.out.csv_device = (int)d;
