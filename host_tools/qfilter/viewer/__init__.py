@@ -29,7 +29,35 @@ from .session import VALUE_OPTIONS, SessionError, build_session
 ROOT = Path(__file__).resolve().parents[3]
 VIEW_OPTIONS = {"--host", "--port", "--build", "--live", "--export", "--start", "--duration",
                 "--fps", "--format-out"}
-VIEW_FLAGS = {"-h", "--help"}
+VIEW_FLAGS = {"-h", "--help", "--version"}
+
+HELP = """usage: qf-view [VIEW OPTIONS] CAPTURE [QF-REPLAY OPTIONS]
+       qf-view --live udp:[HOST:]PORT [--device N]
+       qf-view --export DIR CAPTURE [QF-REPLAY OPTIONS]
+Plays a capture as three cubes (raw, filtered, filtered + predicted) in the
+browser, or poses arriving over UDP, or writes PNG frames and a GIF.
+
+view options:
+  --host HOST           address to serve on (default 127.0.0.1)
+  --port PORT           port to serve on (default 8765; 0: any free port)
+  --build DIR           where qf-replay is (default: the wheel's own, else
+                        $QF_BUILD or build/ of the checkout)
+  --live udp:[HOST:]PORT  show the poses the bridge sends (--out udp:...)
+  --export DIR          write PNG frames + a movie to DIR and exit
+  --start S             export: first second (default: a moving stretch)
+  --duration S          export: seconds (default 6)
+  --fps F               export: frames per second (default 10)
+  --format-out gif|mp4|none  export: the movie (default gif; none: frames only)
+  --version             print the version and exit
+  -h, --help            this text
+qf-replay options (build/qf-replay --help; docs/captures.md):
+  --device N|auto       device (default auto: the first device that moves more
+                        than 5 deg within the first 512 records, else 0)
+  --filter NAME, --config FILE, --format auto|pss|csv|candump, --set KEY=VALUE
+  --KEY VALUE           any settings key (--predict 2, --kernel 1,2,1, ...)
+Every option is also written NAME=VALUE or --NAME=VALUE ('-' and '_' alike):
+predict=2 is --predict 2. Without predict the third cube predicts 2 samples.
+"""
 
 
 def default_build() -> Path:
@@ -40,6 +68,12 @@ def split_argv(argv):
     """(view options dict, capture or None, qf-replay args); SystemExit(2) on a bad one.
     Hand-split rather than argparse: qf-replay values such as '-0.5' or
     'max_jump=1' must pass through untouched and in order."""
+    from ..options import OptionError, normalize, version_text
+
+    try:
+        argv = normalize(argv, VIEW_OPTIONS | VALUE_OPTIONS, ("--help", "--version"))
+    except OptionError as err:
+        raise SystemExit(f"qf-view: {err} (qf-view --help)")
     view = {}
     capture = None
     replay = []
@@ -47,7 +81,7 @@ def split_argv(argv):
     while i < len(argv):
         arg = argv[i]
         if arg in VIEW_FLAGS:
-            print(__doc__)
+            print(version_text("qf-view") if arg == "--version" else HELP)
             raise SystemExit(0)
         if arg in VIEW_OPTIONS or arg in VALUE_OPTIONS:
             if i + 1 >= len(argv):
@@ -70,8 +104,14 @@ def split_argv(argv):
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     view, capture, replay_args = split_argv(argv)
-    build = Path(view.get("--build") or default_build())
-    replay = build / "qf-replay"
+    if "--build" in view:
+        replay = Path(view["--build"]) / "qf-replay"
+    else:  # the wheel's own qf-replay, else the checkout's build/ ($QF_BUILD)
+        from .._tools import BIN
+
+        replay = BIN / "qf-replay"
+        if not replay.is_file():
+            replay = default_build() / "qf-replay"
     host = view.get("--host", "127.0.0.1")
     try:
         port = int(view.get("--port", "8765"))
@@ -84,9 +124,9 @@ def main(argv=None) -> int:
         device = None
         if len(replay_args) == 2 and replay_args[0] == "--device":
             try:
-                device = int(replay_args[1])
+                device = None if replay_args[1] == "auto" else int(replay_args[1])
             except ValueError:
-                raise SystemExit("qf-view: --device must be an integer")
+                raise SystemExit("qf-view: --device must be an integer or auto")
         elif capture is not None or replay_args:
             raise SystemExit("qf-view: --live takes no capture and no qf-replay options but --device")
         from .live import LiveRelay, parse_endpoint

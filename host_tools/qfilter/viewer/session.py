@@ -63,7 +63,7 @@ def split_options(args: Sequence[str]):
     pairs in order; --device and --config are taken out (the viewer passes
     them itself). Raises SessionError on an unknown option or a missing value."""
     pairs = []
-    device = 0
+    device = None  # auto: options.default_device
     config = None
     i = 0
     args = list(args)
@@ -76,10 +76,13 @@ def split_options(args: Sequence[str]):
         value = args[i + 1]
         i += 2
         if opt == "--device":
+            if value == "auto":
+                device = None
+                continue
             try:
                 device = int(value)
             except ValueError:
-                raise SessionError("--device must be an integer") from None
+                raise SessionError("--device must be an integer or auto") from None
         elif opt == "--config":
             config = Path(value)
         else:
@@ -271,6 +274,10 @@ def build_session(replay: Path, capture: Path, replay_args: Sequence[str]) -> Se
         cap = qc.read(capture, fmt)
     except (qc.CaptureError, OSError) as err:
         raise SessionError(str(err)) from None
+    if device is None:
+        from ..options import default_device
+
+        device = default_device(cap.q)
     if not 0 <= device < cap.ndev:
         raise SessionError(f"--device {device}: the capture has {cap.ndev} device(s)")
     base = [("--device", str(device))]
