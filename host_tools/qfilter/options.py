@@ -156,9 +156,10 @@ def normalize(argv: Sequence[str], value_options: Iterable[str],
                 i += 1
             out += ["--set", f"{key}={value}"]
             continue
-        if m is not None:
-            raise OptionError(f"unknown setting {a!r}")
-        raise OptionError(f"unknown option {a!r}")
+        names = ", ".join(sorted(value_options | flag_options))
+        keys = f"; settings keys: {', '.join(ALL_KEYS)}" if settings_words else ""
+        what = "setting" if m is not None else "option"
+        raise OptionError(f"unknown {what} {a!r}; options: {names}{keys}")
     return out
 
 
@@ -181,18 +182,31 @@ def default_device(q: np.ndarray) -> int:
     dropouts): the first device one of whose valid orientations among the
     first MOVE_WINDOW records is more than MOVE_DEG from its first valid one;
     0 when none moves. The same rule as host_tools/c/device_pick.c."""
-    q = np.asarray(q, dtype=np.float64)[:MOVE_WINDOW]
-    cos_lim = np.cos(np.radians(MOVE_DEG) / 2.0)
+    q = np.asarray(q, dtype=np.float64)
     for d in range(q.shape[1]):
-        rows = q[:, d]
-        n = np.linalg.norm(rows, axis=1)
-        ok = np.all(np.isfinite(rows), axis=1) & (n > 1e-6)
-        if not np.any(ok):
-            continue
-        u = rows[ok] / n[ok, None]
-        if np.any(np.abs(u @ u[0]) < cos_lim):
+        if _moves(q[:, d]):
             return d
     return 0
+
+
+def still_device(q: np.ndarray) -> int:
+    """The first device that does not move by the rule of default_device (a
+    rest capture's device); 0 when every device moves."""
+    q = np.asarray(q, dtype=np.float64)
+    for d in range(q.shape[1]):
+        if not _moves(q[:, d]):
+            return d
+    return 0
+
+
+def _moves(rows: np.ndarray) -> bool:
+    rows = np.asarray(rows, dtype=np.float64)[:MOVE_WINDOW]
+    n = np.linalg.norm(rows, axis=1)
+    ok = np.all(np.isfinite(rows), axis=1) & (n > 1e-6)
+    if not np.any(ok):
+        return False
+    u = rows[ok] / n[ok, None]
+    return bool(np.any(np.abs(u @ u[0]) < np.cos(np.radians(MOVE_DEG) / 2.0)))
 
 
 def parse_device(text: str, ndev: Optional[int] = None) -> int:

@@ -280,18 +280,54 @@ def lookahead_samples(text: str, motion: qd.Stream) -> int:
     return int(text)
 
 
+def _load(spec: str, device: Optional[str], still: bool) -> qd.Stream:
+    """A device of a capture: PATH:DEVICE, else --device N, else the rule of
+    every tool (options.default_device) for the motion capture and the
+    first device that does not move for the rest capture."""
+    from . import capture as qc
+    from . import options as qopt
+
+    path, dev = qd.split_device(spec)
+    if path == spec and device not in (None, "auto"):
+        dev = qopt.parse_device(device)
+    elif path == spec:
+        q = qc.read(path).q
+        dev = qopt.still_device(q) if still else qopt.default_device(q)
+    return qd.load_stream(path, dev)
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="qf-tune", description=__doc__.splitlines()[0])
-    ap.add_argument("--rest", required=True, help="still capture (PATH or PATH:DEVICE)")
-    ap.add_argument("--motion", required=True, help="motion capture (PATH or PATH:DEVICE)")
+    from . import options as qopt
+
+    ap = argparse.ArgumentParser(
+        prog="qf-tune", description=__doc__.splitlines()[0],
+        epilog="Every option is also written NAME=VALUE or --NAME=VALUE ('-' and '_' alike), as "
+               "in every tool: lookahead=1 is --lookahead 1.")
+    ap.add_argument("--version", action="version", version=qopt.version_text("qf-tune"))
+    ap.add_argument("--rest", required=True,
+                    help="still capture (PATH or PATH:DEVICE; default device: the first that "
+                         "does not move, else --device)")
+    ap.add_argument("--motion", required=True,
+                    help="motion capture (PATH or PATH:DEVICE; default device: --device)")
+    ap.add_argument("--device", default="auto", metavar="N|auto",
+                    help="device of a capture given without :DEVICE (default auto: for --motion "
+                         f"the first device that moves more than {qopt.MOVE_DEG:g} deg within "
+                         f"the first {qopt.MOVE_WINDOW} records, else 0, as in every tool)")
     ap.add_argument("--lookahead", default="0", help="samples, or milliseconds as e.g. 33ms")
     ap.add_argument("--families", nargs="*", default=None,
                     help="restrict to some of: adaptive kalman oneeuro")
     ap.add_argument("--out", type=Path, default=Path("tuned"), help="output prefix")
     ap.add_argument("--top", type=int, default=5, help="candidates to print")
+    try:
+        argv = qopt.normalize(list(sys.argv[1:] if argv is None else argv),
+                              ("--rest", "--motion", "--device", "--lookahead", "--families",
+                               "--out", "--top"), ("--help", "--version"), settings_words=False)
+    except qopt.OptionError as err:
+        ap.error(str(err))
     args = ap.parse_args(argv)
     try:
-        rest, motion = qd.load_stream(args.rest), qd.load_stream(args.motion)
+        rest = _load(args.rest, args.device, still=True)
+        motion = _load(args.motion, args.device, still=False)
         h = lookahead_samples(args.lookahead, motion)
         if h < 0:
             raise ValueError("the look-ahead must be >= 0")
