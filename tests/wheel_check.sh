@@ -31,7 +31,7 @@ env -u QFILTER_LIB QF_WHEEL_TEST=1 QF_ROOT="$root" QF_BUILD="$build" \
     "$vpy" -m pytest -q -p no:cacheprovider tests
 # two CLIs from the venv: qf-eval (through the binding) and qf-replay (bundled binary)
 env -u QFILTER_LIB "$tmp/venv/bin/qf-eval" --json "$root/captures/synth_default.pss" \
-    --truth "$root/captures/synth_default.truth.csv" --device 1 --filter spfir --predict 2 > eval.json
+    truth="$root/captures/synth_default.truth.csv" filter=spfir predict=2 > eval.json
 "$vpy" -c 'import json, sys; r = json.load(open("eval.json")); print("qf-eval:", r); sys.exit(0 if 0 < r["truth_rms_deg"] < 5 else 1)'
-env -u QFILTER_LIB "$tmp/venv/bin/qf-replay" --list-filters
+env -u QFILTER_LIB "$tmp/venv/bin/qf-replay" --version
 echo "wheel check passed"

@@ -11,15 +11,17 @@ from __future__ import annotations
 import ctypes as C
 import os
 from pathlib import Path
+from typing import List, Optional, Tuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 _HERE = Path(__file__).resolve().parent
 _ROOT = _HERE.parents[1]
 LIB_NAME = "libqfilter.so"
 
 
-def library_candidates() -> list:
+def library_candidates() -> List[Path]:
     """Where the library is looked for, in order (see the module text)."""
     out = [_HERE / LIB_NAME]
     env = os.environ.get("QFILTER_LIB")
@@ -186,7 +188,7 @@ class QfError(ValueError):
 _CHAIN_SIZE = lib.qf_chain_sizeof()
 
 
-def parse_config(settings: str):
+def parse_config(settings: str) -> C.Array:
     """A qf_config buffer from settings text ("spfir predict=2"), parsed by
     the library's qf_config_parse on top of the defaults."""
     cfg = (C.c_char * _CHAIN_SIZE)()
@@ -213,7 +215,7 @@ def make_sample(t_ns: int, q, p=None, flags: int = 0) -> Sample:
 class Chain:
     """A filter chain built from settings text, e.g. "spfir predict=2"."""
 
-    def __init__(self, settings: str = "none"):
+    def __init__(self, settings: str = "none") -> None:
         self._cfg = parse_config(settings)
         self._chain = (C.c_char * _CHAIN_SIZE)()
         st = lib.qf_chain_init(self._chain, self._cfg)
@@ -224,18 +226,20 @@ class Chain:
     def reset(self) -> None:
         lib.qf_chain_reset(self._chain)
 
-    def step(self, t_ns: int, q, p=None, flags: int = 0):
+    def step(self, t_ns: int, q: ArrayLike, p: Optional[ArrayLike] = None,
+             flags: int = 0) -> Tuple[int, np.ndarray, np.ndarray]:
         s = make_sample(t_ns, q, p, flags)
         out = Pose()
         st = lib.qf_chain_step(self._chain, C.byref(s), C.byref(out))
         return st, out.q.to_np(), out.p.to_np()
 
-    def peek(self, tau: float):
+    def peek(self, tau: float) -> Tuple[int, np.ndarray, np.ndarray]:
         out = Pose()
         st = lib.qf_chain_peek(self._chain, tau, C.byref(out))
         return st, out.q.to_np(), out.p.to_np()
 
-    def run(self, t_ns, q, p=None, flags=None):
+    def run(self, t_ns: ArrayLike, q: ArrayLike, p: Optional[ArrayLike] = None,
+            flags: Optional[ArrayLike] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Filter whole arrays in one C call (qf_chain_run): t_ns (N,), q (N,4),
         p (N,3) or None, flags (N,) or None (default: QF_SAMPLE_POSITION when
         p is given). Returns (status (N,) int32, q_out (N,4), p_out (N,3)),
@@ -244,7 +248,8 @@ class Chain:
         out = out.astype(np.float64)
         return st, out[:, :4], out[:, 4:7]
 
-    def run_f32(self, t_ns, q, p=None, flags=None):
+    def run_f32(self, t_ns: ArrayLike, q: ArrayLike, p: Optional[ArrayLike] = None,
+                flags: Optional[ArrayLike] = None) -> Tuple[np.ndarray, np.ndarray]:
         """As run, the outputs as the library wrote them: (status (N,) int32,
         out (N,7) float32 = qw qx qy qz px py pz)."""
         rec = _samples(t_ns, q, p, flags)
@@ -302,7 +307,8 @@ assert (Sample.t_ns.offset, Sample.q.offset, Sample.p.offset, Sample.flags.offse
         C.sizeof(Sample), C.sizeof(Pose)) == (0, 8, 24, 36, 40, 28), "qf_sample layout"
 
 
-def _samples(t_ns, q, p=None, flags=None) -> np.ndarray:
+def _samples(t_ns: ArrayLike, q: ArrayLike, p: Optional[ArrayLike] = None,
+             flags: Optional[ArrayLike] = None) -> np.ndarray:
     """qf_sample records of whole arrays, as an (N, 10) float32 buffer with
     qf_sample's layout (float64 inputs rounded to float32 as a C cast does)."""
     t = np.asarray(t_ns, dtype=np.int64).reshape(-1)

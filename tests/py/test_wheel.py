@@ -145,7 +145,7 @@ def test_bundled_tool_runs_when_installed(capture):
     ref = BUILD / "qf-replay"
     if not ref.is_file():
         pytest.skip(f"{ref} not built")
-    args = ["--filter", "spfir", "--predict", "2", "--device", "1", str(CAPTURE)]
+    args = ["--filter", "spfir", "predict=2", str(CAPTURE)]
     a = subprocess.run([str(exe), *args], capture_output=True, timeout=60)
     b = subprocess.run([str(ref), *args], capture_output=True, timeout=60)
     assert a.returncode == 0 and b.returncode == 0, (a.stderr, b.stderr)
