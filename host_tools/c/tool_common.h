@@ -76,8 +76,8 @@ static inline int qft_is_key(const char *family, const char *key)
     const char *lists[2] = {qft_family_keys(family), QFT_CHAIN_KEYS};
     size_t n = strlen(key);
     for (int l = 0; l < 2; l++) {
-        const char *p = lists[l];
-        while (p && *p) {
+        const char *p = lists[l] ? lists[l] : "";
+        while (*p) {
             size_t w = strcspn(p, ",");
             if (w == n && strncmp(p, key, n) == 0) return 1;
             p += w;

@@ -313,7 +313,7 @@ static int normalize_args(int argc, char **argv, char **out, int cap, char *buf,
             value = argv[++i];
         }
         int w = opt ? snprintf(buf + used, buf_cap - used, "--%s", nm)
-                    : snprintf(buf + used, buf_cap - used, "%s=%s", nm, value);
+                    : snprintf(buf + used, buf_cap - used, "%s=%s", nm, value ? value : "");
         if (w < 0 || (size_t)w >= buf_cap - used) return -1;
         for (char *c = buf + used + 2; opt && *c; c++)
             *c = *c == '_' ? '-' : *c;
