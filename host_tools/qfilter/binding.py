@@ -222,6 +222,7 @@ class Chain:
         if st:
             raise QfError(f"init failed: {status_str(st)}")
         self.settings = settings
+        self._bufs: List[Optional[np.ndarray]] = [None, None]  # run()'s scratch, _run
 
     def reset(self) -> None:
         lib.qf_chain_reset(self._chain)
@@ -244,7 +245,7 @@ class Chain:
         p (N,3) or None, flags (N,) or None (default: QF_SAMPLE_POSITION when
         p is given). Returns (status (N,) int32, q_out (N,4), p_out (N,3)),
         float64 holding the library's float32 outputs exactly."""
-        st, out = self.run_f32(t_ns, q, p, flags)
+        st, out = self._run(t_ns, q, p, flags, scratch_out=True)
         out = out.astype(np.float64)
         return st, out[:, :4], out[:, 4:7]
 
@@ -252,15 +253,27 @@ class Chain:
                 flags: Optional[ArrayLike] = None) -> Tuple[np.ndarray, np.ndarray]:
         """As run, the outputs as the library wrote them: (status (N,) int32,
         out (N,7) float32 = qw qx qy qz px py pz)."""
-        rec = _samples(t_ns, q, p, flags)
+        return self._run(t_ns, q, p, flags, scratch_out=False)
+
+    def _run(self, t_ns, q, p, flags, scratch_out: bool):
+        # the qf_sample buffer (and run()'s float32 output) are kept between
+        # calls: fresh multi-megabyte arrays cost a page fault per 4 KiB,
+        # about as much as a cheap filter's step (make bench)
+        rec = _samples(t_ns, q, p, flags, self._scratch(0, len(np.asarray(t_ns).reshape(-1))))
         n = len(rec)
-        out = np.empty((n, 7), dtype=np.float32)
+        out = self._scratch(1, n, 7) if scratch_out else np.empty((n, 7), dtype=np.float32)
         status = np.empty(n, dtype=np.int32)
         st = lib.qf_chain_run(self._chain, rec.ctypes.data, n, out.ctypes.data,
                               status.ctypes.data)
         if st:
             raise QfError(f"qf_chain_run: {status_str(st)}")
         return status, out
+
+    def _scratch(self, k: int, n: int, width: int = 10) -> np.ndarray:
+        b = self._bufs[k]
+        if b is None or len(b) < n:
+            b = self._bufs[k] = np.empty((max(n, 1), width), dtype=np.float32)
+        return b[:n]
 
 
 # ---- fixed-point build (include/qfilter/fx*.h) -------------------------------
@@ -308,15 +321,18 @@ assert (Sample.t_ns.offset, Sample.q.offset, Sample.p.offset, Sample.flags.offse
 
 
 def _samples(t_ns: ArrayLike, q: ArrayLike, p: Optional[ArrayLike] = None,
-             flags: Optional[ArrayLike] = None) -> np.ndarray:
+             flags: Optional[ArrayLike] = None, buf: Optional[np.ndarray] = None) -> np.ndarray:
     """qf_sample records of whole arrays, as an (N, 10) float32 buffer with
-    qf_sample's layout (float64 inputs rounded to float32 as a C cast does)."""
+    qf_sample's layout (float64 inputs rounded to float32 as a C cast does),
+    written into buf when given."""
     t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
     n = len(t)
     q = np.asarray(q)
     if q.shape != (n, 4):
         raise ValueError(f"q must have shape ({n}, 4), not {q.shape}")
-    buf = np.empty((n, _SAMPLE_WORDS), dtype=np.float32)
+    if buf is None:
+        buf = np.empty((n, _SAMPLE_WORDS), dtype=np.float32)
+    assert buf.shape == (n, _SAMPLE_WORDS) and buf.flags.c_contiguous
     buf[:, 0:2].view(np.int64)[:, 0] = t
     buf[:, 2:6] = q
     fl = buf[:, 9].view(np.uint32)

@@ -241,8 +241,7 @@ def test_key_tables_match_the_library():
             qb.parse_config(f"{fam} nosuchkey=1")
     exe = tool("qf-replay")
     res = run([exe, "--list-keys"])
-    if res.returncode != 0:
-        pytest.skip("this qf-replay has no --list-keys")
+    assert res.returncode == 0, res.stderr
     listed = dict(ln.split(": ", 1) if ": " in ln else (ln.rstrip(":"), "")
                   for ln in res.stdout.splitlines())
     assert listed.pop("chain") == ", ".join(qopt.CHAIN_KEYS)

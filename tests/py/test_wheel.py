@@ -137,19 +137,22 @@ def test_missing_library_names_QFILTER_LIB(tmp_path):
 
 
 def test_bundled_tool_runs_when_installed(capture):
-    """The wheel's qf-replay console script (its bundled binary) gives the
-    same CSV as build/qf-replay."""
-    if not IN_WHEEL:
-        pytest.skip("only from the wheel's venv (make test-wheel)")
-    exe = Path(sys.executable).parent / "qf-replay"
+    """The qf-replay entry point (qfilter._tools: the wheel's bundled binary,
+    else build/qf-replay) gives the same CSV as build/qf-replay; from the
+    wheel's venv also through its console script."""
     ref = BUILD / "qf-replay"
-    if not ref.is_file():
-        pytest.skip(f"{ref} not built")
+    assert ref.is_file(), f"{ref} not built (make tools)"
     args = ["--filter", "spfir", "predict=2", str(CAPTURE)]
-    a = subprocess.run([str(exe), *args], capture_output=True, timeout=60)
-    b = subprocess.run([str(ref), *args], capture_output=True, timeout=60)
-    assert a.returncode == 0 and b.returncode == 0, (a.stderr, b.stderr)
-    assert a.stdout == b.stdout and len(a.stdout.splitlines()) == 1809
+    want = subprocess.run([str(ref), *args], capture_output=True, timeout=60)
+    assert want.returncode == 0, want.stderr
+    assert len(want.stdout.splitlines()) == 1809
+    entry = [sys.executable, "-c", "import sys; from qfilter._tools import qf_replay; "
+             "sys.exit(qf_replay())"]
+    cmds = [entry] + ([[str(Path(sys.executable).parent / "qf-replay")]] if IN_WHEEL else [])
+    for cmd in cmds:
+        got = subprocess.run(cmd + args, capture_output=True, timeout=60)
+        assert got.returncode == 0, (cmd, got.stderr)
+        assert got.stdout == want.stdout, cmd
 
 
 def test_distribution_lists_match():
