@@ -210,6 +210,8 @@ int main(int argc, char **argv)
             if (w < 0 || (size_t)w >= sizeof s->kv) return die(2, "value of %s too long", arg);
             if (generic && !strchr(s->kv, '='))
                 return die(2, "--set needs KEY=VALUE, not '%s'", value);
+            for (char *c = s->kv; *c && *c != '='; c++) /* --set trace-weights=... too */
+                *c = *c == '-' ? '_' : *c;
         }
     }
     if (!capture) {

@@ -243,6 +243,7 @@ static void usage(FILE *f)
           "                         tool: with --in file:, the first device that moves more\n"
           "                         than 5 deg in the first 512 records; else 0)\n"
           "  --KEY VALUE            any settings key, the same as KEY=VALUE (e.g. --predict 2)\n"
+          "  --set KEY=VALUE        the same as KEY=VALUE\n"
           "  --version              print the version and exit\n"
           "Every option is also written NAME=VALUE or --NAME=VALUE ('-' and '_' alike).\n"
           "  --retry-max-ms MS      reconnect backoff cap (default 1000)\n"
@@ -301,8 +302,8 @@ static int normalize_args(int argc, char **argv, char **out, int cap, char *buf,
         for (size_t k = 0; k < sizeof opts / sizeof opts[0]; k++)
             opt |= !strcmp(nm, opts[k]);
         const char *value = eq ? eq + 1 : NULL;
-        if (!opt && (!dashed || !strcmp(nm, "help") || !strcmp(nm, "version"))) {
-            out[n++] = argv[i]; /* a settings word as it is, or a flag */
+        if (!opt && dashed && (!strcmp(nm, "help") || !strcmp(nm, "version"))) {
+            out[n++] = argv[i]; /* a flag */
             continue;
         }
         if (!opt && !value) {
@@ -312,11 +313,15 @@ static int normalize_args(int argc, char **argv, char **out, int cap, char *buf,
             }
             value = argv[++i];
         }
-        int w = opt ? snprintf(buf + used, buf_cap - used, "--%s", nm)
-                    : snprintf(buf + used, buf_cap - used, "%s=%s", nm, value ? value : "");
+        const int set = !opt && !strcmp(nm, "set"); /* --set KEY=VALUE: the word itself */
+        int w = opt   ? snprintf(buf + used, buf_cap - used, "--%s", nm)
+                : set ? snprintf(buf + used, buf_cap - used, "%s", value ? value : "")
+                      : snprintf(buf + used, buf_cap - used, "%s=%s", nm, value ? value : "");
         if (w < 0 || (size_t)w >= buf_cap - used) return -1;
         for (char *c = buf + used + 2; opt && *c; c++)
             *c = *c == '_' ? '-' : *c;
+        for (char *c = buf + used; set && *c && *c != '='; c++)
+            *c = *c == '-' ? '_' : *c;
         out[n++] = buf + used;
         used += (size_t)w + 1;
         if (opt && value) out[n++] = (char *)(uintptr_t)value;

@@ -39,6 +39,8 @@ SPELLINGS = {
     "dashed": [a for k, v in WORDS for a in (f"--{k.replace('_', '-')}", v)],
     "dashed=": [f"--{k}={v}" for k, v in WORDS],
     "words": [f"{k}={v}" for k, v in WORDS],
+    "words-": [f"{k.replace('_', '-')}={v}" for k, v in WORDS],
+    "set": ["--filter", "spfir", *[a for k, v in WORDS[1:] for a in ("--set", f"{k}={v}")]],
 }
 SETTINGS_TEXT = "spfir predict=2 trace_weights=uniform max_gap_ms=300"
 TIMEOUT = 120  # seconds for one tool run (each is a few seconds on an idle machine)
