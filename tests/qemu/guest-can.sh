@@ -10,6 +10,10 @@ CAP=/data/synth_short.pss
 FILTER="--filter oneeuro"
 RATE=400    # records per second sent by the simulator
 SIM_SECS=20 # one simulator run: 724 records at 400/s, about 2 s
+# candump's socket buffer: the default (~200 KiB) overflows when the guest is
+# starved of CPU (a loaded host under TCG) and the recorded log then misses
+# frames; 4 MiB holds a whole run (724 poses x 7 frames)
+CANDUMP_RCVBUF=4194304
 
 ip link add dev vcan0 type vcan && ip link set vcan0 mtu 72 && ip link set vcan0 up || {
     echo "CASE vcan_setup FAIL"
@@ -66,7 +70,7 @@ same() {
 }
 
 # 1. classic CAN, two devices, fragments interleaved; candump -L records it
-candump -L vcan0 >/tmp/classic.log &
+candump -L -r $CANDUMP_RCVBUF vcan0 >/tmp/classic.log &
 CD=$!
 start_bridges classic $FILTER
 sim --out can:vcan0 --interleave --rate $RATE $CAP 2>/tmp/classic.sim
@@ -76,7 +80,7 @@ same classic 0 /tmp/ref0.csv
 same classic 1 /tmp/ref1.csv
 
 # 2. CAN FD, one 48-byte frame per pose (the bridge input takes both kinds)
-candump -L vcan0 >/tmp/fd.log &
+candump -L -r $CANDUMP_RCVBUF vcan0 >/tmp/fd.log &
 CD=$!
 start_bridges fd $FILTER
 sim --out can:vcan0,fd --rate $RATE $CAP 2>/tmp/fd.sim
@@ -140,7 +144,7 @@ for tag in classic fd; do
         if cmp -s /tmp/candump_$tag.$d.csv /tmp/ref$d.csv; then
             pass "candump_${tag}_dev$d" "qf-replay of the candump -L log equals qf-replay of the capture"
         else
-            fail "candump_${tag}_dev$d" "$(head -c 200 /tmp/candump_$tag.err)"
+            fail "candump_${tag}_dev$d" "$(wc -l </tmp/candump_$tag.$d.csv) vs $(wc -l </tmp/ref$d.csv) lines, $(wc -l </tmp/$tag.log) frames logged; $(head -c 200 /tmp/candump_$tag.err)"
         fi
     done
 done
@@ -181,7 +185,7 @@ fi
 # recorded by candump -L and read back by the C capture reader (qfc-dump):
 # every device's filtered quaternions and times are qf-replay's
 ip link add dev vcan1 type vcan && ip link set vcan1 mtu 72 && ip link set vcan1 up
-candump -L vcan1 >/tmp/out.log &
+candump -L -r $CANDUMP_RCVBUF vcan1 >/tmp/out.log &
 CD=$!
 qf-bridge --in can:vcan0 --out can:vcan1,fd $FILTER 2>/tmp/bout.err &
 B0=$!
