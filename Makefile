@@ -55,14 +55,24 @@ help:
 
 lib: $(BUILD)/libqfilter.a $(BUILD)/libqfilter.so
 
+# Release and SONAME number from include/qfilter/version.h (read by CMake too):
+# libqfilter.so.VERSION, SONAME libqfilter.so.QF_ABI_VERSION, two symlinks.
+VERSION   := $(shell sed -n 's/^\#define QF_VERSION_STRING *"\(.*\)".*/\1/p' include/qfilter/version.h)
+SOVERSION := $(shell sed -n 's/^\#define QF_ABI_VERSION *\([0-9]*\).*/\1/p' include/qfilter/version.h)
+SONAME    := libqfilter.so.$(SOVERSION)
+
 $(BUILD)/obj/%.o: src/%.c $(wildcard include/qfilter/*.h src/*.h) | $(BUILD)/obj
 	$(CC) $(QF_CFLAGS) -fPIC -fstack-usage -c $< -o $@
 
 $(BUILD)/libqfilter.a: $(LIB_OBJ)
 	rm -f $@ && ar rcs $@ $^
 
-$(BUILD)/libqfilter.so: $(LIB_OBJ)
-	$(CC) -shared -o $@ $^ $(LDLIBS)
+$(BUILD)/libqfilter.so.$(VERSION): $(LIB_OBJ)
+	$(CC) -shared -Wl,-soname,$(SONAME) -o $@ $^ $(LDLIBS)
+
+$(BUILD)/libqfilter.so: $(BUILD)/libqfilter.so.$(VERSION)
+	ln -sf libqfilter.so.$(VERSION) $(BUILD)/$(SONAME)
+	ln -sf $(SONAME) $@
 
 $(BUILD)/obj $(BUILD)/tests $(ASAN_DIR)/obj $(ASAN_DIR)/tests:
 	mkdir -p $@
@@ -264,25 +274,46 @@ sizes: lib $(BENCH_DIR)/sizes
 	@$(PYTHON) tests/bench/stack_depth.py $(BUILD)/obj $(CI_DIR)
 
 # ---- install ---------------------------------------------------------------
-VERSION := 0.1.0
 # qfilter.pc is generated at install time: it names the PREFIX of this install.
-install: lib
-	install -d $(DESTDIR)$(PREFIX)/include/qfilter $(DESTDIR)$(PREFIX)/lib/pkgconfig
+# The tools go to bin/ (qf-view and the demo run qf-replay from there).
+INSTALL_TOOLS := qf-replay qfc-dump qf-bridge qf-tracker-sim
+install: lib tools
+	install -d $(DESTDIR)$(PREFIX)/include/qfilter $(DESTDIR)$(PREFIX)/lib/pkgconfig \
+	  $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/doc/qfilter
 	install -m 644 include/qfilter/*.h include/qfilter/families.def $(DESTDIR)$(PREFIX)/include/qfilter/
 	install -m 644 $(BUILD)/libqfilter.a $(DESTDIR)$(PREFIX)/lib/libqfilter.a
-	install -m 755 $(BUILD)/libqfilter.so $(DESTDIR)$(PREFIX)/lib/libqfilter.so
+	install -m 755 $(BUILD)/libqfilter.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/libqfilter.so.$(VERSION)
+	ln -sf libqfilter.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/$(SONAME)
+	ln -sf $(SONAME) $(DESTDIR)$(PREFIX)/lib/libqfilter.so
+	install -m 755 $(addprefix $(BUILD)/,$(INSTALL_TOOLS)) $(DESTDIR)$(PREFIX)/bin/
+	install -m 644 LICENSE NOTICE $(DESTDIR)$(PREFIX)/share/doc/qfilter/
 	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' qfilter.pc.in \
 	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc
+	@echo "installed in $(PREFIX); if programs cannot find $(SONAME) at run time, run ldconfig" \
+	  "(system prefixes) or link them with -Wl,-rpath,$(PREFIX)/lib"
 
 uninstall:
 	rm -f $(addprefix $(DESTDIR)$(PREFIX)/include/qfilter/,$(notdir $(wildcard include/qfilter/*.h)) families.def)
 	-rmdir $(DESTDIR)$(PREFIX)/include/qfilter 2>/dev/null
 	rm -f $(DESTDIR)$(PREFIX)/lib/libqfilter.a $(DESTDIR)$(PREFIX)/lib/libqfilter.so \
-	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc
+	      $(DESTDIR)$(PREFIX)/lib/$(SONAME) $(DESTDIR)$(PREFIX)/lib/libqfilter.so.$(VERSION) \
+	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc $(addprefix $(DESTDIR)$(PREFIX)/bin/,$(INSTALL_TOOLS)) \
+	      $(DESTDIR)$(PREFIX)/share/doc/qfilter/LICENSE $(DESTDIR)$(PREFIX)/share/doc/qfilter/NOTICE
+	-rmdir $(DESTDIR)$(PREFIX)/share/doc/qfilter 2>/dev/null
 
 # install into a temporary prefix, build a program with pkg-config, run it, uninstall
 test-install: lib
 	tests/install_check.sh "$(MAKE)" "$(CC)"
+
+# an application with other capacities than the library gets QF_ERR_ABI
+.PHONY: test-abi
+test-abi: lib
+	sh tests/abi_check.sh "$(CC)" $(BUILD)/libqfilter.a $(BUILD)/abi
+
+# a tracked source file without an SPDX line fails (not in `make test` yet)
+.PHONY: check-spdx
+check-spdx:
+	sh tests/check_spdx.sh
 
 # ---- lint, coverage ----------------------------------------------------------
 LINT_FILES := $(wildcard src/*.c src/*.h include/qfilter/*.h tests/c/*.c tests/c/*.h tests/bench/*.c \

@@ -9,20 +9,38 @@
 #define QFI_DEG2RAD   0.017453292519943295f
 #define QFI_MAX_AHEAD 64.0f
 
-const qf_adaptive_settings qf_adaptive_defaults = {
-    16,
-    8,
-    {{{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16}, {1, 2, 3, 4, 5, 6, 7, 8}}},
-    0.0f,
-    0.0f,
-    0.2f,
-    1.5f,
-    6,
-    0,
-    0,
-    {0},
-    {0},
-    QF_GUARD_DEFAULTS_INIT};
+/* The defaults' 16-tap slow ramp needs QF_MAX_TAPS >= 17. With a smaller
+ * capacity they are not truncated: the kernel lengths are 0, which init
+ * rejects (QF_ERR_PARAM), so the family must be given kernels that fit. */
+#if QF_ADAPTIVE_MAX_TAPS >= 16
+#define QFI_DEFAULT_SLOW 16
+#define QFI_DEFAULT_FAST 8
+#define QFI_DEFAULT_KERNELS                                                                        \
+    {                                                                                              \
+        {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16}, { 1, 2, 3, 4, 5, 6, 7, 8 }        \
+    }
+#else
+#define QFI_DEFAULT_SLOW 0
+#define QFI_DEFAULT_FAST 0
+#define QFI_DEFAULT_KERNELS                                                                        \
+    {                                                                                              \
+        {0}, { 0 }                                                                                 \
+    }
+#endif
+
+const qf_adaptive_settings qf_adaptive_defaults = {QFI_DEFAULT_SLOW,
+                                                   QFI_DEFAULT_FAST,
+                                                   {QFI_DEFAULT_KERNELS},
+                                                   0.0f,
+                                                   0.0f,
+                                                   0.2f,
+                                                   1.5f,
+                                                   6,
+                                                   0,
+                                                   0,
+                                                   {0},
+                                                   {0},
+                                                   QF_GUARD_DEFAULTS_INIT};
 
 /* the weight sets must fit the kernels' storage they share */
 typedef char

@@ -64,7 +64,7 @@ qf_status qf_family_from_name(const char *name, qf_family *family)
     return QF_ERR_PARAM;
 }
 
-qf_status qf_config_defaults(qf_config *c, qf_family family)
+qf_status(qf_config_defaults)(qf_config *c, qf_family family)
 {
     if (!c) return QF_ERR_NULL;
     if ((unsigned)family >= QF_FILTER_COUNT) return QF_ERR_PARAM;
@@ -88,7 +88,7 @@ static qf_status set_trace_weights(qf_config *c, const char *v)
     return QF_OK;
 }
 
-qf_status qf_config_set(qf_config *c, const char *key, const char *value)
+qf_status(qf_config_set)(qf_config *c, const char *key, const char *value)
 {
     if (!c || !key || !value) return QF_ERR_NULL;
     if ((unsigned)c->family >= QF_FILTER_COUNT) return QF_ERR_PARAM;
@@ -113,7 +113,7 @@ qf_status qf_config_set(qf_config *c, const char *key, const char *value)
 
 static int is_space(char ch) { return ch == ' ' || ch == '\t' || ch == '\n' || ch == '\r'; }
 
-qf_status qf_config_parse(qf_config *c, const char *text, size_t *err_pos)
+qf_status(qf_config_parse)(qf_config *c, const char *text, size_t *err_pos)
 {
     if (!c || !text) return QF_ERR_NULL;
     qf_config work = *c;
@@ -144,10 +144,10 @@ qf_status qf_config_parse(qf_config *c, const char *text, size_t *err_pos)
         if (!eq) {
             qf_family fam;
             st = first ? qf_family_from_name(tok, &fam) : QF_ERR_PARAM;
-            if (st == QF_OK) st = qf_config_defaults(&work, fam);
+            if (st == QF_OK) st = (qf_config_defaults)(&work, fam);
         } else {
             *eq = '\0';
-            st = qf_config_set(&work, tok, eq + 1);
+            st = (qf_config_set)(&work, tok, eq + 1);
         }
         if (st != QF_OK) {
             if (err_pos) *err_pos = start;
@@ -159,7 +159,7 @@ qf_status qf_config_parse(qf_config *c, const char *text, size_t *err_pos)
     return QF_OK;
 }
 
-qf_status qf_chain_init(qf_chain *ch, const qf_config *c)
+qf_status(qf_chain_init)(qf_chain *ch, const qf_config *c)
 {
     if (!ch || !c) return QF_ERR_NULL;
     if ((unsigned)c->family >= QF_FILTER_COUNT) return QF_ERR_PARAM;
@@ -174,6 +174,51 @@ qf_status qf_chain_init(qf_chain *ch, const qf_config *c)
     }
     ch->config = cfg;
     return QF_OK;
+}
+
+/* The ABI-checked forms (chain.h): the caller's build values against ours. */
+static int abi_matches(int abi_version, int max_taps, int max_trace, size_t config_size)
+{
+    return qf_abi_check_(abi_version, max_taps, max_trace) == QF_OK &&
+           config_size == sizeof(qf_config);
+}
+
+qf_status qf_config_defaults_abi(qf_config *c, qf_family family, int abi_version, int max_taps,
+                                 int max_trace, size_t config_size)
+{
+    if (!abi_matches(abi_version, max_taps, max_trace, config_size)) return QF_ERR_ABI;
+    return (qf_config_defaults)(c, family);
+}
+
+qf_status qf_config_set_abi(qf_config *c, const char *key, const char *value, int abi_version,
+                            int max_taps, int max_trace, size_t config_size)
+{
+    if (!abi_matches(abi_version, max_taps, max_trace, config_size)) return QF_ERR_ABI;
+    return (qf_config_set)(c, key, value);
+}
+
+qf_status qf_config_parse_abi(qf_config *c, const char *text, size_t *err_pos, int abi_version,
+                              int max_taps, int max_trace, size_t config_size)
+{
+    if (!abi_matches(abi_version, max_taps, max_trace, config_size)) {
+        if (err_pos) *err_pos = 0;
+        return QF_ERR_ABI;
+    }
+    return (qf_config_parse)(c, text, err_pos);
+}
+
+qf_status qf_chain_init_abi(qf_chain *ch, const qf_config *c, int abi_version, int max_taps,
+                            int max_trace, size_t chain_size, size_t config_size)
+{
+    if (!ch || !c) return QF_ERR_NULL;
+    if (!abi_matches(abi_version, max_taps, max_trace, config_size) ||
+        chain_size != sizeof(qf_chain)) {
+        /* config.family is the first member of every build's qf_chain: an
+         * out-of-range family makes step and reset refuse the chain */
+        ch->config.family = QF_FILTER_COUNT;
+        return QF_ERR_ABI;
+    }
+    return (qf_chain_init)(ch, c);
 }
 
 void qf_chain_reset(qf_chain *ch)
@@ -198,8 +243,10 @@ qf_status qf_chain_step(qf_chain *ch, const qf_sample *in, qf_pose *out)
 qf_status qf_chain_peek(const qf_chain *ch, float tau, qf_pose *out)
 {
     if (!ch || !out) return QF_ERR_NULL;
+    if ((unsigned)ch->config.family >= QF_FILTER_COUNT) return QF_ERR_PARAM;
     if (ch->config.predict) return qf_predict_peek(&ch->predictor, tau, out);
     return QF_ERR_PARAM;
 }
 
 size_t qf_chain_sizeof(void) { return sizeof(qf_chain); }
+size_t qf_config_sizeof(void) { return sizeof(qf_config); }

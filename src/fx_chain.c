@@ -10,7 +10,7 @@ int qf_fx_family_supported(qf_family family)
            family == QF_FILTER_DES || family == QF_FILTER_KALMAN || family == QF_FILTER_ONEEURO;
 }
 
-qf_status qf_fx_chain_init(qf_fx_chain *ch, const qf_config *c)
+qf_status(qf_fx_chain_init)(qf_fx_chain *ch, const qf_config *c)
 {
     if (!ch || !c) return QF_ERR_NULL;
     if (!qf_fx_family_supported(c->family)) return QF_ERR_PARAM;
@@ -60,6 +60,20 @@ qf_status qf_fx_chain_init(qf_fx_chain *ch, const qf_config *c)
     if (st != QF_OK) return st;
     if (c->predict) return qf_fx_predict_init(&ch->predictor, &c->predictor);
     return QF_OK;
+}
+
+qf_status qf_fx_chain_init_abi(qf_fx_chain *ch, const qf_config *c, int abi_version, int max_taps,
+                               int max_trace, size_t chain_size, size_t config_size)
+{
+    if (!ch || !c) return QF_ERR_NULL;
+    if (qf_abi_check_(abi_version, max_taps, max_trace) != QF_OK ||
+        chain_size != sizeof(qf_fx_chain) || config_size != sizeof(qf_config)) {
+        /* the first two members in every build: step and reset then refuse it */
+        ch->family = QF_FILTER_COUNT;
+        ch->predict = 0;
+        return QF_ERR_ABI;
+    }
+    return (qf_fx_chain_init)(ch, c);
 }
 
 void qf_fx_chain_reset(qf_fx_chain *ch)

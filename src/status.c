@@ -25,10 +25,15 @@ const char *qf_status_str(qf_status s)
         return "err_null";
     case QF_ERR_PARAM:
         return "err_param";
+    case QF_ERR_ABI:
+        return "err_abi";
     }
     return "unknown";
 }
 
 int qf_status_is_reject(qf_status s) { return s >= QF_REJECT_NONFINITE && s <= QF_REJECT_LOST; }
-int qf_status_is_error(qf_status s) { return s == QF_ERR_NULL || s == QF_ERR_PARAM; }
+int qf_status_is_error(qf_status s)
+{
+    return s == QF_ERR_NULL || s == QF_ERR_PARAM || s == QF_ERR_ABI;
+}
 int qf_status_is_reset(qf_status s) { return s == QF_RESET_JUMP || s == QF_RESET_GAP; }

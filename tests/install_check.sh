@@ -34,12 +34,21 @@ PROG
 # shellcheck disable=SC2046
 $cc -std=c99 -Wall -Werror "$prefix/use_qfilter.c" -o "$prefix/use_shared" $(pkg-config --cflags --libs qfilter)
 LD_LIBRARY_PATH="$prefix/lib" "$prefix/use_shared"
+# the SONAME and its links, and the program records the SONAME
+readelf -d "$prefix/lib/libqfilter.so" | grep -q 'Library soname: \[libqfilter.so.0\]'
+[ -L "$prefix/lib/libqfilter.so" ] && [ -L "$prefix/lib/libqfilter.so.0" ]
+readelf -d "$prefix/use_shared" | grep -q 'Shared library: \[libqfilter.so.0\]'
+# the tools are installed and run
+for t in qf-replay qfc-dump qf-bridge qf-tracker-sim; do
+    [ -x "$prefix/bin/$t" ] || { echo "not installed: bin/$t" >&2; exit 1; }
+done
+"$prefix/bin/qf-replay" --help > /dev/null
 # shellcheck disable=SC2046
 $cc -std=c99 -Wall -Werror "$prefix/use_qfilter.c" -o "$prefix/use_static" $(pkg-config --cflags qfilter) \
     "$prefix/lib/libqfilter.a" $(pkg-config --static --libs-only-l qfilter | sed 's/-lqfilter//')
 "$prefix/use_static"
 $make_cmd --no-print-directory uninstall PREFIX="$prefix" > /dev/null
-left=$(find "$prefix" -type f ! -name 'use_*' | head -5)
+left=$(find "$prefix" ! -type d ! -name 'use_*' | head -5)
 if [ -n "$left" ]; then
     echo "uninstall left files behind: $left" >&2
     exit 1

@@ -21,6 +21,7 @@
 
 #include <stddef.h>
 
+#include "qfilter/version.h"
 /* one include per family of families.def */
 #include "qfilter/none.h"
 #include "qfilter/des.h"
@@ -77,15 +78,40 @@ qf_status qf_config_set(qf_config *c, const char *key, const char *value);
  * selects that family's defaults first. On error *c is unchanged and, if
  * err_pos is not NULL, *err_pos is the offset of the offending token. */
 qf_status qf_config_parse(qf_config *c, const char *text, size_t *err_pos);
-
 qf_status qf_chain_init(qf_chain *ch, const qf_config *c);
+
+/* ABI-checked forms (qfilter/version.h). In C and C++ the five calls above
+ * are macros over these, passing what the caller was compiled with; on a
+ * mismatch they return QF_ERR_ABI and touch nothing (qf_chain_init_abi
+ * only marks the chain unusable: its first int, so that a later
+ * qf_chain_step returns QF_ERR_PARAM). The plain functions stay exported
+ * for bindings that allocate by qf_chain_sizeof() and qf_config_sizeof(). */
+qf_status qf_config_defaults_abi(qf_config *c, qf_family family, int abi_version, int max_taps,
+                                 int max_trace, size_t config_size);
+qf_status qf_config_set_abi(qf_config *c, const char *key, const char *value, int abi_version,
+                            int max_taps, int max_trace, size_t config_size);
+qf_status qf_config_parse_abi(qf_config *c, const char *text, size_t *err_pos, int abi_version,
+                              int max_taps, int max_trace, size_t config_size);
+qf_status qf_chain_init_abi(qf_chain *ch, const qf_config *c, int abi_version, int max_taps,
+                            int max_trace, size_t chain_size, size_t config_size);
+#define QF_ABI_ARGS_ QF_ABI_VERSION, QF_MAX_TAPS, QF_MAX_TRACE
+#define qf_config_defaults(c, family)                                                              \
+    qf_config_defaults_abi((c), (family), QF_ABI_ARGS_, sizeof(qf_config))
+#define qf_config_set(c, key, value)                                                               \
+    qf_config_set_abi((c), (key), (value), QF_ABI_ARGS_, sizeof(qf_config))
+#define qf_config_parse(c, text, err_pos)                                                          \
+    qf_config_parse_abi((c), (text), (err_pos), QF_ABI_ARGS_, sizeof(qf_config))
+#define qf_chain_init(ch, c)                                                                       \
+    qf_chain_init_abi((ch), (c), QF_ABI_ARGS_, sizeof(qf_chain), sizeof(qf_config))
+
 void qf_chain_reset(qf_chain *ch);
 qf_status qf_chain_step(qf_chain *ch, const qf_sample *in, qf_pose *out);
 /* Run without commit: the current output extrapolated by tau samples
  * (needs the predictor: QF_ERR_PARAM without one). State untouched. */
 qf_status qf_chain_peek(const qf_chain *ch, float tau, qf_pose *out);
-/* sizeof(qf_chain), for bindings that allocate instances. */
+/* sizeof(qf_chain) and sizeof(qf_config), for bindings that allocate instances. */
 size_t qf_chain_sizeof(void);
+size_t qf_config_sizeof(void);
 
 #ifdef __cplusplus
 }

@@ -44,6 +44,13 @@ int qf_fx_family_supported(qf_family family);
  * does). QF_ERR_PARAM for a family without fixed-point build or settings
  * outside the fixed-point bounds (see each fx_<family>.h). */
 qf_status qf_fx_chain_init(qf_fx_chain *ch, const qf_config *c);
+/* ABI-checked form (qfilter/version.h): qf_fx_chain_init() is a macro over
+ * it passing the caller's build values; QF_ERR_ABI on a mismatch, with the
+ * chain marked unusable (family and predict, its first two ints). */
+qf_status qf_fx_chain_init_abi(qf_fx_chain *ch, const qf_config *c, int abi_version, int max_taps,
+                               int max_trace, size_t chain_size, size_t config_size);
+#define qf_fx_chain_init(ch, c)                                                                    \
+    qf_fx_chain_init_abi((ch), (c), QF_ABI_ARGS_, sizeof(qf_fx_chain), sizeof(qf_config))
 void qf_fx_chain_reset(qf_fx_chain *ch);
 qf_status qf_fx_chain_step(qf_fx_chain *ch, const qf_fx_sample *in, qf_fx_pose *out);
 /* Float in, float out (hosts, tests, bindings): converts the sample with

@@ -4,6 +4,7 @@
 #define QFILTER_QFILTER_H
 
 #include "qfilter/types.h"
+#include "qfilter/version.h"
 #include "qfilter/quat.h"
 #include "qfilter/guard.h"
 #include "qfilter/kernel.h"

@@ -75,7 +75,10 @@ typedef enum qf_status {
     QF_REJECT_TIME = 7,      /* timestamp repeated or went backwards */
     QF_REJECT_LOST = 8,      /* QF_SAMPLE_LOST set by the tracker */
     QF_ERR_NULL = 16,        /* a required pointer was NULL */
-    QF_ERR_PARAM = 17        /* invalid settings or argument */
+    QF_ERR_PARAM = 17,       /* invalid settings or argument */
+    QF_ERR_ABI = 18          /* the caller was compiled with other capacities
+                                (QF_MAX_*) or another QF_ABI_VERSION than the
+                                library: nothing was done (qfilter/version.h) */
 } qf_status;
 
 /* Short lower-case name of a status ("ok", "warmup", "reject_time", ...). */
@@ -87,12 +90,25 @@ int qf_status_is_error(qf_status s);
 /* 1 for QF_RESET_*, else 0. */
 int qf_status_is_reset(qf_status s);
 
-/* Compile-time capacity of every filter; instances are sized by these. */
+/* Compile-time capacity of every filter; instances are sized by these.
+ * Define them the same for the library and every file that includes its
+ * headers (CMake and the Makefile pass them; qf_chain_init() checks them,
+ * QF_ERR_ABI). Accepted: 5 <= QF_MAX_TAPS <= 255 (the default kernels have
+ * 5 taps; the adaptive family's defaults need 17, below that its defaults
+ * are QF_ERR_PARAM and it takes explicit kernels), 5 <= QF_MAX_TRACE <= 255
+ * (the predictor's default trace is 5). Costs per tap and per trace entry:
+ * docs/firmware.md. */
 #ifndef QF_MAX_TAPS
 #define QF_MAX_TAPS 33 /* kernel length L + R + 1 */
 #endif
 #ifndef QF_MAX_TRACE
 #define QF_MAX_TRACE 64 /* velocity-extrapolation trace length n */
+#endif
+#if QF_MAX_TAPS < 5 || QF_MAX_TAPS > 255
+#error "QF_MAX_TAPS must be in 5..255 (qfilter/types.h)"
+#endif
+#if QF_MAX_TRACE < 5 || QF_MAX_TRACE > 255
+#error "QF_MAX_TRACE must be in 5..255 (qfilter/types.h)"
 #endif
 
 #define QF_STATIC_ASSERT(cond, name) typedef char qf_static_assert_##name[(cond) ? 1 : -1]

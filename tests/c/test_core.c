@@ -1,6 +1,7 @@
 /* The shared core: status vocabulary, settings parsers, the registry/chain,
  * the identity filter and the velocity-extrapolation predictor (thesis
  * §4.3.2). */
+#include <stdio.h>
 #include <string.h>
 
 #include "parse.h"
@@ -21,8 +22,58 @@ static void test_status_vocabulary(void **state)
     }
     assert_string_equal(qf_status_str(QF_ERR_NULL), "err_null");
     assert_string_equal(qf_status_str(QF_ERR_PARAM), "err_param");
-    assert_true(qf_status_is_error(QF_ERR_NULL) && qf_status_is_error(QF_ERR_PARAM));
+    assert_string_equal(qf_status_str(QF_ERR_ABI), "err_abi");
+    assert_true(qf_status_is_error(QF_ERR_NULL) && qf_status_is_error(QF_ERR_PARAM) &&
+                qf_status_is_error(QF_ERR_ABI));
     assert_string_equal(qf_status_str((qf_status)99), "unknown");
+}
+
+/* The ABI-checked entry points (qfilter/version.h): the caller's build values
+ * must be the library's; any difference is QF_ERR_ABI, nothing written but
+ * the chain's unusable mark. */
+static void test_version_and_abi(void **state)
+{
+    char v[32];
+    snprintf(v, sizeof v, "%d.%d.%d", QF_VERSION_MAJOR, QF_VERSION_MINOR, QF_VERSION_PATCH);
+    assert_string_equal(v, QF_VERSION_STRING);
+    assert_string_equal(qf_version(), QF_VERSION_STRING);
+    assert_int_equal(qf_max_taps(), QF_MAX_TAPS);
+    assert_int_equal(qf_max_trace(), QF_MAX_TRACE);
+    assert_int_equal(qf_abi_version(), QF_ABI_VERSION);
+    assert_int_equal(qf_abi_check(), QF_OK);
+    assert_int_equal(qf_abi_check_(QF_ABI_VERSION + 1, QF_MAX_TAPS, QF_MAX_TRACE), QF_ERR_ABI);
+    assert_int_equal(qf_abi_check_(QF_ABI_VERSION, 9, QF_MAX_TRACE), QF_ERR_ABI);
+    assert_int_equal(qf_abi_check_(QF_ABI_VERSION, QF_MAX_TAPS, 5), QF_ERR_ABI);
+
+    static qf_config c, before;
+    static qf_chain ch;
+    assert_int_equal(qf_config_defaults(&c, QF_FILTER_SPFIR), QF_OK);
+    before = c;
+    assert_int_equal(
+        qf_config_defaults_abi(&c, QF_FILTER_NONE, QF_ABI_VERSION, 9, QF_MAX_TRACE, sizeof c),
+        QF_ERR_ABI);
+    assert_int_equal(
+        qf_config_set_abi(&c, "future", "1", QF_ABI_VERSION, QF_MAX_TAPS, QF_MAX_TRACE, 100),
+        QF_ERR_ABI);
+    size_t err = 7;
+    assert_int_equal(qf_config_parse_abi(&c, "des", &err, QF_ABI_VERSION, QF_MAX_TAPS,
+                                         QF_MAX_TRACE - 1, sizeof c),
+                     QF_ERR_ABI);
+    assert_int_equal(err, 0);
+    assert_memory_equal(&c, &before, sizeof c);
+    assert_int_equal(qf_chain_init_abi(&ch, &c, QF_ABI_VERSION, QF_MAX_TAPS, QF_MAX_TRACE,
+                                       sizeof ch - 4, sizeof c),
+                     QF_ERR_ABI);
+    qf_sample s = {1000, {1.0f, 0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.0f}, 0};
+    qf_pose out;
+    assert_int_equal(qf_chain_step(&ch, &s, &out), QF_ERR_PARAM); /* marked unusable */
+    assert_int_equal(qf_chain_peek(&ch, 1.0f, &out), QF_ERR_PARAM);
+    assert_int_equal(qf_chain_init(&ch, &c), QF_OK); /* the macro passes ours */
+    assert_int_equal(qf_chain_step(&ch, &s, &out), QF_WARMUP);
+    assert_int_equal(
+        qf_chain_init_abi(&ch, &c, QF_ABI_VERSION, 9, QF_MAX_TRACE, sizeof ch, sizeof c),
+        QF_ERR_ABI);
+    assert_int_equal(qf_chain_step(&ch, &s, &out), QF_ERR_PARAM);
 }
 
 static void test_parsers(void **state)
@@ -278,6 +329,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_status_vocabulary),
+        cmocka_unit_test(test_version_and_abi),
         cmocka_unit_test(test_parsers),
         cmocka_unit_test(test_quat_api),
         cmocka_unit_test(test_none_filter),
