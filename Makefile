@@ -9,9 +9,11 @@ PYTHON  ?= python3
 VENV    := .venv
 VPY     := $(VENV)/bin/python
 
-WARN    := -std=c99 -Wall -Wextra -Wpedantic -Werror -Wshadow -Wstrict-prototypes
+# the library's flags, shared with CMakeLists.txt
+include flags.mk
+WARN    := $(QF_STD) $(QF_WARN_FLAGS)
 CFLAGS  ?= -O2
-QF_CFLAGS := $(WARN) $(CFLAGS) -fno-math-errno -Iinclude -Isrc
+QF_CFLAGS := $(WARN) $(CFLAGS) $(QF_RESULT_FLAGS) -Iinclude -Isrc
 LDLIBS  := -lm
 
 LIB_SRC  := $(sort $(wildcard src/*.c))
@@ -26,7 +28,7 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 
 # Debian packages the build and tests need; `make deps` installs missing ones.
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
-            libcmocka-dev pkg-config python3-venv libclang-rt-14-dev \
+            libcmocka-dev pkg-config cmake python3-venv libclang-rt-14-dev \
             gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm chromium \
             qemu-system-x86 busybox-static cpio kmod can-utils libusb-1.0-0-dev
 
@@ -224,6 +226,7 @@ deps:
 test: deps
 	$(MAKE) --no-print-directory lib
 	$(MAKE) --no-print-directory test-install
+	$(MAKE) --no-print-directory test-cmake
 	$(MAKE) --no-print-directory test-clang
 	$(MAKE) --no-print-directory test-c
 	$(MAKE) --no-print-directory test-asan
@@ -277,6 +280,10 @@ sizes: lib $(BENCH_DIR)/sizes
 # qfilter.pc is generated at install time: it names the PREFIX of this install.
 # The tools go to bin/ (qf-view and the demo run qf-replay from there).
 INSTALL_TOOLS := qf-replay qfc-dump qf-bridge qf-tracker-sim
+# consumers are compiled with the library's capacities (types.h defaults here)
+# and its result flags
+QF_CAPS   := $(foreach c,QF_MAX_TAPS QF_MAX_TRACE,-D$(c)=$(shell sed -n 's/^\#define $(c) *\([0-9]*\).*/\1/p' include/qfilter/types.h))
+PC_CFLAGS := $(QF_RESULT_FLAGS) $(QF_CAPS)
 install: lib tools
 	install -d $(DESTDIR)$(PREFIX)/include/qfilter $(DESTDIR)$(PREFIX)/lib/pkgconfig \
 	  $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/doc/qfilter
@@ -287,7 +294,8 @@ install: lib tools
 	ln -sf $(SONAME) $(DESTDIR)$(PREFIX)/lib/libqfilter.so
 	install -m 755 $(addprefix $(BUILD)/,$(INSTALL_TOOLS)) $(DESTDIR)$(PREFIX)/bin/
 	install -m 644 LICENSE NOTICE $(DESTDIR)$(PREFIX)/share/doc/qfilter/
-	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' qfilter.pc.in \
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' -e 's|@LIBDIR@|$${exec_prefix}/lib|g' \
+	  -e 's|@INCLUDEDIR@|$${prefix}/include|g' -e 's|@PC_CFLAGS@|$(PC_CFLAGS)|g' qfilter.pc.in \
 	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc
 	@echo "installed in $(PREFIX); if programs cannot find $(SONAME) at run time, run ldconfig" \
 	  "(system prefixes) or link them with -Wl,-rpath,$(PREFIX)/lib"
@@ -309,6 +317,12 @@ test-install: lib
 .PHONY: test-abi
 test-abi: lib
 	sh tests/abi_check.sh "$(CC)" $(BUILD)/libqfilter.a $(BUILD)/abi
+
+# CMake consumers (add_subdirectory, FetchContent, find_package) on the host,
+# M4F and M0+ (QEMU), against the Makefile build's checksums; test-abi first
+.PHONY: test-cmake
+test-cmake: lib test-abi
+	sh tests/cmake/run.sh $(BUILD)/cmake-test "$(CC)" $(BUILD)/libqfilter.a
 
 # a tracked source file without an SPDX line fails (not in `make test` yet)
 .PHONY: check-spdx
@@ -343,9 +357,9 @@ coverage:
 # The SLP vectoriser packs the scalar quaternion algebra of the 1€ step into
 # shuffles: gcc 12 -O2 gives 415 instructions a step with it, 342 without
 # (make bench); the other families gain from it, so this is per file.
-$(BUILD)/obj/oneeuro.o: QF_CFLAGS += -fno-tree-slp-vectorize
 # The same for the Lee-Shin FIR and the predictor, whose quaternion products
 # and logs it packs likewise (gcc 12 -O2, make bench): spfir 425 -> 374
 # instructions a step, spfir predict=2 trace=5 820 -> 742. Their 4-wide tap
-# sums are loops, which the loop vectoriser still handles.
-$(BUILD)/obj/spfir.o $(BUILD)/obj/predict.o: QF_CFLAGS += -fno-tree-slp-vectorize
+# sums are loops, which the loop vectoriser still handles. The list
+# (oneeuro spfir predict) is QF_NO_SLP_SOURCES of flags.mk, CMake's too.
+$(QF_NO_SLP_SOURCES:%=$(BUILD)/obj/%.o): QF_CFLAGS += -fno-tree-slp-vectorize
