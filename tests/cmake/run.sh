@@ -78,6 +78,11 @@ run_consumer() {
     echo "== $name: $(grep '^total' "$out/$name.txt") = the Makefile build's"
 }
 
+# fused multiply-add instructions in the objects (archives) given
+count_fma() {
+    arm-none-eabi-objdump -d "$@" | grep -cE '\svf[mn]?m[as]\.f32' || true
+}
+
 tc="-DCMAKE_TOOLCHAIN_FILE=$src/cmake/arm-none-eabi.cmake"
 for plat in host m4f m0plus; do
     case $plat in
@@ -102,8 +107,9 @@ for plat in host m4f m0plus; do
         build_consumer "$plat-$how" "$how" -DCMAKE_PREFIX_PATH="$out/prefix-$plat" $opts
         check_flags "$plat-$how"
         if [ "$plat" = m4f ]; then
-            n=$(arm-none-eabi-objdump -d "$out/$plat-$how/consumer.elf" | grep -cE '\svf[mn]?m[as]\.f32' || true)
-            [ "$n" -eq 0 ] || fail "$plat-$how: $n fused multiply-adds in the firmware"
+            # the library's and the consumer's code (newlib's libm has FMAs of its own)
+            n=$(count_fma $(find "$out/$plat-$how" -name '*.o') "$out/prefix-$plat/lib/libqfilter.a")
+            [ "$n" -eq 0 ] || fail "$plat-$how: $n fused multiply-adds in the library or the consumer"
         fi
         run_consumer "$plat-$how" "$machine"
     done
@@ -144,11 +150,14 @@ grep -q 'QF_MAX_TAPS=4: must be an integer in 5..255' "$out/caps-bad.log" || fai
 neg="$out/neg-m4f"
 mkdir -p "$neg"
 ccm4="arm-none-eabi-gcc -mthumb -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -O2 -std=gnu11"
+for f in src/*.c tests/cmake/consumer/consumer.c port/cortex-m/startup.c; do
+    # shellcheck disable=SC2086
+    $ccm4 -Iinclude -Isrc -fno-math-errno -c "$f" -o "$neg/$(basename "$f" .c).o"
+done
 # shellcheck disable=SC2086
-$ccm4 -Iinclude -Isrc -fno-math-errno src/*.c tests/cmake/consumer/consumer.c port/cortex-m/startup.c \
-    -nostartfiles --specs=nano.specs --specs=rdimon.specs -Lport/cortex-m -Tmps2-an386.ld \
+$ccm4 "$neg"/*.o -nostartfiles --specs=nano.specs --specs=rdimon.specs -Lport/cortex-m -Tmps2-an386.ld \
     -Wl,--gc-sections -lm -o "$neg/consumer.elf"
-fmas=$(arm-none-eabi-objdump -d "$neg/consumer.elf" | grep -cE '\svf[mn]?m[as]\.f32' || true)
+fmas=$(count_fma "$neg"/*.o)
 timeout "$QEMU_TIMEOUT" qemu-system-arm -M mps2-an386 -nographic -semihosting -kernel "$neg/consumer.elf" \
     > "$neg/out.txt" 2>&1 || true
 grep -q '^total' "$neg/out.txt" || { cat "$neg/out.txt"; fail "negative control: no output"; }
