@@ -226,7 +226,7 @@ deps:
 test: deps
 	$(MAKE) --no-print-directory lib
 	$(MAKE) --no-print-directory test-install
-	$(MAKE) --no-print-directory test-cmake
+	$(MAKE) --no-print-directory test-cmake test-firmware-guide
 	$(MAKE) --no-print-directory test-clang
 	$(MAKE) --no-print-directory test-c
 	$(MAKE) --no-print-directory test-asan
@@ -323,6 +323,12 @@ test-abi: lib
 .PHONY: test-cmake
 test-cmake: lib test-abi
 	sh tests/cmake/run.sh $(BUILD)/cmake-test "$(CC)" $(BUILD)/libqfilter.a
+
+# docs/firmware.md's own blocks: qf-tune header, M4F and M0+ firmware in QEMU
+.PHONY: test-firmware-guide
+test-firmware-guide: lib venv
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) sh tests/firmware_guide.sh $(BUILD)/fwguide \
+	  $(VPY) $(BUILD)/libqfilter.so $(BUILD)/libqfilter.a
 
 # a tracked source file without an SPDX line fails (not in `make test` yet)
 .PHONY: check-spdx

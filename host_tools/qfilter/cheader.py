@@ -179,7 +179,11 @@ def initialisers(settings: str, prefix: str) -> str:
            f'#include "qfilter/{fam}.h"', '#include "qfilter/predict.h"', "",
            f"QF_STATIC_ASSERT(QF_MAX_TAPS >= {_taps_needed(fam, s)}, {prefix}_settings_fit);",
            f"#define {prefix.upper()}_FAMILY QF_FILTER_{fam.upper()}",
-           f"static const qf_{fam}_settings {prefix}_{fam}_settings = {{\n    {fields}}};"]
+           f"static const qf_{fam}_settings {prefix}_{fam}_settings = {{\n    {fields}}};",
+           "/* family-agnostic names of the same, for code that takes whatever was chosen */",
+           f"typedef qf_{fam} {prefix}_filter;",
+           f"#define {prefix.upper()}_INIT(f) qf_{fam}_init((f), &{prefix}_{fam}_settings)",
+           f"#define {prefix.upper()}_STEP qf_{fam}_step"]
     if cfg.predict:
         p = cfg.predictor
         if p.trace > 5:
