@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "parse.h"
+#include "qfilter/fx_chain.h"
 #include "testutil.h"
 
 #define DT_NS 8333333
@@ -74,6 +75,18 @@ static void test_version_and_abi(void **state)
         qf_chain_init_abi(&ch, &c, QF_ABI_VERSION, 9, QF_MAX_TRACE, sizeof ch, sizeof c),
         QF_ERR_ABI);
     assert_int_equal(qf_chain_step(&ch, &s, &out), QF_ERR_PARAM);
+
+    static qf_fx_chain fx;
+    assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
+    assert_int_equal(qf_fx_chain_step_float(&fx, &s, &out), QF_WARMUP);
+    assert_int_equal(qf_fx_chain_init_abi(&fx, &c, QF_ABI_VERSION, QF_MAX_TAPS, QF_MAX_TRACE,
+                                          sizeof fx + 8, sizeof c),
+                     QF_ERR_ABI);
+    s.t_ns += 8333333;
+    assert_int_equal(qf_fx_chain_step_float(&fx, &s, &out), QF_ERR_PARAM); /* marked unusable */
+    assert_int_equal(qf_fx_chain_init_abi(&fx, &c, QF_ABI_VERSION + 1, QF_MAX_TAPS, QF_MAX_TRACE,
+                                          sizeof fx, sizeof c),
+                     QF_ERR_ABI);
 }
 
 static void test_parsers(void **state)

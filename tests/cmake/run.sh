@@ -115,6 +115,23 @@ for plat in host m4f m0plus; do
     done
 done
 
+# the shared library: SONAME libqfilter.so.<QF_ABI_VERSION> and its links,
+# and a find_package consumer linked against it runs (build-tree rpath)
+cmake -S . -B "$out/lib-shared" $gen -DCMAKE_BUILD_TYPE=Release -DBUILD_SHARED_LIBS=ON \
+    -DCMAKE_INSTALL_PREFIX="$out/prefix-shared" > "$out/lib-shared.log" 2>&1 &&
+    cmake --build "$out/lib-shared" -j 2 >> "$out/lib-shared.log" 2>&1 &&
+    cmake --install "$out/lib-shared" >> "$out/lib-shared.log" 2>&1 ||
+    { tail -30 "$out/lib-shared.log"; fail "lib-shared: build or install failed"; }
+abi=$(sed -n 's/^#define QF_ABI_VERSION *\([0-9]*\).*/\1/p' include/qfilter/version.h)
+readelf -d "$out/prefix-shared/lib/libqfilter.so" | grep -q "Library soname: \[libqfilter.so.$abi\]" ||
+    fail "CMake shared library: no SONAME libqfilter.so.$abi"
+[ -L "$out/prefix-shared/lib/libqfilter.so" ] && [ -L "$out/prefix-shared/lib/libqfilter.so.$abi" ] ||
+    fail "CMake shared library: symlinks missing"
+build_consumer shared-find_package find_package -DCMAKE_PREFIX_PATH="$out/prefix-shared"
+readelf -d "$out/shared-find_package/consumer" | grep -q "Shared library: \[libqfilter.so.$abi\]" ||
+    fail "shared consumer does not record libqfilter.so.$abi"
+run_consumer shared-find_package host
+
 # pkg-config of the CMake install: the capacities and the result flags
 PKG_CONFIG_PATH="$out/prefix-host/lib/pkgconfig" pkg-config --cflags qfilter | grep -q -- '-DQF_MAX_TAPS=33' ||
     fail "qfilter.pc of the CMake install lacks -DQF_MAX_TAPS=33"
