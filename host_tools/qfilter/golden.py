@@ -42,7 +42,7 @@ SIZE_LIMIT = 1_000_000  # bytes of captures/ in all
 STATUS_NAMES = {
     0: "ok", 1: "warmup", 2: "reset_jump", 3: "reset_gap", 4: "reject_nonfinite",
     5: "reject_zero", 6: "reject_nonunit", 7: "reject_time", 8: "reject_lost",
-    16: "err_null", 17: "err_param",
+    16: "err_null", 17: "err_param", 18: "err_abi",
 }
 STATUS_CODES = {v: k for k, v in STATUS_NAMES.items()}
 

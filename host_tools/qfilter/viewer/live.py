@@ -48,7 +48,7 @@ LIVE_STREAMS = ("raw", "filtered", "predicted")
 STATUS_NAMES = {
     0: "ok", 1: "warmup", 2: "reset_jump", 3: "reset_gap", 4: "reject_nonfinite",
     5: "reject_zero", 6: "reject_nonunit", 7: "reject_time", 8: "reject_lost",
-    16: "err_null", 17: "err_param",
+    16: "err_null", 17: "err_param", 18: "err_abi",
 }
 WIRE_VERSION = 1
 WIRE_FRAME = struct.Struct("<BBBBIq3f4fI")  # version device flags status seq t_ns p q crc
