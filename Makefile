@@ -9,9 +9,11 @@ PYTHON  ?= python3
 VENV    := .venv
 VPY     := $(VENV)/bin/python
 
-WARN    := -std=c99 -Wall -Wextra -Wpedantic -Werror -Wshadow -Wstrict-prototypes
+# the library's flags, shared with CMakeLists.txt
+include flags.mk
+WARN    := $(QF_STD) $(QF_WARN_FLAGS)
 CFLAGS  ?= -O2
-QF_CFLAGS := $(WARN) $(CFLAGS) -fno-math-errno -Iinclude -Isrc
+QF_CFLAGS := $(WARN) $(CFLAGS) $(QF_RESULT_FLAGS) -Iinclude -Isrc
 LDLIBS  := -lm
 
 # An optional feature found at build time is a stamp: $(call qf_feature,NAME,WHAT)
@@ -35,7 +37,7 @@ TOOL_SRC := $(sort $(wildcard tests/c/tool_*.c))
 
 # Debian packages the build and tests need; `make deps` installs missing ones.
 DEB_PKGS := build-essential clang clang-format clang-tidy cppcheck gcovr valgrind \
-            libcmocka-dev pkg-config python3-venv libclang-rt-14-dev \
+            libcmocka-dev pkg-config cmake python3-venv libclang-rt-14-dev \
             gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm chromium \
             qemu-system-x86 busybox-static cpio kmod can-utils libusb-1.0-0-dev
 
@@ -64,14 +66,24 @@ help:
 
 lib: $(BUILD)/libqfilter.a $(BUILD)/libqfilter.so
 
+# Release and SONAME number from include/qfilter/version.h (read by CMake too):
+# libqfilter.so.VERSION, SONAME libqfilter.so.QF_ABI_VERSION, two symlinks.
+VERSION   := $(shell sed -n 's/^\#define QF_VERSION_STRING *"\(.*\)".*/\1/p' include/qfilter/version.h)
+SOVERSION := $(shell sed -n 's/^\#define QF_ABI_VERSION *\([0-9]*\).*/\1/p' include/qfilter/version.h)
+SONAME    := libqfilter.so.$(SOVERSION)
+
 $(BUILD)/obj/%.o: src/%.c $(wildcard include/qfilter/*.h src/*.h) | $(BUILD)/obj
 	$(CC) $(QF_CFLAGS) -fPIC -fstack-usage -c $< -o $@
 
 $(BUILD)/libqfilter.a: $(LIB_OBJ)
 	rm -f $@ && ar rcs $@ $^
 
-$(BUILD)/libqfilter.so: $(LIB_OBJ)
-	$(CC) -shared -o $@ $^ $(LDLIBS)
+$(BUILD)/libqfilter.so.$(VERSION): $(LIB_OBJ)
+	$(CC) -shared -Wl,-soname,$(SONAME) -o $@ $^ $(LDLIBS)
+
+$(BUILD)/libqfilter.so: $(BUILD)/libqfilter.so.$(VERSION)
+	ln -sf libqfilter.so.$(VERSION) $(BUILD)/$(SONAME)
+	ln -sf $(SONAME) $@
 
 $(BUILD)/obj $(BUILD)/tests $(ASAN_DIR)/obj $(ASAN_DIR)/tests:
 	mkdir -p $@
@@ -248,6 +260,7 @@ deps-build:
 test: deps
 	$(MAKE) --no-print-directory lib
 	$(MAKE) --no-print-directory test-install
+	$(MAKE) --no-print-directory test-cmake test-firmware-guide
 	$(MAKE) --no-print-directory test-clang
 	$(MAKE) --no-print-directory test-c
 	$(MAKE) --no-print-directory test-asan
@@ -301,25 +314,63 @@ sizes: lib $(BENCH_DIR)/sizes
 	@$(PYTHON) tests/bench/stack_depth.py $(BUILD)/obj $(CI_DIR)
 
 # ---- install ---------------------------------------------------------------
-VERSION := 0.1.0
 # qfilter.pc is generated at install time: it names the PREFIX of this install.
-install: lib
-	install -d $(DESTDIR)$(PREFIX)/include/qfilter $(DESTDIR)$(PREFIX)/lib/pkgconfig
+# The tools go to bin/ (qf-view and the demo run qf-replay from there).
+INSTALL_TOOLS := qf-replay qfc-dump qf-bridge qf-tracker-sim
+# consumers are compiled with the library's capacities (types.h defaults here)
+# and its result flags
+QF_CAPS   := $(foreach c,QF_MAX_TAPS QF_MAX_TRACE,-D$(c)=$(shell sed -n 's/^\#define $(c) *\([0-9]*\).*/\1/p' include/qfilter/types.h))
+PC_CFLAGS := $(QF_RESULT_FLAGS) $(QF_CAPS)
+install: lib tools
+	install -d $(DESTDIR)$(PREFIX)/include/qfilter $(DESTDIR)$(PREFIX)/lib/pkgconfig \
+	  $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/doc/qfilter
 	install -m 644 include/qfilter/*.h include/qfilter/families.def $(DESTDIR)$(PREFIX)/include/qfilter/
 	install -m 644 $(BUILD)/libqfilter.a $(DESTDIR)$(PREFIX)/lib/libqfilter.a
-	install -m 755 $(BUILD)/libqfilter.so $(DESTDIR)$(PREFIX)/lib/libqfilter.so
-	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' qfilter.pc.in \
+	install -m 755 $(BUILD)/libqfilter.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/libqfilter.so.$(VERSION)
+	ln -sf libqfilter.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/$(SONAME)
+	ln -sf $(SONAME) $(DESTDIR)$(PREFIX)/lib/libqfilter.so
+	install -m 755 $(addprefix $(BUILD)/,$(INSTALL_TOOLS)) $(DESTDIR)$(PREFIX)/bin/
+	install -m 644 LICENSE NOTICE $(DESTDIR)$(PREFIX)/share/doc/qfilter/
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(VERSION)|g' -e 's|@LIBDIR@|$${exec_prefix}/lib|g' \
+	  -e 's|@INCLUDEDIR@|$${prefix}/include|g' -e 's|@PC_CFLAGS@|$(PC_CFLAGS)|g' qfilter.pc.in \
 	  > $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc
+	@echo "installed in $(PREFIX); if programs cannot find $(SONAME) at run time, run ldconfig" \
+	  "(system prefixes) or link them with -Wl,-rpath,$(PREFIX)/lib"
 
 uninstall:
 	rm -f $(addprefix $(DESTDIR)$(PREFIX)/include/qfilter/,$(notdir $(wildcard include/qfilter/*.h)) families.def)
 	-rmdir $(DESTDIR)$(PREFIX)/include/qfilter 2>/dev/null
 	rm -f $(DESTDIR)$(PREFIX)/lib/libqfilter.a $(DESTDIR)$(PREFIX)/lib/libqfilter.so \
-	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc
+	      $(DESTDIR)$(PREFIX)/lib/$(SONAME) $(DESTDIR)$(PREFIX)/lib/libqfilter.so.$(VERSION) \
+	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/qfilter.pc $(addprefix $(DESTDIR)$(PREFIX)/bin/,$(INSTALL_TOOLS)) \
+	      $(DESTDIR)$(PREFIX)/share/doc/qfilter/LICENSE $(DESTDIR)$(PREFIX)/share/doc/qfilter/NOTICE
+	-rmdir $(DESTDIR)$(PREFIX)/share/doc/qfilter 2>/dev/null
 
 # install into a temporary prefix, build a program with pkg-config, run it, uninstall
 test-install: lib
 	tests/install_check.sh "$(MAKE)" "$(CC)"
+
+# an application with other capacities than the library gets QF_ERR_ABI
+.PHONY: test-abi
+test-abi: lib
+	sh tests/abi_check.sh "$(CC)" $(BUILD)/libqfilter.a $(BUILD)/abi
+
+# CMake consumers (add_subdirectory, FetchContent, find_package) on the host,
+# M4F and M0+ (QEMU), against the Makefile build's checksums; test-abi first
+.PHONY: test-cmake
+test-cmake: lib test-abi
+	sh tests/cmake/run.sh $(BUILD)/cmake-test "$(CC)" $(BUILD)/libqfilter.a
+
+# docs/firmware.md's own blocks: qf-tune header, M4F and M0+ firmware in QEMU
+.PHONY: test-firmware-guide
+test-firmware-guide: lib venv
+	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) sh tests/firmware_guide.sh $(BUILD)/fwguide \
+	  $(VPY) $(BUILD)/libqfilter.so $(BUILD)/libqfilter.a
+
+# a tracked source file without an SPDX line fails (not in `make test` yet)
+.PHONY: check-spdx
+check-spdx:
+	sh tests/check_spdx.sh
 
 # ---- lint, coverage ----------------------------------------------------------
 LINT_FILES := $(wildcard src/*.c src/*.h include/qfilter/*.h tests/c/*.c tests/c/*.h tests/bench/*.c \
@@ -349,9 +400,9 @@ coverage:
 # The SLP vectoriser packs the scalar quaternion algebra of the 1€ step into
 # shuffles: gcc 12 -O2 gives 415 instructions a step with it, 342 without
 # (make bench); the other families gain from it, so this is per file.
-$(BUILD)/obj/oneeuro.o: QF_CFLAGS += -fno-tree-slp-vectorize
 # The same for the Lee-Shin FIR and the predictor, whose quaternion products
 # and logs it packs likewise (gcc 12 -O2, make bench): spfir 425 -> 374
 # instructions a step, spfir predict=2 trace=5 820 -> 742. Their 4-wide tap
-# sums are loops, which the loop vectoriser still handles.
-$(BUILD)/obj/spfir.o $(BUILD)/obj/predict.o: QF_CFLAGS += -fno-tree-slp-vectorize
+# sums are loops, which the loop vectoriser still handles. The list
+# (oneeuro spfir predict) is QF_NO_SLP_SOURCES of flags.mk, CMake's too.
+$(QF_NO_SLP_SOURCES:%=$(BUILD)/obj/%.o): QF_CFLAGS += -fno-tree-slp-vectorize
