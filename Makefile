@@ -92,7 +92,7 @@ HOST_DIR   := host_tools/c
 HOST_HDR   := $(HOST_DIR)/capture.h port/wire/can.h port/wire/wire.h
 HOST_FLAGS := -I$(HOST_DIR) -Iport/wire
 # the candump reader reassembles CAN frames with the wire codec (port/wire)
-HOST_WIRE_SRC  := port/wire/can.c port/wire/wire.c port/wire/cobs.c
+HOST_WIRE_SRC  := port/wire/can.c port/wire/wire.c port/wire/cobs.c port/wire/ctl.c
 HOST_WIRE      := $(HOST_WIRE_SRC:port/wire/%.c=$(BUILD)/wire/%.o)
 HOST_WIRE_ASAN := $(HOST_WIRE_SRC:port/wire/%.c=$(ASAN_DIR)/wire/%.o)
 TOOLS      := $(BUILD)/qf-replay $(BUILD)/qfc-dump
@@ -221,6 +221,7 @@ test: deps
 	$(MAKE) --no-print-directory test-py
 	sh tests/readme_example.sh $(BUILD)/readme
 	$(MAKE) --no-print-directory test-firmware
+	$(MAKE) --no-print-directory test-device
 	$(MAKE) --no-print-directory test-port
 	@echo "all tests passed"
 

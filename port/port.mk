@@ -156,3 +156,8 @@ test-qemu-usb: $(BUILD)/qf-bridge $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay
 test-qemu: test-qemu-can test-qemu-usb
 
 test-port: test-qemu
+
+# qf-devctl: host side of the control frames for a filtering device (issue 17)
+$(BUILD)/qf-devctl: $(BUILD)/posix/qf_devctl.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
+	$(CC) $^ -o $@ $(USB_LIBS) $(LDLIBS)
+tools: $(BUILD)/qf-devctl

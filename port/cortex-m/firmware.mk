@@ -129,3 +129,43 @@ test-firmware-negative: $(FW_NEG_ELFS)
 
 rebaseline: firmware
 	$(FW_PROFILE) --rebaseline $(FW_PORT)/bounds.txt
+
+# ---- the device firmware (port/cortex-m/device, issue 17) --------------------
+# build/fw/<target>/<opt>/device.elf: the device loop (device.c) on a board
+# (board_<board>.c), with the wire codec (port/wire) and the library built
+# for the target. m4f: mps2-an386, float chain; m0plus: microbit, fixed point.
+FW_DEV_DIR     := $(FW_PORT)/device
+FW_DEV_TARGETS := m4f
+FW_DEV_BOARD_m4f    := mps2
+FW_DEV_DEFS_m4f     :=
+FW_DEV_SRC      = vectors.c device.c board_$(FW_DEV_BOARD_$(1)).c
+FW_DEV_WIRE_SRC := wire.c cobs.c ctl.c
+FW_DEV_ELFS := $(foreach t,$(FW_DEV_TARGETS),$(foreach o,$(FW_OPTS),$(FW_DIR)/$(t)/$(o)/device.elf))
+
+define FW_DEV_RULES
+$(FW_DIR)/$(1)/$(2)/dev/%.o: $(FW_DEV_DIR)/%.c $(FW_HDRS) $(wildcard $(FW_DEV_DIR)/*.h) $(wildcard port/wire/*.h)
+	@mkdir -p $$(@D)
+	$(FW_CC) $(call FW_CFLAGS,$(1),$(2)) $(FW_DEV_DEFS_$(1)) -Iport/wire -I$(FW_DEV_DIR) -c $$< -o $$@
+
+$(FW_DIR)/$(1)/$(2)/wire/%.o: port/wire/%.c $(FW_HDRS) $(wildcard port/wire/*.h)
+	@mkdir -p $$(@D)
+	$(FW_CC) $(call FW_CFLAGS,$(1),$(2)) -Iport/wire -c $$< -o $$@
+
+$(FW_DIR)/$(1)/$(2)/device.elf: $(LIB_SRC:src/%.c=$(FW_DIR)/$(1)/$(2)/obj/%.o) \
+        $(FW_DIR)/$(1)/$(2)/port/counter.o \
+        $(FW_DEV_WIRE_SRC:%.c=$(FW_DIR)/$(1)/$(2)/wire/%.o) \
+        $(patsubst %.c,$(FW_DIR)/$(1)/$(2)/dev/%.o,$(call FW_DEV_SRC,$(1))) \
+        $(FW_PORT)/$(FW_LD_$(1)) $(FW_PORT)/sections.ld
+	$(FW_CC) $(call FW_LDFLAGS,$(1),$(2),device) -o $$@ $$(filter %.o,$$^) -lm
+endef
+$(foreach t,$(FW_DEV_TARGETS),$(foreach o,$(FW_OPTS),$(eval $(call FW_DEV_RULES,$(t),$(o)))))
+
+.PHONY: firmware-device
+firmware-device: $(FW_DEV_ELFS)
+firmware: $(FW_DEV_ELFS)
+
+# End to end: qf-tracker-sim -> QEMU UART -> device firmware -> host, compared
+# with qf-replay byte for byte (tests/device/test_device.py; bounded waits).
+.PHONY: test-device
+test-device: $(FW_DEV_ELFS) $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay $(BUILD)/qf-devctl venv
+	QF_BUILD=$(abspath $(BUILD)) timeout 600 $(VPY) -m pytest -q tests/device

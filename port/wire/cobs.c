@@ -1,4 +1,5 @@
 /* COBS framing and the streaming frame decoder (wire.h). */
+#include "ctl.h"
 #include "wire.h"
 
 size_t qf_cobs_encode(const uint8_t *in, size_t n, uint8_t *out, size_t cap)
@@ -118,20 +119,29 @@ static void append(qf_wire_stream *s, uint8_t b)
     s->buf[s->len++] = b;
 }
 
-/* Delimiter: finish the current frame. Returns 1 if *pose was decoded. */
-static int end_frame(qf_wire_stream *s, qf_wire_pose *pose)
+/* Delimiter: finish the current frame. Returns the kind decoded: a pose
+ * into *pose, or (when ctl is not NULL) a control frame into *ctl. */
+static qf_wire_kind end_frame(qf_wire_stream *s, qf_wire_pose *pose, qf_ctl_frame *ctl)
 {
-    int got = 0;
-    if (!s->started) return 0; /* 0x00 0x00: an empty frame is idle fill */
+    qf_wire_kind got = QF_WIRE_NONE;
+    if (!s->started) return QF_WIRE_NONE; /* 0x00 0x00: an empty frame is idle fill */
     if (s->discard) {
         count_bad(s, s->why);
     } else if (s->block != 0) {
         count_bad(s, QF_WIRE_ERR_COBS); /* the block promised more bytes */
+    } else if (ctl && s->len > 0 && s->buf[0] == QF_CTL_TYPE) {
+        qf_wire_result r = qf_ctl_decode(s->buf, s->len, ctl);
+        if (r == QF_WIRE_OK) {
+            s->stats.controls++;
+            got = QF_WIRE_CONTROL;
+        } else {
+            count_bad(s, r);
+        }
     } else {
         qf_wire_result r = qf_wire_decode(s->buf, s->len, pose);
         if (r == QF_WIRE_OK) {
             s->stats.frames++;
-            got = 1;
+            got = QF_WIRE_POSE;
         } else {
             count_bad(s, r);
         }
@@ -140,20 +150,20 @@ static int end_frame(qf_wire_stream *s, qf_wire_pose *pose)
     return got;
 }
 
-int qf_wire_stream_feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_t *used,
-                        qf_wire_pose *pose)
+static qf_wire_kind feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_t *used,
+                         qf_wire_pose *pose, qf_ctl_frame *ctl)
 {
     size_t i = 0;
-    int got = 0;
+    qf_wire_kind got = QF_WIRE_NONE;
     if (!s || !pose || (!data && n)) {
         if (used) *used = 0;
-        return 0;
+        return QF_WIRE_NONE;
     }
-    while (i < n && !got) {
+    while (i < n && got == QF_WIRE_NONE) {
         uint8_t b = data[i++];
         s->stats.bytes++;
         if (b == 0) {
-            got = end_frame(s, pose);
+            got = end_frame(s, pose, ctl);
             continue;
         }
         s->started = 1;
@@ -169,4 +179,20 @@ int qf_wire_stream_feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_t
     }
     if (used) *used = i;
     return got;
+}
+
+int qf_wire_stream_feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_t *used,
+                        qf_wire_pose *pose)
+{
+    return feed(s, data, n, used, pose, NULL) == QF_WIRE_POSE;
+}
+
+qf_wire_kind qf_wire_stream_feed_any(qf_wire_stream *s, const uint8_t *data, size_t n, size_t *used,
+                                     qf_wire_pose *pose, qf_ctl_frame *ctl)
+{
+    if (!ctl) {
+        if (used) *used = 0;
+        return QF_WIRE_NONE;
+    }
+    return feed(s, data, n, used, pose, ctl);
 }

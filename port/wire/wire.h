@@ -116,6 +116,7 @@ typedef struct qf_wire_stream_stats {
     uint64_t oversize;      /* longer than QF_WIRE_STREAM_MAX (counted at the delimiter) */
     uint64_t resyncs;       /* frames discarded for any of the reasons above
                                (their sum), i.e. restarts at a delimiter */
+    uint64_t controls;      /* control frames decoded (ctl.h, feed_any only) */
 } qf_wire_stream_stats;
 
 typedef struct qf_wire_stream {

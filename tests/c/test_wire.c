@@ -8,6 +8,7 @@
 
 #include "wire.h"
 #include "can.h"
+#include "ctl.h"
 #include "usb.h"
 
 static qf_wire_pose sample_pose(uint8_t dev, uint32_t seq)
@@ -643,6 +644,157 @@ static void test_usb_tx_length(void **state)
     }
 }
 
+/* ---- control frames (ctl.h, docs/wire-format.md "Control frames") ------------ */
+static qf_ctl_frame sample_ctl(uint8_t len)
+{
+    qf_ctl_frame f;
+    memset(&f, 0, sizeof f);
+    f.device = 3;
+    f.op = QF_CTL_OP_CONFIGURE;
+    f.flags_status = QF_CTL_F_LAST;
+    f.token = 0xBEEF;
+    f.offset = 0x0102;
+    f.len = len;
+    for (uint8_t i = 0; i < len; i++)
+        f.payload[i] = (uint8_t)('a' + i % 26);
+    return f;
+}
+
+static void test_ctl_layout(void **state)
+{
+    qf_ctl_frame f = sample_ctl(4);
+    uint8_t out[QF_CTL_MAX];
+    assert_int_equal(qf_ctl_encode(&f, out, sizeof out), 16);
+    /* the table of docs/wire-format.md, byte by byte */
+    const uint8_t head[12] = {0xC1, 3, 1, 1, 0xEF, 0xBE, 0x02, 0x01, 'a', 'b', 'c', 'd'};
+    assert_memory_equal(out, head, sizeof head);
+    const uint32_t crc = qf_wire_crc32c(out, 12);
+    assert_int_equal(out[12], crc & 0xFF);
+    assert_int_equal(out[13], (crc >> 8) & 0xFF);
+    assert_int_equal(out[14], (crc >> 16) & 0xFF);
+    assert_int_equal(out[15], crc >> 24);
+    assert_int_equal(QF_CTL_PAYLOAD_MAX, 52);
+    assert_int_equal(QF_CTL_MAX, QF_WIRE_STREAM_MAX); /* the stream decoder keeps it whole */
+    assert_true(QF_CTL_STATS_COUNT * 4 <= QF_CTL_PAYLOAD_MAX);
+}
+
+static void test_ctl_round_trip_and_limits(void **state)
+{
+    for (unsigned len = 0; len <= QF_CTL_PAYLOAD_MAX; len++) {
+        qf_ctl_frame f = sample_ctl((uint8_t)len), g;
+        uint8_t out[QF_CTL_MAX];
+        size_t n = qf_ctl_encode(&f, out, sizeof out);
+        assert_int_equal(n, QF_CTL_MIN + len);
+        assert_int_equal(qf_ctl_encode(&f, out, n - 1), 0); /* cap one short */
+        memset(&g, 0x5A, sizeof g);
+        assert_int_equal(qf_ctl_decode(out, n, &g), QF_WIRE_OK);
+        assert_int_equal(g.device, f.device);
+        assert_int_equal(g.op, f.op);
+        assert_int_equal(g.flags_status, f.flags_status);
+        assert_int_equal(g.token, f.token);
+        assert_int_equal(g.offset, f.offset);
+        assert_int_equal(g.len, len);
+        assert_memory_equal(g.payload, f.payload, len);
+        uint8_t ser[QF_CTL_MAX + 2];
+        size_t m = qf_ctl_encode_serial(&f, ser, sizeof ser);
+        assert_int_equal(m, n + 2); /* one code byte (no zeros here) and the delimiter */
+        assert_int_equal(ser[m - 1], 0);
+        assert_null(memchr(ser, 0, m - 1));
+    }
+    qf_ctl_frame big = sample_ctl(0);
+    big.len = QF_CTL_PAYLOAD_MAX + 1;
+    uint8_t out[2 * QF_CTL_MAX];
+    assert_int_equal(qf_ctl_encode(&big, out, sizeof out), 0);
+    assert_int_equal(qf_ctl_encode(NULL, out, sizeof out), 0);
+}
+
+static void test_ctl_rejects(void **state)
+{
+    qf_ctl_frame f = sample_ctl(10), g, before;
+    uint8_t out[QF_CTL_MAX + 8];
+    size_t n = qf_ctl_encode(&f, out, sizeof out);
+    memset(&g, 0x5A, sizeof g);
+    before = g;
+    assert_int_equal(qf_ctl_decode(out, QF_CTL_MIN - 1, &g), QF_WIRE_ERR_SHORT);
+    assert_int_equal(qf_ctl_decode(out, QF_CTL_MAX + 1, &g), QF_WIRE_ERR_LONG);
+    for (size_t i = 0; i < n; i++) /* every single-bit error is caught */
+        for (int bit = 0; bit < 8; bit++) {
+            out[i] ^= (uint8_t)(1u << bit);
+            assert_int_equal(qf_ctl_decode(out, n, &g), QF_WIRE_ERR_CRC);
+            out[i] ^= (uint8_t)(1u << bit);
+        }
+    /* another type byte with a good CRC: not a control frame */
+    out[0] = 0xC2;
+    qf_ctl_put_u32(out + n - 4, qf_wire_crc32c(out, n - 4));
+    assert_int_equal(qf_ctl_decode(out, n, &g), QF_WIRE_ERR_VERSION);
+    assert_memory_equal(&g, &before, sizeof g); /* untouched on every error */
+    assert_int_equal(qf_ctl_decode(NULL, n, &g), QF_WIRE_ERR_NULL);
+}
+
+/* Poses and control frames on one stream: feed_any tells them apart; a
+ * receiver that knows only poses (qf_wire_stream_feed) drops the control
+ * frames as length or format errors and loses no pose. */
+static void test_ctl_mixed_stream(void **state)
+{
+    uint8_t wire[6 * QF_WIRE_SERIAL_MAX + 4 * (QF_CTL_MAX + 2) + 1];
+    size_t n = 0;
+    wire[n++] = 0;
+    const uint8_t ctl_len[2] = {0, 36}; /* 12 bytes, and 48: a pose frame's length */
+    for (uint32_t i = 0; i < 6; i++) {
+        qf_wire_pose p = sample_pose((uint8_t)(i % 2), i);
+        n += qf_wire_encode_serial(&p, wire + n, sizeof wire - n);
+        if (i == 1 || i == 4) {
+            qf_ctl_frame c = sample_ctl(ctl_len[i == 4]);
+            c.op = QF_CTL_OP_STATS;
+            n += qf_ctl_encode_serial(&c, wire + n, sizeof wire - n);
+        }
+    }
+    const size_t chunks[] = {1, 13, sizeof wire};
+    for (int k = 0; k < 3; k++) {
+        qf_wire_stream s;
+        qf_wire_stream_init(&s);
+        unsigned poses = 0, controls = 0;
+        for (size_t off = 0; off < n;) {
+            size_t len = n - off < chunks[k] ? n - off : chunks[k], used = 0;
+            qf_wire_pose p;
+            qf_ctl_frame c;
+            qf_wire_kind kind = qf_wire_stream_feed_any(&s, wire + off, len, &used, &p, &c);
+            assert_true(used > 0 && used <= len);
+            off += used;
+            if (kind == QF_WIRE_POSE) {
+                qf_wire_pose want = sample_pose((uint8_t)(poses % 2), poses);
+                assert_true(same_pose(&p, &want));
+                poses++;
+            } else if (kind == QF_WIRE_CONTROL) {
+                assert_int_equal(c.op, QF_CTL_OP_STATS);
+                assert_int_equal(c.len, ctl_len[controls]);
+                assert_int_equal(poses, controls == 0 ? 2 : 5); /* in stream order */
+                controls++;
+            }
+        }
+        assert_int_equal(poses, 6);
+        assert_int_equal(controls, 2);
+        assert_int_equal(s.stats.frames, 6);
+        assert_int_equal(s.stats.controls, 2);
+        assert_int_equal(s.stats.resyncs, 0);
+        /* the pose-only receiver */
+        qf_wire_stream old;
+        qf_wire_pose got[8];
+        qf_wire_stream_init(&old);
+        assert_int_equal(feed_all(&old, wire, n, got, 8, chunks[k]), 6);
+        assert_int_equal(old.stats.length_errors, 1); /* the 12-byte one */
+        assert_int_equal(old.stats.format_errors, 1); /* 48 bytes, CRC good, byte 0 not 1 */
+        assert_int_equal(old.stats.resyncs, 2);
+        assert_int_equal(old.stats.controls, 0);
+    }
+    qf_wire_stream s;
+    qf_wire_pose p;
+    size_t used = 7;
+    qf_wire_stream_init(&s);
+    assert_int_equal(qf_wire_stream_feed_any(&s, wire, n, &used, &p, NULL), QF_WIRE_NONE);
+    assert_int_equal(used, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -665,6 +817,10 @@ int main(void)
         cmocka_unit_test(test_usb_rx_transfers_and_zlps),
         cmocka_unit_test(test_usb_rx_overrun_and_restart),
         cmocka_unit_test(test_usb_tx_length),
+        cmocka_unit_test(test_ctl_layout),
+        cmocka_unit_test(test_ctl_round_trip_and_limits),
+        cmocka_unit_test(test_ctl_rejects),
+        cmocka_unit_test(test_ctl_mixed_stream),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,65 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Board: ARM MPS2 AN386 (Cortex-M4F) in QEMU, UART0 = CMSDK APB UART at
+ * 0x40004000, receive interrupt IRQ 0, transmit interrupt IRQ 1 (QEMU's
+ * mps2.c; the AN385 M3 board has the same map). The CMSDK UART holds one
+ * byte each way: RX interrupt per byte, TX interrupt when the byte left.
+ */
+#include "board.h"
+
+#define UART0      0x40004000u
+#define UART_DATA  (*(volatile uint32_t *)(UART0 + 0x00u))
+#define UART_STATE (*(volatile uint32_t *)(UART0 + 0x04u))
+#define UART_CTRL  (*(volatile uint32_t *)(UART0 + 0x08u))
+#define UART_INT   (*(volatile uint32_t *)(UART0 + 0x0Cu)) /* status; write 1 to clear */
+#define UART_BAUD  (*(volatile uint32_t *)(UART0 + 0x10u))
+
+#define CTRL_TX_EN    0x01u
+#define CTRL_RX_EN    0x02u
+#define CTRL_TX_INTEN 0x04u
+#define CTRL_RX_INTEN 0x08u
+#define INT_TX        0x01u
+#define INT_RX        0x02u
+#define STATE_TXFULL  0x01u
+#define STATE_RXFULL  0x02u
+
+#define IRQ_UART0_RX 0
+#define IRQ_UART0_TX 1
+
+const char qfd_board_name[] = "mps2-an386";
+
+void qfd_board_init(void)
+{
+    UART_BAUD = 16u; /* the smallest divider (25 MHz / 16); QEMU ignores the rate */
+    UART_INT = INT_TX | INT_RX;
+    UART_CTRL = CTRL_TX_EN | CTRL_RX_EN | CTRL_TX_INTEN | CTRL_RX_INTEN;
+    /* one priority for both: they never preempt each other */
+    QFD_NVIC_IPR(IRQ_UART0_RX) = 0x40u;
+    QFD_NVIC_IPR(IRQ_UART0_TX) = 0x40u;
+    QFD_NVIC_ISER = (1u << IRQ_UART0_RX) | (1u << IRQ_UART0_TX);
+}
+
+void qfd_board_tx_kick(void)
+{
+    uint8_t b;
+    if (!(UART_STATE & STATE_TXFULL) && qfd_tx_next(&b)) UART_DATA = b;
+}
+
+void qfd_board_idle(void) { __asm__ volatile("wfi" ::: "memory"); }
+
+void qfd_irq0_handler(void); /* UART0 RX */
+void qfd_irq1_handler(void); /* UART0 TX */
+
+void qfd_irq0_handler(void)
+{
+    UART_INT = INT_RX;
+    while (UART_STATE & STATE_RXFULL)
+        qfd_rx_byte((uint8_t)UART_DATA);
+}
+
+void qfd_irq1_handler(void)
+{
+    uint8_t b;
+    UART_INT = INT_TX;
+    if (!(UART_STATE & STATE_TXFULL) && qfd_tx_next(&b)) UART_DATA = b;
+}

@@ -1,0 +1,264 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The device loop: qfilter inside a tracker's device firmware.
+ *
+ *   UART RX interrupt -> rx ring -> main loop: COBS stream decoder
+ *   (port/wire, the bridge's code) -> pose frame: the chain of its device id
+ *   -> filtered frame encoded (CRC-32C, COBS) -> tx ring -> UART TX
+ *   interrupt; control frame (port/wire/ctl.h): configure / reset /
+ *   statistics, answered by an acknowledgement on the same tx ring.
+ *
+ * Never blocks on output: an answer that does not fit the tx ring whole is
+ * dropped and counted (QF_CTL_STAT_OUT_DROPS). Never allocates: every buffer
+ * is static and sized at compile time (device.h). A byte that arrives while
+ * the rx ring is full is dropped and counted (QF_CTL_STAT_RX_OVERFLOW); the
+ * stream decoder then drops the frame it belonged to at the next delimiter.
+ *
+ * QFD_FX: the fixed-point chain (qf_fx_chain, for cores without an FPU) in
+ * place of the float chain; the wire stays float32, converted on the device.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "board.h"
+#include "counter.h"
+#include "ctl.h"
+#include "device.h"
+#include "qfilter/qfilter.h"
+#include "wire.h"
+
+#ifdef QFD_FX
+#include "qfilter/fx_chain.h"
+typedef qf_fx_chain qfd_chain;
+#define qfd_chain_init  qf_fx_chain_init
+#define qfd_chain_reset qf_fx_chain_reset
+#define qfd_chain_step  qf_fx_chain_step_float
+#define QFD_CHAIN_KIND  "fixed"
+#else
+typedef qf_chain qfd_chain;
+#define qfd_chain_init  qf_chain_init
+#define qfd_chain_reset qf_chain_reset
+#define qfd_chain_step  qf_chain_step
+#define QFD_CHAIN_KIND  "float"
+#endif
+
+/* ---- rings (single producer, single consumer; indices only grow) ------- */
+static volatile uint8_t rx_ring[QFD_RX_RING];
+static volatile uint32_t rx_head; /* written by the RX interrupt */
+static volatile uint32_t rx_tail; /* written by the main loop */
+static volatile uint32_t rx_overflow;
+
+static volatile uint8_t tx_ring[QFD_TX_RING];
+static volatile uint32_t tx_head; /* written by the main loop */
+static volatile uint32_t tx_tail; /* written by the TX interrupt */
+static volatile int tx_busy;      /* the TX interrupt chain is running */
+
+void qfd_rx_byte(uint8_t b)
+{
+    const uint32_t h = rx_head;
+    if (h - rx_tail >= QFD_RX_RING) {
+        rx_overflow++;
+        return;
+    }
+    rx_ring[h & (QFD_RX_RING - 1u)] = b;
+    rx_head = h + 1u;
+}
+
+int qfd_tx_next(uint8_t *b)
+{
+    const uint32_t t = tx_tail;
+    if (t == tx_head) {
+        tx_busy = 0;
+        return 0;
+    }
+    *b = tx_ring[t & (QFD_TX_RING - 1u)];
+    tx_tail = t + 1u;
+    return 1;
+}
+
+/* ---- state -------------------------------------------------------------- */
+static qfd_chain chains[QFD_MAX_DEVICES];
+static qfd_chain scratch; /* a CONFIGURE is built here first: a failure leaves the chain */
+static qf_wire_stream stream;
+static qfd_stats stats;
+static qfp_counter counter;
+static const char *const default_settings[] = QFD_DEFAULT_SETTINGS;
+
+/* CONFIGURE text being assembled (one at a time per link) */
+static char text[QF_CTL_TEXT_MAX + 1u];
+static size_t text_len;
+static int text_device = -1;
+static uint16_t text_token;
+
+/* Queue n bytes whole, or drop them all. Returns 1 if queued. */
+static int tx_queue(const uint8_t *p, size_t n)
+{
+    const uint32_t h = tx_head;
+    if (QFD_TX_RING - (h - tx_tail) < n) {
+        stats.v[QF_CTL_STAT_OUT_DROPS]++;
+        return 0;
+    }
+    for (size_t i = 0; i < n; i++)
+        tx_ring[(h + i) & (QFD_TX_RING - 1u)] = p[i];
+    tx_head = h + (uint32_t)n;
+    const uint32_t m = qfd_irq_save();
+    if (!tx_busy) {
+        tx_busy = 1;
+        qfd_board_tx_kick();
+    }
+    qfd_irq_restore(m);
+    return 1;
+}
+
+static qf_status configure(qfd_chain *ch, const char *settings)
+{
+    qf_config cfg;
+    qf_config_defaults(&cfg, QF_FILTER_NONE);
+    qf_status st = qf_config_parse(&cfg, settings, NULL);
+    if (st != QF_OK) return st;
+    st = qfd_chain_init(&scratch, &cfg);
+    if (st != QF_OK) return st;
+    *ch = scratch;
+    return QF_OK;
+}
+
+static void handle_pose(const qf_wire_pose *in)
+{
+    const uint32_t t0 = qfp_counter_now(&counter);
+    stats.v[QF_CTL_STAT_FRAMES_IN]++;
+    if (in->device >= QFD_MAX_DEVICES) return; /* no chain for it: not answered */
+    qf_sample s;
+    qf_wire_to_sample(in, &s);
+    qf_pose out;
+    const qf_status st = qfd_chain_step(&chains[in->device], &s, &out);
+    if (qf_status_is_error(st)) return;
+    if (qf_status_is_reject(st)) stats.v[QF_CTL_STAT_REJECTED]++;
+    qf_wire_pose w;
+    qf_wire_from_output(&w, in->device, in->seq, in->t_ns, &out, st,
+                        (in->flags & QF_WIRE_F_POSITION) != 0);
+    uint8_t frame[QF_WIRE_SERIAL_MAX];
+    const size_t n = qf_wire_encode_serial(&w, frame, sizeof frame);
+    if (n && tx_queue(frame, n)) stats.v[QF_CTL_STAT_FRAMES_OUT]++;
+    const uint32_t units = qfp_counter_to_units(&counter, t0, qfp_counter_now(&counter));
+    if (units > stats.v[QF_CTL_STAT_WORST_UNITS]) stats.v[QF_CTL_STAT_WORST_UNITS] = units;
+}
+
+static void snapshot_stats(void)
+{
+    const qf_wire_stream_stats *w = &stream.stats;
+    stats.v[QF_CTL_STAT_CRC] = (uint32_t)w->crc_errors;
+    stats.v[QF_CTL_STAT_COBS] = (uint32_t)w->cobs_errors;
+    stats.v[QF_CTL_STAT_LENGTH] = (uint32_t)w->length_errors;
+    stats.v[QF_CTL_STAT_FORMAT] = (uint32_t)w->format_errors;
+    stats.v[QF_CTL_STAT_OVERSIZE] = (uint32_t)w->oversize;
+    stats.v[QF_CTL_STAT_RESYNCS] = (uint32_t)w->resyncs;
+    stats.v[QF_CTL_STAT_CONTROL] = (uint32_t)w->controls;
+    stats.v[QF_CTL_STAT_RX_OVERFLOW] = rx_overflow;
+}
+
+static uint8_t control_configure(const qf_ctl_frame *c)
+{
+    if (c->flags_status & ~QF_CTL_F_KNOWN) return QF_CTL_ST_OP;
+    if (c->offset == 0) {
+        text_len = 0;
+        text_device = c->device;
+        text_token = c->token;
+    } else if (text_device != c->device || text_token != c->token || c->offset != text_len) {
+        text_device = -1;
+        return QF_CTL_ST_SEQUENCE;
+    }
+    if (text_len + c->len > QF_CTL_TEXT_MAX) {
+        text_device = -1;
+        return QF_CTL_ST_SEQUENCE;
+    }
+    memcpy(text + text_len, c->payload, c->len);
+    text_len += c->len;
+    if (!(c->flags_status & QF_CTL_F_LAST)) return QF_CTL_ST_MORE;
+    text[text_len] = '\0';
+    text_device = -1;
+    if (strlen(text) != text_len) return (uint8_t)QF_ERR_PARAM; /* a NUL inside */
+    return (uint8_t)configure(&chains[c->device], text);
+}
+
+static void handle_control(const qf_ctl_frame *c)
+{
+    qf_ctl_frame ack;
+    memset(&ack, 0, sizeof ack);
+    ack.device = c->device;
+    ack.op = (uint8_t)(c->op | QF_CTL_ACK);
+    ack.token = c->token;
+    ack.offset = c->offset;
+    if (c->op & QF_CTL_ACK) return; /* an acknowledgement echoed back: not ours to answer */
+    if (c->device >= QFD_MAX_DEVICES) {
+        ack.flags_status = QF_CTL_ST_DEVICE;
+    } else if (c->op == QF_CTL_OP_CONFIGURE) {
+        ack.flags_status = control_configure(c);
+    } else if (c->op == QF_CTL_OP_RESET && c->len == 0 && c->flags_status == 0) {
+        qfd_chain_reset(&chains[c->device]);
+        ack.flags_status = (uint8_t)QF_OK;
+    } else if (c->op == QF_CTL_OP_STATS && c->len == 0 && c->flags_status == 0) {
+        snapshot_stats();
+        ack.len = (uint8_t)(QF_CTL_STATS_COUNT * 4u);
+        for (unsigned k = 0; k < QF_CTL_STATS_COUNT; k++)
+            qf_ctl_put_u32(ack.payload + 4u * k, stats.v[k]);
+        ack.flags_status = (uint8_t)QF_OK;
+    } else {
+        ack.flags_status = QF_CTL_ST_OP;
+    }
+    uint8_t frame[QF_WIRE_STREAM_MAX + QF_COBS_MAX_OVERHEAD(QF_WIRE_STREAM_MAX) + 1u];
+    const size_t n = qf_ctl_encode_serial(&ack, frame, sizeof frame);
+    if (n) tx_queue(frame, n);
+    if (c->op == QF_CTL_OP_STATS) { /* for the log: after the answer is on its way */
+        printf("qf-device stats");
+        for (unsigned k = 0; k < QF_CTL_STATS_COUNT; k++)
+            printf(" %lu", (unsigned long)stats.v[k]);
+        printf("\n");
+    }
+}
+
+int main(void)
+{
+    setvbuf(stdout, NULL, _IONBF, 0);
+    qfp_counter_init(&counter);
+    qf_wire_stream_init(&stream);
+    for (unsigned d = 0; d < QFD_MAX_DEVICES; d++) {
+        const char *s =
+            d < sizeof default_settings / sizeof default_settings[0] ? default_settings[d] : "none";
+        qf_status st = configure(&chains[d], s);
+        if (st != QF_OK) st = configure(&chains[d], "none");
+        printf("qf-device device %u %s %s\n", d, st == QF_OK ? "settings" : "error", s);
+    }
+    printf("qf-device board %s chain %s devices %u chain_bytes %u rx_ring %u tx_ring %u "
+           "ticks_per_1000 %lu ready\n",
+           qfd_board_name, QFD_CHAIN_KIND, (unsigned)QFD_MAX_DEVICES, (unsigned)sizeof(qfd_chain),
+           (unsigned)QFD_RX_RING, (unsigned)QFD_TX_RING, (unsigned long)counter.ticks_per_1000);
+    qfd_board_init();
+    for (;;) {
+        uint8_t chunk[32];
+        size_t n = 0;
+        const uint32_t h = rx_head;
+        uint32_t t = rx_tail;
+        while (t != h && n < sizeof chunk)
+            chunk[n++] = rx_ring[t++ & (QFD_RX_RING - 1u)];
+        rx_tail = t;
+        if (n == 0) {
+            const uint32_t m = qfd_irq_save();
+            if (rx_head == rx_tail) qfd_board_idle(); /* an interrupt wakes it even masked */
+            qfd_irq_restore(m);
+            continue;
+        }
+        size_t off = 0;
+        while (off < n) {
+            size_t used = 0;
+            qf_wire_pose pose;
+            qf_ctl_frame ctl;
+            const qf_wire_kind k =
+                qf_wire_stream_feed_any(&stream, chunk + off, n - off, &used, &pose, &ctl);
+            off += used;
+            if (k == QF_WIRE_POSE)
+                handle_pose(&pose);
+            else if (k == QF_WIRE_CONTROL)
+                handle_control(&ctl);
+        }
+    }
+}

@@ -1,0 +1,338 @@
+# SPDX-License-Identifier: MIT
+"""The host side of the device firmware tests (tests/device/test_device.py).
+
+QEMU runs the device firmware with its UART on a Unix socket chardev. The hub
+owns that socket and two pseudo-terminals, each reachable through a symlink:
+`tracker` (qf-tracker-sim --out serial:... writes into it) and `control`
+(qf-devctl talks through it). Bytes written to either pty go to the device;
+bytes from the device are kept (`out`) and copied to the control pty while a
+tool is attached. An independent decoder (COBS, CRC-32C, the frame layout of
+docs/wire-format.md) turns the device's bytes back into frames and into
+qf-replay's CSV rows.
+"""
+
+import os
+import select
+import socket
+import struct
+import subprocess
+import threading
+import time
+import tty
+from pathlib import Path
+
+STATUS_NAMES = ["ok", "warmup", "reset_jump", "reset_gap", "reject_nonfinite", "reject_zero",
+                "reject_nonunit", "reject_time", "reject_lost"]
+STAT_NAMES = ["frames_in", "frames_out", "crc_errors", "cobs_errors", "length_errors",
+              "format_errors", "oversize", "resyncs", "out_drops", "rejected", "rx_overflow",
+              "control", "worst_units"]
+CTL_TYPE = 0xC1
+
+
+def _crc_table():
+    table = []
+    for n in range(256):
+        c = n
+        for _ in range(8):
+            c = (c >> 1) ^ (0x82F63B78 if c & 1 else 0)
+        table.append(c)
+    return table
+
+
+_CRC_TABLE = _crc_table()
+
+
+def crc32c_bitwise(data):
+    """Bitwise CRC-32C (reflected 0x82F63B78, init/xorout 0xFFFFFFFF)."""
+    crc = 0xFFFFFFFF
+    for b in data:
+        crc ^= b
+        for _ in range(8):
+            crc = (crc >> 1) ^ (0x82F63B78 if crc & 1 else 0)
+    return crc ^ 0xFFFFFFFF
+
+
+def crc32c(data):
+    """CRC-32C by a byte table built from the bitwise definition above."""
+    crc = 0xFFFFFFFF
+    for b in data:
+        crc = (crc >> 8) ^ _CRC_TABLE[(crc ^ b) & 0xFF]
+    return crc ^ 0xFFFFFFFF
+
+
+def cobs_encode(data):
+    out, block = bytearray(), bytearray()
+    for b in data:
+        if b == 0:
+            out += bytes([len(block) + 1]) + block
+            block = bytearray()
+        else:
+            block.append(b)
+            if len(block) == 254:
+                out += b"\xff" + block
+                block = bytearray()
+    out += bytes([len(block) + 1]) + block
+    return bytes(out)
+
+
+def cobs_decode(block):
+    out, i = bytearray(), 0
+    while i < len(block):
+        code = block[i]
+        if code == 0 or i + code > len(block):
+            return None
+        out += block[i + 1:i + code]
+        i += code
+        if code != 0xFF and i < len(block):
+            out.append(0)
+    return bytes(out)
+
+
+def control_frame(device, op, flags=0, token=1, offset=0, payload=b""):
+    body = struct.pack("<BBBBHH", CTL_TYPE, device, op, flags, token, offset) + payload
+    return body + struct.pack("<I", crc32c(body))
+
+
+def serial(frame):
+    return cobs_encode(frame) + b"\0"
+
+
+def split_frames(data):
+    """Decoded frames of a COBS byte stream (bad blocks as None)."""
+    return [cobs_decode(f) for f in bytes(data).split(b"\0") if f]
+
+
+def parse_pose(f):
+    """A 48-byte pose frame as a dict, or None when it is not one."""
+    if f is None or len(f) != 48 or struct.unpack_from("<I", f, 44)[0] != crc32c(f[:44]):
+        return None
+    ver, dev, flags, status, seq, t_ns = struct.unpack_from("<BBBBIq", f, 0)
+    if ver != 1:
+        return None
+    return {"device": dev, "flags": flags, "status": status, "seq": seq, "t_ns": t_ns,
+            "p": struct.unpack_from("<3f", f, 16), "q": struct.unpack_from("<4f", f, 28)}
+
+
+def parse_ack(f):
+    if f is None or len(f) < 12 or f[0] != CTL_TYPE:
+        return None
+    if struct.unpack_from("<I", f, len(f) - 4)[0] != crc32c(f[:-4]):
+        return None
+    _, dev, op, status, token, offset = struct.unpack_from("<BBBBHH", f, 0)
+    return {"device": dev, "op": op, "status": status, "token": token, "offset": offset,
+            "payload": f[8:-4]}
+
+
+def csv_row(p, has_p=True):
+    """qf-replay's row (host_tools/c/pose_csv.c) of a filtered frame."""
+    t = p["t_ns"]
+    sign, mag = ("-", -t) if t < 0 else ("", t)
+    row = f"{sign}{mag // 10**9}.{mag % 10**9:09d}," + ",".join("%.9g" % v for v in p["q"])
+    row += "," + STATUS_NAMES[p["status"]]
+    if has_p:
+        row += "," + ",".join("%.9g" % v for v in p["p"])
+    return row
+
+
+class Pty:
+    def __init__(self, link):
+        self.link = Path(link)
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)  # before any byte: no echo, no CR/LF mapping
+        if self.link.is_symlink() or self.link.exists():
+            self.link.unlink()
+        os.symlink(os.ttyname(self.slave), self.link)
+
+    def close(self):
+        os.close(self.master)
+        os.close(self.slave)
+
+
+class DeviceHub:
+    """QEMU + firmware + the byte pump between it and the host tools."""
+
+    def __init__(self, tmp, machine, elf, boot_timeout=20.0, window=8):
+        self.tmp = Path(tmp)
+        self.sock_path = self.tmp / "uart.sock"
+        self.tracker = Pty(self.tmp / "ttyTRACKER")
+        self.control = Pty(self.tmp / "ttyCONTROL")
+        self.out = bytearray()
+        self.err = bytearray()
+        self.lock = threading.Lock()
+        self.forward_control = False
+        self.stopping = False
+        self._frames, self._parsed_to = [], 0
+        self.sent = 0  # bytes handed to QEMU's socket
+        self.window = window
+        self.frames_sent = 0
+        self.answered = 0
+        self.qemu = subprocess.Popen(
+            ["qemu-system-arm", "-M", machine, "-display", "none", "-monitor", "none",
+             "-semihosting", "-icount", "shift=6",
+             "-chardev", f"socket,id=u0,path={self.sock_path},server=on,wait=on",
+             "-serial", "chardev:u0", "-kernel", str(elf)],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        threading.Thread(target=self._pump_log, daemon=True).start()
+        # wait (bounded) for QEMU to create its listening socket; it waits for us
+        end = time.monotonic() + boot_timeout
+        self.sock = None
+        while time.monotonic() < end and self.sock is None:
+            try:
+                s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+                s.connect(str(self.sock_path))
+                self.sock = s
+            except OSError:
+                s.close()
+                if self.qemu.poll() is not None:
+                    break
+                time.sleep(0.02)
+        assert self.sock is not None, "QEMU did not open its UART socket:\n" + self.log()
+        self.pump = threading.Thread(target=self._pump, daemon=True)
+        self.pump.start()
+        self.drain = threading.Thread(target=self._drain, daemon=True)
+        self.drain.start()
+        assert self.wait_log("ready", boot_timeout), "firmware did not start:\n" + self.log()
+
+    def _pump_log(self):
+        for chunk in iter(lambda: self.qemu.stdout.read1(4096), b""):
+            with self.lock:
+                self.err += chunk
+
+    def log(self):
+        with self.lock:
+            return self.err.decode(errors="replace")
+
+    def wait_log(self, text, timeout):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if text in self.log():
+                return True
+            time.sleep(0.01)
+        return False
+
+    def _pump(self):
+        """Host -> device: both ptys' bytes to QEMU's socket, at most `window`
+        frames ahead of the device's answers (None: no limit). A tracker at a
+        fixed rate is never further ahead than its rate allows; the window
+        does the same for a simulator at --rate max on a loaded machine,
+        where QEMU's UART output (one socket write per byte) can fall behind
+        its input and the firmware would rightly drop answers."""
+        pending = bytearray()
+        prev = 0  # last byte forwarded
+        while not self.stopping:
+            r, _, _ = select.select([self.tracker.master, self.control.master], [], [],
+                                    0.005 if pending else 0.05)
+            for fd in r:
+                try:
+                    pending += os.read(fd, 65536)
+                except OSError:
+                    pass
+            if not pending:
+                continue
+            n = len(pending)
+            if self.window is not None:
+                with self.lock:
+                    answered = self.answered
+                n = 0
+                ahead = self.frames_sent - answered
+                while n < len(pending) and ahead < self.window:
+                    b = pending[n]
+                    if b == 0 and prev != 0:
+                        ahead += 1
+                        self.frames_sent += 1
+                    prev = b
+                    n += 1
+            elif pending:
+                prev = pending[-1]
+            if n:
+                self.sock.sendall(bytes(pending[:n]))
+                self.sent += n
+                del pending[:n]
+
+    def _drain(self):
+        """Device -> host, on a thread of its own that does nothing else: QEMU
+        writes the UART a byte at a time, and a socket holds only a few hundred
+        unread one-byte writes before QEMU has to wait (and the firmware's
+        transmit queue with it)."""
+        while True:
+            try:
+                data = self.sock.recv(65536)
+            except OSError:
+                return
+            if not data:
+                return
+            with self.lock:
+                prev = self.out[-1] if self.out else 0
+                for b in data:  # frames answered: delimiters after a non-empty frame
+                    if b == 0 and prev != 0:
+                        self.answered += 1
+                    prev = b
+                self.out += data
+                fwd = self.forward_control
+            if fwd:
+                os.write(self.control.master, data)
+
+    def send(self, data):
+        """Raw bytes to the device as if from the tracker pty."""
+        view = memoryview(bytes(data))
+        while view:
+            n = os.write(self.tracker.slave, view)
+            view = view[n:]
+
+    def output(self):
+        with self.lock:
+            return bytes(self.out)
+
+    def frames(self):
+        """Decoded frames so far (decoded once each: the stream only grows)."""
+        data = self.output()
+        end = data.rfind(b"\0") + 1
+        if end > self._parsed_to:
+            self._frames += split_frames(data[self._parsed_to:end])
+            self._parsed_to = end
+        return list(self._frames)
+
+    def poses(self):
+        return [p for p in map(parse_pose, self.frames()) if p]
+
+    def acks(self):
+        return [a for a in map(parse_ack, self.frames()) if a]
+
+    def wait_poses(self, count, timeout):
+        """Wait (bounded) until the device answered `count` pose frames."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            with self.lock:
+                frames = self.out.count(0)  # cheap: decode only when enough arrived
+            if frames >= count and len(self.poses()) >= count:
+                return True
+            if self.qemu.poll() is not None:
+                return False
+            time.sleep(0.2)
+        return False
+
+    def devctl(self, tool, *args, timeout_ms=5000):
+        with self.lock:
+            self.forward_control = True
+        try:
+            r = subprocess.run([str(tool), "--link", f"serial:{self.control.link}",
+                                "--timeout-ms", str(timeout_ms), *args],
+                               capture_output=True, text=True, timeout=timeout_ms / 1000 + 10)
+        finally:
+            with self.lock:
+                self.forward_control = False
+        return r
+
+    def close(self):
+        self.stopping = True
+        self.pump.join(timeout=5)
+        self.qemu.terminate()
+        self.drain.join(timeout=5)
+        try:
+            self.qemu.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.qemu.kill()
+            self.qemu.wait(timeout=10)
+        self.sock.close()
+        self.tracker.close()
+        self.control.close()
