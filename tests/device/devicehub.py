@@ -123,6 +123,44 @@ def parse_ack(f):
             "payload": f[8:-4]}
 
 
+ANSWERED = ("pose", "control")
+
+
+def classify(block):
+    """What the firmware's stream decoder (docs/wire-format.md) makes of the
+    bytes between two delimiters: "idle" (empty), "pose", "control", or the
+    counter it lands in: "oversize" (more than 64 decoded bytes), "cobs" (a
+    block promising more bytes than came), "length", "crc", "format"."""
+    if not block:
+        return "idle"
+    length, left, zero_pending = 0, 0, False
+    for b in block:  # the decoder's own walk (port/wire/cobs.c semantics, from the doc)
+        if left == 0:  # a code byte
+            if zero_pending:
+                length += 1
+            left, zero_pending = b - 1, b != 0xFF
+        else:
+            length += 1
+            left -= 1
+        if length > 64:
+            return "oversize"
+    if left:
+        return "cobs"
+    f = cobs_decode(block)
+    if f[0] == CTL_TYPE:
+        if len(f) < 12 or len(f) > 64:
+            return "length"
+        return "control" if struct.unpack_from("<I", f, len(f) - 4)[0] == crc32c(f[:-4]) \
+            else "crc"
+    if len(f) != 48:
+        return "length"
+    if struct.unpack_from("<I", f, 44)[0] != crc32c(f[:44]):
+        return "crc"
+    if f[0] != 1 or f[2] & ~0x07:
+        return "format"
+    return "pose"
+
+
 def csv_row(p, has_p=True):
     """qf-replay's row (host_tools/c/pose_csv.c) of a filtered frame."""
     t = p["t_ns"]
@@ -162,10 +200,10 @@ class DeviceHub:
         self.forward_control = False
         self.stopping = False
         self._frames, self._parsed_to = [], 0
-        self.sent = 0  # bytes handed to QEMU's socket
+        self.sent = bytearray()  # bytes handed to QEMU's socket
         self.window = window
-        self.frames_sent = 0
-        self.answered = 0
+        self.expected = 0  # answerable frames forwarded
+        self.answered = 0  # frames the device sent
         self.qemu = subprocess.Popen(
             ["qemu-system-arm", "-M", machine, "-display", "none", "-monitor", "none",
              "-semihosting", "-icount", "shift=6",
@@ -211,14 +249,14 @@ class DeviceHub:
         return False
 
     def _pump(self):
-        """Host -> device: both ptys' bytes to QEMU's socket, at most `window`
-        frames ahead of the device's answers (None: no limit). A tracker at a
-        fixed rate is never further ahead than its rate allows; the window
-        does the same for a simulator at --rate max on a loaded machine,
-        where QEMU's UART output (one socket write per byte) can fall behind
-        its input and the firmware would rightly drop answers."""
+        """Host -> device: both ptys' bytes to QEMU's socket, frame by frame, at
+        most `window` answerable frames (classify() says which the firmware
+        answers) ahead of the device's answers; None: no limit, bytes as they
+        come. A tracker at a fixed rate is never further ahead than its rate
+        allows; the window does the same for a simulator at --rate max on a
+        loaded machine, where QEMU's UART output (one socket write per byte)
+        can fall behind its input and the firmware would rightly drop answers."""
         pending = bytearray()
-        prev = 0  # last byte forwarded
         while not self.stopping:
             r, _, _ = select.select([self.tracker.master, self.control.master], [], [],
                                     0.005 if pending else 0.05)
@@ -227,27 +265,28 @@ class DeviceHub:
                     pending += os.read(fd, 65536)
                 except OSError:
                     pass
-            if not pending:
-                continue
-            n = len(pending)
-            if self.window is not None:
-                with self.lock:
-                    answered = self.answered
-                n = 0
-                ahead = self.frames_sent - answered
-                while n < len(pending) and ahead < self.window:
-                    b = pending[n]
-                    if b == 0 and prev != 0:
-                        ahead += 1
-                        self.frames_sent += 1
-                    prev = b
-                    n += 1
-            elif pending:
-                prev = pending[-1]
-            if n:
-                self.sock.sendall(bytes(pending[:n]))
-                self.sent += n
+            while pending:
+                if self.window is None:
+                    n = len(pending)
+                else:
+                    end = pending.find(0)
+                    if end < 0:
+                        break  # wait for the frame's delimiter
+                    with self.lock:
+                        ahead = self.expected - self.answered
+                    if ahead >= self.window:
+                        break
+                    n = end + 1
+                    if classify(bytes(pending[:end])) in ANSWERED:
+                        with self.lock:
+                            self.expected += 1
+                chunk = bytes(pending[:n])
                 del pending[:n]
+                self.sock.sendall(chunk)
+                with self.lock:
+                    self.sent += chunk
+                if self.window is None:
+                    break
 
     def _drain(self):
         """Device -> host, on a thread of its own that does nothing else: QEMU
@@ -278,6 +317,10 @@ class DeviceHub:
         while view:
             n = os.write(self.tracker.slave, view)
             view = view[n:]
+
+    def forwarded(self):
+        with self.lock:
+            return bytes(self.sent)
 
     def output(self):
         with self.lock:
@@ -314,6 +357,7 @@ class DeviceHub:
     def devctl(self, tool, *args, timeout_ms=5000):
         with self.lock:
             self.forward_control = True
+            window, self.window = self.window, 8  # a control frame is answered: paced as one
         try:
             r = subprocess.run([str(tool), "--link", f"serial:{self.control.link}",
                                 "--timeout-ms", str(timeout_ms), *args],
@@ -321,6 +365,7 @@ class DeviceHub:
         finally:
             with self.lock:
                 self.forward_control = False
+                self.window = window
         return r
 
     def close(self):

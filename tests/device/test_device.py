@@ -14,12 +14,16 @@ firmware's log (semihosting) and the tools' stderr are in the message.
 """
 
 import os
+import random
+import struct
 import subprocess
+from collections import Counter
 from pathlib import Path
 
 import pytest
 
-from devicehub import DeviceHub, STAT_NAMES, csv_row
+from devicehub import (DeviceHub, STAT_NAMES, classify, cobs_decode, crc32c, csv_row,
+                       parse_pose, serial)
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = Path(os.environ.get("QF_BUILD", ROOT / "build"))
@@ -47,9 +51,9 @@ pytestmark = pytest.mark.skipif(
     reason="build/qf-tracker-sim, qf-replay, qf-devctl or the device firmware not built")
 
 
-def replay(cap, settings, device):
+def replay(cap, settings, device, tmp):
     """qf-replay's CSV rows (header dropped) of one device for a settings text."""
-    cfg = cap.parent / f"settings-{abs(hash(settings))}.txt"
+    cfg = tmp / "replay-settings.txt"
     cfg.write_text(settings + "\n")
     out = subprocess.run([str(REPLAY), "--device", str(device), "--config", str(cfg), str(cap)],
                          check=True, capture_output=True, text=True)
@@ -80,7 +84,7 @@ def wait_answers(hub, count, sim_err):
     st = hub.devctl(DEVCTL, "--token", "99", "--stats", "0", timeout_ms=3000)
     raise AssertionError(f"{len(hub.poses())} of {count} answers after {ANSWER_TIMEOUT} s; "
                          f"bytes from the device {len(hub.output())}, hub to device "
-                         f"{hub.sent}\n{st.stdout}{st.stderr}\nsim: {sim_err}\n{hub.log()}")
+                         f"{len(hub.forwarded())}\n{st.stdout}{st.stderr}\nsim: {sim_err}\n{hub.log()}")
 
 
 def rows_of(poses, device):
@@ -115,9 +119,12 @@ def test_two_devices_three_families_bit_identical(hub, tmp_path):
     poses = hub.poses()
     assert len(poses) == 2 * n
     # device 0: one chain over the whole capture
-    assert rows_of(poses, 0) == replay(CAPTURE, DEV0, 0)
+    assert rows_of(poses, 0) == replay(CAPTURE, DEV0, 0, tmp_path)
     # device 1: kalman on the head, then a fresh oneeuro chain on the tail
-    assert rows_of(poses, 1) == replay(head, DEV1, 1) + replay(tail, DEV1_LATER, 1)
+    want1 = replay(head, DEV1, 1, tmp_path) + replay(tail, DEV1_LATER, 1, tmp_path)
+    assert rows_of(poses, 1) == want1
+    # negative control (after the positive above, same data): kalman all along differs
+    assert rows_of(poses, 1) != replay(CAPTURE, DEV1, 1, tmp_path)
     # every answer carries its input's sequence number: head 0..k-1, tail 0..n-k-1
     assert [p["seq"] for p in poses if p["device"] == 0] == list(range(k)) + list(range(n - k))
     s = stats_of(st.stdout)
@@ -125,3 +132,85 @@ def test_two_devices_three_families_bit_identical(hub, tmp_path):
     assert s["resyncs"] == 0 and s["out_drops"] == 0 and s["rx_overflow"] == 0, s
     assert s["control"] == 3, s  # bad configure, good configure, this stats request
     assert set(s) == set(STAT_NAMES)
+
+
+# ---- faults on the line ----------------------------------------------------------------------
+DEV2 = "des alpha=0.3 tau=1"  # device 2's start-up chain (device.h)
+
+
+def pose_frame(device, seq, t_ns, q, p):
+    body = struct.pack("<BBBBIq3f4f", 1, device, 0x03, 0, seq, t_ns, *p, *q)
+    return body + struct.pack("<I", crc32c(body))
+
+
+def accepted(data):
+    """The forwarded stream as the firmware's decoder sees it: counts per
+    class and the poses it accepts, in order."""
+    counts = Counter()
+    poses = []
+    for block in bytes(data).split(b"\0")[:-1]:  # the part after the last 0x00 is unfinished
+        kind = classify(block)
+        counts[kind] += 1
+        if kind == "pose":
+            poses.append(parse_pose(cobs_decode(block)))
+    return counts, poses
+
+
+def replay_inputs(poses, settings, tmp):
+    """qf-replay's rows for exactly these input frames (a CSV capture of them)."""
+    cap = tmp / "accepted.csv"
+    rows = ["t,qw,qx,qy,qz,px,py,pz"]
+    for p in poses:
+        t = p["t_ns"]
+        rows.append(f"{t // 10**9}.{t % 10**9:09d}," + ",".join("%.9g" % v for v in p["q"] + p["p"]))
+    cap.write_text("\n".join(rows) + "\n")
+    return replay(cap, settings, 0, tmp)
+
+
+def test_faults_counted_and_every_answer_correct(hub, tmp_path):
+    log = tmp_path / "faults.log"
+    sim_err = run_sim(hub, CAPTURE, "--bit-errors", "0.0004", "--drop-bytes", "0.0004",
+                      "--duplicate", "0.02", "--seed", "5", "--fault-log", str(log))
+    faults = Counter(line.split()[0] for line in log.read_text().splitlines())
+    assert faults["damaged"] > 5 and faults["duplicated"] > 5, (faults, sim_err)  # injected
+    # garbage: a long run without a delimiter (oversize), a short one, a lone code byte
+    rng = random.Random(17)
+    hub.send(bytes(rng.randrange(1, 256) for _ in range(150)) + b"\0")
+    hub.send(bytes(rng.randrange(1, 256) for _ in range(20)) + b"\0")
+    hub.send(b"\x05\0")
+    # a control frame with bad settings
+    bad = hub.devctl(DEVCTL, "--token", "21", "--configure-device", "1", "kalman model=xx")
+    assert bad.returncode == 1 and "err_param" in bad.stdout, bad.stdout + bad.stderr + hub.log()
+    # a burst larger than the receive ring (256 bytes): 12 frames of device 2 at once
+    burst = [pose_frame(2, i, 5 * 10**9 + i * 10**7, (1.0, 0.01 * i, 0.0, 0.0), (0.0, 0.1, 0.2))
+             for i in range(12)]
+    with hub.lock:
+        hub.window = None
+    hub.send(b"".join(serial(f) for f in burst))
+    with hub.lock:
+        hub.window = 8
+    counts, _ = accepted(hub.forwarded())
+    wait_answers(hub, counts["pose"], sim_err)
+    st = hub.devctl(DEVCTL, "--token", "22", "--stats", "0")
+    assert st.returncode == 0, st.stdout + st.stderr + hub.log()
+    s = stats_of(st.stdout)
+    counts, inputs = accepted(hub.forwarded())  # now with both control frames and the stats
+    print("injected", dict(faults), "decoded on the host", dict(counts), "device", s)
+    # the counters are what was injected
+    assert s["frames_in"] == counts["pose"] == len(inputs), (s, counts)
+    for key in ("crc", "cobs", "length", "format", "oversize"):
+        assert s[f"{key}_errors" if key not in ("oversize",) else key] == counts[key], (key, s, counts)
+    assert s["resyncs"] == sum(counts[k] for k in ("crc", "cobs", "length", "format", "oversize"))
+    assert s["control"] == counts["control"] == 2
+    assert counts["oversize"] >= 1 and counts["crc"] + counts["length"] + counts["cobs"] >= 5
+    assert s["rx_overflow"] == 0  # QEMU's UART holds one byte and waits for the guest
+    assert s["out_drops"] == 0 and s["frames_out"] == s["frames_in"], s
+    # every answer is right: the chain of each device on exactly the frames it accepted
+    answers = hub.poses()
+    assert len(answers) == len(inputs)
+    for dev, settings in ((0, DEV0), (1, DEV1), (2, DEV2)):
+        mine = [p for p in inputs if p["device"] == dev]
+        assert rows_of(answers, dev) == replay_inputs(mine, settings, tmp_path), dev
+    assert s["rejected"] == sum(p["status"] >= 4 for p in answers)
+    # the duplicates reached the chain as repeated timestamps and were rejected as such
+    assert sum(p["status"] == 7 for p in answers) >= faults["duplicated"] - faults["damaged"]
