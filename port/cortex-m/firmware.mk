@@ -135,9 +135,13 @@ rebaseline: firmware
 # (board_<board>.c), with the wire codec (port/wire) and the library built
 # for the target. m4f: mps2-an386, float chain; m0plus: microbit, fixed point.
 FW_DEV_DIR     := $(FW_PORT)/device
-FW_DEV_TARGETS := m4f
+FW_DEV_TARGETS := m4f m0plus
 FW_DEV_BOARD_m4f    := mps2
 FW_DEV_DEFS_m4f     :=
+FW_DEV_BOARD_m0plus := nrf51
+# 16 KiB of RAM: one fixed-point chain (6.5 KiB) and no scratch chain (device.c)
+FW_DEV_DEFS_m0plus  := -DQFD_FX -DQFD_NO_SCRATCH -DQFD_MAX_DEVICES=1 -DQFD_TX_RING=256u \
+                       '-DQFD_DEFAULT_SETTINGS={"spfir kernel=1,4,6,4,1 predict=2 trace=5"}'
 FW_DEV_SRC      = vectors.c device.c board_$(FW_DEV_BOARD_$(1)).c
 FW_DEV_WIRE_SRC := wire.c cobs.c ctl.c
 FW_DEV_ELFS := $(foreach t,$(FW_DEV_TARGETS),$(foreach o,$(FW_OPTS),$(FW_DIR)/$(t)/$(o)/device.elf))
@@ -167,5 +171,6 @@ firmware: $(FW_DEV_ELFS)
 # End to end: qf-tracker-sim -> QEMU UART -> device firmware -> host, compared
 # with qf-replay byte for byte (tests/device/test_device.py; bounded waits).
 .PHONY: test-device
-test-device: $(FW_DEV_ELFS) $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay $(BUILD)/qf-devctl venv
-	QF_BUILD=$(abspath $(BUILD)) timeout 600 $(VPY) -m pytest -q tests/device
+test-device: $(FW_DEV_ELFS) $(BUILD)/qf-tracker-sim $(BUILD)/qf-replay $(BUILD)/qf-devctl lib venv
+	QF_BUILD=$(abspath $(BUILD)) QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) \
+	  timeout 600 $(VPY) -m pytest -q tests/device

@@ -189,7 +189,7 @@ class Pty:
 class DeviceHub:
     """QEMU + firmware + the byte pump between it and the host tools."""
 
-    def __init__(self, tmp, machine, elf, boot_timeout=20.0, window=8):
+    def __init__(self, tmp, machine, elf, boot_timeout=20.0, window=8, devices=4):
         self.tmp = Path(tmp)
         self.sock_path = self.tmp / "uart.sock"
         self.tracker = Pty(self.tmp / "ttyTRACKER")
@@ -202,6 +202,7 @@ class DeviceHub:
         self._frames, self._parsed_to = [], 0
         self.sent = bytearray()  # bytes handed to QEMU's socket
         self.window = window
+        self.devices = devices  # the firmware's QFD_MAX_DEVICES: ids it answers
         self.expected = 0  # answerable frames forwarded
         self.answered = 0  # frames the device sent
         self.qemu = subprocess.Popen(
@@ -277,7 +278,7 @@ class DeviceHub:
                     if ahead >= self.window:
                         break
                     n = end + 1
-                    if classify(bytes(pending[:end])) in ANSWERED:
+                    if self.answerable(bytes(pending[:end])):
                         with self.lock:
                             self.expected += 1
                 chunk = bytes(pending[:n])
@@ -287,6 +288,12 @@ class DeviceHub:
                     self.sent += chunk
                 if self.window is None:
                     break
+
+    def answerable(self, block):
+        kind = classify(block)
+        if kind == "pose":
+            return cobs_decode(block)[1] < self.devices
+        return kind == "control"
 
     def _drain(self):
         """Device -> host, on a thread of its own that does nothing else: QEMU

@@ -214,3 +214,65 @@ def test_faults_counted_and_every_answer_correct(hub, tmp_path):
     assert s["rejected"] == sum(p["status"] >= 4 for p in answers)
     # the duplicates reached the chain as repeated timestamps and were rejected as such
     assert sum(p["status"] == 7 for p in answers) >= faults["duplicated"] - faults["damaged"]
+
+
+# ---- the M0+ (micro:bit, fixed-point chain) --------------------------------------------------
+FX_SEGMENTS = ["spfir kernel=1,4,6,4,1 predict=2 trace=5",  # start-up (firmware.mk, m0plus)
+               "kalman model=cv process=0.001 measure=0.1",
+               "oneeuro min_cutoff=1 beta=0.5 d_cutoff=1"]
+
+
+def fx_reference(inputs, settings):
+    """The binding's fixed-point chain (qf_fx_chain_step_float, the host
+    build) on exactly these frames, as qf-replay-style rows."""
+    from qfilter import binding  # make test-device: the venv and QFILTER_LIB
+    ch = binding.FxChain(settings)
+    rows = []
+    for p in inputs:
+        st, q, pos = ch.step(p["t_ns"], p["q"], p["p"])
+        rows.append(csv_row({"t_ns": p["t_ns"], "q": tuple(q), "p": tuple(pos), "status": st}))
+    return rows
+
+
+@pytest.mark.parametrize("opt", ["O2", "Os"])
+def test_m0plus_fixed_point_bit_identical(tmp_path, opt):
+    if not elf("m0plus", opt).exists():
+        pytest.skip("m0plus device firmware not built")
+    lines = CAPTURE.read_text().splitlines(keepends=True)
+    cuts = [0, 120, 240, len(lines)]
+    parts = []
+    for i in range(3):
+        part = tmp_path / f"part{i}.pss"
+        part.write_text("".join(lines[cuts[i]:cuts[i + 1]]))
+        parts.append(part)
+    # one chain on the micro:bit (16 KiB of RAM): device 0 answered, device 1's frames
+    # interleaved on the same line and counted but not answered. Window 2: with device 1's
+    # unanswered frames in between, at most ~4 frames (200 bytes) are in flight, inside the
+    # 256-byte RX ring (QEMU's nRF51 UART takes 6 bytes at a time while a fixed-point step runs)
+    hub = DeviceHub(tmp_path, "microbit", elf("m0plus", opt), devices=1, window=2)
+    try:
+        answered, marks = 0, []
+        for i, part in enumerate(parts):
+            if i:
+                r = hub.devctl(DEVCTL, "--token", str(40 + i), "--configure-device", "0",
+                               FX_SEGMENTS[i])
+                assert r.returncode == 0, r.stdout + r.stderr + hub.log()
+            marks.append(len(accepted(hub.forwarded())[1]))
+            answered += cuts[i + 1] - cuts[i]
+            wait_answers(hub, answered, run_sim(hub, part))
+        st = hub.devctl(DEVCTL, "--token", "49", "--stats", "0")
+        assert st.returncode == 0, st.stdout + st.stderr + hub.log()
+        answers = hub.poses()
+        _, inputs = accepted(hub.forwarded())
+    finally:
+        hub.close()
+    marks.append(len(inputs))
+    want = []
+    for i in range(3):
+        seg = [p for p in inputs[marks[i]:marks[i + 1]] if p["device"] == 0]
+        want += fx_reference(seg, FX_SEGMENTS[i])
+    assert rows_of(answers, 0) == want
+    assert not rows_of(answers, 1)
+    s = stats_of(st.stdout)
+    assert s["frames_in"] == 2 * (len(lines)) and s["frames_out"] == len(lines), s
+    assert s["out_drops"] == 0 and s["resyncs"] == 0 and s["control"] == 3, s

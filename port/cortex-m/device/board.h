@@ -28,6 +28,9 @@ void qfd_board_init(void);
 void qfd_board_tx_kick(void);
 /* Wait for an interrupt (WFI, or nothing on a board that polls). */
 void qfd_board_idle(void);
+/* Called once per main-loop pass: a board that polls its transmitter moves
+ * the next byte here (a board with a transmit interrupt does nothing). */
+void qfd_board_poll(void);
 
 /* Device loop hooks called from the board's interrupt handlers. */
 void qfd_rx_byte(uint8_t b);

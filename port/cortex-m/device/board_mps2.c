@@ -47,6 +47,8 @@ void qfd_board_tx_kick(void)
 
 void qfd_board_idle(void) { __asm__ volatile("wfi" ::: "memory"); }
 
+void qfd_board_poll(void) {}
+
 void qfd_irq0_handler(void); /* UART0 RX */
 void qfd_irq1_handler(void); /* UART0 TX */
 

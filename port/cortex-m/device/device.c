@@ -78,7 +78,14 @@ int qfd_tx_next(uint8_t *b)
 
 /* ---- state -------------------------------------------------------------- */
 static qfd_chain chains[QFD_MAX_DEVICES];
+#ifdef QFD_NO_SCRATCH
+/* No room for a second chain (the micro:bit's 16 KiB): a CONFIGURE whose
+ * text parses is initialised in place, and if the chain's init refuses it
+ * the device's previous settings are initialised again (a restart). */
+static qf_config current[QFD_MAX_DEVICES];
+#else
 static qfd_chain scratch; /* a CONFIGURE is built here first: a failure leaves the chain */
+#endif
 static qf_wire_stream stream;
 static qfd_stats stats;
 static qfp_counter counter;
@@ -110,15 +117,24 @@ static int tx_queue(const uint8_t *p, size_t n)
     return 1;
 }
 
-static qf_status configure(qfd_chain *ch, const char *settings)
+static qf_status configure(unsigned d, const char *settings)
 {
     qf_config cfg;
     qf_config_defaults(&cfg, QF_FILTER_NONE);
     qf_status st = qf_config_parse(&cfg, settings, NULL);
-    if (st != QF_OK) return st;
+    if (st != QF_OK) return st; /* the chain was not touched */
+#ifdef QFD_NO_SCRATCH
+    st = qfd_chain_init(&chains[d], &cfg);
+    if (st != QF_OK) {
+        (void)qfd_chain_init(&chains[d], &current[d]);
+        return st;
+    }
+    current[d] = cfg;
+#else
     st = qfd_chain_init(&scratch, &cfg);
     if (st != QF_OK) return st;
-    *ch = scratch;
+    chains[d] = scratch;
+#endif
     return QF_OK;
 }
 
@@ -177,7 +193,7 @@ static uint8_t control_configure(const qf_ctl_frame *c)
     text[text_len] = '\0';
     text_device = -1;
     if (strlen(text) != text_len) return (uint8_t)QF_ERR_PARAM; /* a NUL inside */
-    return (uint8_t)configure(&chains[c->device], text);
+    return (uint8_t)configure(c->device, text);
 }
 
 static void handle_control(const qf_ctl_frame *c)
@@ -224,8 +240,8 @@ int main(void)
     for (unsigned d = 0; d < QFD_MAX_DEVICES; d++) {
         const char *s =
             d < sizeof default_settings / sizeof default_settings[0] ? default_settings[d] : "none";
-        qf_status st = configure(&chains[d], s);
-        if (st != QF_OK) st = configure(&chains[d], "none");
+        qf_status st = configure(d, s);
+        if (st != QF_OK) st = configure(d, "none");
         printf("qf-device device %u %s %s\n", d, st == QF_OK ? "settings" : "error", s);
     }
     printf("qf-device board %s chain %s devices %u chain_bytes %u rx_ring %u tx_ring %u "
@@ -234,6 +250,7 @@ int main(void)
            (unsigned)QFD_RX_RING, (unsigned)QFD_TX_RING, (unsigned long)counter.ticks_per_1000);
     qfd_board_init();
     for (;;) {
+        qfd_board_poll();
         uint8_t chunk[32];
         size_t n = 0;
         const uint32_t h = rx_head;
@@ -243,7 +260,9 @@ int main(void)
         rx_tail = t;
         if (n == 0) {
             const uint32_t m = qfd_irq_save();
-            if (rx_head == rx_tail) qfd_board_idle(); /* an interrupt wakes it even masked */
+            /* an interrupt wakes WFI even masked; tx_busy: a polling board's
+             * transmitter still has bytes to move */
+            if (rx_head == rx_tail) qfd_board_idle();
             qfd_irq_restore(m);
             continue;
         }
