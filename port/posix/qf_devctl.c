@@ -10,6 +10,8 @@
  *                                        bytes, each acknowledged
  *     --reset-device ID
  *     --stats ID                         prints "qf-devctl: stats key=value ..."
+ *     --profile ID                       cost per frame since the last --profile (and
+ *                                        restarts it): "qf-devctl: profile key=value ..."
  *
  * Pose frames arriving meanwhile (the device's filtered output) are skipped.
  * Every wait is bounded by --timeout-ms (default 5000) per acknowledgement.
@@ -33,6 +35,10 @@ static const char *const stat_names[QF_CTL_STATS_COUNT] = {
     "frames_in",     "frames_out", "crc_errors", "cobs_errors", "length_errors",
     "format_errors", "oversize",   "resyncs",    "out_drops",   "rejected",
     "rx_overflow",   "control",    "worst_units"};
+
+static const char *const prof_names[QF_CTL_PROF_COUNT] = {
+    "frames", "min",         "max",      "mean_x10", "io_min",
+    "io_max", "io_mean_x10", "step_min", "step_max", "step_mean_x10"};
 
 static const char *status_name(uint8_t st)
 {
@@ -59,6 +65,8 @@ static const char *op_name(uint8_t op)
         return "reset";
     case QF_CTL_OP_STATS:
         return "stats";
+    case QF_CTL_OP_PROFILE:
+        return "profile";
     }
     return "unknown";
 }
@@ -125,6 +133,7 @@ static void usage(FILE *f)
           "  --configure-device ID \"settings\"  set the device's chain (chain.h settings text)\n"
           "  --reset-device ID                 restart the device's chain\n"
           "  --stats ID                        the link's statistics\n"
+          "  --profile ID                      instructions per frame since the last --profile\n"
           "Exit: 0 ok, 1 refused (status printed), 2 bad usage, 3 no answer / link error.\n",
           f);
 }
@@ -159,8 +168,12 @@ int main(int argc, char **argv)
             op = QF_CTL_OP_CONFIGURE;
             if (parse_id(argv[++i], &id) != 0) break;
             settings = argv[++i];
-        } else if ((!strcmp(a, "--reset-device") || !strcmp(a, "--stats")) && i + 1 < argc && !op) {
-            op = !strcmp(a, "--stats") ? QF_CTL_OP_STATS : QF_CTL_OP_RESET;
+        } else if ((!strcmp(a, "--reset-device") || !strcmp(a, "--stats") ||
+                    !strcmp(a, "--profile")) &&
+                   i + 1 < argc && !op) {
+            op = !strcmp(a, "--stats")     ? QF_CTL_OP_STATS
+                 : !strcmp(a, "--profile") ? QF_CTL_OP_PROFILE
+                                           : QF_CTL_OP_RESET;
             if (parse_id(argv[++i], &id) != 0) {
                 op = 0;
                 break;
@@ -216,6 +229,13 @@ int main(int argc, char **argv)
             printf("qf-devctl: stats");
             for (unsigned k = 0; k < QF_CTL_STATS_COUNT; k++)
                 printf(" %s=%lu", stat_names[k],
+                       (unsigned long)qf_ctl_get_u32(ack.payload + 4u * k));
+            printf("\n");
+        }
+        if (op == QF_CTL_OP_PROFILE && rc == 0 && ack.len >= 4u * QF_CTL_PROF_COUNT) {
+            printf("qf-devctl: profile");
+            for (unsigned k = 0; k < QF_CTL_PROF_COUNT; k++)
+                printf(" %s=%lu", prof_names[k],
                        (unsigned long)qf_ctl_get_u32(ack.payload + 4u * k));
             printf("\n");
         }

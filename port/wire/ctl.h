@@ -45,6 +45,7 @@ extern "C" {
 #define QF_CTL_OP_CONFIGURE 1u /* payload: a chunk of settings text at offset */
 #define QF_CTL_OP_RESET     2u /* restart the device's chain (qf_chain_reset) */
 #define QF_CTL_OP_STATS     3u /* ack payload: QF_CTL_STATS_COUNT u32 counters */
+#define QF_CTL_OP_PROFILE   4u /* ack payload: QF_CTL_PROF_COUNT u32; the figures restart */
 #define QF_CTL_ACK          0x80u
 
 /* CONFIGURE flags: the last chunk; the device parses and applies the text */
@@ -74,6 +75,25 @@ enum {
     QF_CTL_STAT_CONTROL,       /* control frames decoded */
     QF_CTL_STAT_WORST_UNITS,   /* worst instructions per frame (first byte in to last out) */
     QF_CTL_STATS_COUNT
+};
+
+/* Cost per frame of a PROFILE acknowledgement: u32 each, instructions (core
+ * cycles on a board with a cycle counter), over the frames answered since
+ * the last PROFILE request; a frame = from the receive interrupt of its first
+ * byte to the last byte of its answer handed to the UART, idle excluded; io =
+ * frame minus the chain step; means times 10. */
+enum {
+    QF_CTL_PROF_FRAMES = 0,
+    QF_CTL_PROF_MIN,
+    QF_CTL_PROF_MAX,
+    QF_CTL_PROF_MEAN_X10,
+    QF_CTL_PROF_IO_MIN,
+    QF_CTL_PROF_IO_MAX,
+    QF_CTL_PROF_IO_MEAN_X10,
+    QF_CTL_PROF_STEP_MIN,
+    QF_CTL_PROF_STEP_MAX,
+    QF_CTL_PROF_STEP_MEAN_X10,
+    QF_CTL_PROF_COUNT
 };
 
 typedef struct qf_ctl_frame {

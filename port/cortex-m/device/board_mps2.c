@@ -42,7 +42,8 @@ void qfd_board_init(void)
 void qfd_board_tx_kick(void)
 {
     uint8_t b;
-    if (!(UART_STATE & STATE_TXFULL) && qfd_tx_next(&b)) UART_DATA = b;
+    for (unsigned k = 0; k < 1024u && !(UART_STATE & STATE_TXFULL) && qfd_tx_next(&b); k++)
+        UART_DATA = b;
 }
 
 void qfd_board_idle(void) { __asm__ volatile("wfi" ::: "memory"); }
@@ -59,9 +60,13 @@ void qfd_irq0_handler(void)
         qfd_rx_byte((uint8_t)UART_DATA);
 }
 
+/* Fill while the transmitter takes bytes: on the chip one per interrupt
+ * (TXFULL until it is shifted out); in QEMU the byte leaves inside the
+ * write, so one interrupt moves a whole answer. Bounded by the queue. */
 void qfd_irq1_handler(void)
 {
     uint8_t b;
     UART_INT = INT_TX;
-    if (!(UART_STATE & STATE_TXFULL) && qfd_tx_next(&b)) UART_DATA = b;
+    for (unsigned k = 0; k < 1024u && !(UART_STATE & STATE_TXFULL) && qfd_tx_next(&b); k++)
+        UART_DATA = b;
 }

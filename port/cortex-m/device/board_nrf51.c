@@ -6,7 +6,9 @@
  * model raises TXDRDY without updating its interrupt line when a byte
  * leaves late (the chardev was busy), so an interrupt-driven transmitter
  * could wait for an event that never interrupts. Polling the event costs
- * a load per main-loop pass and works on the real chip as well.
+ * a load per main-loop pass and works on the real chip as well. Idle is
+ * that poll until an interrupt is pending (no WFI: it would stop the
+ * transmitter between bytes on the chip).
  */
 #include "board.h"
 
@@ -65,8 +67,17 @@ void qfd_board_poll(void)
 
 void qfd_board_tx_kick(void) { qfd_board_poll(); }
 
-/* No WFI: the transmitter is polled. */
-void qfd_board_idle(void) { qfd_board_poll(); }
+/* Called with interrupts masked: poll the transmitter until an interrupt is
+ * pending (the UART's, or SysTick's: the time base counts its wraps), as WFI
+ * would wait for one, then return so that the caller unmasks it. */
+#define NVIC_ISPR (*(volatile uint32_t *)0xE000E200u)
+#define SCB_ICSR  (*(volatile uint32_t *)0xE000ED04u)
+void qfd_board_idle(void)
+{
+    do
+        qfd_board_poll();
+    while (!(NVIC_ISPR & (1u << IRQ_UART0)) && !(SCB_ICSR & (1u << 26)));
+}
 
 void qfd_irq2_handler(void); /* UART0 */
 

@@ -47,14 +47,126 @@ static volatile uint8_t rx_ring[QFD_RX_RING];
 static volatile uint32_t rx_head; /* written by the RX interrupt */
 static volatile uint32_t rx_tail; /* written by the main loop */
 static volatile uint32_t rx_overflow;
+static volatile uint32_t rx_delims; /* 0x00 bytes received: frames complete in the ring */
 
 static volatile uint8_t tx_ring[QFD_TX_RING];
 static volatile uint32_t tx_head; /* written by the main loop */
 static volatile uint32_t tx_tail; /* written by the TX interrupt */
 static volatile int tx_busy;      /* the TX interrupt chain is running */
 
+/* ---- cost per frame (README.md "Cost per frame") -------------------------
+ * Instructions from the receive interrupt of a frame's first byte to the
+ * last byte of its answer handed to the UART, idle time (WFI, or a polling
+ * board's empty passes, both with interrupts masked) taken out. Exact when
+ * frames do not overlap (the host waits for each answer: qf-devctl's
+ * profile runs); with frames overlapping, the next frame's interrupts fall
+ * into this one's window and the figure is an upper bound. */
+static qfp_counter counter;
+static uint32_t idle_ticks;     /* main loop only */
+static volatile int frame_open; /* a frame's first byte came, its answer not yet out */
+static volatile uint32_t frame_t0, frame_idle0;
+static uint32_t frame_step_ticks;    /* the chain step of the frame being answered */
+static volatile int tx_pose_pending; /* the last bytes queued end a pose answer */
+typedef struct qfd_cost {
+    uint32_t count, min, max, io_min, io_max, step_min, step_max;
+    uint64_t sum, io_sum, step_sum;
+} qfd_cost;
+static qfd_cost cost;
+static uint32_t worst_units;
+
+/* The time base: SysTick (24 bits, the processor clock; under QEMU -icount
+ * a fixed number of ticks per instruction) extended to 64 bits by counting
+ * its wraps in the SysTick interrupt, which has the highest priority so
+ * that the count is current in the UART handlers; inside a masked section a
+ * wrap not yet counted is recognised by the pending bit. On a board whose
+ * DWT cycle counter runs (counter.c picks it), its 32 bits are used as they
+ * are (67 s at 64 MHz: longer than any frame). */
+#define SYST_CSR   (*(volatile uint32_t *)0xE000E010u)
+#define SYST_RVR   (*(volatile uint32_t *)0xE000E014u)
+#define SYST_CVR   (*(volatile uint32_t *)0xE000E018u)
+#define SCB_ICSR   (*(volatile uint32_t *)0xE000ED04u)
+#define SCB_SHPR3  (*(volatile uint32_t *)0xE000ED20u)
+#define DWT_CYCCNT (*(volatile uint32_t *)0xE0001004u)
+static volatile uint32_t systick_wraps;
+
+void qfd_systick_handler(void);
+void qfd_systick_handler(void) { systick_wraps++; }
+
+static inline uint64_t now64(void)
+{
+    if (counter.kind == QFP_COUNTER_DWT) return DWT_CYCCNT;
+    uint32_t w, v, pend;
+    do {
+        w = systick_wraps;
+        v = 0xFFFFFFu - SYST_CVR;
+        pend = SCB_ICSR & (1u << 26); /* PENDSTSET */
+    } while (w != systick_wraps);
+    if (pend && v < 0x800000u) w++; /* wrapped, its interrupt not yet taken */
+    return ((uint64_t)w << 24) | v;
+}
+
+/* One load: for the idle periods, which the masked WFI (or a polling
+ * board's wait for a pending interrupt) ends at the latest at the next
+ * SysTick wrap, so a difference modulo the counter width is exact. */
+static inline uint32_t tick_now(void)
+{
+    return counter.kind == QFP_COUNTER_DWT ? DWT_CYCCNT : 0xFFFFFFu - SYST_CVR;
+}
+
+static void timebase_init(void)
+{
+    if (counter.kind == QFP_COUNTER_DWT) return;
+    SCB_SHPR3 &= 0x00FFFFFFu; /* SysTick priority 0: above the UART's */
+    SYST_CSR |= 0x2u;         /* TICKINT: count the wraps */
+}
+
+static uint32_t ticks_to_units(uint64_t ticks)
+{
+    const uint32_t tp = counter.ticks_per_1000;
+    const uint64_t u = tp ? (ticks * 1000u + tp / 2u) / tp : ticks;
+    return u > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)u;
+}
+
+static void cost_clear(void)
+{
+    memset(&cost, 0, sizeof cost);
+    cost.min = cost.io_min = cost.step_min = 0xFFFFFFFFu;
+}
+
+/* interrupt context (the TX interrupt, or the main loop for a polling board) */
+static void frame_done(void)
+{
+    const uint64_t elapsed = now64() - frame_t0;
+    const uint64_t idle = idle_ticks - frame_idle0;
+    frame_open = 0;
+    if (idle > elapsed) return; /* cannot happen with a monotonic time base */
+    const uint32_t units = ticks_to_units(elapsed - idle);
+    const uint32_t step = ticks_to_units(frame_step_ticks);
+    const uint32_t io = units > step ? units - step : 0u;
+    if (units > worst_units) worst_units = units;
+#ifdef QFD_DEBUG_COST
+    printf("cost %lu step %lu idle %lu elapsed %lu\n", (unsigned long)units, (unsigned long)step,
+           (unsigned long)idle, (unsigned long)elapsed);
+#endif
+    cost.count++;
+    cost.sum += units;
+    cost.io_sum += io;
+    cost.step_sum += step;
+    if (units < cost.min) cost.min = units;
+    if (units > cost.max) cost.max = units;
+    if (io < cost.io_min) cost.io_min = io;
+    if (io > cost.io_max) cost.io_max = io;
+    if (step < cost.step_min) cost.step_min = step;
+    if (step > cost.step_max) cost.step_max = step;
+}
+
 void qfd_rx_byte(uint8_t b)
 {
+    if (!frame_open) {
+        frame_open = 1;
+        frame_t0 = now64();
+        frame_idle0 = idle_ticks;
+    }
     const uint32_t h = rx_head;
     if (h - rx_tail >= QFD_RX_RING) {
         rx_overflow++;
@@ -62,6 +174,7 @@ void qfd_rx_byte(uint8_t b)
     }
     rx_ring[h & (QFD_RX_RING - 1u)] = b;
     rx_head = h + 1u;
+    if (b == 0) rx_delims++;
 }
 
 int qfd_tx_next(uint8_t *b)
@@ -73,6 +186,12 @@ int qfd_tx_next(uint8_t *b)
     }
     *b = tx_ring[t & (QFD_TX_RING - 1u)];
     tx_tail = t + 1u;
+    if (t + 1u == tx_head && *b == 0 && frame_open) {
+        if (tx_pose_pending)
+            frame_done();
+        else
+            frame_open = 0; /* an acknowledgement: not a frame's cost */
+    }
     return 1;
 }
 
@@ -88,7 +207,6 @@ static qfd_chain scratch; /* a CONFIGURE is built here first: a failure leaves t
 #endif
 static qf_wire_stream stream;
 static qfd_stats stats;
-static qfp_counter counter;
 static const char *const default_settings[] = QFD_DEFAULT_SETTINGS;
 
 /* CONFIGURE text being assembled (one at a time per link) */
@@ -98,7 +216,7 @@ static int text_device = -1;
 static uint16_t text_token;
 
 /* Queue n bytes whole, or drop them all. Returns 1 if queued. */
-static int tx_queue(const uint8_t *p, size_t n)
+static int tx_queue(const uint8_t *p, size_t n, int pose)
 {
     const uint32_t h = tx_head;
     if (QFD_TX_RING - (h - tx_tail) < n) {
@@ -107,8 +225,9 @@ static int tx_queue(const uint8_t *p, size_t n)
     }
     for (size_t i = 0; i < n; i++)
         tx_ring[(h + i) & (QFD_TX_RING - 1u)] = p[i];
-    tx_head = h + (uint32_t)n;
     const uint32_t m = qfd_irq_save();
+    tx_pose_pending = pose;
+    tx_head = h + (uint32_t)n;
     if (!tx_busy) {
         tx_busy = 1;
         qfd_board_tx_kick();
@@ -140,13 +259,14 @@ static qf_status configure(unsigned d, const char *settings)
 
 static void handle_pose(const qf_wire_pose *in)
 {
-    const uint32_t t0 = qfp_counter_now(&counter);
     stats.v[QF_CTL_STAT_FRAMES_IN]++;
     if (in->device >= QFD_MAX_DEVICES) return; /* no chain for it: not answered */
     qf_sample s;
     qf_wire_to_sample(in, &s);
     qf_pose out;
+    const uint64_t t0 = now64();
     const qf_status st = qfd_chain_step(&chains[in->device], &s, &out);
+    frame_step_ticks = now64() - t0;
     if (qf_status_is_error(st)) return;
     if (qf_status_is_reject(st)) stats.v[QF_CTL_STAT_REJECTED]++;
     qf_wire_pose w;
@@ -154,9 +274,7 @@ static void handle_pose(const qf_wire_pose *in)
                         (in->flags & QF_WIRE_F_POSITION) != 0);
     uint8_t frame[QF_WIRE_SERIAL_MAX];
     const size_t n = qf_wire_encode_serial(&w, frame, sizeof frame);
-    if (n && tx_queue(frame, n)) stats.v[QF_CTL_STAT_FRAMES_OUT]++;
-    const uint32_t units = qfp_counter_to_units(&counter, t0, qfp_counter_now(&counter));
-    if (units > stats.v[QF_CTL_STAT_WORST_UNITS]) stats.v[QF_CTL_STAT_WORST_UNITS] = units;
+    if (n && tx_queue(frame, n, 1)) stats.v[QF_CTL_STAT_FRAMES_OUT]++;
 }
 
 static void snapshot_stats(void)
@@ -170,6 +288,30 @@ static void snapshot_stats(void)
     stats.v[QF_CTL_STAT_RESYNCS] = (uint32_t)w->resyncs;
     stats.v[QF_CTL_STAT_CONTROL] = (uint32_t)w->controls;
     stats.v[QF_CTL_STAT_RX_OVERFLOW] = rx_overflow;
+    stats.v[QF_CTL_STAT_WORST_UNITS] = worst_units;
+}
+
+/* PROFILE acknowledgement payload (QF_CTL_PROF_*), then the figures restart */
+static void profile_payload(qf_ctl_frame *ack)
+{
+    const uint32_t m = qfd_irq_save();
+    const qfd_cost c = cost;
+    cost_clear();
+    qfd_irq_restore(m);
+    const uint32_t n = c.count ? c.count : 1u;
+    const uint32_t v[QF_CTL_PROF_COUNT] = {c.count,
+                                           c.count ? c.min : 0u,
+                                           c.max,
+                                           (uint32_t)(c.sum * 10u / n),
+                                           c.count ? c.io_min : 0u,
+                                           c.io_max,
+                                           (uint32_t)(c.io_sum * 10u / n),
+                                           c.count ? c.step_min : 0u,
+                                           c.step_max,
+                                           (uint32_t)(c.step_sum * 10u / n)};
+    ack->len = (uint8_t)(QF_CTL_PROF_COUNT * 4u);
+    for (unsigned k = 0; k < QF_CTL_PROF_COUNT; k++)
+        qf_ctl_put_u32(ack->payload + 4u * k, v[k]);
 }
 
 static uint8_t control_configure(const qf_ctl_frame *c)
@@ -218,12 +360,15 @@ static void handle_control(const qf_ctl_frame *c)
         for (unsigned k = 0; k < QF_CTL_STATS_COUNT; k++)
             qf_ctl_put_u32(ack.payload + 4u * k, stats.v[k]);
         ack.flags_status = (uint8_t)QF_OK;
+    } else if (c->op == QF_CTL_OP_PROFILE && c->len == 0 && c->flags_status == 0) {
+        profile_payload(&ack);
+        ack.flags_status = (uint8_t)QF_OK;
     } else {
         ack.flags_status = QF_CTL_ST_OP;
     }
     uint8_t frame[QF_WIRE_STREAM_MAX + QF_COBS_MAX_OVERHEAD(QF_WIRE_STREAM_MAX) + 1u];
     const size_t n = qf_ctl_encode_serial(&ack, frame, sizeof frame);
-    if (n) tx_queue(frame, n);
+    if (n) tx_queue(frame, n, 0);
     if (c->op == QF_CTL_OP_STATS) { /* for the log: after the answer is on its way */
         printf("qf-device stats");
         for (unsigned k = 0; k < QF_CTL_STATS_COUNT; k++)
@@ -236,6 +381,8 @@ int main(void)
 {
     setvbuf(stdout, NULL, _IONBF, 0);
     qfp_counter_init(&counter);
+    timebase_init();
+    cost_clear();
     qf_wire_stream_init(&stream);
     for (unsigned d = 0; d < QFD_MAX_DEVICES; d++) {
         const char *s =
@@ -249,23 +396,30 @@ int main(void)
            qfd_board_name, QFD_CHAIN_KIND, (unsigned)QFD_MAX_DEVICES, (unsigned)sizeof(qfd_chain),
            (unsigned)QFD_RX_RING, (unsigned)QFD_TX_RING, (unsigned long)counter.ticks_per_1000);
     qfd_board_init();
+    uint32_t delims_seen = 0;
     for (;;) {
+        /* No whole frame received (and the ring under half full): idle, with
+         * interrupts masked so that no handler runs inside the idle time (an
+         * interrupt still wakes WFI). Waking per frame rather than per byte
+         * keeps the main loop's cost per frame, not per byte. */
+        const uint32_t m = qfd_irq_save();
+        if (rx_delims == delims_seen && rx_head - rx_tail < QFD_RX_RING / 2u) {
+            const uint32_t t_idle = tick_now();
+            qfd_board_idle();
+            idle_ticks += (tick_now() - t_idle) & counter.mask;
+            qfd_irq_restore(m);
+            continue;
+        }
+        delims_seen = rx_delims;
+        qfd_irq_restore(m);
         qfd_board_poll();
-        uint8_t chunk[32];
+        uint8_t chunk[64];
         size_t n = 0;
         const uint32_t h = rx_head;
         uint32_t t = rx_tail;
         while (t != h && n < sizeof chunk)
             chunk[n++] = rx_ring[t++ & (QFD_RX_RING - 1u)];
         rx_tail = t;
-        if (n == 0) {
-            const uint32_t m = qfd_irq_save();
-            /* an interrupt wakes WFI even masked; tx_busy: a polling board's
-             * transmitter still has bytes to move */
-            if (rx_head == rx_tail) qfd_board_idle();
-            qfd_irq_restore(m);
-            continue;
-        }
         size_t off = 0;
         while (off < n) {
             size_t used = 0;

@@ -33,6 +33,7 @@ void qfd_fault_handler(void) { semihost_exit(100u); }
 
 #define WEAK_IRQ(n)                                                                                \
     void qfd_irq##n##_handler(void) __attribute__((weak, alias("qfd_fault_handler")))
+void qfd_systick_handler(void) __attribute__((weak, alias("qfd_fault_handler")));
 WEAK_IRQ(0);
 WEAK_IRQ(1);
 WEAK_IRQ(2);
@@ -90,8 +91,8 @@ __attribute__((section(".vectors"), used)) static const vector vector_table[16 +
     {qfd_fault_handler}, /* SVCall */
     {qfd_fault_handler}, /* DebugMonitor */
     {0},
-    {qfd_fault_handler}, /* PendSV */
-    {qfd_fault_handler}, /* SysTick (never enabled as an interrupt) */
+    {qfd_fault_handler},   /* PendSV */
+    {qfd_systick_handler}, /* SysTick: the device loop's time base (device.c) */
     IRQ(0),
     IRQ(1),
     IRQ(2),
