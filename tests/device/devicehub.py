@@ -260,7 +260,7 @@ class DeviceHub:
         pending = bytearray()
         while not self.stopping:
             r, _, _ = select.select([self.tracker.master, self.control.master], [], [],
-                                    0.005 if pending else 0.05)
+                                    0.005 if pending else 0.02)
             for fd in r:
                 try:
                     pending += os.read(fd, 65536)
@@ -361,7 +361,20 @@ class DeviceHub:
             time.sleep(0.2)
         return False
 
-    def devctl(self, tool, *args, timeout_ms=5000):
+    def wait_caught_up(self, timeout):
+        """Wait (bounded) until every answerable frame forwarded so far was
+        answered (windowed mode). QEMU 7.2 sometimes stops reading the UART
+        socket for seconds while the guest waits for a byte (seen with WFI and
+        with a polling idle loop; it resumes on its own), so waits are long."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            with self.lock:
+                if self.answered >= self.expected:
+                    return True
+            time.sleep(0.05)
+        return False
+
+    def devctl(self, tool, *args, timeout_ms=30000):
         with self.lock:
             self.forward_control = True
             window, self.window = self.window, 8  # a control frame is answered: paced as one

@@ -37,7 +37,9 @@ DEV0 = "spfir kernel=1,4,6,4,1 predict=2 trace=5"
 DEV1 = "kalman model=cv process=0.001 measure=0.1"
 # what device 1 is switched to mid-stream
 DEV1_LATER = "oneeuro min_cutoff=1 beta=0.5 d_cutoff=1"
-ANSWER_TIMEOUT = 60.0  # s for a whole capture half: ~360 frames through QEMU take ~1-3 s
+# s for a capture part: ~360 frames through QEMU take 1-3 s, but QEMU 7.2 sometimes stops
+# reading the UART socket for seconds (devicehub.wait_caught_up)
+ANSWER_TIMEOUT = 120.0
 
 MACHINE = {"m4f": "mps2-an386"}
 
@@ -81,7 +83,7 @@ def wait_answers(hub, count, sim_err):
     stderr and the firmware's log."""
     if hub.wait_poses(count, ANSWER_TIMEOUT):
         return
-    st = hub.devctl(DEVCTL, "--token", "99", "--stats", "0", timeout_ms=3000)
+    st = hub.devctl(DEVCTL, "--token", "99", "--stats", "0", timeout_ms=10000)
     raise AssertionError(f"{len(hub.poses())} of {count} answers after {ANSWER_TIMEOUT} s; "
                          f"bytes from the device {len(hub.output())}, hub to device "
                          f"{len(hub.forwarded())}\n{st.stdout}{st.stderr}\nsim: {sim_err}\n{hub.log()}")
@@ -173,6 +175,7 @@ def test_faults_counted_and_every_answer_correct(hub, tmp_path):
                       "--duplicate", "0.02", "--seed", "5", "--fault-log", str(log))
     faults = Counter(line.split()[0] for line in log.read_text().splitlines())
     assert faults["damaged"] > 5 and faults["duplicated"] > 5, (faults, sim_err)  # injected
+    assert hub.wait_caught_up(ANSWER_TIMEOUT), (hub.expected, hub.answered, hub.log())
     # garbage: a long run without a delimiter (oversize), a short one, a lone code byte
     rng = random.Random(17)
     hub.send(bytes(rng.randrange(1, 256) for _ in range(150)) + b"\0")
@@ -180,7 +183,9 @@ def test_faults_counted_and_every_answer_correct(hub, tmp_path):
     hub.send(b"\x05\0")
     # a control frame with bad settings
     bad = hub.devctl(DEVCTL, "--token", "21", "--configure-device", "1", "kalman model=xx")
-    assert bad.returncode == 1 and "err_param" in bad.stdout, bad.stdout + bad.stderr + hub.log()
+    assert bad.returncode == 1 and "err_param" in bad.stdout, (
+        bad.stdout + bad.stderr + f"hub: {hub.expected} answers expected, {hub.answered} came\n"
+        + hub.log())
     # a burst larger than the receive ring (256 bytes): 12 frames of device 2 at once
     burst = [pose_frame(2, i, 5 * 10**9 + i * 10**7, (1.0, 0.01 * i, 0.0, 0.0), (0.0, 0.1, 0.2))
              for i in range(12)]

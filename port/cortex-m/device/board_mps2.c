@@ -46,6 +46,8 @@ void qfd_board_tx_kick(void)
         UART_DATA = b;
 }
 
+/* Called with interrupts masked: WFI returns when an interrupt is pending
+ * (the caller then unmasks it). */
 void qfd_board_idle(void) { __asm__ volatile("wfi" ::: "memory"); }
 
 void qfd_board_poll(void) {}

@@ -88,6 +88,9 @@ static uint32_t worst_units;
 #define SCB_SHPR3  (*(volatile uint32_t *)0xE000ED20u)
 #define DWT_CYCCNT (*(volatile uint32_t *)0xE0001004u)
 static volatile uint32_t systick_wraps;
+/* SysTick's reload: the 24-bit maximum (one wrap every 0.67 s on MPS2,
+ * 1.05 s on the micro:bit), also the mask of the idle differences. */
+#define QFD_SYSTICK_RELOAD 0xFFFFFFu
 
 void qfd_systick_handler(void);
 void qfd_systick_handler(void) { systick_wraps++; }
@@ -98,11 +101,11 @@ static inline uint64_t now64(void)
     uint32_t w, v, pend;
     do {
         w = systick_wraps;
-        v = 0xFFFFFFu - SYST_CVR;
+        v = QFD_SYSTICK_RELOAD - SYST_CVR;
         pend = SCB_ICSR & (1u << 26); /* PENDSTSET */
     } while (w != systick_wraps);
-    if (pend && v < 0x800000u) w++; /* wrapped, its interrupt not yet taken */
-    return ((uint64_t)w << 24) | v;
+    if (pend && v < (QFD_SYSTICK_RELOAD + 1u) / 2u) w++; /* wrapped, interrupt not yet taken */
+    return (uint64_t)w * (QFD_SYSTICK_RELOAD + 1u) + v;
 }
 
 /* One load: for the idle periods, which the masked WFI (or a polling
@@ -110,14 +113,22 @@ static inline uint64_t now64(void)
  * SysTick wrap, so a difference modulo the counter width is exact. */
 static inline uint32_t tick_now(void)
 {
-    return counter.kind == QFP_COUNTER_DWT ? DWT_CYCCNT : 0xFFFFFFu - SYST_CVR;
+    return counter.kind == QFP_COUNTER_DWT ? DWT_CYCCNT : QFD_SYSTICK_RELOAD - SYST_CVR;
+}
+
+static inline uint32_t tick_mask(void)
+{
+    return counter.kind == QFP_COUNTER_DWT ? 0xFFFFFFFFu : QFD_SYSTICK_RELOAD;
 }
 
 static void timebase_init(void)
 {
     if (counter.kind == QFP_COUNTER_DWT) return;
     SCB_SHPR3 &= 0x00FFFFFFu; /* SysTick priority 0: above the UART's */
-    SYST_CSR |= 0x2u;         /* TICKINT: count the wraps */
+    SYST_CSR = 0u;
+    SYST_RVR = QFD_SYSTICK_RELOAD; /* calibrated at 0xFFFFFF: the tick rate is the same */
+    SYST_CVR = 0u;
+    SYST_CSR = 0x7u; /* processor clock, TICKINT (count the wraps), enable */
 }
 
 static uint32_t ticks_to_units(uint64_t ticks)
@@ -144,10 +155,6 @@ static void frame_done(void)
     const uint32_t step = ticks_to_units(frame_step_ticks);
     const uint32_t io = units > step ? units - step : 0u;
     if (units > worst_units) worst_units = units;
-#ifdef QFD_DEBUG_COST
-    printf("cost %lu step %lu idle %lu elapsed %lu\n", (unsigned long)units, (unsigned long)step,
-           (unsigned long)idle, (unsigned long)elapsed);
-#endif
     cost.count++;
     cost.sum += units;
     cost.io_sum += io;
@@ -406,19 +413,21 @@ int main(void)
         if (rx_delims == delims_seen && rx_head - rx_tail < QFD_RX_RING / 2u) {
             const uint32_t t_idle = tick_now();
             qfd_board_idle();
-            idle_ticks += (tick_now() - t_idle) & counter.mask;
+            idle_ticks += (tick_now() - t_idle) & tick_mask();
             qfd_irq_restore(m);
             continue;
         }
-        delims_seen = rx_delims;
         qfd_irq_restore(m);
         qfd_board_poll();
         uint8_t chunk[64];
         size_t n = 0;
         const uint32_t h = rx_head;
         uint32_t t = rx_tail;
-        while (t != h && n < sizeof chunk)
-            chunk[n++] = rx_ring[t++ & (QFD_RX_RING - 1u)];
+        while (t != h && n < sizeof chunk) {
+            const uint8_t b = rx_ring[t++ & (QFD_RX_RING - 1u)];
+            delims_seen += b == 0; /* whole frames still in the ring: rx_delims - delims_seen */
+            chunk[n++] = b;
+        }
         rx_tail = t;
         size_t off = 0;
         while (off < n) {
