@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "ctl.h"
 #include "wire.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
@@ -33,6 +34,46 @@ static size_t run(const uint8_t *d, size_t n, size_t chunk, qf_wire_pose *got, q
     return k;
 }
 
+/* The same bytes through qf_wire_stream_feed_any: the same poses in the same
+ * order; a frame the pose-only decoder dropped is a control frame here or
+ * dropped here too; every control frame re-encodes to a frame that decodes
+ * to itself. */
+static void check_any(const uint8_t *d, size_t n, const qf_wire_pose *poses, size_t kposes,
+                      const qf_wire_stream_stats *plain)
+{
+    qf_wire_stream s;
+    qf_wire_stream_init(&s);
+    size_t k = 0;
+    for (size_t off = 0; off < n;) {
+        size_t used = 0;
+        qf_wire_pose p;
+        qf_ctl_frame c, c2;
+        qf_wire_kind kind = qf_wire_stream_feed_any(&s, d + off, n - off, &used, &p, &c);
+        if (used == 0 || used > n - off) abort();
+        off += used;
+        if (kind == QF_WIRE_POSE) {
+            const qf_wire_pose *w = &poses[k < MAX_POSES ? k : 0];
+            if (k < MAX_POSES &&
+                (p.device != w->device || p.flags != w->flags || p.status != w->status ||
+                 p.seq != w->seq || p.t_ns != w->t_ns || memcmp(&p.p, &w->p, sizeof p.p) != 0 ||
+                 memcmp(&p.q, &w->q, sizeof p.q) != 0))
+                abort(); /* field by field: the struct has padding */
+            k++;
+        } else if (kind == QF_WIRE_CONTROL) {
+            uint8_t enc[QF_CTL_MAX];
+            size_t m = qf_ctl_encode(&c, enc, sizeof enc);
+            if (m == 0 || qf_ctl_decode(enc, m, &c2) != QF_WIRE_OK) abort();
+            if (c2.device != c.device || c2.op != c.op || c2.flags_status != c.flags_status ||
+                c2.token != c.token || c2.offset != c.offset || c2.len != c.len ||
+                memcmp(c2.payload, c.payload, c.len) != 0)
+                abort();
+        }
+    }
+    if (k != kposes || s.stats.frames != plain->frames) abort();
+    if (s.stats.resyncs + s.stats.controls != plain->resyncs) abort();
+    if (s.stats.bytes != plain->bytes) abort();
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static qf_wire_pose a[MAX_POSES], b[MAX_POSES];
@@ -53,6 +94,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     for (size_t i = 0; i < size; i++)
         zeros += data[i] == 0;
     if (s1.stats.bytes != size || s1.stats.frames != ka) abort();
+    check_any(data, size, a, ka, &s1.stats);
     if (s1.stats.frames + s1.stats.resyncs > zeros) abort();
     if (s1.stats.crc_errors + s1.stats.length_errors + s1.stats.format_errors +
             s1.stats.cobs_errors + s1.stats.oversize !=
