@@ -22,8 +22,8 @@ from pathlib import Path
 
 import pytest
 
-from devicehub import (DeviceHub, STAT_NAMES, classify, cobs_decode, crc32c, csv_row,
-                       parse_pose, serial)
+from devicehub import (DeviceHub, STAT_NAMES, classify, cobs_decode, control_frame, crc32c,
+                       csv_row, parse_pose, serial)
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = Path(os.environ.get("QF_BUILD", ROOT / "build"))
@@ -281,3 +281,35 @@ def test_m0plus_fixed_point_bit_identical(tmp_path, opt):
     s = stats_of(st.stdout)
     assert s["frames_in"] == 2 * (len(lines)) and s["frames_out"] == len(lines), s
     assert s["out_drops"] == 0 and s["resyncs"] == 0 and s["control"] == 3, s
+
+
+def test_reset_and_refused_requests(tmp_path):
+    """RESET restarts a device's chain (its output from there equals a fresh
+    chain on the rest of the capture); requests the device cannot serve are
+    acknowledged with their reason and change nothing."""
+    k = 150
+    head, tail, n = split_capture(tmp_path, k)
+    hub = DeviceHub(tmp_path, MACHINE["m4f"], elf("m4f", "O2"))
+    try:
+        wait_answers(hub, 2 * k, run_sim(hub, head))
+        r = hub.devctl(DEVCTL, "--token", "31", "--reset-device", "0")
+        assert r.returncode == 0 and "op reset status ok" in r.stdout, r.stdout + r.stderr
+        r = hub.devctl(DEVCTL, "--token", "32", "--stats", "9", timeout_ms=10000)
+        assert r.returncode == 1 and "status device" in r.stdout, r.stdout + r.stderr
+        # raw requests qf-devctl does not make: an unknown op, RESET with a payload,
+        # a CONFIGURE chunk at an offset nothing was stored for
+        for frame in (control_frame(0, 9, token=33), control_frame(0, 2, token=34, payload=b"x"),
+                      control_frame(1, 1, flags=1, token=35, offset=10, payload=b"none")):
+            hub.send(serial(frame))  # each is acknowledged: the hub's window counts it
+        assert hub.wait_caught_up(ANSWER_TIMEOUT), (hub.expected, hub.answered, hub.log())
+        wait_answers(hub, 2 * n, run_sim(hub, tail))
+        acks = {a["token"]: a for a in hub.acks()}
+    finally:
+        hub.close()
+    assert acks[33]["status"] == 0x82 and acks[33]["op"] == 0x89  # OP
+    assert acks[34]["status"] == 0x82  # RESET takes no payload
+    assert acks[35]["status"] == 0x83  # SEQUENCE
+    poses = hub.poses()
+    assert rows_of(poses, 0) == replay(head, DEV0, 0, tmp_path) + replay(tail, DEV0, 0, tmp_path)
+    # device 1 was not reset, and the refused CONFIGURE left it running: one chain throughout
+    assert rows_of(poses, 1) == replay(CAPTURE, DEV1, 1, tmp_path)

@@ -376,7 +376,7 @@ static void handle_control(const qf_ctl_frame *c)
     uint8_t frame[QF_WIRE_STREAM_MAX + QF_COBS_MAX_OVERHEAD(QF_WIRE_STREAM_MAX) + 1u];
     const size_t n = qf_ctl_encode_serial(&ack, frame, sizeof frame);
     if (n) tx_queue(frame, n, 0);
-    if (c->op == QF_CTL_OP_STATS) { /* for the log: after the answer is on its way */
+    if (c->op == QF_CTL_OP_STATS && ack.flags_status == QF_OK) { /* the log, after the answer */
         printf("qf-device stats");
         for (unsigned k = 0; k < QF_CTL_STATS_COUNT; k++)
             printf(" %lu", (unsigned long)stats.v[k]);
