@@ -70,9 +70,12 @@ def split_capture(tmp, k):
     return head, tail, len(lines)
 
 
-def run_sim(hub, cap, *args):
+def run_sim(hub, cap, *args, run_id=1):
+    """One simulator run; the parts of one capture share a run id (one tracker run: the
+    chains continue), a different one is a tracker restart (the chains restart)."""
     r = subprocess.run([str(SIM), str(cap), "--out", f"serial:{hub.tracker.link},921600",
-                        "--rate", "max", *args], capture_output=True, text=True, timeout=60)
+                        "--rate", "max", "--run-id", str(run_id), *args],
+                       capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr + hub.log()
     return r.stderr
 
@@ -313,3 +316,23 @@ def test_reset_and_refused_requests(tmp_path):
     assert rows_of(poses, 0) == replay(head, DEV0, 0, tmp_path) + replay(tail, DEV0, 0, tmp_path)
     # device 1 was not reset, and the refused CONFIGURE left it running: one chain throughout
     assert rows_of(poses, 1) == replay(CAPTURE, DEV1, 1, tmp_path)
+
+
+def test_tracker_restart_restarts_the_chains(tmp_path):
+    """A new run id (the tracker restarted, docs/wire-format.md) restarts each
+    device's chain, as the bridge does; the same run id continues it (the
+    tests above)."""
+    k = 150
+    head, tail, n = split_capture(tmp_path, k)
+    hub = DeviceHub(tmp_path, MACHINE["m4f"], elf("m4f", "O2"))
+    try:
+        wait_answers(hub, 2 * k, run_sim(hub, head, run_id=5))
+        wait_answers(hub, 2 * n, run_sim(hub, tail, run_id=6))
+        poses = hub.poses()
+    finally:
+        hub.close()
+    for dev, settings in ((0, DEV0), (1, DEV1)):
+        want = replay(head, settings, dev, tmp_path) + replay(tail, settings, dev, tmp_path)
+        assert rows_of(poses, dev) == want, dev
+        # negative control (after the positive): one chain throughout differs
+        assert rows_of(poses, dev) != replay(CAPTURE, settings, dev, tmp_path), dev

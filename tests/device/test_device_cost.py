@@ -97,7 +97,8 @@ def test_cost_per_frame(tmp_path, target):
             hub.devctl(DEVCTL, "--token", "2", "--profile", "0")  # restart the figures
             before = len(hub.poses())
             sim = subprocess.run([str(SIM), str(cap), "--out", f"serial:{hub.tracker.link},921600",
-                                  "--rate", "max"], capture_output=True, text=True, timeout=60)
+                                  "--rate", "max", "--run-id", "1"],
+                                 capture_output=True, text=True, timeout=60)
             assert sim.returncode == 0, sim.stderr
             assert hub.wait_poses(before + FRAMES, 120), (len(hub.poses()), hub.log())
             r = hub.devctl(DEVCTL, "--token", "3", "--profile", "0")

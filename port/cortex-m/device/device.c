@@ -216,6 +216,8 @@ static qf_wire_stream stream;
 static qfd_stats stats;
 static const char *const default_settings[] = QFD_DEFAULT_SETTINGS;
 
+static uint8_t last_run[QFD_MAX_DEVICES]; /* run id of each device's tracker, 0: none yet */
+
 /* CONFIGURE text being assembled (one at a time per link) */
 static char text[QF_CTL_TEXT_MAX + 1u];
 static size_t text_len;
@@ -268,6 +270,14 @@ static void handle_pose(const qf_wire_pose *in)
 {
     stats.v[QF_CTL_STAT_FRAMES_IN]++;
     if (in->device >= QFD_MAX_DEVICES) return; /* no chain for it: not answered */
+    /* the tracker restarted (a new run id, wire.h): its time and sequence
+     * start over, so the chain does too, as in the bridge */
+    const uint8_t run = qf_wire_run_id(in);
+    if (run != QF_WIRE_RUN_NONE) {
+        if (last_run[in->device] != QF_WIRE_RUN_NONE && run != last_run[in->device])
+            qfd_chain_reset(&chains[in->device]);
+        last_run[in->device] = run;
+    }
     qf_sample s;
     qf_wire_to_sample(in, &s);
     qf_pose out;
