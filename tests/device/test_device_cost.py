@@ -119,12 +119,23 @@ def test_cost_per_frame(tmp_path, target):
                            ("ok" if p["max"] <= bound else "over_bound")}
             if bound is not None and p["max"] > bound:
                 over.append((row, p["max"], bound))
+        # the deepest stack since start (set-up, six CONFIGUREs, all the frames; the
+        # firmware paints its free stack at start), from the log line of a STATS request
+        r = hub.devctl(DEVCTL, "--token", "4", "--stats", "0")
+        assert r.returncode == 0, r.stdout + r.stderr + hub.log()
+        assert hub.wait_log("stack_peak", 10), hub.log()
+        m = re.findall(r"stack_peak (\d+) stack_size (\d+)", hub.log())[-1]
+        stack = {"stack_peak": int(m[0]), "stack_size": int(m[1])}
     finally:
         hub.close()
+    assert 0 < stack["stack_peak"] < stack["stack_size"], stack
+    for r in rows.values():
+        r.update(stack)
     merge_json(BUILD / "profile" / "device.json", target, rows)
     merge_json(BUILD / "profile" / "profile.json", target, rows)
     for row, r in rows.items():
         print(f"{target} {row}: frame {r['min']}/{r['mean']}/{r['max']} "
               f"io {r['io_min']}/{r['io_mean']}/{r['io_max']} ({r['io_per_byte']}/byte) "
-              f"step {r['step_min']}/{r['step_mean']}/{r['step_max']} bound {r['bound']}")
+              f"step {r['step_min']}/{r['step_mean']}/{r['step_max']} bound {r['bound']} "
+              f"stack {r['stack_peak']} of {r['stack_size']}")
     assert not over, over

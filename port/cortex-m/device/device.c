@@ -355,6 +355,19 @@ static uint8_t control_configure(const qf_ctl_frame *c)
     return (uint8_t)configure(c->device, text);
 }
 
+/* The deepest stack use since start: main paints the free stack, the log
+ * line of a STATS request reports the lowest word written since. */
+#define STACK_PAINT 0x5AC4C0DEu
+extern uint32_t __stack_limit__[], __stack_top__[];
+
+static uint32_t stack_peak(void)
+{
+    const uint32_t *w = __stack_limit__;
+    while (w < __stack_top__ && *w == STACK_PAINT)
+        w++;
+    return (uint32_t)((const char *)__stack_top__ - (const char *)w);
+}
+
 static void handle_control(const qf_ctl_frame *c)
 {
     qf_ctl_frame ack;
@@ -390,12 +403,19 @@ static void handle_control(const qf_ctl_frame *c)
         printf("qf-device stats");
         for (unsigned k = 0; k < QF_CTL_STATS_COUNT; k++)
             printf(" %lu", (unsigned long)stats.v[k]);
-        printf("\n");
+        printf(" stack_peak %lu stack_size %lu\n", (unsigned long)stack_peak(),
+               (unsigned long)((const char *)__stack_top__ - (const char *)__stack_limit__));
     }
 }
 
 int main(void)
 {
+    {
+        uint32_t *sp;
+        __asm__ volatile("mov %0, sp" : "=r"(sp));
+        for (volatile uint32_t *w = __stack_limit__; w < sp - 16; w++)
+            *w = STACK_PAINT;
+    }
     setvbuf(stdout, NULL, _IONBF, 0);
     qfp_counter_init(&counter);
     timebase_init();
