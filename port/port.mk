@@ -194,3 +194,8 @@ test-qemu-usb-nousb: test-qemu-usb
 test-qemu: test-qemu-can test-qemu-usb test-qemu-usb-nousb
 
 test-port: test-qemu
+
+# qf-devctl: host side of the control frames for a filtering device (issue 17)
+$(BUILD)/qf-devctl: $(BUILD)/posix/qf_devctl.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
+	$(CC) $^ -o $@ $(USB_LIBS) $(LDLIBS)
+tools: $(BUILD)/qf-devctl
