@@ -574,8 +574,13 @@ def _value_options(main):
     out = io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):
         main(["--help"])
-    return sorted(set(re.findall(r"^\s+(?:-\w, )?(--[a-z][a-z-]*) [A-Z{]", out.getvalue(),
-                                 re.M)))
+    text = out.getvalue()
+    opts = set(re.findall(r"^\s+(?:-\w, )?(--[a-z][a-z-]*) [A-Z{]", text, re.M))
+    # every settings key is an option too (--predict 2 = predict=2): the help
+    # lists them as "chain keys: a, b" and "keys of FAMILY: c, d"
+    for keys in re.findall(r"^\s*(?:chain keys|keys of \w+): (.*)$", text, re.M):
+        opts.update("--" + k.strip().replace("_", "-") for k in keys.split(","))
+    return sorted(opts)
 
 
 @contextlib.contextmanager
