@@ -1,23 +1,50 @@
 """Thin ctypes binding to libqfilter.so. Nothing here re-implements a filter:
 every number comes from the C library.
 
-The shared library is found through $QFILTER_LIB, else build/libqfilter.so
-next to the repository root.
+The shared library is, in this order: ``libqfilter.so`` inside this package
+(the wheel ships one, compiled from src/ with the Makefile's flags), the file
+named by $QFILTER_LIB, or build/libqfilter.so of the source checkout this
+package sits in.
 """
 from __future__ import annotations
 
 import ctypes as C
 import os
 from pathlib import Path
+from typing import List, Optional, Tuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-_ROOT = Path(__file__).resolve().parents[2]
+_HERE = Path(__file__).resolve().parent
+_ROOT = _HERE.parents[1]
+LIB_NAME = "libqfilter.so"
+
+
+def library_candidates() -> List[Path]:
+    """Where the library is looked for, in order (see the module text)."""
+    out = [_HERE / LIB_NAME]
+    env = os.environ.get("QFILTER_LIB")
+    if env:
+        out.append(Path(env))
+    out.append(_ROOT / "build" / LIB_NAME)
+    return out
 
 
 def _load() -> C.CDLL:
-    path = os.environ.get("QFILTER_LIB") or str(_ROOT / "build" / "libqfilter.so")
-    return C.CDLL(path)
+    tried = []
+    for path in library_candidates():
+        if not path.is_file():
+            tried.append(f"{path} (not found)")
+            continue
+        try:
+            return C.CDLL(str(path))
+        except OSError as err:
+            tried.append(f"{path} ({err})")
+    raise ImportError(
+        "qfilter: cannot load the C library libqfilter.so; set QFILTER_LIB to its path "
+        "(e.g. QFILTER_LIB=build/libqfilter.so after `make lib`) or install the wheel, "
+        "which ships it. Tried: " + "; ".join(tried))
 
 
 lib = _load()
@@ -51,7 +78,7 @@ SAMPLE_LOST = 0x2
 STATUS = {
     0: "ok", 1: "warmup", 2: "reset_jump", 3: "reset_gap", 4: "reject_nonfinite",
     5: "reject_zero", 6: "reject_nonunit", 7: "reject_time", 8: "reject_lost",
-    16: "err_null", 17: "err_param",
+    16: "err_null", 17: "err_param", 18: "err_abi",
 }
 
 
@@ -84,6 +111,7 @@ _sig("qf_chain_init", C.c_int, C.c_void_p, C.c_void_p)
 _sig("qf_chain_reset", None, C.c_void_p)
 _sig("qf_chain_step", C.c_int, C.c_void_p, C.POINTER(Sample), C.POINTER(Pose))
 _sig("qf_chain_peek", C.c_int, C.c_void_p, C.c_float, C.POINTER(Pose))
+_sig("qf_chain_run", C.c_int, C.c_void_p, C.c_void_p, C.c_size_t, C.c_void_p, C.c_void_p)
 
 
 def status_str(code: int) -> str:
@@ -160,7 +188,7 @@ class QfError(ValueError):
 _CHAIN_SIZE = lib.qf_chain_sizeof()
 
 
-def parse_config(settings: str):
+def parse_config(settings: str) -> C.Array:
     """A qf_config buffer from settings text ("spfir predict=2"), parsed by
     the library's qf_config_parse on top of the defaults."""
     cfg = (C.c_char * _CHAIN_SIZE)()
@@ -170,7 +198,10 @@ def parse_config(settings: str):
         raise QfError(status_str(st))
     st = lib.qf_config_parse(cfg, settings.encode(), C.byref(err))
     if st:
-        raise QfError(f"bad settings at offset {err.value}: {settings!r} ({status_str(st)})")
+        from .options import explain_setting_error
+
+        raise QfError(f"bad settings {' '.join(settings.split())!r}: "
+                      f"{explain_setting_error(settings, err.value)}")
     return cfg
 
 
@@ -184,38 +215,65 @@ def make_sample(t_ns: int, q, p=None, flags: int = 0) -> Sample:
 class Chain:
     """A filter chain built from settings text, e.g. "spfir predict=2"."""
 
-    def __init__(self, settings: str = "none"):
+    def __init__(self, settings: str = "none") -> None:
         self._cfg = parse_config(settings)
         self._chain = (C.c_char * _CHAIN_SIZE)()
         st = lib.qf_chain_init(self._chain, self._cfg)
         if st:
             raise QfError(f"init failed: {status_str(st)}")
         self.settings = settings
+        self._bufs: List[Optional[np.ndarray]] = [None, None]  # run()'s scratch, _run
 
     def reset(self) -> None:
         lib.qf_chain_reset(self._chain)
 
-    def step(self, t_ns: int, q, p=None, flags: int = 0):
+    def step(self, t_ns: int, q: ArrayLike, p: Optional[ArrayLike] = None,
+             flags: int = 0) -> Tuple[int, np.ndarray, np.ndarray]:
         s = make_sample(t_ns, q, p, flags)
         out = Pose()
         st = lib.qf_chain_step(self._chain, C.byref(s), C.byref(out))
         return st, out.q.to_np(), out.p.to_np()
 
-    def peek(self, tau: float):
+    def peek(self, tau: float) -> Tuple[int, np.ndarray, np.ndarray]:
         out = Pose()
         st = lib.qf_chain_peek(self._chain, tau, C.byref(out))
         return st, out.q.to_np(), out.p.to_np()
 
-    def run(self, t_ns, q, p=None):
-        """Filter whole arrays: t_ns (N,), q (N,4), p (N,3) or None.
-        Returns (status (N,), q_out (N,4), p_out (N,3))."""
-        n = len(t_ns)
-        qs = np.empty((n, 4))
-        ps = np.empty((n, 3))
-        st = np.empty(n, dtype=np.int32)
-        for i in range(n):
-            st[i], qs[i], ps[i] = self.step(t_ns[i], q[i], None if p is None else p[i])
-        return st, qs, ps
+    def run(self, t_ns: ArrayLike, q: ArrayLike, p: Optional[ArrayLike] = None,
+            flags: Optional[ArrayLike] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Filter whole arrays in one C call (qf_chain_run): t_ns (N,), q (N,4),
+        p (N,3) or None, flags (N,) or None (default: QF_SAMPLE_POSITION when
+        p is given). Returns (status (N,) int32, q_out (N,4), p_out (N,3)),
+        float64 holding the library's float32 outputs exactly."""
+        st, out = self._run(t_ns, q, p, flags, scratch_out=True)
+        out = out.astype(np.float64)
+        return st, out[:, :4], out[:, 4:7]
+
+    def run_f32(self, t_ns: ArrayLike, q: ArrayLike, p: Optional[ArrayLike] = None,
+                flags: Optional[ArrayLike] = None) -> Tuple[np.ndarray, np.ndarray]:
+        """As run, the outputs as the library wrote them: (status (N,) int32,
+        out (N,7) float32 = qw qx qy qz px py pz)."""
+        return self._run(t_ns, q, p, flags, scratch_out=False)
+
+    def _run(self, t_ns, q, p, flags, scratch_out: bool):
+        # the qf_sample buffer (and run()'s float32 output) are kept between
+        # calls: fresh multi-megabyte arrays cost a page fault per 4 KiB,
+        # about as much as a cheap filter's step (make bench)
+        rec = _samples(t_ns, q, p, flags, self._scratch(0, len(np.asarray(t_ns).reshape(-1))))
+        n = len(rec)
+        out = self._scratch(1, n, 7) if scratch_out else np.empty((n, 7), dtype=np.float32)
+        status = np.empty(n, dtype=np.int32)
+        st = lib.qf_chain_run(self._chain, rec.ctypes.data, n, out.ctypes.data,
+                              status.ctypes.data)
+        if st:
+            raise QfError(f"qf_chain_run: {status_str(st)}")
+        return status, out
+
+    def _scratch(self, k: int, n: int, width: int = 10) -> np.ndarray:
+        b = self._bufs[k]
+        if b is None or len(b) < n:
+            b = self._bufs[k] = np.empty((max(n, 1), width), dtype=np.float32)
+        return b[:n]
 
 
 # ---- fixed-point build (include/qfilter/fx*.h) -------------------------------
@@ -255,13 +313,46 @@ _sig("qf_fx_chain_run_float", C.c_int, C.c_void_p, C.POINTER(Sample), C.c_size_t
      C.POINTER(Pose), C.POINTER(C.c_int32))
 
 
-# qf_sample as a numpy record (same layout as the ctypes Sample), so whole
-# captures convert without a Python loop
-_SAMPLE_DTYPE = np.dtype({"names": ["t_ns", "q", "p", "flags"],
-                          "formats": [np.int64, (np.float32, 4), (np.float32, 3), np.uint32],
-                          "offsets": [Sample.t_ns.offset, Sample.q.offset, Sample.p.offset,
-                                      Sample.flags.offset],
-                          "itemsize": C.sizeof(Sample)})
+# qf_sample as 10 float32 words (t_ns in words 0-1, q 2-5, p 6-8, flags 9)
+# and qf_pose as 7, so whole captures convert without a Python loop
+_SAMPLE_WORDS = 10
+assert (Sample.t_ns.offset, Sample.q.offset, Sample.p.offset, Sample.flags.offset,
+        C.sizeof(Sample), C.sizeof(Pose)) == (0, 8, 24, 36, 40, 28), "qf_sample layout"
+
+
+def _samples(t_ns: ArrayLike, q: ArrayLike, p: Optional[ArrayLike] = None,
+             flags: Optional[ArrayLike] = None, buf: Optional[np.ndarray] = None) -> np.ndarray:
+    """qf_sample records of whole arrays, as an (N, 10) float32 buffer with
+    qf_sample's layout (float64 inputs rounded to float32 as a C cast does),
+    written into buf when given."""
+    t = np.asarray(t_ns, dtype=np.int64).reshape(-1)
+    n = len(t)
+    q = np.asarray(q)
+    if q.shape != (n, 4):
+        raise ValueError(f"q must have shape ({n}, 4), not {q.shape}")
+    if buf is None:
+        buf = np.empty((n, _SAMPLE_WORDS), dtype=np.float32)
+    assert buf.shape == (n, _SAMPLE_WORDS) and buf.flags.c_contiguous
+    buf[:, 0:2].view(np.int64)[:, 0] = t
+    buf[:, 2:6] = q
+    fl = buf[:, 9].view(np.uint32)
+    if flags is None:
+        fl[:] = 0
+    else:
+        f = np.asarray(flags, dtype=np.uint32)
+        if f.shape != (n,):
+            raise ValueError(f"flags must have shape ({n},), not {f.shape}")
+        fl[:] = f
+    if p is None:
+        buf[:, 6:9] = 0.0
+    else:
+        p = np.asarray(p)
+        if p.shape != (n, 3):
+            raise ValueError(f"p must have shape ({n}, 3), not {p.shape}")
+        buf[:, 6:9] = p
+        if flags is None:
+            fl[:] = SAMPLE_POSITION
+    return buf
 
 
 def fx_quat(a) -> FxQuat:
@@ -297,16 +388,8 @@ class FxChain:
     def run(self, t_ns, q, p=None, flags=None):
         """Whole arrays in one C call: t_ns (N,), q (N,4), p (N,3) or None,
         flags (N,) or None. Returns (status (N,), q_out (N,4), p_out (N,3))."""
-        n = len(t_ns)
-        rec = np.zeros(n, dtype=_SAMPLE_DTYPE)
-        rec["t_ns"] = np.asarray(t_ns, dtype=np.int64)
-        rec["q"] = np.asarray(q, dtype=np.float64)
-        fl = np.zeros(n, dtype=np.uint32) if flags is None else np.asarray(flags, dtype=np.uint32)
-        if p is not None:
-            rec["p"] = np.asarray(p, dtype=np.float64)
-            if flags is None:
-                fl = fl | SAMPLE_POSITION
-        rec["flags"] = fl
+        rec = _samples(t_ns, q, p, flags)
+        n = len(rec)
         samples = rec.ctypes.data_as(C.POINTER(Sample))
         outs = (Pose * n)()
         status = (C.c_int32 * n)()

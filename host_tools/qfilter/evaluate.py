@@ -38,19 +38,25 @@ from typing import Optional, Sequence
 import numpy as np
 from . import capture as qc
 from . import design as qd
+from . import usable
 
 IDEAL_ORDER = 32  # QF_MAX_TAPS - 1: the highest order the library's spfir runs
 STATUS_OK = 0
 REJECT_MIN = 4  # statuses 4..8 are reject_*
 LAG_SHIFTS = range(-20, 41)
 
-# qf-replay's options -> chain keys (host_tools/c/qf_replay.c)
+# qf-replay's named options -> chain keys (host_tools/c/qf_replay.c); every
+# other settings key is an option too (options.py: one syntax in every tool)
 REPLAY_OPTIONS = {
     "--kernel": "kernel", "--future": "future", "--predict": "predict", "--trace": "trace",
     "--trace-weights": "trace_weights", "--alpha": "alpha", "--tau": "tau",
     "--interp": "interp", "--model": "model", "--process": "process", "--measure": "measure",
     "--min-cutoff": "min_cutoff", "--beta": "beta", "--d-cutoff": "d_cutoff",
 }
+# qf-eval's own options (besides the settings keys), for options.normalize
+VALUE_OPTIONS = ("--device", "--format", "--filter", "--config", "--set", "--truth", "--design",
+                 "--noise", "--segment", "--lookahead", "--oracle-taps", "--oracle-bands")
+FLAG_OPTIONS = ("--json", "--oracle", "--help", "--version")
 
 
 def _binding():
@@ -118,6 +124,8 @@ def lag_samples(out_q: np.ndarray, ref_q: np.ndarray, mask: np.ndarray,
         sel = idx[ref_valid[idx - s]]
         ms.append(np.mean(angle_rad(out_q[sel], ref_q[sel - s]) ** 2))
     ms = np.array(ms)
+    if not np.all(np.isfinite(ms)):  # a shift with no sample to compare: no estimate
+        return float("nan")
     k = int(np.argmin(ms))
     lag = float(shifts[k])
     if 0 < k < len(ms) - 1:
@@ -212,14 +220,28 @@ class Evaluator:
         return self.metrics(status, out_q)
 
 
-def align_truth(t_ns: np.ndarray, truth: qc.Capture, tol_ns: int = 500_000) -> np.ndarray:
+def align_truth(t_ns: np.ndarray, truth: qc.Capture, tol_ns: int = 500_000,
+                name: str = "the truth file") -> np.ndarray:
     """Truth rows at the capture's times (nearest within tol_ns; error otherwise)."""
     tt = truth.t_ns
-    j = np.clip(np.searchsorted(tt, t_ns), 1, len(tt) - 1)
-    j = np.where(np.abs(tt[j - 1] - t_ns) <= np.abs(tt[j] - t_ns), j - 1, j)
-    if np.any(np.abs(tt[j] - t_ns) > tol_ns):
-        raise ValueError("the truth file has no sample at some capture times")
-    return truth.q[j, 0]
+    if len(tt) == 0:
+        raise usable.Unusable(f"{name}: no records")
+    usable.check_times(tt, name)
+    if len(tt) == 1:
+        j = np.zeros(len(t_ns), dtype=np.int64)
+    else:
+        j = np.clip(np.searchsorted(tt, t_ns), 1, len(tt) - 1)
+        # |a - b| of int64 times as float64: no overflow for far-apart times
+        d0 = np.abs(tt[j - 1].astype(np.float64) - t_ns)
+        d1 = np.abs(tt[j].astype(np.float64) - t_ns)
+        j = np.where(d0 <= d1, j - 1, j)
+    if np.any(np.abs(tt[j].astype(np.float64) - t_ns) > tol_ns):
+        raise usable.Unusable(f"{name}: no sample at some capture times")
+    q = truth.q[j, 0]
+    if not np.all(qd.usable_rows(q)):
+        raise usable.Unusable(f"{name}: non-finite or zero quaternions at some capture "
+                              "times")
+    return q
 
 
 def residual_noise(t_ns: np.ndarray, q: np.ndarray, truth: np.ndarray) -> qd.Stream:
@@ -256,33 +278,80 @@ def _binding_family_names():
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import options as qopt
+
     ap = argparse.ArgumentParser(
         prog="qf-eval", description="Evaluate one filter on one capture (thesis §5.1): noise "
-        "reduction %, lag (samples), overshoot (deg), RMS error to ground truth (deg).")
-    ap.add_argument("capture", type=Path)
+        "reduction %%, lag (samples), overshoot (deg), RMS error to ground truth (deg).",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Settings: every option is also written NAME=VALUE or --NAME=VALUE ('-' and '_' "
+        "alike), and every settings key is an option, applied after --config in command-line "
+        "order as qf-replay does: --predict 2 = predict=2 = --set predict=2.\n"
+        "  chain keys: " + ", ".join(qopt.CHAIN_KEYS) + "\n" +
+        "\n".join(f"  keys of {f}: {', '.join(k)}" for f, k in qopt.FAMILY_KEYS.items() if k) +
+        "\n(docs/filters.md has their meaning and defaults.)")
+    ap.add_argument("capture", type=Path, help="capture file (PSS, CSV or candump -L)")
+    ap.add_argument("--version", action="version", version=qopt.version_text("qf-eval"))
     ap.add_argument("--json", action="store_true", help="print one JSON object")
-    ap.add_argument("--device", type=int, default=0, help="device of a multi-device PSS")
-    ap.add_argument("--format", default="auto", choices=["auto", "pss", "csv"])
+    ap.add_argument("--device", default="auto", metavar="N|auto",
+                    help="device of a multi-device capture (default auto: the first device that "
+                         f"moves more than {qopt.MOVE_DEG:g} deg within the first "
+                         f"{qopt.MOVE_WINDOW} records, else 0; as in every tool)")
+    ap.add_argument("--format", default="auto", choices=["auto", "pss", "csv"],
+                    help="capture format (default auto)")
     ap.add_argument("--filter", default=None, help="filter family (default none)")
     ap.add_argument("--config", type=Path, default=None, help="settings file (qf_config_parse)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    for opt in REPLAY_OPTIONS:
-        ap.add_argument(opt, dest="opt_" + REPLAY_OPTIONS[opt], default=None, metavar="VALUE")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="any settings key (repeatable; the same as KEY=VALUE or --KEY VALUE)")
     ap.add_argument("--truth", type=Path, default=None, help="ground-truth CSV capture")
     g = ap.add_argument_group("gain model (one of; default: the truth residual)")
     g.add_argument("--design", type=Path, default=None, help="PREFIX.json written by qf-design")
     g.add_argument("--noise", action="append", default=[], metavar="CAPTURE",
                    help="noise-only capture (PATH or PATH:DEVICE); repeatable")
-    ap.add_argument("--segment", type=int, default=qd.DEFAULT_SEGMENT, help="Welch segment")
+    ap.add_argument("--segment", type=int, default=qd.DEFAULT_SEGMENT,
+                    help=f"Welch segment length in samples (default {qd.DEFAULT_SEGMENT})")
     o = ap.add_argument_group("oracle bound (needs --truth; host_tools/qfilter/oracle.py)")
     o.add_argument("--oracle", action="store_true",
                    help="fit the linear and speed-adaptive oracles on the first half and report "
                         "the filter's held-out error relative to both")
     o.add_argument("--lookahead", type=int, default=0, metavar="H",
                    help="score against the truth H samples ahead (default 0)")
-    o.add_argument("--oracle-taps", type=int, default=16, metavar="N")
-    o.add_argument("--oracle-bands", type=int, default=4, metavar="B")
+    o.add_argument("--oracle-taps", type=int, default=16, metavar="N",
+                   help="taps of the oracles' filters (default 16)")
+    o.add_argument("--oracle-bands", type=int, default=4, metavar="B",
+                   help="speed bands of the adaptive oracle (default 4)")
     return ap
+
+
+def design_constraints(path: Path) -> qd.Constraints:
+    """The constraints of a qf-design PREFIX.json (ValueError if it is not one)."""
+    try:
+        d = json.loads(path.read_text())["constraints"]
+        cons = qd.Constraints.from_dict(d)
+        vals = [float(cons.omega_cut), float(cons.omega_slope), float(cons.omega_zero)]
+    except (ValueError, KeyError, TypeError, IndexError) as e:
+        raise usable.Unusable(f"--design {path}: not a qf-design JSON ({type(e).__name__}: "
+                              f"{e})") from None
+    if usable.non_finite(vals) or not 0 <= cons.omega_slope < cons.omega_zero <= np.pi:
+        raise usable.Unusable(f"--design {path}: constraints out of range (need "
+                              "0 <= omega_slope < omega_zero <= pi)")
+    return cons
+def parse_argv(argv):
+    """(argparse namespace, ordered (key, value) settings) of a qf-eval command
+    line in the syntax of every tool (options.py)."""
+    from . import options as qopt
+
+    ap = build_parser()
+    try:
+        norm = qopt.normalize(argv, VALUE_OPTIONS, FLAG_OPTIONS)
+    except qopt.OptionError as err:
+        ap.error(str(err))
+    args = ap.parse_args(norm)
+    try:
+        ordered = qopt.settings_pairs([("--set", v) for v in args.set])
+    except qopt.OptionError as err:
+        ap.error(str(err))
+    return args, ordered
 
 
 def oracle_metrics(status: np.ndarray, out_q: np.ndarray, q: np.ndarray, truth: np.ndarray,
@@ -299,37 +368,32 @@ def oracle_metrics(status: np.ndarray, out_q: np.ndarray, q: np.ndarray, truth: 
 
 
 def main(argv=None) -> int:
-    ap = build_parser()
-    # options in command-line order, as qf-replay applies them
+    from . import options as qopt
+
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = ap.parse_args(argv)
-    ordered = []
-    i = 0
-    while i < len(argv):
-        a = argv[i]
-        name, eq, val = a.partition("=")
-        if name in REPLAY_OPTIONS or name == "--set":
-            if not eq:
-                i += 1
-                val = argv[i] if i < len(argv) else ""
-            if name == "--set":
-                k, sep, v = val.partition("=")
-                if not sep:
-                    ap.error(f"--set needs KEY=VALUE, not {val!r}")
-                ordered.append((k, v))
-            else:
-                ordered.append((REPLAY_OPTIONS[name], val))
-        i += 1
+    args, ordered = parse_argv(argv)
+    usage_error = build_parser().error
+    if args.device != "auto":
+        try:
+            qopt.parse_device(args.device)
+        except qopt.OptionError as err:
+            usage_error(str(err))
+    if args.segment < qd.MIN_SEGMENT:
+        usage_error(f"--segment must be at least {qd.MIN_SEGMENT} samples")
+    if args.lookahead < 0 or args.oracle_taps < 2 or args.oracle_bands < 1:
+        usage_error("--lookahead must be >= 0, --oracle-taps >= 2, --oracle-bands >= 1")
     try:
         config_text = args.config.read_text() if args.config else None
         settings = settings_from_options(args.filter, config_text, ordered)
         cap = qc.read(args.capture, args.format)
-        if args.device >= cap.ndev:
-            raise ValueError(f"--device {args.device}: the capture has {cap.ndev} devices")
-        t_ns, q = cap.t_ns, cap.q[:, args.device]
-        truth = align_truth(t_ns, qc.read(args.truth, "csv")) if args.truth else None
+        device = (qopt.default_device(cap.q) if args.device == "auto"
+                  else qopt.parse_device(args.device, cap.ndev))
+        t_ns, q = cap.t_ns, cap.q[:, device]
+        qd.check_stream(qd.Stream(t_ns, q, str(args.capture)))
+        truth = (align_truth(t_ns, qc.read(args.truth, "csv"), name=f"--truth {args.truth}")
+                 if args.truth else None)
         if args.design:
-            cons = qd.Constraints.from_dict(json.loads(args.design.read_text())["constraints"])
+            cons = design_constraints(args.design)
         else:
             if args.noise:
                 noises = [qd.load_stream(s) for s in args.noise]
@@ -347,11 +411,16 @@ def main(argv=None) -> int:
                 raise ValueError("--oracle needs --truth")
             res.update(oracle_metrics(status, out_q, q, ev.truth, args.lookahead,
                                       args.oracle_taps, args.oracle_bands))
+        n_ok = int(np.sum((status == STATUS_OK) & ev.valid))
+        lag_hint = (f"; the lag needs more than {max(LAG_SHIFTS) - min(LAG_SHIFTS)}"
+                    if "lag_samples" in usable.non_finite(res) else "")
+        usable.require_finite(res, f"from {args.capture} ({n_ok} of {len(status)} samples with "
+                                   f"status ok{lag_hint})")
     except (ValueError, OSError, qc.CaptureError) as e:
         print(f"qf-eval: {e}", file=sys.stderr)
         return 1
     if args.json:
-        print(json.dumps(res))
+        print(json.dumps(res, allow_nan=False))
     else:
         print(f"settings: {' '.join(settings.split())}")
         for k, v in res.items():

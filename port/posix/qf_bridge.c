@@ -6,17 +6,20 @@
  *             --out serial:PATH[,BAUD] | udp:HOST:PORT | stdout | stdout:raw
  *                  | can:IFACE[,fd]
  *             [--filter NAME [key=value ...]] [--config FILE]
- *             [--device N|all] [--retry-max-ms MS]
+ *             [--device N|all|auto] [--retry-max-ms MS] [--version]
  *
  * Every input frame is decoded (port/wire), checked (sequence number per
- * device: duplicates and late frames are dropped and counted; a count far
- * behind means the sender restarted, and restarts the chain), filtered by
+ * device: duplicates and late frames are dropped and counted; a sender that
+ * restarted, shown by its run id, a new UDP source, a count far behind or
+ * a count behind with the time ahead, restarts the chain: seq_check()), filtered by
  * that device's own qf_chain (created on first sight, up to
  * QFB_MAX_DEVICES) and re-emitted with the same device and sequence number,
  * its qf_status in the status byte. Rejected samples are counted and go out
  * with the chain's held (finite) output and their reject_* status, never as
  * NaN. With --out stdout the rows are qf-replay's CSV (host_tools/c/
- * pose_csv.c, shared), for device 0 unless --device says otherwise.
+ * pose_csv.c, shared), for the device of --device (default auto: the rule
+ * of every tool, host_tools/c/tool_common.h). Options follow the syntax of
+ * every tool: "--name V", "--name=V" and "name=V" alike.
  *
  * One poll() loop, no threads. A serial port that disappears (EOF, EIO,
  * POLLHUP), a CAN interface that is deleted or a USB device that is
@@ -38,25 +41,45 @@
 #include "link.h"
 #include "pose_csv.h"
 #include "qfilter/qfilter.h"
+#include "tool_common.h"
 
 #ifndef QFB_MAX_DEVICES
 #define QFB_MAX_DEVICES 32 /* filter chains held at once */
 #endif
-/* A frame at most this many sequence numbers behind the last one is late
- * (dropped as stale); further behind, the sender restarted (power cycle,
- * firmware reset): its chain restarts on the new stream. */
-#define QFB_REORDER_WINDOW 1024u
-#define CONFIG_MAX         65536
-#define HIST_BUCKETS       1024
+/* A frame at most this many sequence numbers behind the last one, and
+ * earlier in time, is late (dropped as stale); further behind, the sender
+ * restarted (power cycle, firmware reset): see seq_check(). */
+#ifndef QFB_REORDER_WINDOW
+#define QFB_REORDER_WINDOW 64u
+#endif
+#define CONFIG_MAX   65536
+#define HIST_BUCKETS 1024
 /* poses per loop turn when reading a capture: their serial bytes fit in
  * the half of the output queue that back-pressure keeps free */
 #define FILE_BATCH 64
 
 typedef struct device {
     uint8_t id;
+    uint8_t run; /* the sender's run id (wire.h), 0: none */
     uint32_t last_seq;
+    int64_t last_t; /* t_ns of the last frame filtered */
+    uint64_t src;   /* link source of that frame (qfl_link.src_key) */
+    /* the run before the last restart: its late frames are stale, not a restart */
+    int prev_run; /* -1: no restart yet */
+    uint32_t prev_last_seq;
     qf_chain chain;
 } device;
+
+typedef enum {
+    SEQ_RESTART_RUN_ID = 0, /* the four restart kinds index restarts_by[] */
+    SEQ_RESTART_SOURCE = 1,
+    SEQ_RESTART_SEQ = 2,
+    SEQ_RESTART_TIME = 3,
+    SEQ_RESTART_KINDS = 4,
+    SEQ_NEXT = 4,
+    SEQ_DUPLICATE,
+    SEQ_STALE
+} seq_verdict;
 
 typedef struct hist {
     uint64_t count[HIST_BUCKETS];
@@ -71,6 +94,7 @@ typedef struct bridge {
     int16_t slot_of[256]; /* device id -> index in dev[], -1 if none */
     uint64_t frames_in, frames_out, lost, duplicates, stale, seq_restarts, rejected, filter_errors,
         devices_over;
+    uint64_t restarts_by[SEQ_RESTART_KINDS]; /* seq_restarts by what showed them */
     hist proc;
 } bridge;
 
@@ -135,13 +159,19 @@ static void print_stats(const bridge *b)
             " crc_errors=%" PRIu64 " length_errors=%" PRIu64 " format_errors=%" PRIu64
             " cobs_errors=%" PRIu64 " oversize=%" PRIu64 " resyncs=%" PRIu64 " bytes_in=%" PRIu64
             " in_reconnects=%" PRIu64 " out_reconnects=%" PRIu64 " out_dropped=%" PRIu64
-            " proc_ns_p50=%" PRIu64 " proc_ns_p99=%" PRIu64 " proc_ns_max=%" PRIu64 "\n",
+            " proc_ns_p50=%" PRIu64 " proc_ns_p99=%" PRIu64 " proc_ns_max=%" PRIu64,
             b->frames_in, b->frames_out, b->ndev, b->lost, b->duplicates, b->stale, b->seq_restarts,
             b->rejected, b->filter_errors, b->devices_over, s->crc_errors, s->length_errors,
             s->format_errors, s->cobs_errors, s->oversize, s->resyncs, b->in.stats.bytes_in,
             b->in.stats.opens ? b->in.stats.opens - 1 : 0,
             b->out.stats.opens ? b->out.stats.opens - 1 : 0, b->out.stats.dropped_out,
             hist_quantile(&b->proc, 0.5), hist_quantile(&b->proc, 0.99), b->proc.max);
+    /* the same line: which rule recognised each restart (seq_check) */
+    fprintf(stderr,
+            " restarts_by_run_id=%" PRIu64 " restarts_by_source=%" PRIu64
+            " restarts_by_seq=%" PRIu64 " restarts_by_time=%" PRIu64 "\n",
+            b->restarts_by[SEQ_RESTART_RUN_ID], b->restarts_by[SEQ_RESTART_SOURCE],
+            b->restarts_by[SEQ_RESTART_SEQ], b->restarts_by[SEQ_RESTART_TIME]);
     const qfl_link_stats *ls = &b->in.stats;
     if (b->in.kind == QFL_CAN) {
         const qf_can_stats *c = &b->in.reasm.stats;
@@ -175,14 +205,45 @@ static device *device_for(bridge *b, uint8_t id, int *fresh)
     device *d = &b->dev[b->ndev];
     if (qf_chain_init(&d->chain, &b->config) != QF_OK) return NULL; /* checked at start */
     d->id = id;
+    d->prev_run = -1;
     b->slot_of[id] = (int16_t)b->ndev++;
     *fresh = 1;
     return d;
 }
 
+/* What one frame is to its device's stream. A restart is recognised from
+ * the first frame that shows it, by the first of:
+ *   - the run id changed (the sender says it started over, wire.h);
+ *   - the frame is behind and came from another sender socket (UDP: a new
+ *     process or socket is a new connection);
+ *   - it is more than QFB_REORDER_WINDOW behind;
+ *   - it is behind but later in time (the count started over, the clock
+ *     did not).
+ * A frame behind by at most the window and earlier in time is late (stale),
+ * as is one of the run before the last restart, at most the window behind
+ * that run's last frame (reordered across the restart).
+ * without a run id, a tracker that restarts within the window after its
+ * start looks exactly like one (docs/wire-format.md). */
+static seq_verdict seq_check(const device *d, const qf_wire_pose *in, uint64_t src)
+{
+    uint32_t step = in->seq - d->last_seq, behind = d->last_seq - in->seq; /* modulo 2^32 */
+    uint8_t run = qf_wire_run_id(in);
+    if (run != d->run) { /* a late frame of the previous run is no new restart */
+        return (int)run == d->prev_run && d->prev_last_seq - in->seq <= QFB_REORDER_WINDOW
+                   ? SEQ_STALE
+                   : SEQ_RESTART_RUN_ID;
+    }
+    if (step == 0) return SEQ_DUPLICATE; /* also a frame resent through a new socket */
+    if (step <= 0x80000000u) return SEQ_NEXT;
+    if (src != d->src) return SEQ_RESTART_SOURCE;
+    if (behind > QFB_REORDER_WINDOW) return SEQ_RESTART_SEQ;
+    if (in->t_ns > d->last_t) return SEQ_RESTART_TIME;
+    return SEQ_STALE; /* a little older than the last one: too late to use */
+}
+
 /* One input frame: sequence check, filter, emit. Returns -1 if the output
  * link went down. */
-static int process(bridge *b, const qf_wire_pose *in, int64_t t_read)
+static int process(bridge *b, const qf_wire_pose *in, uint64_t src, int64_t t_read)
 {
     b->frames_in++;
     int fresh;
@@ -192,23 +253,29 @@ static int process(bridge *b, const qf_wire_pose *in, int64_t t_read)
         return 0;
     }
     if (!fresh) {
-        uint32_t step = in->seq - d->last_seq; /* modulo 2^32 */
-        if (step == 0) {
+        seq_verdict v = seq_check(d, in, src);
+        if (v == SEQ_DUPLICATE) {
             b->duplicates++;
             return 0;
         }
-        if (step > 0x80000000u && d->last_seq - in->seq <= QFB_REORDER_WINDOW) {
-            b->stale++; /* a little older than the last one: too late to use */
+        if (v == SEQ_STALE) {
+            b->stale++;
             return 0;
         }
-        if (step > 0x80000000u) { /* far behind: the sender restarted its count */
+        if (v == SEQ_NEXT) {
+            b->lost += (uint32_t)(in->seq - d->last_seq) - 1u;
+        } else { /* the sender restarted: so does its chain */
             b->seq_restarts++;
+            b->restarts_by[v]++;
+            d->prev_run = d->run;
+            d->prev_last_seq = d->last_seq;
             qf_chain_reset(&d->chain);
-        } else {
-            b->lost += step - 1u;
         }
     }
     d->last_seq = in->seq;
+    d->last_t = in->t_ns;
+    d->run = qf_wire_run_id(in);
+    d->src = src;
     qf_sample s;
     qf_wire_to_sample(in, &s);
     qf_pose out;
@@ -236,7 +303,13 @@ static void usage(FILE *f)
           "         | can:IFACE[,fd]   (CAN options: fd, base=N; default base 0x0F5)\n"
           "  --filter NAME [key=value ...]  filter family and chain settings (chain.h)\n"
           "  --config FILE          settings text (qf_config_parse), applied after --filter\n"
-          "  --device N|all         device printed by --out stdout (default 0, like qf-replay)\n"
+          "  --device N|all|auto    device printed by --out stdout (default auto, as in every\n"
+          "                         tool: with --in file:, the first device that moves more\n"
+          "                         than 5 deg in the first 512 records; else 0)\n"
+          "  --KEY VALUE            any settings key, the same as KEY=VALUE (e.g. --predict 2)\n"
+          "  --set KEY=VALUE        the same as KEY=VALUE\n"
+          "  --version              print the version and exit\n"
+          "Every option is also written NAME=VALUE or --NAME=VALUE ('-' and '_' alike).\n"
           "  --retry-max-ms MS      reconnect backoff cap (default 1000)\n"
           "  --help                 this text\n"
           "One filter chain per device id. Statistics to stderr on SIGUSR1 and at exit.\n"
@@ -261,12 +334,63 @@ static int drain_input(bridge *b, int limit)
     for (int i = 0; limit <= 0 || i < limit; i++) {
         int r = qfl_read_pose(&b->in, &p);
         if (r != 1) return r;
-        if (process(b, &p, qfl_now_ns()) != 0) {
+        if (process(b, &p, b->in.src_key, qfl_now_ns()) != 0) {
             fprintf(stderr, "qf-bridge: output down: %s\n", b->out.err);
             qfl_down(&b->out, qfl_now_ns());
         }
     }
     return 1;
+}
+
+/* The settings syntax of every tool (host_tools/c/tool_common.h): argv with
+ * "--name=V" and "name=V" for the options below spelt "--name V" ('-' and
+ * '_' alike), and "--name V" / "--name=V" for any other name spelt as the
+ * settings word "name=V". Returns the new argc, -1 if too many words. */
+static int normalize_args(int argc, char **argv, char **out, int cap, char *buf, size_t buf_cap)
+{
+    static const char *const opts[] = {"in", "out", "filter", "config", "device", "retry_max_ms"};
+    size_t used = 0;
+    int n = 0;
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        const int dashed = i > 0 && a[0] == '-' && a[1] == '-' && a[2] != '\0';
+        const char *body = dashed ? a + 2 : (i > 0 && qft_setting_word(a)) ? a : NULL;
+        const char *eq = body ? strchr(body, '=') : NULL;
+        char nm[64];
+        if (n + 2 > cap) return -1;
+        if (!body || qft_canon(body, eq ? (size_t)(eq - body) : strlen(body), nm, sizeof nm)) {
+            out[n++] = argv[i];
+            continue;
+        }
+        int opt = 0;
+        for (size_t k = 0; k < sizeof opts / sizeof opts[0]; k++)
+            opt |= !strcmp(nm, opts[k]);
+        const char *value = eq ? eq + 1 : NULL;
+        if (!opt && dashed && (!strcmp(nm, "help") || !strcmp(nm, "version"))) {
+            out[n++] = argv[i]; /* a flag */
+            continue;
+        }
+        if (!opt && !value) {
+            if (i + 1 >= argc) {
+                out[n++] = argv[i]; /* "needs a value": reported as a bad argument */
+                continue;
+            }
+            value = argv[++i];
+        }
+        const int set = !opt && !strcmp(nm, "set"); /* --set KEY=VALUE: the word itself */
+        int w = opt   ? snprintf(buf + used, buf_cap - used, "--%s", nm)
+                : set ? snprintf(buf + used, buf_cap - used, "%s", value ? value : "")
+                      : snprintf(buf + used, buf_cap - used, "%s=%s", nm, value ? value : "");
+        if (w < 0 || (size_t)w >= buf_cap - used) return -1;
+        for (char *c = buf + used + 2; opt && *c; c++)
+            *c = *c == '_' ? '-' : *c;
+        for (char *c = buf + used; set && *c && *c != '='; c++)
+            *c = *c == '-' ? '_' : *c;
+        out[n++] = buf + used;
+        used += (size_t)w + 1;
+        if (opt && value) out[n++] = (char *)(uintptr_t)value;
+    }
+    return n;
 }
 
 int main(int argc, char **argv)
@@ -275,16 +399,28 @@ int main(int argc, char **argv)
     static char config_text[CONFIG_MAX];
     static char kv_text[CONFIG_MAX];
     const char *in_spec = NULL, *out_spec = NULL, *filter = NULL, *config_path = NULL;
-    const char *device_opt = "0";
+    const char *device_opt = "auto";
     long retry_max_ms = 1000;
     size_t kv_len = 0;
     kv_text[0] = '\0';
+    static char *nargv[512];
+    static char nbuf[CONFIG_MAX];
+    argc =
+        normalize_args(argc, argv, nargv, (int)(sizeof nargv / sizeof nargv[0]), nbuf, sizeof nbuf);
+    if (argc < 0) {
+        fprintf(stderr, "qf-bridge: too many arguments\n");
+        return 2;
+    }
+    argv = nargv;
 
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *next = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
+            return 0;
+        } else if (!strcmp(a, "--version")) {
+            puts("qf-bridge (qfilter) " QFT_VERSION);
             return 0;
         } else if (!strcmp(a, "--in") && next) {
             in_spec = argv[++i];
@@ -346,8 +482,12 @@ int main(int argc, char **argv)
         }
     }
     if (qf_config_parse(&b.config, kv_text, &pos) != QF_OK) {
-        fprintf(stderr, "qf-bridge: invalid setting '%.*s'\n", (int)strcspn(kv_text + pos, " "),
-                kv_text + pos);
+        fprintf(stderr,
+                "qf-bridge: invalid setting '%.*s' for filter %s (chain keys: %s; keys of %s: %s; "
+                "families: %s)\n",
+                (int)strcspn(kv_text + pos, " "), kv_text + pos, qf_family_name(b.config.family),
+                QFT_CHAIN_KEYS, qf_family_name(b.config.family),
+                qft_family_keys(qf_family_name(b.config.family)), QFT_FAMILIES);
         return 2;
     }
     qf_status st = qf_chain_init(&b.dev[0].chain, &b.config);
@@ -365,11 +505,24 @@ int main(int argc, char **argv)
     }
     if (!strcmp(device_opt, "all")) {
         b.out.csv_device = -1;
+    } else if (!strcmp(device_opt, "auto")) {
+        /* the rule of every tool (tool_common.h) on a file input; a live
+         * link has no capture to look ahead in: device 0 */
+        static qfc_reader scan;
+        static qfc_record rec;
+        qft_motion m;
+        memset(&m, 0, sizeof m);
+        if (b.in.kind == QFL_FILE && qfc_open(&scan, b.in.path, QFC_AUTO) == 0) {
+            while (m.records < QFT_MOVE_WINDOW && qfc_next(&scan, &rec) > 0)
+                qft_motion_add(&m, &rec);
+            qfc_close(&scan);
+        }
+        b.out.csv_device = qft_motion_device(&m);
     } else {
         char *end;
         long d = strtol(device_opt, &end, 10);
-        if (*end || d < 0 || d > 255) {
-            fprintf(stderr, "qf-bridge: --device must be 0..255 or all\n");
+        if (end == device_opt || *end || d < 0 || d > 255) {
+            fprintf(stderr, "qf-bridge: --device must be 0..255, all or auto\n");
             return 2;
         }
         b.out.csv_device = (int)d;

@@ -1,0 +1,476 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The device loop: qfilter inside a tracker's device firmware.
+ *
+ *   UART RX interrupt -> rx ring -> main loop: COBS stream decoder
+ *   (port/wire, the bridge's code) -> pose frame: the chain of its device id
+ *   -> filtered frame encoded (CRC-32C, COBS) -> tx ring -> UART TX
+ *   interrupt; control frame (port/wire/ctl.h): configure / reset /
+ *   statistics, answered by an acknowledgement on the same tx ring.
+ *
+ * Never blocks on output: an answer that does not fit the tx ring whole is
+ * dropped and counted (QF_CTL_STAT_OUT_DROPS). Never allocates: every buffer
+ * is static and sized at compile time (device.h). A byte that arrives while
+ * the rx ring is full is dropped and counted (QF_CTL_STAT_RX_OVERFLOW); the
+ * stream decoder then drops the frame it belonged to at the next delimiter.
+ *
+ * QFD_FX: the fixed-point chain (qf_fx_chain, for cores without an FPU) in
+ * place of the float chain; the wire stays float32, converted on the device.
+ */
+#include <stdio.h>
+#include <string.h>
+
+#include "board.h"
+#include "counter.h"
+#include "ctl.h"
+#include "device.h"
+#include "qfilter/qfilter.h"
+#include "wire.h"
+
+#ifdef QFD_FX
+#include "qfilter/fx_chain.h"
+typedef qf_fx_chain qfd_chain;
+#define qfd_chain_init  qf_fx_chain_init
+#define qfd_chain_reset qf_fx_chain_reset
+#define qfd_chain_step  qf_fx_chain_step_float
+#define QFD_CHAIN_KIND  "fixed"
+#else
+typedef qf_chain qfd_chain;
+#define qfd_chain_init  qf_chain_init
+#define qfd_chain_reset qf_chain_reset
+#define qfd_chain_step  qf_chain_step
+#define QFD_CHAIN_KIND  "float"
+#endif
+
+/* ---- rings (single producer, single consumer; indices only grow) ------- */
+static volatile uint8_t rx_ring[QFD_RX_RING];
+static volatile uint32_t rx_head; /* written by the RX interrupt */
+static volatile uint32_t rx_tail; /* written by the main loop */
+static volatile uint32_t rx_overflow;
+static volatile uint32_t rx_delims; /* 0x00 bytes received: frames complete in the ring */
+
+static volatile uint8_t tx_ring[QFD_TX_RING];
+static volatile uint32_t tx_head; /* written by the main loop */
+static volatile uint32_t tx_tail; /* written by the TX interrupt */
+static volatile int tx_busy;      /* the TX interrupt chain is running */
+
+/* ---- cost per frame (README.md "Cost per frame") -------------------------
+ * Instructions from the receive interrupt of a frame's first byte to the
+ * last byte of its answer handed to the UART, idle time (WFI, or a polling
+ * board's empty passes, both with interrupts masked) taken out. Exact when
+ * frames do not overlap (the host waits for each answer: qf-devctl's
+ * profile runs); with frames overlapping, the next frame's interrupts fall
+ * into this one's window and the figure is an upper bound. */
+static qfp_counter counter;
+static uint32_t idle_ticks;     /* main loop only */
+static volatile int frame_open; /* a frame's first byte came, its answer not yet out */
+static volatile uint32_t frame_t0, frame_idle0;
+static uint32_t frame_step_ticks;    /* the chain step of the frame being answered */
+static volatile int tx_pose_pending; /* the last bytes queued end a pose answer */
+typedef struct qfd_cost {
+    uint32_t count, min, max, io_min, io_max, step_min, step_max;
+    uint64_t sum, io_sum, step_sum;
+} qfd_cost;
+static qfd_cost cost;
+static uint32_t worst_units;
+
+/* The time base: SysTick (24 bits, the processor clock; under QEMU -icount
+ * a fixed number of ticks per instruction) extended to 64 bits by counting
+ * its wraps in the SysTick interrupt, which has the highest priority so
+ * that the count is current in the UART handlers; inside a masked section a
+ * wrap not yet counted is recognised by the pending bit. On a board whose
+ * DWT cycle counter runs (counter.c picks it), its 32 bits are used as they
+ * are (67 s at 64 MHz: longer than any frame). */
+#define SYST_CSR   (*(volatile uint32_t *)0xE000E010u)
+#define SYST_RVR   (*(volatile uint32_t *)0xE000E014u)
+#define SYST_CVR   (*(volatile uint32_t *)0xE000E018u)
+#define SCB_ICSR   (*(volatile uint32_t *)0xE000ED04u)
+#define SCB_SHPR3  (*(volatile uint32_t *)0xE000ED20u)
+#define DWT_CYCCNT (*(volatile uint32_t *)0xE0001004u)
+static volatile uint32_t systick_wraps;
+/* SysTick's reload: the 24-bit maximum (one wrap every 0.67 s on MPS2,
+ * 1.05 s on the micro:bit), also the mask of the idle differences. */
+#define QFD_SYSTICK_RELOAD 0xFFFFFFu
+
+void qfd_systick_handler(void);
+void qfd_systick_handler(void) { systick_wraps++; }
+
+static inline uint64_t now64(void)
+{
+    if (counter.kind == QFP_COUNTER_DWT) return DWT_CYCCNT;
+    uint32_t w, v, pend;
+    do {
+        w = systick_wraps;
+        v = QFD_SYSTICK_RELOAD - SYST_CVR;
+        pend = SCB_ICSR & (1u << 26); /* PENDSTSET */
+    } while (w != systick_wraps);
+    if (pend && v < (QFD_SYSTICK_RELOAD + 1u) / 2u) w++; /* wrapped, interrupt not yet taken */
+    return (uint64_t)w * (QFD_SYSTICK_RELOAD + 1u) + v;
+}
+
+/* One load: for the idle periods, which the masked WFI (or a polling
+ * board's wait for a pending interrupt) ends at the latest at the next
+ * SysTick wrap, so a difference modulo the counter width is exact. */
+static inline uint32_t tick_now(void)
+{
+    return counter.kind == QFP_COUNTER_DWT ? DWT_CYCCNT : QFD_SYSTICK_RELOAD - SYST_CVR;
+}
+
+static inline uint32_t tick_mask(void)
+{
+    return counter.kind == QFP_COUNTER_DWT ? 0xFFFFFFFFu : QFD_SYSTICK_RELOAD;
+}
+
+static void timebase_init(void)
+{
+    if (counter.kind == QFP_COUNTER_DWT) return;
+    SCB_SHPR3 &= 0x00FFFFFFu; /* SysTick priority 0: above the UART's */
+    SYST_CSR = 0u;
+    SYST_RVR = QFD_SYSTICK_RELOAD; /* calibrated at 0xFFFFFF: the tick rate is the same */
+    SYST_CVR = 0u;
+    SYST_CSR = 0x7u; /* processor clock, TICKINT (count the wraps), enable */
+}
+
+static uint32_t ticks_to_units(uint64_t ticks)
+{
+    const uint32_t tp = counter.ticks_per_1000;
+    const uint64_t u = tp ? (ticks * 1000u + tp / 2u) / tp : ticks;
+    return u > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)u;
+}
+
+static void cost_clear(void)
+{
+    memset(&cost, 0, sizeof cost);
+    cost.min = cost.io_min = cost.step_min = 0xFFFFFFFFu;
+}
+
+/* interrupt context (the TX interrupt, or the main loop for a polling board) */
+static void frame_done(void)
+{
+    const uint64_t elapsed = now64() - frame_t0;
+    const uint64_t idle = idle_ticks - frame_idle0;
+    frame_open = 0;
+    if (idle > elapsed) return; /* cannot happen with a monotonic time base */
+    const uint32_t units = ticks_to_units(elapsed - idle);
+    const uint32_t step = ticks_to_units(frame_step_ticks);
+    const uint32_t io = units > step ? units - step : 0u;
+    if (units > worst_units) worst_units = units;
+    cost.count++;
+    cost.sum += units;
+    cost.io_sum += io;
+    cost.step_sum += step;
+    if (units < cost.min) cost.min = units;
+    if (units > cost.max) cost.max = units;
+    if (io < cost.io_min) cost.io_min = io;
+    if (io > cost.io_max) cost.io_max = io;
+    if (step < cost.step_min) cost.step_min = step;
+    if (step > cost.step_max) cost.step_max = step;
+}
+
+void qfd_rx_byte(uint8_t b)
+{
+    if (!frame_open) {
+        frame_open = 1;
+        frame_t0 = now64();
+        frame_idle0 = idle_ticks;
+    }
+    const uint32_t h = rx_head;
+    if (h - rx_tail >= QFD_RX_RING) {
+        rx_overflow++;
+        return;
+    }
+    rx_ring[h & (QFD_RX_RING - 1u)] = b;
+    rx_head = h + 1u;
+    if (b == 0) rx_delims++;
+}
+
+int qfd_tx_next(uint8_t *b)
+{
+    const uint32_t t = tx_tail;
+    if (t == tx_head) {
+        tx_busy = 0;
+        return 0;
+    }
+    *b = tx_ring[t & (QFD_TX_RING - 1u)];
+    tx_tail = t + 1u;
+    if (t + 1u == tx_head && *b == 0 && frame_open) {
+        if (tx_pose_pending)
+            frame_done();
+        else
+            frame_open = 0; /* an acknowledgement: not a frame's cost */
+    }
+    return 1;
+}
+
+/* ---- state -------------------------------------------------------------- */
+static qfd_chain chains[QFD_MAX_DEVICES];
+#ifdef QFD_NO_SCRATCH
+/* No room for a second chain (the micro:bit's 16 KiB): a CONFIGURE whose
+ * text parses is initialised in place, and if the chain's init refuses it
+ * the device's previous settings are initialised again (a restart). */
+static qf_config current[QFD_MAX_DEVICES];
+#else
+static qfd_chain scratch; /* a CONFIGURE is built here first: a failure leaves the chain */
+#endif
+static qf_wire_stream stream;
+static qfd_stats stats;
+static const char *const default_settings[] = QFD_DEFAULT_SETTINGS;
+
+static uint8_t last_run[QFD_MAX_DEVICES]; /* run id of each device's tracker, 0: none yet */
+
+/* CONFIGURE text being assembled (one at a time per link) */
+static char text[QF_CTL_TEXT_MAX + 1u];
+static size_t text_len;
+static int text_device = -1;
+static uint16_t text_token;
+
+/* Queue n bytes whole, or drop them all. Returns 1 if queued. */
+static int tx_queue(const uint8_t *p, size_t n, int pose)
+{
+    const uint32_t h = tx_head;
+    if (QFD_TX_RING - (h - tx_tail) < n) {
+        stats.v[QF_CTL_STAT_OUT_DROPS]++;
+        return 0;
+    }
+    for (size_t i = 0; i < n; i++)
+        tx_ring[(h + i) & (QFD_TX_RING - 1u)] = p[i];
+    const uint32_t m = qfd_irq_save();
+    tx_pose_pending = pose;
+    tx_head = h + (uint32_t)n;
+    if (!tx_busy) {
+        tx_busy = 1;
+        qfd_board_tx_kick();
+    }
+    qfd_irq_restore(m);
+    return 1;
+}
+
+static qf_status configure(unsigned d, const char *settings)
+{
+    qf_config cfg;
+    qf_config_defaults(&cfg, QF_FILTER_NONE);
+    qf_status st = qf_config_parse(&cfg, settings, NULL);
+    if (st != QF_OK) return st; /* the chain was not touched */
+#ifdef QFD_NO_SCRATCH
+    st = qfd_chain_init(&chains[d], &cfg);
+    if (st != QF_OK) {
+        (void)qfd_chain_init(&chains[d], &current[d]);
+        return st;
+    }
+    current[d] = cfg;
+#else
+    st = qfd_chain_init(&scratch, &cfg);
+    if (st != QF_OK) return st;
+    chains[d] = scratch;
+#endif
+    return QF_OK;
+}
+
+static void handle_pose(const qf_wire_pose *in)
+{
+    stats.v[QF_CTL_STAT_FRAMES_IN]++;
+    if (in->device >= QFD_MAX_DEVICES) return; /* no chain for it: not answered */
+    /* the tracker restarted (a new run id, wire.h): its time and sequence
+     * start over, so the chain does too, as in the bridge */
+    const uint8_t run = qf_wire_run_id(in);
+    if (run != QF_WIRE_RUN_NONE) {
+        if (last_run[in->device] != QF_WIRE_RUN_NONE && run != last_run[in->device])
+            qfd_chain_reset(&chains[in->device]);
+        last_run[in->device] = run;
+    }
+    qf_sample s;
+    qf_wire_to_sample(in, &s);
+    qf_pose out;
+    const uint64_t t0 = now64();
+    const qf_status st = qfd_chain_step(&chains[in->device], &s, &out);
+    frame_step_ticks = now64() - t0;
+    if (qf_status_is_error(st)) return;
+    if (qf_status_is_reject(st)) stats.v[QF_CTL_STAT_REJECTED]++;
+    qf_wire_pose w;
+    qf_wire_from_output(&w, in->device, in->seq, in->t_ns, &out, st,
+                        (in->flags & QF_WIRE_F_POSITION) != 0);
+    uint8_t frame[QF_WIRE_SERIAL_MAX];
+    const size_t n = qf_wire_encode_serial(&w, frame, sizeof frame);
+    if (n && tx_queue(frame, n, 1)) stats.v[QF_CTL_STAT_FRAMES_OUT]++;
+}
+
+static void snapshot_stats(void)
+{
+    const qf_wire_stream_stats *w = &stream.stats;
+    stats.v[QF_CTL_STAT_CRC] = (uint32_t)w->crc_errors;
+    stats.v[QF_CTL_STAT_COBS] = (uint32_t)w->cobs_errors;
+    stats.v[QF_CTL_STAT_LENGTH] = (uint32_t)w->length_errors;
+    stats.v[QF_CTL_STAT_FORMAT] = (uint32_t)w->format_errors;
+    stats.v[QF_CTL_STAT_OVERSIZE] = (uint32_t)w->oversize;
+    stats.v[QF_CTL_STAT_RESYNCS] = (uint32_t)w->resyncs;
+    stats.v[QF_CTL_STAT_CONTROL] = (uint32_t)w->controls;
+    stats.v[QF_CTL_STAT_RX_OVERFLOW] = rx_overflow;
+    stats.v[QF_CTL_STAT_WORST_UNITS] = worst_units;
+}
+
+/* PROFILE acknowledgement payload (QF_CTL_PROF_*), then the figures restart */
+static void profile_payload(qf_ctl_frame *ack)
+{
+    const uint32_t m = qfd_irq_save();
+    const qfd_cost c = cost;
+    cost_clear();
+    qfd_irq_restore(m);
+    const uint32_t n = c.count ? c.count : 1u;
+    const uint32_t v[QF_CTL_PROF_COUNT] = {c.count,
+                                           c.count ? c.min : 0u,
+                                           c.max,
+                                           (uint32_t)(c.sum * 10u / n),
+                                           c.count ? c.io_min : 0u,
+                                           c.io_max,
+                                           (uint32_t)(c.io_sum * 10u / n),
+                                           c.count ? c.step_min : 0u,
+                                           c.step_max,
+                                           (uint32_t)(c.step_sum * 10u / n)};
+    ack->len = (uint8_t)(QF_CTL_PROF_COUNT * 4u);
+    for (unsigned k = 0; k < QF_CTL_PROF_COUNT; k++)
+        qf_ctl_put_u32(ack->payload + 4u * k, v[k]);
+}
+
+static uint8_t control_configure(const qf_ctl_frame *c)
+{
+    if (c->flags_status & ~QF_CTL_F_KNOWN) return QF_CTL_ST_OP;
+    if (c->offset == 0) {
+        text_len = 0;
+        text_device = c->device;
+        text_token = c->token;
+    } else if (text_device != c->device || text_token != c->token || c->offset != text_len) {
+        text_device = -1;
+        return QF_CTL_ST_SEQUENCE;
+    }
+    if (text_len + c->len > QF_CTL_TEXT_MAX) {
+        text_device = -1;
+        return QF_CTL_ST_SEQUENCE;
+    }
+    memcpy(text + text_len, c->payload, c->len);
+    text_len += c->len;
+    if (!(c->flags_status & QF_CTL_F_LAST)) return QF_CTL_ST_MORE;
+    text[text_len] = '\0';
+    text_device = -1;
+    if (strlen(text) != text_len) return (uint8_t)QF_ERR_PARAM; /* a NUL inside */
+    return (uint8_t)configure(c->device, text);
+}
+
+/* The deepest stack use since start: main paints the free stack, the log
+ * line of a STATS request reports the lowest word written since. */
+#define STACK_PAINT 0x5AC4C0DEu
+extern uint32_t __stack_limit__[], __stack_top__[];
+
+static uint32_t stack_peak(void)
+{
+    const uint32_t *w = __stack_limit__;
+    while (w < __stack_top__ && *w == STACK_PAINT)
+        w++;
+    return (uint32_t)((const char *)__stack_top__ - (const char *)w);
+}
+
+static void handle_control(const qf_ctl_frame *c)
+{
+    qf_ctl_frame ack;
+    memset(&ack, 0, sizeof ack);
+    ack.device = c->device;
+    ack.op = (uint8_t)(c->op | QF_CTL_ACK);
+    ack.token = c->token;
+    ack.offset = c->offset;
+    if (c->op & QF_CTL_ACK) return; /* an acknowledgement echoed back: not ours to answer */
+    if (c->device >= QFD_MAX_DEVICES) {
+        ack.flags_status = QF_CTL_ST_DEVICE;
+    } else if (c->op == QF_CTL_OP_CONFIGURE) {
+        ack.flags_status = control_configure(c);
+    } else if (c->op == QF_CTL_OP_RESET && c->len == 0 && c->flags_status == 0) {
+        qfd_chain_reset(&chains[c->device]);
+        ack.flags_status = (uint8_t)QF_OK;
+    } else if (c->op == QF_CTL_OP_STATS && c->len == 0 && c->flags_status == 0) {
+        snapshot_stats();
+        ack.len = (uint8_t)(QF_CTL_STATS_COUNT * 4u);
+        for (unsigned k = 0; k < QF_CTL_STATS_COUNT; k++)
+            qf_ctl_put_u32(ack.payload + 4u * k, stats.v[k]);
+        ack.flags_status = (uint8_t)QF_OK;
+    } else if (c->op == QF_CTL_OP_PROFILE && c->len == 0 && c->flags_status == 0) {
+        profile_payload(&ack);
+        ack.flags_status = (uint8_t)QF_OK;
+    } else {
+        ack.flags_status = QF_CTL_ST_OP;
+    }
+    uint8_t frame[QF_WIRE_STREAM_MAX + QF_COBS_MAX_OVERHEAD(QF_WIRE_STREAM_MAX) + 1u];
+    const size_t n = qf_ctl_encode_serial(&ack, frame, sizeof frame);
+    if (n) tx_queue(frame, n, 0);
+    if (c->op == QF_CTL_OP_STATS && ack.flags_status == QF_OK) { /* the log, after the answer */
+        printf("qf-device stats");
+        for (unsigned k = 0; k < QF_CTL_STATS_COUNT; k++)
+            printf(" %lu", (unsigned long)stats.v[k]);
+        printf(" stack_peak %lu stack_size %lu\n", (unsigned long)stack_peak(),
+               (unsigned long)((const char *)__stack_top__ - (const char *)__stack_limit__));
+    }
+}
+
+int main(void)
+{
+    {
+        uint32_t *sp;
+        __asm__ volatile("mov %0, sp" : "=r"(sp));
+        for (volatile uint32_t *w = __stack_limit__; w < sp - 16; w++)
+            *w = STACK_PAINT;
+    }
+    setvbuf(stdout, NULL, _IONBF, 0);
+    qfp_counter_init(&counter);
+    timebase_init();
+    cost_clear();
+    qf_wire_stream_init(&stream);
+    for (unsigned d = 0; d < QFD_MAX_DEVICES; d++) {
+        const char *s =
+            d < sizeof default_settings / sizeof default_settings[0] ? default_settings[d] : "none";
+        qf_status st = configure(d, s);
+        if (st != QF_OK) st = configure(d, "none");
+        printf("qf-device device %u %s %s\n", d, st == QF_OK ? "settings" : "error", s);
+    }
+    printf("qf-device board %s chain %s devices %u chain_bytes %u rx_ring %u tx_ring %u "
+           "ticks_per_1000 %lu ready\n",
+           qfd_board_name, QFD_CHAIN_KIND, (unsigned)QFD_MAX_DEVICES, (unsigned)sizeof(qfd_chain),
+           (unsigned)QFD_RX_RING, (unsigned)QFD_TX_RING, (unsigned long)counter.ticks_per_1000);
+    qfd_board_init();
+    uint32_t delims_seen = 0;
+    for (;;) {
+        /* No whole frame received (and the ring under half full): idle, with
+         * interrupts masked so that no handler runs inside the idle time (an
+         * interrupt still wakes WFI). Waking per frame rather than per byte
+         * keeps the main loop's cost per frame, not per byte. */
+        const uint32_t m = qfd_irq_save();
+        if (rx_delims == delims_seen && rx_head - rx_tail < QFD_RX_RING / 2u) {
+            const uint32_t t_idle = tick_now();
+            qfd_board_idle();
+            idle_ticks += (tick_now() - t_idle) & tick_mask();
+            qfd_irq_restore(m);
+            continue;
+        }
+        qfd_irq_restore(m);
+        qfd_board_poll();
+        uint8_t chunk[64];
+        size_t n = 0;
+        const uint32_t h = rx_head;
+        uint32_t t = rx_tail;
+        while (t != h && n < sizeof chunk) {
+            const uint8_t b = rx_ring[t++ & (QFD_RX_RING - 1u)];
+            delims_seen += b == 0; /* whole frames still in the ring: rx_delims - delims_seen */
+            chunk[n++] = b;
+        }
+        rx_tail = t;
+        size_t off = 0;
+        while (off < n) {
+            size_t used = 0;
+            qf_wire_pose pose;
+            qf_ctl_frame ctl;
+            const qf_wire_kind k =
+                qf_wire_stream_feed_any(&stream, chunk + off, n - off, &used, &pose, &ctl);
+            off += used;
+            if (k == QF_WIRE_POSE)
+                handle_pose(&pose);
+            else if (k == QF_WIRE_CONTROL)
+                handle_control(&ctl);
+        }
+    }
+}
