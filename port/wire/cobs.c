@@ -160,6 +160,30 @@ static qf_wire_kind feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_
         return QF_WIRE_NONE;
     }
     while (i < n && got == QF_WIRE_NONE) {
+        /* Inside a block: copy its data bytes in one run, up to the block's
+         * end, a 0x00 (handled below), the end of the data or of the buffer
+         * (the byte that would overflow takes the path below). Same result
+         * as the byte-at-a-time path, without its per-byte branches. */
+        if (s->block != 0 && !s->discard) {
+            size_t k = n - i;
+            const size_t room = sizeof s->buf - s->len;
+            if (k > s->block) k = s->block;
+            if (k > room) k = room;
+            const uint8_t *src = data + i;
+            uint8_t *dst = s->buf + s->len;
+            size_t j = 0;
+            while (j < k && src[j] != 0) {
+                dst[j] = src[j];
+                j++;
+            }
+            if (j != 0) {
+                s->len += j;
+                s->block -= (unsigned)j;
+                s->stats.bytes += j;
+                i += j;
+                continue;
+            }
+        }
         uint8_t b = data[i++];
         s->stats.bytes++;
         if (b == 0) {

@@ -15,6 +15,7 @@
 #ifndef QFD_BOARD_H
 #define QFD_BOARD_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 /* Name printed at start-up ("mps2-an386", "microbit"). */
@@ -37,6 +38,12 @@ void qfd_rx_byte(uint8_t b);
 /* The next byte to send: 1 with *b, or 0 when the queue is empty (the board
  * then leaves the transmitter idle until the next kick). */
 int qfd_tx_next(uint8_t *b);
+/* The same a run at a time (what both QEMU boards use): qfd_tx_span() gives
+ * the bytes queued contiguously from the next one (*p, the count; 0 when the
+ * queue is empty, as qfd_tx_next), the board hands the first k of them to
+ * its UART and then calls qfd_tx_done(k). Saves a call per byte. */
+size_t qfd_tx_span(const uint8_t **p);
+void qfd_tx_done(size_t k);
 
 /* Critical section: mask interrupts, return the previous mask. Cortex-M
  * PRIMASK, the same on every core; a board with an RTOS may replace it. */

@@ -39,12 +39,24 @@ void qfd_board_init(void)
     QFD_NVIC_ISER = (1u << IRQ_UART0_RX) | (1u << IRQ_UART0_TX);
 }
 
-void qfd_board_tx_kick(void)
+/* Fill while the transmitter takes bytes: on the chip one per interrupt
+ * (TXFULL until it is shifted out); in QEMU the byte leaves inside the
+ * write, so one pass moves a whole answer. Bounded by the queue (two runs
+ * at most: the part up to the ring's end and the part from its start). */
+static void tx_fill(void)
 {
-    uint8_t b;
-    for (unsigned k = 0; k < 1024u && !(UART_STATE & STATE_TXFULL) && qfd_tx_next(&b); k++)
-        UART_DATA = b;
+    const uint8_t *p;
+    size_t n;
+    while ((n = qfd_tx_span(&p)) != 0) {
+        size_t k = 0;
+        while (k < n && !(UART_STATE & STATE_TXFULL))
+            UART_DATA = p[k++];
+        qfd_tx_done(k);
+        if (k < n) return;
+    }
 }
+
+void qfd_board_tx_kick(void) { tx_fill(); }
 
 /* Called with interrupts masked: WFI returns when an interrupt is pending
  * (the caller then unmasks it). */
@@ -62,13 +74,8 @@ void qfd_irq0_handler(void)
         qfd_rx_byte((uint8_t)UART_DATA);
 }
 
-/* Fill while the transmitter takes bytes: on the chip one per interrupt
- * (TXFULL until it is shifted out); in QEMU the byte leaves inside the
- * write, so one interrupt moves a whole answer. Bounded by the queue. */
 void qfd_irq1_handler(void)
 {
-    uint8_t b;
     UART_INT = INT_TX;
-    for (unsigned k = 0; k < 1024u && !(UART_STATE & STATE_TXFULL) && qfd_tx_next(&b); k++)
-        UART_DATA = b;
+    tx_fill();
 }

@@ -52,16 +52,22 @@ void qfd_board_init(void)
  * byte leaves at once, so a pass empties the queue. Bounded by the queue. */
 void qfd_board_poll(void)
 {
-    for (unsigned k = 0; k < 1024u; k++) {
-        if (tx_in_flight) {
-            if (!EVENTS_TXDRDY) return;
-            EVENTS_TXDRDY = 0u;
-            tx_in_flight = 0;
+    const uint8_t *p;
+    size_t n;
+    while ((n = qfd_tx_span(&p)) != 0) { /* two runs at most (the ring wraps once) */
+        size_t k = 0;
+        int busy = tx_in_flight;
+        while (k < n) {
+            if (busy) {
+                if (!EVENTS_TXDRDY) break;
+                EVENTS_TXDRDY = 0u;
+            }
+            UART_TXD = p[k++];
+            busy = 1;
         }
-        uint8_t b;
-        if (!qfd_tx_next(&b)) return;
-        tx_in_flight = 1;
-        UART_TXD = b;
+        tx_in_flight = busy;
+        qfd_tx_done(k);
+        if (k < n) return;
     }
 }
 

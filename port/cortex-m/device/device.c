@@ -42,14 +42,20 @@ typedef qf_chain qfd_chain;
 #define QFD_CHAIN_KIND  "float"
 #endif
 
-/* ---- rings (single producer, single consumer; indices only grow) ------- */
-static volatile uint8_t rx_ring[QFD_RX_RING];
+/* ---- rings (single producer, single consumer; indices only grow) -------
+ * The indices are volatile, the bytes are not: each side orders its byte
+ * accesses before (producer) or after (consumer) its index access with a
+ * compiler barrier, which on a single Cortex-M core is all that is needed,
+ * and the consumer can then hand a contiguous run to the decoder (or the
+ * UART) as it is, with no copy. */
+#define QFD_BARRIER() __asm__ volatile("" ::: "memory")
+static uint8_t rx_ring[QFD_RX_RING];
 static volatile uint32_t rx_head; /* written by the RX interrupt */
 static volatile uint32_t rx_tail; /* written by the main loop */
 static volatile uint32_t rx_overflow;
 static volatile uint32_t rx_delims; /* 0x00 bytes received: frames complete in the ring */
 
-static volatile uint8_t tx_ring[QFD_TX_RING];
+static uint8_t tx_ring[QFD_TX_RING];
 static volatile uint32_t tx_head; /* written by the main loop */
 static volatile uint32_t tx_tail; /* written by the TX interrupt */
 static volatile int tx_busy;      /* the TX interrupt chain is running */
@@ -116,6 +122,12 @@ static inline uint32_t tick_now(void)
     return counter.kind == QFP_COUNTER_DWT ? DWT_CYCCNT : QFD_SYSTICK_RELOAD - SYST_CVR;
 }
 
+/* The same in the idle loop, with the counter's choice made once: the
+ * register and an xor (SysTick counts down from QFD_SYSTICK_RELOAD, so
+ * RELOAD - v = v ^ RELOAD for its 24-bit values; DWT counts up, xor 0). */
+static volatile const uint32_t *tick_reg;
+static uint32_t tick_xor;
+
 static inline uint32_t tick_mask(void)
 {
     return counter.kind == QFP_COUNTER_DWT ? 0xFFFFFFFFu : QFD_SYSTICK_RELOAD;
@@ -123,6 +135,8 @@ static inline uint32_t tick_mask(void)
 
 static void timebase_init(void)
 {
+    tick_reg = counter.kind == QFP_COUNTER_DWT ? &DWT_CYCCNT : &SYST_CVR;
+    tick_xor = counter.kind == QFP_COUNTER_DWT ? 0u : QFD_SYSTICK_RELOAD;
     if (counter.kind == QFP_COUNTER_DWT) return;
     SCB_SHPR3 &= 0x00FFFFFFu; /* SysTick priority 0: above the UART's */
     SYST_CSR = 0u;
@@ -180,26 +194,60 @@ void qfd_rx_byte(uint8_t b)
         return;
     }
     rx_ring[h & (QFD_RX_RING - 1u)] = b;
+    QFD_BARRIER(); /* the byte, then the index that publishes it */
     rx_head = h + 1u;
     if (b == 0) rx_delims++;
 }
 
-int qfd_tx_next(uint8_t *b)
+/* The queue drained up to its head (tx_tail == tx_head): the last byte
+ * handed over ends an answer (every answer ends with its delimiter, and
+ * answers are queued whole). */
+static void tx_drained(void)
 {
-    const uint32_t t = tx_tail;
-    if (t == tx_head) {
-        tx_busy = 0;
-        return 0;
-    }
-    *b = tx_ring[t & (QFD_TX_RING - 1u)];
-    tx_tail = t + 1u;
-    if (t + 1u == tx_head && *b == 0 && frame_open) {
+    if (frame_open) {
         if (tx_pose_pending)
             frame_done();
         else
             frame_open = 0; /* an acknowledgement: not a frame's cost */
     }
+}
+
+int qfd_tx_next(uint8_t *b)
+{
+    const uint32_t t = tx_tail;
+    const uint32_t h = tx_head;
+    if (t == h) {
+        tx_busy = 0;
+        return 0;
+    }
+    QFD_BARRIER();
+    *b = tx_ring[t & (QFD_TX_RING - 1u)];
+    tx_tail = t + 1u;
+    if (t + 1u == h) tx_drained();
     return 1;
+}
+
+size_t qfd_tx_span(const uint8_t **p)
+{
+    const uint32_t t = tx_tail;
+    const uint32_t h = tx_head;
+    if (t == h) {
+        tx_busy = 0;
+        return 0;
+    }
+    QFD_BARRIER();
+    const uint32_t at = t & (QFD_TX_RING - 1u);
+    const uint32_t n = h - t;
+    *p = tx_ring + at;
+    return n < QFD_TX_RING - at ? n : QFD_TX_RING - at;
+}
+
+void qfd_tx_done(size_t n)
+{
+    if (n == 0) return;
+    const uint32_t t = tx_tail + (uint32_t)n;
+    tx_tail = t;
+    if (t == tx_head) tx_drained();
 }
 
 /* ---- state -------------------------------------------------------------- */
@@ -232,8 +280,11 @@ static int tx_queue(const uint8_t *p, size_t n, int pose)
         stats.v[QF_CTL_STAT_OUT_DROPS]++;
         return 0;
     }
-    for (size_t i = 0; i < n; i++)
-        tx_ring[(h + i) & (QFD_TX_RING - 1u)] = p[i];
+    const uint32_t at = h & (QFD_TX_RING - 1u);
+    const size_t first = n < QFD_TX_RING - at ? n : QFD_TX_RING - at;
+    memcpy(tx_ring + at, p, first);
+    memcpy(tx_ring, p + first, n - first);
+    QFD_BARRIER(); /* the bytes, then the index that publishes them */
     const uint32_t m = qfd_irq_save();
     tx_pose_pending = pose;
     tx_head = h + (uint32_t)n;
@@ -437,36 +488,45 @@ int main(void)
     for (;;) {
         /* No whole frame received (and the ring under half full): idle, with
          * interrupts masked so that no handler runs inside the idle time (an
-         * interrupt still wakes WFI). Waking per frame rather than per byte
-         * keeps the main loop's cost per frame, not per byte. */
-        const uint32_t m = qfd_irq_save();
+         * interrupt still wakes WFI; it runs between the unmask and the mask
+         * below, outside the idle time). Waking per frame rather than per
+         * byte keeps the main loop's cost per frame, not per byte; the pass
+         * per received byte is kept to a few instructions. */
+        uint32_t m = qfd_irq_save();
         if (rx_delims == delims_seen && rx_head - rx_tail < QFD_RX_RING / 2u) {
-            const uint32_t t_idle = tick_now();
-            qfd_board_idle();
-            idle_ticks += (tick_now() - t_idle) & tick_mask();
-            qfd_irq_restore(m);
-            continue;
+            volatile const uint32_t *const reg = tick_reg;
+            const uint32_t x = tick_xor, mask = tick_mask();
+            uint32_t idle = idle_ticks;
+            do {
+                const uint32_t t_idle = *reg ^ x;
+                qfd_board_idle();
+                idle += ((*reg ^ x) - t_idle) & mask;
+                idle_ticks = idle;
+                qfd_irq_restore(m); /* the pending handler runs here */
+                (void)qfd_irq_save();
+            } while (rx_delims == delims_seen && rx_head - rx_tail < QFD_RX_RING / 2u);
         }
         qfd_irq_restore(m);
         qfd_board_poll();
-        uint8_t chunk[64];
-        size_t n = 0;
+        /* Every whole frame counted so far (rx_delims, read before rx_head)
+         * lies before h: all of them are consumed below. A delimiter that
+         * came after the read is consumed too and costs one empty pass. */
+        delims_seen = rx_delims;
         const uint32_t h = rx_head;
         uint32_t t = rx_tail;
-        while (t != h && n < sizeof chunk) {
-            const uint8_t b = rx_ring[t++ & (QFD_RX_RING - 1u)];
-            delims_seen += b == 0; /* whole frames still in the ring: rx_delims - delims_seen */
-            chunk[n++] = b;
-        }
-        rx_tail = t;
-        size_t off = 0;
-        while (off < n) {
+        QFD_BARRIER(); /* the index, then the bytes it publishes */
+        while (t != h) {
+            const uint32_t at = t & (QFD_RX_RING - 1u);
+            const uint32_t left = h - t;
+            const size_t n = left < QFD_RX_RING - at ? left : QFD_RX_RING - at;
             size_t used = 0;
             qf_wire_pose pose;
             qf_ctl_frame ctl;
             const qf_wire_kind k =
-                qf_wire_stream_feed_any(&stream, chunk + off, n - off, &used, &pose, &ctl);
-            off += used;
+                qf_wire_stream_feed_any(&stream, rx_ring + at, n, &used, &pose, &ctl);
+            t += (uint32_t)used;
+            QFD_BARRIER(); /* the bytes read, then the index that frees them */
+            rx_tail = t;
             if (k == QF_WIRE_POSE)
                 handle_pose(&pose);
             else if (k == QF_WIRE_CONTROL)
