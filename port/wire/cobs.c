@@ -7,6 +7,24 @@ size_t qf_cobs_encode(const uint8_t *in, size_t n, uint8_t *out, size_t cap)
     if ((!in && n) || !out || cap == 0) return 0;
     size_t code_at = 0, o = 1;
     uint8_t code = 1;
+    if (n < 0xFEu && cap > n) {
+        /* Fewer than 254 bytes (every frame of wire.h / ctl.h): no block
+         * can fill up, and the output (n + 1 bytes) fits: the loop below
+         * without its bounds and block-length checks, same bytes. */
+        for (size_t i = 0; i < n; i++) {
+            const uint8_t b = in[i];
+            if (b == 0) {
+                out[code_at] = code;
+                code = 1;
+                code_at = o++;
+            } else {
+                out[o++] = b;
+                code++;
+            }
+        }
+        out[code_at] = code;
+        return o;
+    }
     for (size_t i = 0; i < n; i++) {
         if (in[i] == 0) {
             out[code_at] = code;
@@ -110,15 +128,6 @@ static void count_bad(qf_wire_stream *s, qf_wire_result why)
     s->stats.resyncs++;
 }
 
-static void append(qf_wire_stream *s, uint8_t b)
-{
-    if (s->len >= sizeof s->buf) {
-        s->discard = 1; /* counted as oversize at the delimiter */
-        return;
-    }
-    s->buf[s->len++] = b;
-}
-
 /* Delimiter: finish the current frame. Returns the kind decoded: a pose
  * into *pose, or (when ctl is not NULL) a control frame into *ctl. */
 static qf_wire_kind end_frame(qf_wire_stream *s, qf_wire_pose *pose, qf_ctl_frame *ctl)
@@ -159,48 +168,70 @@ static qf_wire_kind feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_
         if (used) *used = 0;
         return QF_WIRE_NONE;
     }
-    while (i < n && got == QF_WIRE_NONE) {
-        /* Inside a block: copy its data bytes in one run, up to the block's
-         * end, a 0x00 (handled below), the end of the data or of the buffer
-         * (the byte that would overflow takes the path below). Same result
-         * as the byte-at-a-time path, without its per-byte branches. */
-        if (s->block != 0 && !s->discard) {
+    /* The frame's state in locals (registers) for the byte loop, stored
+     * back before a delimiter is handled and on return. */
+    size_t len = s->len;
+    unsigned block = s->block;
+    int zero_pending = s->zero_pending, started = s->started, discard = s->discard;
+    while (i < n) {
+        const uint8_t b = data[i++];
+        if (b == 0) {
+            s->len = len;
+            s->block = block;
+            s->zero_pending = zero_pending;
+            s->started = started;
+            s->discard = discard;
+            got = end_frame(s, pose, ctl); /* restarts the frame state */
+            len = s->len;
+            block = s->block;
+            zero_pending = s->zero_pending;
+            started = s->started;
+            discard = s->discard;
+            if (got != QF_WIRE_NONE) break;
+            continue;
+        }
+        started = 1;
+        if (discard) continue;
+        if (block == 0) { /* a code byte */
+            if (zero_pending) {
+                if (len < sizeof s->buf)
+                    s->buf[len++] = 0;
+                else
+                    discard = 1; /* counted as oversize at the delimiter */
+            }
+            block = (unsigned)b - 1u;
+            zero_pending = b != 0xFF;
+        } else {
+            if (len < sizeof s->buf)
+                s->buf[len++] = b;
+            else
+                discard = 1;
+            block--;
+            /* the rest of the block in one run: up to its end, a 0x00 (the
+             * delimiter, above), the end of the data or of the buffer (the
+             * byte that would overflow takes the path above); after a
+             * discard len is at the end, so nothing is copied */
             size_t k = n - i;
-            const size_t room = sizeof s->buf - s->len;
-            if (k > s->block) k = s->block;
-            if (k > room) k = room;
+            if (k > block) k = block;
+            if (k > sizeof s->buf - len) k = sizeof s->buf - len;
             const uint8_t *src = data + i;
-            uint8_t *dst = s->buf + s->len;
+            uint8_t *dst = s->buf + len;
             size_t j = 0;
             while (j < k && src[j] != 0) {
                 dst[j] = src[j];
                 j++;
             }
-            if (j != 0) {
-                s->len += j;
-                s->block -= (unsigned)j;
-                s->stats.bytes += j;
-                i += j;
-                continue;
-            }
-        }
-        uint8_t b = data[i++];
-        s->stats.bytes++;
-        if (b == 0) {
-            got = end_frame(s, pose, ctl);
-            continue;
-        }
-        s->started = 1;
-        if (s->discard) continue;
-        if (s->block == 0) { /* a code byte */
-            if (s->zero_pending) append(s, 0);
-            s->block = (unsigned)b - 1u;
-            s->zero_pending = b != 0xFF;
-        } else {
-            append(s, b);
-            s->block--;
+            len += j;
+            block -= (unsigned)j;
+            i += j;
         }
     }
+    s->len = len;
+    s->block = block;
+    s->zero_pending = zero_pending;
+    s->started = started;
+    s->discard = discard;
+    s->stats.bytes += i;
     if (used) *used = i;
     return got;
 }

@@ -18,6 +18,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "device.h"
+
 /* Name printed at start-up ("mps2-an386", "microbit"). */
 extern const char qfd_board_name[];
 
@@ -35,6 +37,56 @@ void qfd_board_poll(void);
 
 /* Device loop hooks called from the board's interrupt handlers. */
 void qfd_rx_byte(uint8_t b);
+/* The same, inlined in the handler (both QEMU boards): the ring of
+ * device.c, a store and an index per byte, the frame's start time taken at
+ * its first byte (the cost per frame counts from there). */
+extern uint8_t qfd_rx_ring[QFD_RX_RING];
+extern volatile uint32_t qfd_rx_head, qfd_rx_tail, qfd_rx_overflow, qfd_rx_delims;
+extern volatile int qfd_frame_open;
+void qfd_frame_start(void);
+static inline void qfd_rx_put(uint8_t b)
+{
+    if (!qfd_frame_open) qfd_frame_start();
+    const uint32_t h = qfd_rx_head;
+    if (h - qfd_rx_tail >= QFD_RX_RING) {
+        qfd_rx_overflow++; /* the stream decoder drops the frame at its delimiter */
+        return;
+    }
+    qfd_rx_ring[h & (QFD_RX_RING - 1u)] = b;
+    __asm__ volatile("" ::: "memory"); /* the byte, then the index that publishes it */
+    qfd_rx_head = h + 1u;
+    if (b == 0) qfd_rx_delims++;
+}
+
+/* A receive handler's loop: while HAS_BYTE (an expression: a byte is
+ * waiting, its event cleared if the UART needs that) store READ_BYTE (an
+ * expression reading it). The same as qfd_rx_put per byte, with the
+ * indices held in registers and published once at the end (the main loop
+ * does not run while the handler does). */
+#define QFD_RX_DRAIN(HAS_BYTE, READ_BYTE)                                                          \
+    do {                                                                                           \
+        uint32_t qfd_h_ = qfd_rx_head, qfd_d_ = 0u, qfd_o_ = 0u;                                   \
+        const uint32_t qfd_t_ = qfd_rx_tail;                                                       \
+        int qfd_first_ = 1;                                                                        \
+        while (HAS_BYTE) {                                                                         \
+            const uint8_t qfd_b_ = (uint8_t)(READ_BYTE);                                           \
+            if (qfd_first_) {                                                                      \
+                qfd_first_ = 0;                                                                    \
+                if (!qfd_frame_open) qfd_frame_start();                                            \
+            }                                                                                      \
+            if (qfd_h_ - qfd_t_ >= QFD_RX_RING) {                                                  \
+                qfd_o_++;                                                                          \
+                continue;                                                                          \
+            }                                                                                      \
+            qfd_rx_ring[qfd_h_++ & (QFD_RX_RING - 1u)] = qfd_b_;                                   \
+            qfd_d_ += qfd_b_ == 0;                                                                 \
+        }                                                                                          \
+        __asm__ volatile("" ::: "memory"); /* the bytes, then the index */                         \
+        qfd_rx_head = qfd_h_;                                                                      \
+        if (qfd_d_) qfd_rx_delims += qfd_d_;                                                       \
+        if (qfd_o_) qfd_rx_overflow += qfd_o_;                                                     \
+    } while (0)
+
 /* The next byte to send: 1 with *b, or 0 when the queue is empty (the board
  * then leaves the transmitter idle until the next kick). */
 int qfd_tx_next(uint8_t *b);

@@ -70,8 +70,7 @@ void qfd_irq1_handler(void); /* UART0 TX */
 void qfd_irq0_handler(void)
 {
     UART_INT = INT_RX;
-    while (UART_STATE & STATE_RXFULL)
-        qfd_rx_byte((uint8_t)UART_DATA);
+    QFD_RX_DRAIN(UART_STATE & STATE_RXFULL, UART_DATA);
 }
 
 void qfd_irq1_handler(void)

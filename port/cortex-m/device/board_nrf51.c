@@ -89,8 +89,6 @@ void qfd_irq2_handler(void); /* UART0 */
 
 void qfd_irq2_handler(void)
 {
-    while (EVENTS_RXDRDY) {
-        EVENTS_RXDRDY = 0u; /* before the read: QEMU sets it again while bytes remain */
-        qfd_rx_byte((uint8_t)UART_RXD);
-    }
+    /* the event cleared before the read: QEMU sets it again while bytes remain */
+    QFD_RX_DRAIN(EVENTS_RXDRDY ? (EVENTS_RXDRDY = 0u, 1) : 0, UART_RXD);
 }

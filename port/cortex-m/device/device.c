@@ -49,11 +49,13 @@ typedef qf_chain qfd_chain;
  * and the consumer can then hand a contiguous run to the decoder (or the
  * UART) as it is, with no copy. */
 #define QFD_BARRIER() __asm__ volatile("" ::: "memory")
-static uint8_t rx_ring[QFD_RX_RING];
-static volatile uint32_t rx_head; /* written by the RX interrupt */
-static volatile uint32_t rx_tail; /* written by the main loop */
-static volatile uint32_t rx_overflow;
-static volatile uint32_t rx_delims; /* 0x00 bytes received: frames complete in the ring */
+/* the receive side is shared with board.h's qfd_rx_put (inlined in the
+ * board's RX interrupt) */
+uint8_t qfd_rx_ring[QFD_RX_RING];
+volatile uint32_t qfd_rx_head;     /* written by the RX interrupt */
+volatile uint32_t qfd_rx_tail;     /* written by the main loop */
+volatile uint32_t qfd_rx_overflow; /* bytes dropped: the ring was full */
+volatile uint32_t qfd_rx_delims;   /* 0x00 bytes received: frames complete in the ring */
 
 static uint8_t tx_ring[QFD_TX_RING];
 static volatile uint32_t tx_head; /* written by the main loop */
@@ -68,8 +70,8 @@ static volatile int tx_busy;      /* the TX interrupt chain is running */
  * profile runs); with frames overlapping, the next frame's interrupts fall
  * into this one's window and the figure is an upper bound. */
 static qfp_counter counter;
-static uint32_t idle_ticks;     /* main loop only */
-static volatile int frame_open; /* a frame's first byte came, its answer not yet out */
+static uint32_t idle_ticks;  /* main loop only */
+volatile int qfd_frame_open; /* a frame's first byte came, its answer not yet out (board.h) */
 static volatile uint32_t frame_t0, frame_idle0;
 static uint32_t frame_step_ticks;    /* the chain step of the frame being answered */
 static volatile int tx_pose_pending; /* the last bytes queued end a pose answer */
@@ -163,7 +165,7 @@ static void frame_done(void)
 {
     const uint64_t elapsed = now64() - frame_t0;
     const uint64_t idle = idle_ticks - frame_idle0;
-    frame_open = 0;
+    qfd_frame_open = 0;
     if (idle > elapsed) return; /* cannot happen with a monotonic time base */
     const uint32_t units = ticks_to_units(elapsed - idle);
     const uint32_t step = ticks_to_units(frame_step_ticks);
@@ -181,34 +183,26 @@ static void frame_done(void)
     if (step > cost.step_max) cost.step_max = step;
 }
 
-void qfd_rx_byte(uint8_t b)
+/* interrupt context: the first byte of a frame (qfd_rx_put) */
+void qfd_frame_start(void)
 {
-    if (!frame_open) {
-        frame_open = 1;
-        frame_t0 = now64();
-        frame_idle0 = idle_ticks;
-    }
-    const uint32_t h = rx_head;
-    if (h - rx_tail >= QFD_RX_RING) {
-        rx_overflow++;
-        return;
-    }
-    rx_ring[h & (QFD_RX_RING - 1u)] = b;
-    QFD_BARRIER(); /* the byte, then the index that publishes it */
-    rx_head = h + 1u;
-    if (b == 0) rx_delims++;
+    qfd_frame_open = 1;
+    frame_t0 = now64();
+    frame_idle0 = idle_ticks;
 }
+
+void qfd_rx_byte(uint8_t b) { qfd_rx_put(b); }
 
 /* The queue drained up to its head (tx_tail == tx_head): the last byte
  * handed over ends an answer (every answer ends with its delimiter, and
  * answers are queued whole). */
 static void tx_drained(void)
 {
-    if (frame_open) {
+    if (qfd_frame_open) {
         if (tx_pose_pending)
             frame_done();
         else
-            frame_open = 0; /* an acknowledgement: not a frame's cost */
+            qfd_frame_open = 0; /* an acknowledgement: not a frame's cost */
     }
 }
 
@@ -355,7 +349,7 @@ static void snapshot_stats(void)
     stats.v[QF_CTL_STAT_OVERSIZE] = (uint32_t)w->oversize;
     stats.v[QF_CTL_STAT_RESYNCS] = (uint32_t)w->resyncs;
     stats.v[QF_CTL_STAT_CONTROL] = (uint32_t)w->controls;
-    stats.v[QF_CTL_STAT_RX_OVERFLOW] = rx_overflow;
+    stats.v[QF_CTL_STAT_RX_OVERFLOW] = qfd_rx_overflow;
     stats.v[QF_CTL_STAT_WORST_UNITS] = worst_units;
 }
 
@@ -493,7 +487,7 @@ int main(void)
          * byte keeps the main loop's cost per frame, not per byte; the pass
          * per received byte is kept to a few instructions. */
         uint32_t m = qfd_irq_save();
-        if (rx_delims == delims_seen && rx_head - rx_tail < QFD_RX_RING / 2u) {
+        if (qfd_rx_delims == delims_seen && qfd_rx_head - qfd_rx_tail < QFD_RX_RING / 2u) {
             volatile const uint32_t *const reg = tick_reg;
             const uint32_t x = tick_xor, mask = tick_mask();
             uint32_t idle = idle_ticks;
@@ -504,16 +498,16 @@ int main(void)
                 idle_ticks = idle;
                 qfd_irq_restore(m); /* the pending handler runs here */
                 (void)qfd_irq_save();
-            } while (rx_delims == delims_seen && rx_head - rx_tail < QFD_RX_RING / 2u);
+            } while (qfd_rx_delims == delims_seen && qfd_rx_head - qfd_rx_tail < QFD_RX_RING / 2u);
         }
         qfd_irq_restore(m);
         qfd_board_poll();
-        /* Every whole frame counted so far (rx_delims, read before rx_head)
+        /* Every whole frame counted so far (qfd_rx_delims, read before qfd_rx_head)
          * lies before h: all of them are consumed below. A delimiter that
          * came after the read is consumed too and costs one empty pass. */
-        delims_seen = rx_delims;
-        const uint32_t h = rx_head;
-        uint32_t t = rx_tail;
+        delims_seen = qfd_rx_delims;
+        const uint32_t h = qfd_rx_head;
+        uint32_t t = qfd_rx_tail;
         QFD_BARRIER(); /* the index, then the bytes it publishes */
         while (t != h) {
             const uint32_t at = t & (QFD_RX_RING - 1u);
@@ -523,10 +517,10 @@ int main(void)
             qf_wire_pose pose;
             qf_ctl_frame ctl;
             const qf_wire_kind k =
-                qf_wire_stream_feed_any(&stream, rx_ring + at, n, &used, &pose, &ctl);
+                qf_wire_stream_feed_any(&stream, qfd_rx_ring + at, n, &used, &pose, &ctl);
             t += (uint32_t)used;
             QFD_BARRIER(); /* the bytes read, then the index that frees them */
-            rx_tail = t;
+            qfd_rx_tail = t;
             if (k == QF_WIRE_POSE)
                 handle_pose(&pose);
             else if (k == QF_WIRE_CONTROL)
