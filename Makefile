@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # qfilter — top-level build. `make test` runs every test, `make demo` the main job.
 # Library sources: src/*.c (all of them). C tests: tests/c/test_*.c, one cmocka
 # binary each. Python tests: tests/py/test_*.py (pytest, in .venv).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # port/: the wire codec (port/wire, pure), the POSIX links and tools
 # (port/posix) and their tests. Included by the top-level Makefile.
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/adaptive.h"
 
 #include "qfilter/kernel.h"

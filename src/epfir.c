@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/epfir.h"
 
 #include "qfilter/kernel.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Internal: the position half shared by the two FIR families (spfir, epfir).
  * Positions are linear, so they go through the kernel a directly (no offset

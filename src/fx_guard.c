@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/fx_guard.h"
 
 #include <math.h>

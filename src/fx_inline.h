@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Internal: integer kernels of the fixed-point build (formats in
  * include/qfilter/fx.h). Right shifts of negative int64 values are

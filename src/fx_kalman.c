@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/fx_kalman.h"
 
 #include <math.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/fx_none.h"
 
 #include "fx_inline.h"

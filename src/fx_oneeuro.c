@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/fx_oneeuro.h"
 
 #include <math.h>

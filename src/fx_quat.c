@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Fixed-point quaternion functions and conversions (formats: qfilter/fx.h).
  *

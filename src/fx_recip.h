@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Internal: a normalised mantissa/exponent number and its reciprocal, for
  * the fixed-point 1€ filter (src/fx_oneeuro.c), whose cutoff

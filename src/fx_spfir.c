@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/fx_spfir.h"
 
 #include <math.h>

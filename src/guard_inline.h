@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Internal: the guard's admission test, inlined into every filter's step so
  * the common path costs no call and no copy of the sample. The rules are

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Linear Kalman filter on quaternion components, thesis §4.3.3 (eq. 4.3–4.6)
  * and §5.2.3; semantics in docs/filters.md.

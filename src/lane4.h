@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Internal: 4-lane helpers for the FIR weighted sums (qf_lane4, kernel.h).
  * Written lane by lane so compilers emit one 4-wide multiply-add per tap
  * where SIMD exists, and plain scalar code elsewhere. */

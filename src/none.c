@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/none.h"
 
 #include "guard_inline.h"

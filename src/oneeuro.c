@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/oneeuro.h"
 
 #include <float.h>

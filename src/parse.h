@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Internal: strict parsers for settings values (whole string must parse,
  * finite, no locale surprises beyond strtof's). */
 #ifndef QFILTER_PARSE_H

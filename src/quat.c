@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Public quaternion API: exported wrappers around the inlined kernels of
  * quat_inline.h (filters use those directly), plus the matrix conversions.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Internal: fast paths of qfi_log / qfi_exp for the small rotations a
  * per-sample filter sees (consecutive samples, filter gains, predictor

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Internal: inlined quaternion kernels shared by quat.c and every filter, so
  * a filter step costs no call overhead. Not installed; the public API is

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/spfir.h"
 
 #include "qfilter/kernel.h"

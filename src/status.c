@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "qfilter/types.h"
 
 const char *qf_status_str(qf_status s)

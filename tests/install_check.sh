@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # make test-install: install into a temporary PREFIX, build a small program
 # against it with pkg-config (shared and static), run both, uninstall and
 # check that nothing is left behind.

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # Compile and run the C example of README.md, so the documentation cannot rot.
 set -eu
 out=${1:-build/readme}

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Capture reader and PSS writer; formats and rules in capture.h. */
 #include "capture.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Capture files: a streaming reader (bounded memory, no malloc) and a PSS
  * writer, shared by qf-replay, the tests and the fuzzer. Host tool code

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* CSV rows of filter outputs (pose_csv.h). */
 #include "pose_csv.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * The CSV form of filter outputs, shared by qf-replay and qf-bridge so both
  * print byte-identical rows:

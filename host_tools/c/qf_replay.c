@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * qf-replay: run a capture through a filter chain and print the outputs.
  *

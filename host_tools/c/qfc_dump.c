@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * qfc-dump: print what the C capture reader reads, for tests and format
  * conversion.

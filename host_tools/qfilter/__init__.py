@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qfilter host tools: a thin ctypes binding to libqfilter plus capture I/O,
 an independent float64 reference, filter design and evaluation.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Thin ctypes binding to libqfilter.so. Nothing here re-implements a filter:
 every number comes from the C library.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qfilter CAN traffic and can-utils ``candump -L`` logs, in Python: an
 implementation of docs/wire-format.md ("The pose frame", "CAN") written from
 the document, independent of port/wire/can.c, used to write logs for tests

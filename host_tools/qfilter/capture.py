@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Capture files in Python: the same formats and rules as the C reader
 (host_tools/c/capture.h, docs/captures.md).
 

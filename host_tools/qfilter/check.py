@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-check: the C library against the float64 reference.
 
     qf-check                      golden mode: every bundled capture

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """`make demo`: which filter, and what does it buy me? — on a capture that looks like a
 head tracker, with ground truth.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """`qf-design`: an FIR kernel for the tangent-space filter from captures (thesis §4.2).
 
 From noise-only captures n (the tracked object held still) and signal+noise

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """`qf-eval`: the thesis's filter evaluation (§5.1) of one filter on one capture.
 
 The filter is the C library's (through the binding, with the settings text of

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-golden: golden results of the float64 reference (qfilter.reference)
 for every bundled capture and every settings line of the golden list.
 

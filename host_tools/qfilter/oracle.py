@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Oracle bounds: the best causal filters one could fit with the ground truth in hand.
 
 For a capture with ground truth this module fits, by least squares,

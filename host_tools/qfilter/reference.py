@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Independent float64 reference of the qfilter chain (guard -> smoother ->
 optional predictor), written from the thesis (ch. 3-4) and docs/filters.md,
 not from the C sources. It exists to produce golden results and to check the

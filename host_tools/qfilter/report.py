@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """`make report` / `qf-report`: design, sweep and rank every filter family on every
 data condition, and write report/ (Markdown + CSV tables, JSON, PNG plots).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Parameter sweeps of every filter family like thesis §5.2, on both cores.
 
 Families (labels as in the thesis's figures; the C library does the filtering):

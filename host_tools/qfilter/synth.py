@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-synth: a seeded simulator of the Personal Space Station tracker (thesis §4.1).
 
 It writes a PSS capture (thesis table 4.2) and, beside it, the clean ground

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """`qf-tune`: recommend a filter and its settings from a rest and a motion capture
 of the user's tracker, for a look-ahead target — without ground truth.
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Speed-adaptive causal tangent-space filter (beyond the thesis; measured in
  * docs/tuning.md). Two causal Lee–Shin-style kernels (eq. 3.10–3.12, expanded

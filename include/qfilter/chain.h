@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * A filter chain selected by name: guard -> smoother (one family from
  * qfilter/families.def) -> optional velocity-extrapolation predictor. The

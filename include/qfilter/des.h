@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Predictive double exponential smoothing (LaViola 2003; thesis eq. 4.7,
  * §5.2.2). See des.c for the exact form implemented and why.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Euclidean FIR on quaternion components with renormalisation ("EPFIR",
  * thesis §3.3, §5.2.5): q_out = normalise( sum_m a_m q_{c+m} ) over

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * qfilter fixed point: the number formats, conversions and quaternion
  * functions of the integer-only build for cores without an FPU (Cortex-M0+,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * The fixed-point chain: guard -> smoother -> optional predictor, like
  * qf_chain (qfilter/chain.h) and selected by the same settings text: parse

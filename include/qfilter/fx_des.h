@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Fixed-point double exponential smoothing (qfilter/des.h, thesis eq. 4.7,
  * docs/filters.md). S, S' Q1.30 (convex combinations: they stay in range),

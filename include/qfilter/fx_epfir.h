@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Fixed-point Euclidean FIR (qfilter/epfir.h): normalise(sum a_m q_{c+m})
  * over sign-aligned Q1.30 inputs, the sum in int64 (Q60); the centre sample

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * The input guard of the fixed-point build: the rules of qfilter/guard.h
  * (docs/filters.md) on Q1.30 quaternions. Settings are the float

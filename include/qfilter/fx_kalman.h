@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Fixed-point Kalman filter on quaternion components (qfilter/kalman.h,
  * thesis eq. 4.3–4.6). The shared covariance block is data-independent: it

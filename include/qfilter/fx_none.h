@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Fixed-point identity filter: the fx guard alone (qfilter/none.h). */
 #ifndef QFILTER_FX_NONE_H
 #define QFILTER_FX_NONE_H

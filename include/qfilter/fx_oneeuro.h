@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Fixed-point 1€ filter on SO(3) (qfilter/oneeuro.h, docs/filters.md "1€
  * filter on SO(3)", Casiez et al. 2012). Settings: qf_oneeuro_settings (the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Fixed-point velocity-extrapolation predictor (qfilter/predict.h, thesis
  * §4.3.2): displacements v_j = log(f_{j-1}^-1 f_j) in Q3.28, weights Q1.30,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Fixed-point Lee–Shin tangent-space FIR (qfilter/spfir.h, thesis eq.
  * 3.10–3.12; semantics docs/filters.md). Settings and keys are the float

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * The input guard: the one place where bad input is handled. Every filter
  * embeds a qf_guard and passes each sample through qf_guard_admit() before

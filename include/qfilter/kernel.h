@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * FIR kernel helpers (thesis §4.2.2 binomial kernels, §4.3.1 truncated
  * asymmetric kernels, §3.1.3 offset mask). A kernel is written oldest tap

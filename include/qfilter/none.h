@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* The identity filter: the guard alone (validation, sign continuity,
  * resets). Useful as the "raw" stream and as a reference for lag. */
 #ifndef QFILTER_NONE_H

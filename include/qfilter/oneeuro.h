@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * The 1€ filter (Casiez, Roussel, Vogel, CHI 2012) on SO(3): the adaptive
  * low-pass filter VR runtimes ship, here as the baseline the thesis filters

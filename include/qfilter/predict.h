@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Prediction by velocity extrapolation (thesis §4.3.2), composable after any
  * filter:

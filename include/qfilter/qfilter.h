@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* qfilter umbrella header: everything a user needs. Conventions are stated
  * once, in qfilter/types.h. */
 #ifndef QFILTER_QFILTER_H

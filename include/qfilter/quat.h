@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Unit-quaternion maths. Conventions: see qfilter/types.h (scalar-first,
  * Hamilton product, half-angle log, radians).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Lee–Shin tangent-space FIR ("spherical predictive FIR" without the
  * predictor; thesis ch. 3, eq. 3.10–3.12).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * qfilter — shared types, status vocabulary and conventions.
  *

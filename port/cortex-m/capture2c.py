@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Convert an input sequence for the profiling firmware into a C array.
 
     capture2c.py [--csv FILE] [--max-samples N] -o input.c

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "counter.h"
 
 #define REG(addr)  (*(volatile uint32_t *)(addr))

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Cycle/instruction counter for the profiling firmware.
  *

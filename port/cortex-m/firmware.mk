@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Cortex-M firmware: builds of the unchanged library sources for four cores,
 # the profiling firmware, and its run in QEMU. Included by the top Makefile.
 #   make firmware       build/fw/<target>/<opt>/profile.elf for every target and opt

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Accuracy model of an all-16-bit fixed-point design (the M0+ floor of
 docs/fixed-point.md): the float64 reference (qfilter.reference) with every
 quaternion product, log and exp taking and returning values on 16-bit grids

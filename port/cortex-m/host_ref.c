@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Host reference for the firmware's output-parity check: runs every filter
  * of qfp_filters over the generated input with the host build of the

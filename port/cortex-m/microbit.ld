@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* QEMU microbit: nRF51822 (Cortex-M0; the firmware is built for the M0+,
  * which has the same ARMv6-M instruction set): 256K flash, 16K RAM. */
 MEMORY

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* QEMU mps2-an385: Cortex-M3 (AN385). ZBT SSRAM1 at 0x0 holds the image (QEMU -kernel
  * loads it there), ZBT SSRAM2/3 at 0x20000000 is the data RAM. */
 MEMORY

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Profiling firmware: runs every filter of qfp_filters (built through the
  * chain API, as every other user does) over the bundled input sequence and

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Run the profiling firmware in QEMU and summarise it (stdlib only).
 
     profile.py bounds2c bounds.txt -o bounds.c

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * The profiling data shared by the firmware (profile.c) and the host
  * reference program (host_ref.c): the filter list, the input sequence

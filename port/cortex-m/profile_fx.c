@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 #include "profile_fx.h"
 
 qf_status qfp_fx_step(qf_fx_chain *ch, const qfp_counter *counter, unsigned i, qf_pose *out,

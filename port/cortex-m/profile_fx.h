@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * The fixed-point rows of the profiling firmware (filters named *_fx in
  * filters.c): the same settings text through qf_fx_chain. The input is

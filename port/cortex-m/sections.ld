@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Sections shared by every qfilter firmware; the including script defines
  * MEMORY { FLASH, RAM }, STACK_SIZE and HEAP_SIZE (the least room left
  * between the end of .bss and the stack). Code and constants live in FLASH,

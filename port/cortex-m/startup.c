@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Minimal Cortex-M startup for the qfilter firmware (QEMU mps2-an385/386/500,
  * micro:bit, and real boards with the same memory map). newlib's rdimon crt0

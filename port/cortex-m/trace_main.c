@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Firmware for port/cortex-m/trace_step.py: runs one chain (QFT_SPEC,
  * fixed point by default) over the profiling input, each timed step

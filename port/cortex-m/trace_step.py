@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Where a fixed-point step's instructions go on a Cortex-M (stdlib only).
 
     port/cortex-m/trace_step.py [--target m0plus] [--opt O2] [--spec TEXT] [--step worst|all|N]

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* FunctionFS device side of the USB mapping (ffs_gadget.h). */
 #define _DEFAULT_SOURCE
 #include "ffs_gadget.h"

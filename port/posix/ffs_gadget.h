@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * The device side of the USB mapping (docs/wire-format.md, "USB") through
  * Linux FunctionFS, for qf-tracker-sim --out usbgadget:FFS_DIR: a vendor

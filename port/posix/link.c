@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Links of the host bridge (link.h): serial (termios), UDP, stdout, capture
  * files, SocketCAN; the libusb link is in link_usb.c. */
 #define _DEFAULT_SOURCE /* cfmakeraw, the Linux baud constants, getaddrinfo */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Links of the host bridge: one interface over every transport, so the
  * bridge's event loop never knows which one it drives. A link moves whole

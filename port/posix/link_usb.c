@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * The libusb link of the bridge (link.h, kind QFL_USB): usb:VID:PID.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * qf-bridge: tracker frames in, filtered frames out.
  *

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * qf-bridge-bench: frame-in -> frame-out latency, throughput and CPU cost
  * of qf-bridge at N devices x R Hz, over pseudo-terminals or UDP loopback.

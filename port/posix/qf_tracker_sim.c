@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * qf-tracker-sim: plays a capture as a tracker would send it, in the wire
  * format of docs/wire-format.md (COBS-framed pose frames).

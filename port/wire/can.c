@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* CAN fragmentation and reassembly of pose frames (can.h). */
 #include "can.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * CAN mapping of the pose frame (docs/wire-format.md, "CAN"): pure functions,
  * the SocketCAN link comes later.

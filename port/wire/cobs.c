@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* COBS framing and the streaming frame decoder (wire.h). */
 #include "ctl.h"
 #include "wire.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* USB receive queue and ZLP avoidance (usb.h). */
 #include "usb.h"
 

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * USB mapping of the pose frame (docs/wire-format.md, "USB"): pure functions
  * on bytes, the libusb link and the FunctionFS device side live in

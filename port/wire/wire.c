@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Pose frame codec and CRC-32C (layout in wire.h, rationale in
  * docs/wire-format.md). */
 #include "wire.h"

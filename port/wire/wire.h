@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * The qfilter wire format: one pose per 48-byte frame, and its serial (COBS),
  * CAN and USB mappings. Pure functions on bytes: no I/O, no heap, no global

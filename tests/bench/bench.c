@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * qfilter benchmark: every family of qfilter/families.def (with its defaults)
  * plus a few non-default chains, over one deterministic synthetic hand-like

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # make bench: instructions per step under callgrind (exact, repeatable) and
 # ns/sample by clock_gettime (indicative on a shared machine), one table.
 #   tests/bench/run_bench.sh BENCH_BINARY OUT_DIR

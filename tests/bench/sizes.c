@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* make sizes: bytes of each instance type. The families come from
  * qfilter/families.def, so a newly registered family shows up here. */
 #include <stdio.h>

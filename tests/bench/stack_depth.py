@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """make sizes, second table: stack use of every step function.
 
 frame: the function's own frame from the .su file that -fstack-usage writes

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Shared by the filter tests: one generator per kind of bad sample, each
  * derived from the last good sample `prev`. The including test defines
  * DT_NS (its sample interval); a bad sample that is not about time lands

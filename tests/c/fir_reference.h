@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Double-precision reference for the FIR tests, written from the thesis's
  * absolute form (eq. 3.4 and 3.8), not from the b-mask form the library uses:
  *     p_{k+1} = p_k + log(q_k^-1 q_{k+1}),  H = q_c exp(sum_m a_m (p_{c+m} - p_c))

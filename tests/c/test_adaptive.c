@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* The speed-adaptive filter (include/qfilter/adaptive.h, docs/filters.md). */
 #include <math.h>
 #include <stdio.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Capture reader and PSS writer (host_tools/c/capture.c): the thesis's
  * table 4.2 example lines, CSV, exact decimal times, and malformed input. */
 #include <stdio.h>

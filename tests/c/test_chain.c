@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* The registry and the rules every family shares: run each registered
  * family through the chain with bad samples injected and check that the
  * outputs stay finite and the state is not corrupted. */

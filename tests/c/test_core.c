@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* The shared core: status vocabulary, settings parsers, the registry/chain,
  * the identity filter and the velocity-extrapolation predictor (thesis
  * §4.3.2). */

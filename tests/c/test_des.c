@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Predictive double exponential smoothing (src/des.c, docs/filters.md). */
 #include <string.h>
 

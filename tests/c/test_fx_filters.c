@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* The fixed-point filters (qf_fx_chain and the families) against the float
  * build, the guard rules in fixed point, and the extremes: near-pi
  * rotations per sample, 180-degree flips, the largest kernels and

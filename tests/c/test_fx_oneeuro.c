@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* The fixed-point 1€ filter (qfilter/fx_oneeuro.h) and its reciprocal
  * kernel (src/fx_recip.h): the kernels against double precision, the
  * filter against the float build, and the extremes (β huge, dt of 1 ns,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Fixed-point quaternion kernels and conversions (include/qfilter/fx.h)
  * against double precision, over the whole range and at the extremes. */
 #include "testutil.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Kalman filter on quaternion components (src/kalman.c, docs/filters.md).
  * The full-matrix equivalence is proven against filterpy in
  * tests/py/test_kalman_oracle.py; here: known values, behaviour, guard. */

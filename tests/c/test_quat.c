@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Quaternion maths: identities, edge cases and bad input of every function
  * in qfilter/quat.h and of the inline kernels. References are double libm
  * evaluated on the same float inputs. */

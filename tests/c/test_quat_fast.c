@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* The fast small-angle log/exp (src/quat_fast.h) against double-precision
  * libm over their range, across the switch-over and outside it. */
 #include "testutil.h"

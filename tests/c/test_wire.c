@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* The wire codec (port/wire): CRC-32C check values, frame layout and round
  * trips, truncated/oversize/corrupted frames, COBS reference vectors and
  * edge cases (254-byte runs), the streaming decoder's resync and counters,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Shared helpers for the cmocka tests. */
 #ifndef QF_TESTUTIL_H
 #define QF_TESTUTIL_H

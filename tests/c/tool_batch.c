@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* Test-only shim (not part of the library): array versions of the public
  * quaternion functions, so the Python oracle tests can check 10^6 points
  * per function without a ctypes call per point. Arrays are row-major,

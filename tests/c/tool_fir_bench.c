@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * Instruction-count driver for the FIR filters and the predictor: 1000 steps
  * of smooth small-step motion through qf_chain_step with the given settings.

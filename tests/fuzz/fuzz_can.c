@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* libFuzzer target: the CAN reassembler. The input is a script mixing the
  * genuine fragments of two poses (any order, drops, repeats) with arbitrary
  * frames. Every emitted pose must be exactly one of the genuine ones, or (if

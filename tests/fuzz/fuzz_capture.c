@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /*
  * libFuzzer target for the capture reader (make fuzz-capture). Every input
  * is read in each format; the reader must return records with a valid

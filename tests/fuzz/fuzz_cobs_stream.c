@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* libFuzzer target: COBS and the streaming frame decoder. The input is fed
  * in chunks whose sizes come from the first byte; the decoded poses must not
  * depend on the chunking, every decoded pose must survive a re-encode, the

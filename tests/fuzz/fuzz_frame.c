@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* libFuzzer target: the pose frame decoder. Any byte string either fails to
  * decode, or decodes to a pose that re-encodes to the very same bytes; and
  * any pose built from the input round-trips through encode/decode, its run

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 /* libFuzzer target: the USB receive path (port/wire/usb.h), bulk IN
  * transfers -> queue -> COBS stream decoder -> poses. The first input byte
  * picks the mode. Clean (even): the genuine byte stream of three poses is cut

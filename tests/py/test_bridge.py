@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-bridge and qf-tracker-sim end to end, over pseudo-terminals.
 
 A synthetic capture (smooth rotation and translation at 1 kHz, a few NaN

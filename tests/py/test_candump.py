@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """candump -L logs of qfilter CAN traffic as captures: the Python reader
 (qfilter.candump, written from docs/wire-format.md) against the capture it
 encodes, the C reader (qfc-dump) against the Python one, and qf-replay of a

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Python capture readers/writers, and agreement with the C reader (qfc-dump)
 on the bundled captures and on every CSV of /work/shared/datasets."""
 

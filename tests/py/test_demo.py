@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """make demo's metrics (qfilter.demo): lag estimate, RMS, golden lookup, the table."""
 
 import os

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Predictive double exponential smoothing (src/des.c) against an independent
 float64 implementation of docs/filters.md (numpy, slerp by SciPy's Rotation),
 and the thesis §5.2.2 claim that the Euclidean approximation (EDES: lerp and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-design (thesis §4.2.2): cutoff recovery on synthetic data with known spectra,
 kernels against independent oracles, and the settings file / C header round trip
 through qf-replay --config, the binding and qf_config_parse."""

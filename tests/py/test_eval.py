@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-eval metrics (thesis §5.1) on cases with known answers, the JSON CLI, a sweep."""
 
 import json

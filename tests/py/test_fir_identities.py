@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Thesis identities of the FIR filters (ch. 3, §4.3), checked through the
 binding against float64 numpy/SciPy written here from the equations, not from
 the C code."""

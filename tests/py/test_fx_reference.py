@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The fixed-point chain (qf_fx_chain, binding.FxChain) against the float64
 reference (qfilter.reference.run, same settings text) over every bundled
 capture and every CSV of the shared datasets. Target of issue 8: the

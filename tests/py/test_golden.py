@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Golden machinery: qf-golden writes the reference's results, qf-check
 compares the C chain with them (bundled captures) and with the reference on
 the fly (recorded datasets). Families the C build does not register yet are

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The C Kalman filter (one shared 2x2 / 3x3 covariance, src/kalman.c) against
 filterpy's KalmanFilter with the FULL 8- and 12-state matrices of thesis
 eq. 4.4-4.6: F as eq. 4.4 prints it, H = [I4 0 (0)], Q = process*I,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The 1€ filter against the reference implementation by its authors (PyPI
 `OneEuroFilter` 0.2.x, Casiez & Roussel, OneEuroFilter/OneEuroFilter.py).
 

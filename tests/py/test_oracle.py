@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The oracle bounds (host_tools/qfilter/oracle.py) on cases with known answers."""
 
 import json

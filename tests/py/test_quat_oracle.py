@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Quaternion maths of libqfilter against SciPy's Rotation (an oracle nobody
 here wrote) at >= 10^6 random and edge-case points per function.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The float64 reference (host_tools/qfilter/reference.py) against oracles
 nobody here wrote (SciPy Rotation, scipy.signal, filterpy, OneEuroFilter),
 against the thesis's identities (b mask vs p signal, eq. 3.8 vs 3.12), the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-replay CLI: options, errors, output contract, agreement with the
 library through the binding, every dataset, --config, constant memory."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-report's data conditions and ranking: resampling, the Quest/robot alignment against
 the figures the datasets README states, the lag <= 0 selection."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-synth: determinism and the stated signal properties (thesis §4.1),
 checked on the bundled default capture and its truth."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-tune (host_tools/qfilter/tune.py): truth-free error estimates and the CLI."""
 
 import subprocess

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-view end to end: the page in headless Chromium (DevTools protocol)
 shows, at fixed times, the orientations qf-replay computes (<= 0.01 deg),
 the statuses qf-replay prints, plays forward, takes new settings, shows

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # Boot a stock Debian kernel under QEMU (TCG) with a busybox initramfs and
 # run one guest test suite: tests/qemu/guest-SUITE.sh. Usage:
 #     tests/qemu/run.sh SUITE BUILD_DIR

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-view: watch the filters work (the thesis's MoVis, §3.2).
 
     qf-view [VIEW OPTIONS] CAPTURE [QF-REPLAY OPTIONS]   # play a capture

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Headless Chromium driven over the DevTools protocol (for the end-to-end
 test and for taking screenshots of the page; needs ``websocket-client``).
 

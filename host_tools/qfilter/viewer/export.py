@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """``qf-view --export DIR``: the viewer's picture as files, for reports.
 
 Renders, with matplotlib (Agg, no display), the page's layout: the three

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """Live mode: a UDP -> Server-Sent-Events relay.
 
 ``qf-view --live udp:PORT`` (or ``udp:HOST:PORT``; HOST defaults to

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """qf-view's local web server (stdlib http.server; no internet needed).
 
 Routes:

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 """The data qf-view plays: one capture device as three streams.
 
 * **raw**: the capture's quaternions as recorded (normalised for display;

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 // qf-view's cube renderer: Canvas 2D, painter's algorithm, no library.
 //
 // A quaternion q = (w, x, y, z) (scalar first, as in the captures) rotates

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: MIT */
 // qf-view's player: loads /api/session, draws the three cubes at the current
 // time (the last sample at or before it: filters output at sample times, so
 // nothing is interpolated), the statuses and the strip charts. Live mode
