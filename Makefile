@@ -268,6 +268,7 @@ deps-build:
 	$(call install_missing,$(BUILD_PKGS))
 
 test: deps
+	$(MAKE) --no-print-directory check-spdx
 	$(MAKE) --no-print-directory lib
 	$(MAKE) --no-print-directory test-install
 	$(MAKE) --no-print-directory test-cmake test-firmware-guide
