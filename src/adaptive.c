@@ -5,6 +5,7 @@
 
 #include "guard_inline.h"
 #include "parse.h"
+#include "quat_fast.h"
 
 #define QFI_DEG2RAD   0.017453292519943295f
 #define QFI_MAX_AHEAD 64.0f
@@ -22,6 +23,7 @@ const qf_adaptive_settings qf_adaptive_defaults = {
     0,
     {0},
     {0},
+    QF_ADAPTIVE_DIRECT,
     QF_GUARD_DEFAULTS_INIT};
 
 /* the weight sets must fit the kernels' storage they share */
@@ -117,6 +119,18 @@ qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
     }
     if (s->speed_window < 1 || s->speed_lag < 0 || s->speed_lag > n - s->speed_window)
         return QF_ERR_PARAM;
+    if (s->form != QF_ADAPTIVE_DIRECT && s->form != QF_ADAPTIVE_INCREMENTAL) return QF_ERR_PARAM;
+    if (s->form == QF_ADAPTIVE_INCREMENTAL) {
+        /* the displacement basis (header): B_k = -sum_{m > k} A_m, k = 0..n-1,
+         * summed oldest first in double (A_m at a[j][m - 1], zero beyond n) */
+        for (int j = 0; j < knots; j++) {
+            double b = 0.0;
+            for (int k = QF_ADAPTIVE_MAX_TAPS - 1; k >= 0; k--) {
+                b += (double)a[j][k]; /* A_{k+1} */
+                a[j][k] = k < n ? (float)-b : 0.0f;
+            }
+        }
+    }
     const qf_status st = qf_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
     for (int j = 0; j < QF_ADAPTIVE_MAX_KNOTS; j++) {
@@ -130,6 +144,7 @@ qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
         }
     }
     f->knot_count = knots;
+    f->form = s->form;
     f->n = n;
     f->window = n + 1;
     f->speed_window = s->speed_window;
@@ -142,16 +157,29 @@ qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
  * so every offset of the warm-up is zero until real samples replace it. */
 static void restart_orientation(qf_adaptive *f, qf_quat q)
 {
-    for (int k = 0; k < 2 * f->window; k++)
-        f->q[k] = q;
+    if (f->form == QF_ADAPTIVE_INCREMENTAL) {
+        /* every displacement of the virtual history is zero */
+        for (int k = 0; k < 2 * f->n; k++)
+            f->ring.incremental.omega[k] = qfi_vec3(0.0f, 0.0f, 0.0f);
+    } else {
+        for (int k = 0; k < 2 * f->window; k++)
+            f->ring.direct.q[k] = q;
+    }
+    f->prev_q = q;
     f->head = 0;
     f->count = 1;
 }
 
 static void restart_position(qf_adaptive *f, qf_vec3 p)
 {
-    for (int k = 0; k < 2 * f->window; k++)
-        f->p[k] = p;
+    if (f->form == QF_ADAPTIVE_INCREMENTAL) {
+        for (int k = 0; k < 2 * f->n; k++)
+            f->ring.incremental.dp[k] = qfi_vec3(0.0f, 0.0f, 0.0f);
+    } else {
+        for (int k = 0; k < 2 * f->window; k++)
+            f->ring.direct.p[k] = p;
+    }
+    f->prev_p = p;
     f->position_started = 1;
 }
 
@@ -165,6 +193,76 @@ void qf_adaptive_reset(qf_adaptive *f)
     f->count = 0;
     f->last.q = QF_QUAT_IDENTITY;
     f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
+}
+
+/* The hat functions: the segment [s_j, s_{j+1}] holding the speed (the last
+ * knot not above it, at most K - 2), then the linear blend t between its two
+ * weight sets, clamped to 0..1 beyond the end knots. */
+static float blend(const qf_adaptive *f, float speed, int *seg_out, int *next_out)
+{
+    int seg = 0;
+    for (int j = 1; j + 1 < f->knot_count; j++)
+        if (speed >= f->knot[j]) seg = j;
+    const int next = f->knot_count > 1 ? seg + 1 : 0;
+    float t;
+    if (f->knot_inv_span[seg] > 0.0f) {
+        t = (speed - f->knot[seg]) * f->knot_inv_span[seg];
+        t = t < 0.0f ? 0.0f : (t > 1.0f ? 1.0f : t);
+    } else {
+        t = speed >= f->knot[seg] && next != seg ? 1.0f : 0.0f;
+    }
+    *seg_out = seg;
+    *next_out = next;
+    return t;
+}
+
+/* The incremental form (header): one displacement a step, the blended
+ * weights in the displacement basis on the last n of them. */
+static qf_status step_incremental(qf_adaptive *f, qf_quat q, qf_vec3 p, qf_pose *out)
+{
+    const int n = f->n;
+    qf_vec3 *omega = f->ring.incremental.omega;
+    /* newest displacement log(q_{i-1}^-1 q_i); the guard sign-aligned q_i,
+     * so this is the short arc */
+    const qf_vec3 wn = qfi_log_small(qfi_between(f->prev_q, q));
+    f->prev_q = q;
+    int h = f->head + 1 == n ? 0 : f->head + 1;
+    f->head = h;
+    omega[h] = omega[h + n] = wn;
+    /* w_{i-j} sits at h + n - j; the window [h+1, h+n] is oldest..newest */
+    const qf_vec3 *wi = &omega[h + 1]; /* wi[n - 1 - j] = w_{i-j} */
+    const int m = f->speed_window, lag = f->speed_lag;
+    qf_vec3 xm = qfi_vec3(0.0f, 0.0f, 0.0f);
+    for (int j = lag; j < lag + m; j++)
+        xm = qfi_v3_add(xm, wi[n - 1 - j]);
+    const float speed = 2.0f * sqrtf(qfi_v3_dot(xm, xm)) / (float)m;
+    int seg, next;
+    const float t = blend(f, speed, &seg, &next);
+    const float *b0 = f->a[seg], *b1 = f->a[next];
+    float b[QF_ADAPTIVE_MAX_TAPS];
+    qf_vec3 e = qfi_vec3(0.0f, 0.0f, 0.0f);
+    for (int j = 0; j < n; j++) {
+        b[j] = b0[j] + t * (b1[j] - b0[j]);
+        e = qfi_v3_madd(e, b[j], wi[n - 1 - j]);
+    }
+    f->last.q = qfi_mul(q, qfi_exp_small(e));
+    if (f->guard.has_position) {
+        if (!f->position_started) restart_position(f, p);
+        qf_vec3 *dp = f->ring.incremental.dp;
+        dp[h] = dp[h + n] = qfi_v3_sub(p, f->prev_p);
+        f->prev_p = p;
+        const qf_vec3 *di = &dp[h + 1];
+        qf_vec3 d = qfi_vec3(0.0f, 0.0f, 0.0f);
+        for (int j = 0; j < n; j++)
+            d = qfi_v3_madd(d, b[j], di[n - 1 - j]);
+        f->last.p = qfi_v3_add(p, d);
+    } else {
+        f->last.p = p;
+    }
+    const int w = f->window;
+    if (f->count < w) f->count++;
+    *out = f->last;
+    return f->count < w ? QF_WARMUP : QF_OK;
 }
 
 qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
@@ -188,10 +286,13 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
         *out = f->last;
         return st;
     }
+    if (f->form == QF_ADAPTIVE_INCREMENTAL) return step_incremental(f, q, p, out);
     const int w = f->window, n = f->n;
+    qf_quat *ring_q = f->ring.direct.q;
+    qf_vec3 *ring_p = f->ring.direct.p;
     int h = f->head + 1 == w ? 0 : f->head + 1;
     f->head = h;
-    f->q[h] = f->q[h + w] = q;
+    ring_q[h] = ring_q[h + w] = q;
     /* q_{i-k} sits at h + w - k (the window [h+1, h+w] is oldest..newest) */
     qf_vec3 x[QF_ADAPTIVE_MAX_TAPS];
     const qf_quat q_inv = qfi_conj(q);
@@ -200,27 +301,15 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
     const int m = f->speed_window, lag = f->speed_lag;
     qf_vec3 xm = qfi_vec3(0.0f, 0.0f, 0.0f); /* x_M, M = speed_window <= n (init) */
     for (int k = 1; k <= n; k++) {
-        x[k - 1] = qf_quat_log(qfi_mul(q_inv, f->q[h + w - k]));
+        x[k - 1] = qf_quat_log(qfi_mul(q_inv, ring_q[h + w - k]));
         if (k == m) xm = x[k - 1];
     }
     /* recent speed, full angle per sample: 2|log(q_{i-L}^-1 q_{i-L-M})|/M
      * (L = 0: the offset x_M already computed) */
-    if (lag > 0) xm = qf_quat_log(qfi_mul(qfi_conj(f->q[h + w - lag]), f->q[h + w - lag - m]));
+    if (lag > 0) xm = qf_quat_log(qfi_mul(qfi_conj(ring_q[h + w - lag]), ring_q[h + w - lag - m]));
     const float speed = 2.0f * sqrtf(qfi_v3_dot(xm, xm)) / (float)m;
-    /* the hat functions: the segment [s_j, s_{j+1}] holding the speed (the
-     * last knot not above it, at most K - 2), then the linear blend t between
-     * its two weight sets, clamped to 0..1 beyond the end knots */
-    int seg = 0;
-    for (int j = 1; j + 1 < f->knot_count; j++)
-        if (speed >= f->knot[j]) seg = j;
-    const int next = f->knot_count > 1 ? seg + 1 : 0;
-    float t;
-    if (f->knot_inv_span[seg] > 0.0f) {
-        t = (speed - f->knot[seg]) * f->knot_inv_span[seg];
-        t = t < 0.0f ? 0.0f : (t > 1.0f ? 1.0f : t);
-    } else {
-        t = speed >= f->knot[seg] && next != seg ? 1.0f : 0.0f;
-    }
+    int seg, next; /* the hat functions (blend) */
+    const float t = blend(f, speed, &seg, &next);
     const float *a0 = f->a[seg], *a1 = f->a[next];
     float a[QF_ADAPTIVE_MAX_TAPS];
     qf_vec3 e = qfi_vec3(0.0f, 0.0f, 0.0f);
@@ -231,10 +320,10 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
     f->last.q = qfi_mul(q, qf_quat_exp(e));
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, p);
-        f->p[h] = f->p[h + w] = p;
+        ring_p[h] = ring_p[h + w] = p;
         qf_vec3 d = qfi_vec3(0.0f, 0.0f, 0.0f);
         for (int k = 1; k <= n; k++)
-            d = qfi_v3_madd(d, a[k - 1], qfi_v3_sub(f->p[h + w - k], p));
+            d = qfi_v3_madd(d, a[k - 1], qfi_v3_sub(ring_p[h + w - k], p));
         f->last.p = qfi_v3_add(p, d);
     } else {
         f->last.p = p;
@@ -351,6 +440,15 @@ qf_status qf_adaptive_set(qf_adaptive_settings *s, const char *key, const char *
         for (int k = 0; k < QF_ADAPTIVE_MAX_KNOT_TAPS; k++)
             s->coef.weights[j][k] = k < count ? v[k] : 0.0f;
         s->weight_length[j] = count;
+        return QF_OK;
+    }
+    if (qfp_eq(key, "form")) {
+        if (qfp_eq(value, "direct"))
+            s->form = QF_ADAPTIVE_DIRECT;
+        else if (qfp_eq(value, "incremental"))
+            s->form = QF_ADAPTIVE_INCREMENTAL;
+        else
+            return QF_ERR_PARAM;
         return QF_OK;
     }
     if (qfp_eq(key, "speed_window")) {

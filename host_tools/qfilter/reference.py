@@ -182,7 +182,8 @@ DEFAULTS = {
     "oneeuro": {"min_cutoff": 1.0, "beta": 30.0, "d_cutoff": 1.0, "beta_position": 500.0},
     "adaptive": {"slow": np.arange(1.0, 17.0), "fast": np.arange(1.0, 9.0), "slow_ahead": 0.0,
                  "fast_ahead": 0.0, "speed_lo": _f32(0.2), "speed_hi": _f32(1.5),
-                 "speed_window": 6, "speed_lag": 0, "knots": None, "weights": {}},
+                 "speed_window": 6, "speed_lag": 0, "knots": None, "weights": {},
+                 "form": "direct"},
 }
 ADAPTIVE_MAX_TAPS = 32  # QF_ADAPTIVE_MAX_TAPS: the window of n + 1 samples fits QF_MAX_TAPS
 ADAPTIVE_MAX_KNOTS = 4  # QF_ADAPTIVE_MAX_KNOTS
@@ -255,6 +256,10 @@ def _set_family_key(c: Config, key: str, value: str) -> None:
             s[key] = _parse_int(value)
             if key == "speed_lag" and not 0 <= s[key] <= ADAPTIVE_MAX_TAPS - 1:
                 raise SettingsError("speed_lag outside 0..QF_ADAPTIVE_MAX_TAPS-1")
+        elif key == "form":
+            if value not in ("direct", "incremental"):
+                raise SettingsError("adaptive form: direct or incremental")
+            s["form"] = value
         elif key == "knots":
             a = np.array([_parse_float(x) for x in value.split(",")], dtype=np.float64)
             if not 1 <= len(a) <= ADAPTIVE_MAX_KNOTS or not np.all((a >= 0) & (a <= 180)) \
@@ -748,9 +753,17 @@ def adaptive_segment(c, t, q, p, k0):
     qq = _padded(q, n)
     win = _windows(qq, n + 1)  # oldest first: win[:, n] is q_i, win[:, n - k] is q_{i-k}
     qi = win[:, n]
-    x = np.stack([qlog_short(qbetween(qi, win[:, n - k])) for k in range(1, n + 1)], axis=1)
     m, lag = s["speed_window"], s["speed_lag"]
-    xm = qlog_short(qbetween(win[:, n - lag], win[:, n - lag - m]))
+    if s["form"] == "incremental":
+        # x_k as minus the sum of the k newest displacements w_j = log(q_{j-1}^-1 q_j)
+        # (zero in the held-still history), the speed likewise over w_{i-L}..w_{i-L-M+1}
+        om = np.stack([qlog_short(qbetween(win[:, n - j - 1], win[:, n - j]))
+                       for j in range(n)], axis=1)  # om[:, j] = w_{i-j}
+        x = -np.cumsum(om, axis=1)
+        xm = -om[:, lag:lag + m].sum(axis=1)
+    else:
+        x = np.stack([qlog_short(qbetween(qi, win[:, n - k])) for k in range(1, n + 1)], axis=1)
+        xm = qlog_short(qbetween(win[:, n - lag], win[:, n - lag - m]))
     speed = np.degrees(2.0 * np.linalg.norm(xm, axis=1) / m)
     w = adaptive_hats(speed, knots) @ sets
     q_out = qmul(qi, qexp(np.einsum("ik,ikd->id", w, x)))

@@ -57,6 +57,23 @@
  *                     the slow/fast kernels); every knot's set the same length
  *                     n <= QF_ADAPTIVE_MAX_KNOT_TAPS, finite, sum |A_k| <=
  *                     QF_ADAPTIVE_MAX_ABS_WEIGHT
+ *   form=direct       how the offsets are computed (default direct): direct
+ *   form=incremental  recomputes x_k = log(q_i^-1 q_{i-k}) for every k (n
+ *                     products and logs a step); incremental writes them
+ *                     through the consecutive displacements
+ *                     w_j = log(q_{j-1}^-1 q_j), computed once each:
+ *                     x_k ~ -(w_i + w_{i-1} + ... + w_{i-k+1}) (exact about a
+ *                     fixed axis; the difference is the second-order
+ *                     commutator terms). With B_j = -sum_{k>j} A_k (the
+ *                     weights in the displacement basis, computed per knot at
+ *                     init) the step is
+ *                         out = q_i exp( sum_{j=0}^{n-1} B_j(v) w_{i-j} ),
+ *                     the speed v = 2|w_{i-L} + ... + w_{i-L-M+1}|/M, and the
+ *                     positions p_i + sum_j B_j(v) (p_{i-j} - p_{i-j-1}): one
+ *                     product, one log, one n-term sum, one exp and one
+ *                     product a step (spfir's shape, eq. 3.10-3.12, with a
+ *                     speed-dependent mask). The weights keys are the same
+ *                     A_1..A_n in both forms.
  * The kernel keys (slow, fast, *_ramp, *_binomial) are QF_ERR_PARAM in the
  * explicit form: the forms share their storage (qf_adaptive_coefficients).
  */
@@ -105,8 +122,12 @@ typedef struct qf_adaptive_settings {
     int knot_count;                           /* 0: slow/fast generator; 1..MAX_KNOTS: explicit */
     float knots_deg[QF_ADAPTIVE_MAX_KNOTS];   /* degrees per sample, non-decreasing */
     int weight_length[QF_ADAPTIVE_MAX_KNOTS]; /* n of each set (0: not given) */
+    int form;                                 /* QF_ADAPTIVE_DIRECT or QF_ADAPTIVE_INCREMENTAL */
     qf_guard_settings guard;
 } qf_adaptive_settings;
+
+#define QF_ADAPTIVE_DIRECT      0
+#define QF_ADAPTIVE_INCREMENTAL 1
 
 /* slow_ramp=16, fast_ramp=8, ahead 0, speed 0.2..1.5 deg/sample over 6 samples
  * (the tuned settings of 60 Hz head motion with 1° noise, docs/tuning.md). */
@@ -124,10 +145,24 @@ typedef struct qf_adaptive {
     int knot_count;                             /* K >= 1 */
     float knot[QF_ADAPTIVE_MAX_KNOTS];          /* rad/sample, full angle */
     float knot_inv_span[QF_ADAPTIVE_MAX_KNOTS]; /* 1/(s_{j+1} - s_j), sample/rad; 0: a step */
+    int form;                                   /* QF_ADAPTIVE_DIRECT / _INCREMENTAL */
     qf_pose last;                               /* previous output, repeated on rejection */
-    float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS]; /* A^(j)_k at [j][k - 1] */
-    qf_quat q[2 * QF_ADAPTIVE_WINDOW];                    /* orientation ring, each entry twice */
-    qf_vec3 p[2 * QF_ADAPTIVE_WINDOW];                    /* position ring, likewise */
+    /* direct: A^(j)_k at [j][k - 1]; incremental: B^(j)_k at [j][k] (header) */
+    float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS];
+    qf_quat prev_q; /* incremental: the previous accepted sample */
+    qf_vec3 prev_p; /* incremental: its position */
+    /* the history rings (each entry twice); one form's is live, so they share
+     * their storage (the Cortex-M0+ target holds this state in 16 KB) */
+    union {
+        struct {
+            qf_quat q[2 * QF_ADAPTIVE_WINDOW]; /* orientations, newest at head */
+            qf_vec3 p[2 * QF_ADAPTIVE_WINDOW]; /* positions, likewise */
+        } direct;
+        struct {
+            qf_vec3 omega[2 * QF_ADAPTIVE_MAX_TAPS]; /* displacements w_j, newest at head */
+            qf_vec3 dp[2 * QF_ADAPTIVE_MAX_TAPS];    /* p_j - p_{j-1}, likewise */
+        } incremental;
+    } ring;
 } qf_adaptive;
 
 qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings);

@@ -558,6 +558,173 @@ static void test_chain_long_explicit_text(void **state)
     assert_int_equal(qf_chain_init(&ch, &c), QF_OK);
 }
 
+/* ---- the incremental form (form=incremental, header) ---------------------- */
+
+/* About a fixed axis the displacements commute, so the sums of the
+ * consecutive displacements are the offsets exactly: constant velocity is
+ * still extrapolated exactly, for either set and any blend. */
+static void test_incremental_constant_velocity(void **state)
+{
+    const double deg = 3.14159265358979323846 / 180;
+    const char *slow[] = {"ahead", "2", "form", "incremental", NULL};
+    check_constant_velocity(slow, 2.0, 0.1 * deg);
+    check_constant_velocity(slow, 2.0, 5.0 * deg);
+    const char *mid[] = {"slow_binomial", "6",    "fast_ramp",   "3", "ahead",
+                         "1.5",           "form", "incremental", NULL};
+    check_constant_velocity(mid, 1.5, 0.8 * deg);
+    const char *none[] = {"ahead", "0", "form", "incremental", NULL};
+    check_constant_velocity(none, 0.0, 1.0 * deg);
+}
+
+static void explicit_knots(qf_adaptive_settings *s, const char *form)
+{
+    *s = qf_adaptive_defaults;
+    set_ok(s, "knots", "0.1,0.3,0.8,2");
+    set_ok(s, "weights0", "0.2,0.18,0.15,0.12,0.1,0.08,0.06,0.04");
+    set_ok(s, "weights1", "0.3,0.2,0.1,0.05,0.05,0,0,0");
+    set_ok(s, "weights2", "0.2,0.1,0,-0.05,0,0,0,0");
+    set_ok(s, "weights3", "-0.6,-0.2,0,0,0,0,0,0");
+    set_ok(s, "speed_window", "4");
+    set_ok(s, "speed_lag", "1");
+    set_ok(s, "form", form);
+}
+
+/* About a fixed axis with a varying speed (every segment and blend of the 4
+ * knots visited) the two forms are the same filter: they agree to float
+ * rounding, positions included. The same motion about a tumbling axis makes
+ * them differ (the commutator terms), which shows the comparison can fail. */
+static void run_forms(int tumble, double *max_rad, double *max_pos)
+{
+    qf_adaptive_settings sd, si;
+    explicit_knots(&sd, "direct");
+    explicit_knots(&si, "incremental");
+    qf_adaptive fd, fi;
+    assert_int_equal(qf_adaptive_init(&fd, &sd), QF_OK);
+    assert_int_equal(qf_adaptive_init(&fi, &si), QF_OK);
+    *max_rad = *max_pos = 0.0;
+    for (int i = 0; i < 400; i++) {
+        const double t = i / 60.0;
+        const double angle = 1.2 * sin(1.3 * t) + 0.4 * sin(7.0 * t);
+        qf_quat q = tu_axis_angle(0.3, -1, 0.5, angle);
+        if (tumble) q = qf_quat_mul(q, tu_axis_angle(1, 0.2, 0, 1.5 * sin(8.0 * t)));
+        qf_sample s = tu_sample((int64_t)i * DT_NS, q);
+        s.flags = QF_SAMPLE_POSITION;
+        s.p = vec3(0.2f * sinf(0.07f * (float)i), 1.6f, 0.003f * (float)i);
+        qf_pose od, oi;
+        const qf_status std_ = qf_adaptive_step(&fd, &s, &od);
+        assert_int_equal(qf_adaptive_step(&fi, &s, &oi), std_);
+        const double d = tu_angle(od.q, oi.q);
+        if (d > *max_rad) *max_rad = d;
+        const double dp = fabs((double)od.p.x - oi.p.x) + fabs((double)od.p.y - oi.p.y) +
+                          fabs((double)od.p.z - oi.p.z);
+        if (dp > *max_pos) *max_pos = dp;
+    }
+}
+
+static void test_incremental_equals_direct_about_a_fixed_axis(void **state)
+{
+    double rad, pos;
+    run_forms(0, &rad, &pos);
+    assert_true(rad < 2e-6); /* float rounding (measured 2.5e-7) */
+    assert_true(pos < 1e-5);
+    run_forms(1, &rad, &pos);
+    assert_true(rad > 2e-5); /* the commutator terms (measured 3.1e-4) */
+    assert_true(pos < 1e-5); /* positions are the same sums either way */
+}
+
+/* Rejections leave the incremental state untouched as well. */
+static void test_incremental_bad_samples(void **state)
+{
+    qf_adaptive_settings s;
+    explicit_knots(&s, "incremental");
+    check_rejection_with(&s, repeat_ts, QF_REJECT_TIME);
+    check_rejection_with(&s, repeat_identical, QF_REJECT_TIME);
+    check_rejection_with(&s, backwards, QF_REJECT_TIME);
+    check_rejection_with(&s, nan_q, QF_REJECT_NONFINITE);
+    check_rejection_with(&s, inf_p, QF_REJECT_NONFINITE);
+    check_rejection_with(&s, zero_q, QF_REJECT_ZERO);
+    check_rejection_with(&s, nonunit_q, QF_REJECT_NONUNIT);
+    check_rejection_with(&s, lost, QF_REJECT_LOST);
+}
+
+/* Resets restart the displacement history (all zero: the sample held
+ * still), positions start on the first sample carrying one, and the wide
+ * log/exp paths stay finite. */
+static void test_incremental_resets_positions_extremes(void **state)
+{
+    const char *keys[] = {"slow_ramp", "5",    "fast_ramp",   "2", "speed_window",
+                          "2",         "form", "incremental", NULL};
+    qf_adaptive f = make(keys);
+    qf_pose out;
+    int64_t t = 0;
+    for (int i = 0; i < 30; i++, t += DT_NS) {
+        qf_sample s = tu_sample(t, tu_axis_angle(1, 0, 0, 0.02 * i));
+        qf_adaptive_step(&f, &s, &out);
+    }
+    qf_quat far = tu_axis_angle(0, 0, 1, 2.0);
+    qf_sample s = tu_sample(t, far);
+    assert_int_equal(qf_adaptive_step(&f, &s, &out), QF_RESET_JUMP);
+    assert_true(tu_angle(out.q, far) < 1e-6);
+    for (int k = 2; k <= 7; k++) {
+        t += DT_NS;
+        s = tu_sample(t, far);
+        assert_int_equal(qf_adaptive_step(&f, &s, &out), k < 6 ? QF_WARMUP : QF_OK);
+        assert_true(tu_angle(out.q, far) < 1e-6);
+    }
+    const char *pkeys[] = {"ahead", "1", "form", "incremental", NULL};
+    f = make(pkeys);
+    for (int i = 0; i < 80; i++) {
+        s = tu_sample((int64_t)i * DT_NS, QF_QUAT_IDENTITY);
+        if (i >= 10) {
+            s.flags = QF_SAMPLE_POSITION;
+            s.p = vec3(0.01f * (float)i, -0.02f * (float)i, 1.0f);
+        }
+        qf_adaptive_step(&f, &s, &out);
+        if (i < 10) assert_true(out.p.x == 0.0f && out.p.y == 0.0f && out.p.z == 0.0f);
+        if (i == 10) assert_true(fabsf(out.p.x - 0.1f) < 1e-6f);
+        if (i >= 10 + f.window) {
+            assert_true(fabsf(out.p.x - 0.01f * (float)(i + 1)) < 1e-5f);
+            assert_true(fabsf(out.p.y + 0.02f * (float)(i + 1)) < 1e-5f);
+        }
+    }
+    const char *xkeys[] = {"ahead", "64",           "slow_ramp", "32",   "fast_binomial",
+                           "1",     "speed_window", "1",         "form", "incremental",
+                           NULL};
+    f = make(xkeys);
+    for (int i = 0; i < 200; i++) {
+        s = tu_sample((int64_t)i * DT_NS, tu_axis_angle(i % 2, 1, i % 3, 1.39 * i));
+        qf_adaptive_step(&f, &s, &out);
+        assert_pose_finite(&out);
+        assert_true(fabs(out.q.w * out.q.w + out.q.x * out.q.x + out.q.y * out.q.y +
+                         out.q.z * out.q.z - 1.0) < 1e-4);
+    }
+}
+
+static void test_form_setting(void **state)
+{
+    qf_adaptive_settings s = qf_adaptive_defaults;
+    assert_int_equal(s.form, QF_ADAPTIVE_DIRECT);
+    assert_int_equal(qf_adaptive_set(&s, "form", "incremental"), QF_OK);
+    assert_int_equal(s.form, QF_ADAPTIVE_INCREMENTAL);
+    assert_int_equal(qf_adaptive_set(&s, "form", "direct"), QF_OK);
+    assert_int_equal(s.form, QF_ADAPTIVE_DIRECT);
+    assert_int_equal(qf_adaptive_set(&s, "form", "Incremental"), QF_ERR_PARAM);
+    assert_int_equal(qf_adaptive_set(&s, "form", ""), QF_ERR_PARAM);
+    assert_int_equal(s.form, QF_ADAPTIVE_DIRECT);
+    qf_adaptive f;
+    s.form = 2;
+    assert_int_equal(qf_adaptive_init(&f, &s), QF_ERR_PARAM);
+    s.form = -1;
+    assert_int_equal(qf_adaptive_init(&f, &s), QF_ERR_PARAM);
+    qf_config c;
+    assert_int_equal(qf_config_defaults(&c, QF_FILTER_NONE), QF_OK);
+    size_t err = 0;
+    assert_int_equal(qf_config_parse(&c, "adaptive slow_ramp=8 form=incremental", &err), QF_OK);
+    assert_int_equal(c.s.adaptive.form, QF_ADAPTIVE_INCREMENTAL);
+    qf_chain ch;
+    assert_int_equal(qf_chain_init(&ch, &c), QF_OK);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -575,6 +742,11 @@ int main(void)
         cmocka_unit_test(test_explicit_bad_values),
         cmocka_unit_test(test_explicit_bad_samples),
         cmocka_unit_test(test_chain_long_explicit_text),
+        cmocka_unit_test(test_incremental_constant_velocity),
+        cmocka_unit_test(test_incremental_equals_direct_about_a_fixed_axis),
+        cmocka_unit_test(test_incremental_bad_samples),
+        cmocka_unit_test(test_incremental_resets_positions_extremes),
+        cmocka_unit_test(test_form_setting),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
