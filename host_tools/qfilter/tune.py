@@ -139,6 +139,8 @@ FIT_SPEED_WINDOW = 4
 # newest sample's noise), else 0 (the newest sample sharpens the speed: 1.2-2.4 % lower
 # error at h >= 1, docs/tuning.md §5)
 FIT_RIDGE = 1e-4
+# the adaptive form qf-tune fits and writes (form=, include/qfilter/adaptive.h)
+FIT_FORM = "incremental"  # within 0.5 % of direct in truth error (tests/py/test_adaptive_forms.py)
 FIT_MIN_SAMPLES = 10 * FIT_KNOTS * (FIT_TAPS - 1)  # 3 rows (axes) per sample: 30 per weight
 
 
@@ -148,12 +150,15 @@ class KnotFit:
     weights: np.ndarray  # (K, taps − 1): A^(j)_1..A^(j)_n
     speed_window: int
     speed_lag: int
+    form: str = "direct"  # the adaptive form the weights were fitted for
 
     def settings(self) -> str:
         parts = ["adaptive", "knots=" + ",".join(f"{v:.9g}" for v in self.knots_deg)]
         parts += [f"weights{j}=" + ",".join(f"{v:.9g}" for v in np.float32(w))
                   for j, w in enumerate(self.weights)]
         parts += [f"speed_window={self.speed_window}", f"speed_lag={self.speed_lag}"]
+        if self.form != "direct":
+            parts.append(f"form={self.form}")
         return " ".join(parts)
 
 
@@ -162,16 +167,29 @@ def default_speed_lag(h: int, with_truth: bool) -> int:
 
 
 def knot_features(q: np.ndarray, taps: int = FIT_TAPS, speed_window: int = FIT_SPEED_WINDOW,
-                  speed_lag: int = 0):
-    """Offsets x (n, taps−1, 3) and speeds (deg/sample) as the C filter computes them."""
-    x = qo.offsets(q, taps)
-    return x, np.degrees(qo.lagged_speeds(q, speed_window, speed_lag))
+                  speed_lag: int = 0, form: str = "direct"):
+    """Offsets x (n, taps−1, 3) and speeds (deg/sample) as the C filter computes them:
+    form="direct" x_k = log(q_i⁻¹ q_{i−k}); form="incremental" x_k = −(ω_i + … + ω_{i−k+1})
+    with ω_j = log(q_{j−1}⁻¹ q_j) (zero before the first sample), the speed likewise."""
+    if form == "direct":
+        x = qo.offsets(q, taps)
+        return x, np.degrees(qo.lagged_speeds(q, speed_window, speed_lag))
+    n = len(q)
+    om = np.zeros((n, 3))
+    om[1:] = qd._qlog(qd._qmul(qo._conj(q[:-1]), q[1:]))
+    lagged = np.zeros((n, taps - 1, 3))  # lagged[i, j] = ω_{i−j}
+    for j in range(taps - 1):
+        lagged[j:, j] = om[: n - j]
+    x = -np.cumsum(lagged, axis=1)
+    xm = lagged[:, speed_lag:speed_lag + speed_window].sum(axis=1)
+    return x, np.degrees(2.0 * np.linalg.norm(xm, axis=1) / speed_window)
 
 
 def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Optional[float] = None,
                      target: Optional[np.ndarray] = None, knots_deg: Optional[np.ndarray] = None,
                      taps: int = FIT_TAPS, speed_window: int = FIT_SPEED_WINDOW,
-                     speed_lag: Optional[int] = None, ridge: float = FIT_RIDGE) -> KnotFit:
+                     speed_lag: Optional[int] = None, ridge: float = FIT_RIDGE,
+                     form: str = FIT_FORM) -> KnotFit:
     """Least squares of the knot weights on the samples `index` (one weight per (knot,
     lag), shared by the axes, like oracle._fit), from the measurements alone unless a
     `target` orientation stream (the truth) is given (then: log(q_i⁻¹ g_{i+h})).
@@ -191,7 +209,7 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
         speed_lag = default_speed_lag(h, target is not None)
     q = qd.hold_valid(q_meas)
     n = len(q)
-    x, speed = knot_features(q, taps, speed_window, speed_lag)
+    x, speed = knot_features(q, taps, speed_window, speed_lag, form)
     idx = index[index + h < n]
     if knots_deg is None:
         knots_deg = np.quantile(speed[idx], FIT_KNOT_QUANTILES)
@@ -210,7 +228,7 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
         lags = x.shape[1]
         cross = np.repeat(phi.sum(axis=0) * noise3 / 4.0, lags)
     w = qo.solve_ridge(gram, cross, ridge).reshape(len(knots_deg), -1)
-    return KnotFit(np.asarray(knots_deg, dtype=float), w, speed_window, speed_lag)
+    return KnotFit(np.asarray(knots_deg, dtype=float), w, speed_window, speed_lag, form)
 
 
 def fitted_candidate(motion: qd.Stream, noise3: float, h: int, index: np.ndarray,
