@@ -76,13 +76,19 @@ static int weights_ok(const float *a, int n)
     return abs_sum <= QF_ADAPTIVE_MAX_ABS_WEIGHT; /* false for NaN and inf */
 }
 
+/* Where the incremental form keeps D^(j) = B^(j+1) - B^(j) (init). */
+static float *diff_set(float (*a)[QF_ADAPTIVE_MAX_TAPS], int n, int seg)
+{
+    return n <= QF_ADAPTIVE_MAX_KNOT_TAPS ? a[seg] + QF_ADAPTIVE_MAX_KNOT_TAPS : a[seg + 2];
+}
+
 qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
 {
     if (!f) return QF_ERR_NULL;
     const qf_adaptive_settings *s = settings ? settings : &qf_adaptive_defaults;
     const int explicit_form = s->knot_count != 0;
     int n;
-    float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS];
+    float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS] = {{0.0f}};
     float knot_deg[QF_ADAPTIVE_MAX_KNOTS];
     int knots;
     if (explicit_form) {
@@ -124,18 +130,32 @@ qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
         /* the displacement basis (header): B_k = -sum_{m > k} A_m, k = 0..n-1,
          * summed oldest first in double (A_m at a[j][m - 1], zero beyond n) */
         for (int j = 0; j < knots; j++) {
+            /* stored in window order, oldest displacement first: B_{n-1-m} at
+             * [j][m], so the step runs through weights and ring together */
+            float b_basis[QF_ADAPTIVE_MAX_TAPS];
             double b = 0.0;
             for (int k = QF_ADAPTIVE_MAX_TAPS - 1; k >= 0; k--) {
                 b += (double)a[j][k]; /* A_{k+1} */
-                a[j][k] = k < n ? (float)-b : 0.0f;
+                b_basis[k] = (float)-b;
             }
+            for (int m = 0; m < QF_ADAPTIVE_MAX_TAPS; m++)
+                a[j][m] = m < n ? b_basis[n - 1 - m] : 0.0f;
+        }
+        /* the differences D^(j) = B^(j+1) - B^(j) of each segment, so that
+         * the blend is one multiply-add a tap: in the unused upper half of
+         * the set (n <= QF_ADAPTIVE_MAX_KNOT_TAPS), else (only the
+         * generator's 2 knots have longer sets) in the unused set 2 */
+        for (int j = 0; j + 1 < knots; j++) {
+            float *d = diff_set(a, n, j);
+            for (int k = 0; k < n; k++)
+                d[k] = a[j + 1][k] - a[j][k];
         }
     }
     const qf_status st = qf_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
     for (int j = 0; j < QF_ADAPTIVE_MAX_KNOTS; j++) {
         for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
-            f->a[j][k] = j < knots ? a[j][k] : 0.0f;
+            f->a[j][k] = j < knots || s->form == QF_ADAPTIVE_INCREMENTAL ? a[j][k] : 0.0f;
         f->knot[j] = j < knots ? knot_deg[j] * QFI_DEG2RAD : 0.0f;
         f->knot_inv_span[j] = 0.0f;
         if (j + 1 < knots) {
@@ -233,31 +253,36 @@ static qf_status step_incremental(qf_adaptive *f, qf_quat q, qf_vec3 p, qf_pose 
     const qf_vec3 *wi = &omega[h + 1]; /* wi[n - 1 - j] = w_{i-j} */
     const int m = f->speed_window, lag = f->speed_lag;
     qf_vec3 xm = qfi_vec3(0.0f, 0.0f, 0.0f);
-    for (int j = lag; j < lag + m; j++)
-        xm = qfi_v3_add(xm, wi[n - 1 - j]);
+    for (int j = n - lag - m; j < n - lag; j++) /* w_{i-L-M+1} .. w_{i-L} */
+        xm = qfi_v3_add(xm, wi[j]);
     const float speed = 2.0f * sqrtf(qfi_v3_dot(xm, xm)) / (float)m;
     int seg, next;
-    const float t = blend(f, speed, &seg, &next);
-    const float *b0 = f->a[seg], *b1 = f->a[next];
-    float b[QF_ADAPTIVE_MAX_TAPS];
+    float t = blend(f, speed, &seg, &next);
+    const float *b0 = f->a[seg];
+    /* one knot: no segment, no difference set (t is 0 then) */
+    const float *db = next != seg ? diff_set(f->a, n, seg) : b0;
+    if (next == seg) t = 0.0f;
     qf_vec3 e = qfi_vec3(0.0f, 0.0f, 0.0f);
-    for (int j = 0; j < n; j++) {
-        b[j] = b0[j] + t * (b1[j] - b0[j]);
-        e = qfi_v3_madd(e, b[j], wi[n - 1 - j]);
-    }
-    f->last.q = qfi_mul(q, qfi_exp_small(e));
-    if (f->guard.has_position) {
+    /* weights in window order (init): b0[k], db[k] go with wi[k] */
+    if (!f->guard.has_position) {
+        for (int k = 0; k < n; k++)
+            e = qfi_v3_madd(e, b0[k] + t * db[k], wi[k]);
+        f->last.q = qfi_mul(q, qfi_exp_small(e));
+        f->last.p = p;
+    } else {
         if (!f->position_started) restart_position(f, p);
         qf_vec3 *dp = f->ring.incremental.dp;
         dp[h] = dp[h + n] = qfi_v3_sub(p, f->prev_p);
         f->prev_p = p;
         const qf_vec3 *di = &dp[h + 1];
         qf_vec3 d = qfi_vec3(0.0f, 0.0f, 0.0f);
-        for (int j = 0; j < n; j++)
-            d = qfi_v3_madd(d, b[j], di[n - 1 - j]);
+        for (int k = 0; k < n; k++) {
+            const float b = b0[k] + t * db[k];
+            e = qfi_v3_madd(e, b, wi[k]);
+            d = qfi_v3_madd(d, b, di[k]);
+        }
+        f->last.q = qfi_mul(q, qfi_exp_small(e));
         f->last.p = qfi_v3_add(p, d);
-    } else {
-        f->last.p = p;
     }
     const int w = f->window;
     if (f->count < w) f->count++;

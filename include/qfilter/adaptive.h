@@ -147,7 +147,7 @@ typedef struct qf_adaptive {
     float knot_inv_span[QF_ADAPTIVE_MAX_KNOTS]; /* 1/(s_{j+1} - s_j), sample/rad; 0: a step */
     int form;                                   /* QF_ADAPTIVE_DIRECT / _INCREMENTAL */
     qf_pose last;                               /* previous output, repeated on rejection */
-    /* direct: A^(j)_k at [j][k - 1]; incremental: B^(j)_k at [j][k] (header) */
+    /* direct: A^(j)_k at [j][k - 1]; incremental: B^(j)_{n-1-m} at [j][m], oldest first */
     float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS];
     qf_quat prev_q; /* incremental: the previous accepted sample */
     qf_vec3 prev_p; /* incremental: its position */

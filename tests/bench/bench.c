@@ -36,7 +36,12 @@ static const char *const extra_configs[] = {
     "adaptive knots=0.1,0.3,0.6,1 weights0=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0 "
     "weights1=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0"
     " weights2=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0 weights3=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0 speed_window=4 "
-    "speed_lag=1"};
+    "speed_lag=1",
+    /* the same in the incremental form (the one qf-tune writes) */
+    "adaptive knots=0.1,0.3,0.6,1 weights0=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0 "
+    "weights1=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0"
+    " weights2=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0 weights3=1,0,0,0,0,0,0,0,0,0,0,0,0,0,0 speed_window=4 "
+    "speed_lag=1 form=incremental"};
 
 static const size_t family_bytes[] = {
 #define QF_FAMILY(name, NAME) sizeof(qf_##name),

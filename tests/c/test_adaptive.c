@@ -593,11 +593,24 @@ static void explicit_knots(qf_adaptive_settings *s, const char *form)
  * knots visited) the two forms are the same filter: they agree to float
  * rounding, positions included. The same motion about a tumbling axis makes
  * them differ (the commutator terms), which shows the comparison can fail. */
-static void run_forms(int tumble, double *max_rad, double *max_pos)
+/* the generator with sets longer than QF_ADAPTIVE_MAX_KNOT_TAPS */
+static void long_generator(qf_adaptive_settings *s, const char *form)
+{
+    *s = qf_adaptive_defaults;
+    set_ok(s, "slow_ramp", "24");
+    set_ok(s, "fast_ramp", "5");
+    set_ok(s, "ahead", "1");
+    set_ok(s, "speed_lo", "0.5");
+    set_ok(s, "speed_hi", "3");
+    set_ok(s, "speed_window", "5");
+    set_ok(s, "form", form);
+}
+
+static void run_forms(int tumble, int generator, double *max_rad, double *max_pos)
 {
     qf_adaptive_settings sd, si;
-    explicit_knots(&sd, "direct");
-    explicit_knots(&si, "incremental");
+    (generator ? long_generator : explicit_knots)(&sd, "direct");
+    (generator ? long_generator : explicit_knots)(&si, "incremental");
     qf_adaptive fd, fi;
     assert_int_equal(qf_adaptive_init(&fd, &sd), QF_OK);
     assert_int_equal(qf_adaptive_init(&fi, &si), QF_OK);
@@ -624,12 +637,14 @@ static void run_forms(int tumble, double *max_rad, double *max_pos)
 static void test_incremental_equals_direct_about_a_fixed_axis(void **state)
 {
     double rad, pos;
-    run_forms(0, &rad, &pos);
-    assert_true(rad < 2e-6); /* float rounding (measured 2.5e-7) */
-    assert_true(pos < 1e-5);
-    run_forms(1, &rad, &pos);
-    assert_true(rad > 2e-5); /* the commutator terms (measured 3.1e-4) */
-    assert_true(pos < 1e-5); /* positions are the same sums either way */
+    for (int generator = 0; generator <= 1; generator++) {
+        run_forms(0, generator, &rad, &pos);
+        assert_true(rad < 2e-6); /* float rounding (measured 2.5e-7) */
+        assert_true(pos < 1e-5);
+        run_forms(1, generator, &rad, &pos);
+        assert_true(rad > 2e-5); /* the commutator terms (measured 3.1e-4) */
+        assert_true(pos < 1e-5); /* positions are the same sums either way */
+    }
 }
 
 /* Rejections leave the incremental state untouched as well. */
