@@ -66,6 +66,40 @@ def noise_variance(rest: qd.Stream) -> float:
     return float(np.mean(np.sum(v ** 2, axis=1)) / 2.0)
 
 
+NOISE_LAGS = 32  # lags of the noise autocovariance (>= FIT_TAPS + the largest look-ahead)
+NOISE_CORRELATION_MIN = 0.1  # |C(1)/C(0)| below this: the noise is taken as white
+
+
+def noise_autocovariance(rest: qd.Stream, lags: int = NOISE_LAGS) -> np.ndarray:
+    """C(τ), τ = 0..lags (rad², full angle, summed over the axes) of the tracker noise, from
+    a still capture, by the variogram D(τ) = E|r_{i+τ} − r_i|²/2 of its tangent vectors
+    (robust to a slow drift): C(0) = the plateau of D (its mean over τ = lags/2..lags),
+    C(τ) = C(0) − D(τ). For white noise (|C(1)/C(0)| < NOISE_CORRELATION_MIN, or a
+    capture too short for the lags) it returns (noise_variance, 0, …, 0): the white-noise
+    estimates unchanged."""
+    white = np.zeros(lags + 1)
+    white[0] = noise_variance(rest)
+    q = qd.hold_valid(rest.q)
+    if len(q) < 4 * lags:
+        return white
+    r = _tangent(np.repeat(q[:1], len(q), axis=0), q)
+    d = np.array([np.mean(np.sum((r[tau:] - r[:-tau]) ** 2, axis=1)) / 2.0
+                  for tau in range(1, lags + 1)])
+    c0 = float(np.mean(d[lags // 2 - 1:]))
+    if not c0 > 0.0:
+        return white
+    cov = np.concatenate([[c0], c0 - d])
+    cov[lags // 2:] = 0.0  # the plateau: no correlation left by construction
+    if abs(cov[1] / c0) < NOISE_CORRELATION_MIN:
+        return white
+    return cov
+
+
+def noise_correlation(cov: np.ndarray) -> float:
+    """The lag-1 correlation C(1)/C(0) of an autocovariance (noise_autocovariance)."""
+    return float(cov[1] / cov[0]) if cov[0] > 0 else 0.0
+
+
 def _tangent(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Full-angle tangent vector from a to b, 2 log(a⁻¹ b)."""
     return 2.0 * qd._qlog(qd._qmul(a * np.array([1.0, -1, -1, -1]), b))
@@ -85,8 +119,16 @@ class Estimate:
 
 
 def estimate_error(settings: str, t_ns, q, noise3: float, h: int, index: np.ndarray,
-                   rng=None) -> float:
-    """Estimated RMS error (deg) to the truth at look-ahead h over `index` (no truth)."""
+                   rng=None, cov: Optional[np.ndarray] = None) -> float:
+    """Estimated RMS error (deg) to the truth at look-ahead h over `index` (no truth).
+    With a noise autocovariance `cov` (noise_autocovariance, correlated noise): the
+    measured sample h ahead is no longer independent of the output, and
+    E|out_i ⊖ g_{i+h}|² = E|out_i ⊖ m_{i+h}|² − C(0) + 2 Σ_j tr(J_ij Cov(n_j, n_{i+h}))
+    (Stein's lemma, J_ij = ∂out_i/∂m_j, causal); the sum is estimated by one run on a
+    capture perturbed by white ε b, as (Δout_i · u_{i+h})/ε with
+    u_l = Σ_{τ ≥ h} C(τ)/3 · b_{l−τ} (for white noise and h = 0 the divergence term)."""
+    if cov is not None and np.any(cov[1:] != 0.0):
+        return _estimate_error_correlated(settings, t_ns, q, h, index, rng, cov)
     qh = qd.hold_valid(q)
     st, out = run_chain(settings, t_ns, q)
     idx = index[(index + h < len(q))]
@@ -102,6 +144,28 @@ def estimate_error(settings: str, t_ns, q, noise3: float, h: int, index: np.ndar
         _, outp = run_chain(settings, t_ns, qp)
         div = float(np.mean(np.sum(b[idx] * _tangent(out[idx], outp[idx]), axis=1))) / eps
         mse += 2.0 * (noise3 / 3.0) * div
+    return math.degrees(math.sqrt(max(mse, 0.0)))
+
+
+def _estimate_error_correlated(settings, t_ns, q, h, index, rng, cov) -> float:
+    qh = qd.hold_valid(q)
+    st, out = run_chain(settings, t_ns, q)
+    idx = index[(index + h < len(q))]
+    idx = idx[st[idx] == 0]
+    if len(idx) == 0:
+        return float("inf")
+    r = _tangent(out[idx], qh[idx + h])
+    mse = float(np.mean(np.sum(r ** 2, axis=1))) - float(cov[0])
+    rng = rng or np.random.default_rng(SEED)
+    eps = max(math.sqrt(cov[0] / 3.0), 1e-4) * 0.5
+    qp, b = perturbed(qh, eps, rng)
+    _, outp = run_chain(settings, t_ns, qp)
+    u = np.zeros_like(b)
+    for tau in range(h, len(cov)):
+        if cov[tau] != 0.0:
+            u[tau:] += (cov[tau] / 3.0) * b[: len(b) - tau]
+    trace = float(np.mean(np.sum(_tangent(out[idx], outp[idx]) * u[idx + h], axis=1))) / eps
+    mse += 2.0 * trace
     return math.degrees(math.sqrt(max(mse, 0.0)))
 
 
@@ -189,7 +253,7 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
                      target: Optional[np.ndarray] = None, knots_deg: Optional[np.ndarray] = None,
                      taps: int = FIT_TAPS, speed_window: int = FIT_SPEED_WINDOW,
                      speed_lag: Optional[int] = None, ridge: float = FIT_RIDGE,
-                     form: str = FIT_FORM) -> KnotFit:
+                     form: str = FIT_FORM, noise_cov: Optional[np.ndarray] = None) -> KnotFit:
     """Least squares of the knot weights on the samples `index` (one weight per (knot,
     lag), shared by the axes, like oracle._fit), from the measurements alone unless a
     `target` orientation stream (the truth) is given (then: log(q_i⁻¹ g_{i+h})).
@@ -204,6 +268,10 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
       The right-hand side is c_{j,k} = Σ_i φ_j(s_i) noise3/4 — exact only if s_i does not
       contain n_i, hence speed_lag = 1 (the default there; docs/tuning.md §5 measures
       the bias of lag 0: 11-32 % more error at 1° noise).
+    Correlated noise (`noise_cov`, C(τ) of noise_autocovariance; needs C up to
+    h + taps − 1): the h ≥ 1 target's noise n_{i+h} correlates with the features,
+    E[x_{i,k} · n_{i+h}/2] = (C(h+k) − C(h))/4, which is subtracted from the cross-moment;
+    at h = 0 the cross-moment is (C(0) − C(k))/4 (noise3/4 for white noise).
     Knots: quantiles FIT_KNOT_QUANTILES of the measured speed on `index`."""
     if speed_lag is None:
         speed_lag = default_speed_lag(h, target is not None)
@@ -222,6 +290,13 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
         ref = qd.sign_continuous(ref / np.linalg.norm(ref, axis=1, keepdims=True))
         y = qd._qlog(qd._qmul(qo._conj(q[idx]), ref[idx + h]))
         cross = a.T @ y.reshape(-1)
+        if target is None and noise_cov is not None:
+            k = np.arange(1, x.shape[1] + 1)
+            bias = (noise_cov[h + k] - noise_cov[h]) / 4.0
+            cross = cross - np.outer(phi.sum(axis=0), bias).reshape(-1)
+    elif noise_cov is not None:
+        k = np.arange(1, x.shape[1] + 1)
+        cross = np.outer(phi.sum(axis=0), (noise_cov[0] - noise_cov[k]) / 4.0).reshape(-1)
     else:
         if noise3 is None:
             raise ValueError("the h = 0 fit without truth needs the noise variance")
@@ -232,17 +307,21 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
 
 
 def fitted_candidate(motion: qd.Stream, noise3: float, h: int, index: np.ndarray,
-                     **kw) -> Estimate:
+                     cov: Optional[np.ndarray] = None, **kw) -> Estimate:
     """The fitted adaptive filter (weights from all of `index`) and its estimated error,
     2-fold cross-fitted: weights fitted on one half of `index` (by time), the error
     estimated (estimate_error, no truth) on the other, and the two combined; an
     in-sample estimate would reward the fit's own noise."""
+    if cov is not None and np.any(cov[1:] != 0.0):
+        kw = {**kw, "noise_cov": cov}
+    else:
+        cov = None
     full = fit_knot_weights(motion.q, h, index, noise3, **kw)
     halves = np.array_split(index, 2)
     mse, count = 0.0, 0
     for fit_i, test_i in ((halves[0], halves[1]), (halves[1], halves[0])):
         part = fit_knot_weights(motion.q, h, fit_i, noise3, **kw)
-        e = estimate_error(part.settings(), motion.t_ns, motion.q, noise3, h, test_i)
+        e = estimate_error(part.settings(), motion.t_ns, motion.q, noise3, h, test_i, cov=cov)
         mse += math.radians(e) ** 2 * len(test_i)
         count += len(test_i)
     return Estimate(full.settings(), "adaptive", math.degrees(math.sqrt(mse / count)))
@@ -250,8 +329,11 @@ def fitted_candidate(motion: qd.Stream, noise3: float, h: int, index: np.ndarray
 
 def tune(rest: qd.Stream, motion: qd.Stream, h: int, families: Optional[Sequence[str]] = None
          ) -> List[Estimate]:
-    """Every candidate's estimated error, best first. Never reads any truth."""
-    noise3 = noise_variance(rest)
+    """Every candidate's estimated error, best first. Never reads any truth. Correlated
+    noise (noise_autocovariance of the still capture) enters the estimates and the fit."""
+    cov = noise_autocovariance(rest)
+    noise3 = float(cov[0])
+    cov = cov if np.any(cov[1:] != 0.0) else None
     noise_deg = math.degrees(math.sqrt(noise3))
     idx = np.arange(qd.MAX_TAPS, len(motion.q))
     valid = np.all(np.isfinite(motion.q), axis=1)
@@ -260,10 +342,11 @@ def tune(rest: qd.Stream, motion: qd.Stream, h: int, families: Optional[Sequence
     for fam, s in candidates(h, noise_deg):
         if families and fam not in families:
             continue
-        res.append(Estimate(s, fam, estimate_error(s, motion.t_ns, motion.q, noise3, h, idx)))
+        res.append(Estimate(s, fam, estimate_error(s, motion.t_ns, motion.q, noise3, h, idx,
+                                                   cov=cov)))
     # the fitted candidate needs rows enough for its 60 weights (and both cross-fit halves)
     if (not families or "adaptive" in families) and len(idx) >= FIT_MIN_SAMPLES:
-        res.append(fitted_candidate(motion, noise3, h, idx))
+        res.append(fitted_candidate(motion, noise3, h, idx, cov=cov))
     res.sort(key=lambda e: e.rms_deg)
     return res
 
@@ -319,9 +402,14 @@ def main(argv=None) -> int:
     except (ValueError, OSError) as e:
         print(f"qf-tune: {e}", file=sys.stderr)
         return 1
-    noise_deg = math.degrees(math.sqrt(noise_variance(rest)))
+    cov = noise_autocovariance(rest)
+    noise_deg = math.degrees(math.sqrt(cov[0]))
+    rho = noise_correlation(cov)
     paths = write_outputs(res, args.out, h, noise_deg)
     print(f"noise {noise_deg:.3f} deg RMS, look-ahead {h} samples")
+    print(f"noise correlation (lag 1, from the still capture) {rho:.3f}"
+          + ("" if rho != 0.0 else " (white: below the threshold "
+             f"{NOISE_CORRELATION_MIN:g})"))
     for e in res[: args.top]:
         print(f"{e.rms_deg:8.4f} deg  {e.settings}")
     print("wrote " + ", ".join(str(p) for p in paths.values()))
