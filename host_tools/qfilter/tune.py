@@ -422,7 +422,7 @@ def main(argv=None) -> int:
 TABLE_FAMILIES = ("adaptive", "kalman", "oneeuro")
 COST_ROWS = {"adaptive": "adaptive", "kalman": "kalman", "oneeuro": "oneeuro"}
 FW_ROWS = {"adaptive": "adaptive16", "kalman": "kalman_cv", "oneeuro": "oneeuro",
-           "adaptive, fitted": "adaptive_fit"}
+           "adaptive, fitted": "adaptive_fit_inc"}  # the form qf-tune writes (FIT_FORM)
 
 
 def table(conds: Dict[str, dict], lookaheads: Sequence[int] = (0, 1, 2),
@@ -480,7 +480,9 @@ def _costs(bench_json: Optional[Path], bounds: Optional[Path]) -> Dict[str, str]
     bench = {}
     if bench_json and bench_json.is_file():
         bench = {r["filter"]: r for r in json.loads(bench_json.read_text()).get("filters", [])}
-    fitted = next((name for name in bench if name.startswith("adaptive knots=")), None)
+    fitted = next((name for name in bench if name.startswith("adaptive knots=")
+                   and f"form={FIT_FORM}" in name), None) or next(
+        (name for name in bench if name.startswith("adaptive knots=")), None)
     fw = {}
     if bounds and bounds.is_file():
         for ln in bounds.read_text().splitlines():
