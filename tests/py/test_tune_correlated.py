@@ -90,3 +90,31 @@ def test_pick_is_no_worse_than_the_truth_fitted_fir(rho, rate, h):
           f"{err / orc.linear_deg:.4f}, estimated correlation "
           f"{tune.noise_correlation(tune.noise_autocovariance(rest)):.3f}")
     assert err <= orc.linear_deg
+
+
+@pytest.mark.skipif(not HEAD.is_file(), reason="needs ../shared/datasets")
+def test_estimate_follows_the_correlation(monkeypatch):
+    """The pick's estimated error against its true error (rho 0.8, 60 Hz, h = 1): with the
+    autocovariance it is close (measured 0.6752 vs 0.6650 deg); the negative control, the
+    same data with the noise taken as white, is optimistic (measured 0.3476 vs 0.6715)."""
+    rho, rate, h = 0.8, 60, 1
+    rng = np.random.default_rng(1000 + rate + int(100 * rho) + h)
+    t_ns, truth = _head(rate, 80)
+    meas = with_noise(truth, ar1_noise(len(truth), rho, NOISE_DEG, rng))
+    rest = still_capture(len(truth), rate, rho, rng)
+    half = len(meas) // 2
+    first = qd.Stream(t_ns[:half], meas[:half], "first half")
+    orc_index = qo.fit(meas, truth, h).test_index
+
+    def pick_and_truth():
+        pick = tune.tune(rest, first, h)[0]
+        st, out = tune.run_chain(pick.settings, t_ns, meas)
+        return pick.rms_deg, qo.score(out, truth, h, orc_index, st == 0)
+
+    est, err = pick_and_truth()
+    assert abs(est / err - 1.0) <= 0.1
+    monkeypatch.setattr(tune, "noise_autocovariance",
+                        lambda r, lags=tune.NOISE_LAGS: np.concatenate(
+                            [[tune.noise_variance(r)], np.zeros(lags)]))
+    est_w, err_w = pick_and_truth()
+    assert est_w / err_w < 0.7
