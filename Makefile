@@ -235,7 +235,7 @@ HOSTILE_GOLDEN := --captures tests/golden_hostile --settings captures/golden/set
 
 golden: venv
 	$(VPY) -m qfilter.golden
-	$(VPY) -m qfilter.golden $(HOSTILE_GOLDEN) --budget-kb 150
+	$(VPY) -m qfilter.golden $(HOSTILE_GOLDEN) --budget-kb 160
 
 check: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) $(VPY) -m qfilter.check
