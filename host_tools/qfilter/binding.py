@@ -113,6 +113,8 @@ _sig("qf_chain_reset", None, C.c_void_p)
 _sig("qf_chain_step", C.c_int, C.c_void_p, C.POINTER(Sample), C.POINTER(Pose))
 _sig("qf_chain_peek", C.c_int, C.c_void_p, C.c_float, C.POINTER(Pose))
 _sig("qf_chain_run", C.c_int, C.c_void_p, C.c_void_p, C.c_size_t, C.c_void_p, C.c_void_p)
+_sig("qf_chain_run_f64", C.c_int, C.c_void_p, C.c_size_t, C.c_void_p, C.c_void_p, C.c_void_p,
+     C.c_void_p, C.c_void_p, C.c_void_p, C.c_void_p)
 
 
 def status_str(code: int) -> str:
@@ -223,7 +225,7 @@ class Chain:
         if st:
             raise QfError(f"init failed: {status_str(st)}")
         self.settings = settings
-        self._bufs: List[Optional[np.ndarray]] = [None, None]  # run()'s scratch, _run
+        self._bufs: List[Optional[np.ndarray]] = [None]  # run_f32's qf_sample buffer
 
     def reset(self) -> None:
         lib.qf_chain_reset(self._chain)
@@ -242,27 +244,46 @@ class Chain:
 
     def run(self, t_ns: ArrayLike, q: ArrayLike, p: Optional[ArrayLike] = None,
             flags: Optional[ArrayLike] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Filter whole arrays in one C call (qf_chain_run): t_ns (N,), q (N,4),
-        p (N,3) or None, flags (N,) or None (default: QF_SAMPLE_POSITION when
-        p is given). Returns (status (N,) int32, q_out (N,4), p_out (N,3)),
-        float64 holding the library's float32 outputs exactly."""
-        st, out = self._run(t_ns, q, p, flags, scratch_out=True)
-        out = out.astype(np.float64)
-        return st, out[:, :4], out[:, 4:7]
+        """Filter whole arrays in one C call (qf_chain_run_f64, which converts
+        numpy's float64 rows itself): t_ns (N,), q (N,4), p (N,3) or None,
+        flags (N,) or None (default: QF_SAMPLE_POSITION when p is given).
+        Returns (status (N,) int32, q_out (N,4), p_out (N,3)), float64 holding
+        the library's float32 outputs exactly."""
+        t = np.ascontiguousarray(t_ns, dtype=np.int64).reshape(-1)
+        n = len(t)
+        qa = np.ascontiguousarray(q, dtype=np.float64)
+        if qa.shape != (n, 4):
+            raise ValueError(f"q must have shape ({n}, 4), not {qa.shape}")
+        pa = None if p is None else np.ascontiguousarray(p, dtype=np.float64)
+        if pa is not None and pa.shape != (n, 3):
+            raise ValueError(f"p must have shape ({n}, 3), not {pa.shape}")
+        fa = None if flags is None else np.ascontiguousarray(flags, dtype=np.uint32)
+        if fa is not None and fa.shape != (n,):
+            raise ValueError(f"flags must have shape ({n},), not {fa.shape}")
+        q_out = np.empty((n, 4))
+        p_out = np.empty((n, 3))
+        status = np.empty(n, dtype=np.int32)
+        st = lib.qf_chain_run_f64(self._chain, n, t.ctypes.data, qa.ctypes.data,
+                                  None if pa is None else pa.ctypes.data,
+                                  None if fa is None else fa.ctypes.data, q_out.ctypes.data,
+                                  p_out.ctypes.data, status.ctypes.data)
+        if st:
+            raise QfError(f"qf_chain_run_f64: {status_str(st)}")
+        return status, q_out, p_out
 
     def run_f32(self, t_ns: ArrayLike, q: ArrayLike, p: Optional[ArrayLike] = None,
                 flags: Optional[ArrayLike] = None) -> Tuple[np.ndarray, np.ndarray]:
         """As run, the outputs as the library wrote them: (status (N,) int32,
         out (N,7) float32 = qw qx qy qz px py pz)."""
-        return self._run(t_ns, q, p, flags, scratch_out=False)
+        return self._run(t_ns, q, p, flags)
 
-    def _run(self, t_ns, q, p, flags, scratch_out: bool):
-        # the qf_sample buffer (and run()'s float32 output) are kept between
+    def _run(self, t_ns, q, p, flags):
+        # the qf_sample buffer is kept between
         # calls: fresh multi-megabyte arrays cost a page fault per 4 KiB,
         # about as much as a cheap filter's step (make bench)
         rec = _samples(t_ns, q, p, flags, self._scratch(0, len(np.asarray(t_ns).reshape(-1))))
         n = len(rec)
-        out = self._scratch(1, n, 7) if scratch_out else np.empty((n, 7), dtype=np.float32)
+        out = np.empty((n, 7), dtype=np.float32)
         status = np.empty(n, dtype=np.int32)
         st = lib.qf_chain_run(self._chain, rec.ctypes.data, n, out.ctypes.data,
                               status.ctypes.data)

@@ -115,6 +115,15 @@ qf_status qf_chain_peek(const qf_chain *ch, float tau, qf_pose *out);
  * status (QF_ERR_*) and returns it, else QF_OK; n == 0 does nothing. */
 qf_status qf_chain_run(qf_chain *ch, const qf_sample *in, size_t n, qf_pose *out,
                        qf_status *status);
+/* The same over the arrays a binding holds (numpy's float64, row-major), so
+ * that it pays no per-sample conversion of its own: t_ns[n], q[4n] (w x y z),
+ * p[3n] or NULL (no position), flags[n] or NULL (QF_SAMPLE_POSITION when p is
+ * given, else 0); outputs q_out[4n], p_out[3n] (may be NULL when p is) and
+ * status[n]. Inputs are rounded to float as a C cast does (beyond float's
+ * range: an infinity), so the outputs are qf_chain_run's on the same values. */
+qf_status qf_chain_run_f64(qf_chain *ch, size_t n, const int64_t *t_ns, const double *q,
+                           const double *p, const uint32_t *flags, double *q_out, double *p_out,
+                           qf_status *status);
 /* sizeof(qf_chain) and sizeof(qf_config), for bindings that allocate instances. */
 size_t qf_chain_sizeof(void);
 size_t qf_config_sizeof(void);

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""make bench: the Python batch call (binding.Chain.run -> qf_chain_run, one C
+"""make bench: the Python batch call (binding.Chain.run -> qf_chain_run_f64, one C
 call per capture, the numpy conversions included) against the C step
 (build/bench/bench.json, written just before by tests/bench/run_bench.sh).
 
@@ -83,7 +83,7 @@ def main(argv=None) -> int:
         step_ns = median_ns(steps, m)
         worst = max(worst, py_ns / c_ns)
         print(f"{text:<28} {c_ns:>10.1f} {py_ns:>12.1f} {py_ns / c_ns:>6.2f} {step_ns:>11.0f}")
-    print(f"(Python batch: binding.Chain.run over {args.samples} samples in one qf_chain_run "
+    print(f"(Python batch: binding.Chain.run over {args.samples} samples in one qf_chain_run_f64 "
           f"call, numpy conversions included, median of {RUNS}; worst ratio {worst:.2f}x "
           "the C step)")
     return 0
