@@ -3,6 +3,19 @@
 
 #include "profile_data.h"
 
+/* qf-tune's shape (the adaptive_fit rows below), in both forms */
+#define QFP_ADAPTIVE_FIT                                                                           \
+    "adaptive knots=0.2,0.6,1.5,4 "                                                                \
+    "weights0=0.1125,0.105,0.0975,0.09,0.0825,0.075,0.0675,0.06,0.0525,0.045,0.0375,0.03,"         \
+    "0.0225,0.015,0.0075 "                                                                         \
+    "weights1=0.0875,0.08167,0.07583,0.07,0.06417,0.05833,0.0525,0.04667,0.04083,0.035,"           \
+    "0.02917,0.02333,0.0175,0.01167,0.005833 "                                                     \
+    "weights2=0.05,0.04667,0.04333,0.04,0.03667,0.03333,0.03,0.02667,0.02333,0.02,0.01667,"        \
+    "0.01333,0.01,0.006667,0.003333 "                                                              \
+    "weights3=0.01875,0.0175,0.01625,0.015,0.01375,0.0125,0.01125,0.01,0.00875,0.0075,"            \
+    "0.00625,0.005,0.00375,0.0025,0.00125 "                                                        \
+    "speed_window=4 speed_lag=1"
+
 /* The filters the firmware profiles, built through the chain API. Families
  * not registered in include/qfilter/families.def fail qf_config_parse and
  * are skipped at run time, so the list can name families that land later.
@@ -26,30 +39,10 @@ const qfp_filter qfp_filters[] = {
      * section 5), with weights of realistic size: soft float's cost depends on
      * the operands (knot j: weights proportional to 16 - k, summing to 0.9,
      * 0.7, 0.4, 0.15: smoothing that fades with speed) */
-    {"adaptive_fit",
-     "adaptive knots=0.2,0.6,1.5,4 "
-     "weights0=0.1125,0.105,0.0975,0.09,0.0825,0.075,0.0675,0.06,0.0525,0.045,0.0375,0.03,"
-     "0.0225,0.015,0.0075 "
-     "weights1=0.0875,0.08167,0.07583,0.07,0.06417,0.05833,0.0525,0.04667,0.04083,0.035,"
-     "0.02917,0.02333,0.0175,0.01167,0.005833 "
-     "weights2=0.05,0.04667,0.04333,0.04,0.03667,0.03333,0.03,0.02667,0.02333,0.02,0.01667,"
-     "0.01333,0.01,0.006667,0.003333 "
-     "weights3=0.01875,0.0175,0.01625,0.015,0.01375,0.0125,0.01125,0.01,0.00875,0.0075,"
-     "0.00625,0.005,0.00375,0.0025,0.00125 "
-     "speed_window=4 speed_lag=1"},
+    {"adaptive_fit", QFP_ADAPTIVE_FIT},
     /* the same in the incremental form, the one qf-tune writes
      * (include/qfilter/adaptive.h: one new displacement a step) */
-    {"adaptive_fit_inc",
-     "adaptive knots=0.2,0.6,1.5,4 "
-     "weights0=0.1125,0.105,0.0975,0.09,0.0825,0.075,0.0675,0.06,0.0525,0.045,0.0375,0.03,"
-     "0.0225,0.015,0.0075 "
-     "weights1=0.0875,0.08167,0.07583,0.07,0.06417,0.05833,0.0525,0.04667,0.04083,0.035,"
-     "0.02917,0.02333,0.0175,0.01167,0.005833 "
-     "weights2=0.05,0.04667,0.04333,0.04,0.03667,0.03333,0.03,0.02667,0.02333,0.02,0.01667,"
-     "0.01333,0.01,0.006667,0.003333 "
-     "weights3=0.01875,0.0175,0.01625,0.015,0.01375,0.0125,0.01125,0.01,0.00875,0.0075,"
-     "0.00625,0.005,0.00375,0.0025,0.00125 "
-     "speed_window=4 speed_lag=1 form=incremental"},
+    {"adaptive_fit_inc", QFP_ADAPTIVE_FIT " form=incremental"},
     /* the fixed-point build (qf_fx_chain, include/qfilter/fx_chain.h), same
      * settings */
     {"none_fx", "none"},

@@ -19,7 +19,11 @@ import subprocess
 import threading
 import time
 import tty
+import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "py"))
+from wire_reference import cobs_decode, cobs_encode, crc32c  # noqa: E402,F401
 
 STATUS_NAMES = ["ok", "warmup", "reset_jump", "reset_gap", "reject_nonfinite", "reject_zero",
                 "reject_nonunit", "reject_time", "reject_lost"]
@@ -27,65 +31,6 @@ STAT_NAMES = ["frames_in", "frames_out", "crc_errors", "cobs_errors", "length_er
               "format_errors", "oversize", "resyncs", "out_drops", "rejected", "rx_overflow",
               "control", "worst_units"]
 CTL_TYPE = 0xC1
-
-
-def _crc_table():
-    table = []
-    for n in range(256):
-        c = n
-        for _ in range(8):
-            c = (c >> 1) ^ (0x82F63B78 if c & 1 else 0)
-        table.append(c)
-    return table
-
-
-_CRC_TABLE = _crc_table()
-
-
-def crc32c_bitwise(data):
-    """Bitwise CRC-32C (reflected 0x82F63B78, init/xorout 0xFFFFFFFF)."""
-    crc = 0xFFFFFFFF
-    for b in data:
-        crc ^= b
-        for _ in range(8):
-            crc = (crc >> 1) ^ (0x82F63B78 if crc & 1 else 0)
-    return crc ^ 0xFFFFFFFF
-
-
-def crc32c(data):
-    """CRC-32C by a byte table built from the bitwise definition above."""
-    crc = 0xFFFFFFFF
-    for b in data:
-        crc = (crc >> 8) ^ _CRC_TABLE[(crc ^ b) & 0xFF]
-    return crc ^ 0xFFFFFFFF
-
-
-def cobs_encode(data):
-    out, block = bytearray(), bytearray()
-    for b in data:
-        if b == 0:
-            out += bytes([len(block) + 1]) + block
-            block = bytearray()
-        else:
-            block.append(b)
-            if len(block) == 254:
-                out += b"\xff" + block
-                block = bytearray()
-    out += bytes([len(block) + 1]) + block
-    return bytes(out)
-
-
-def cobs_decode(block):
-    out, i = bytearray(), 0
-    while i < len(block):
-        code = block[i]
-        if code == 0 or i + code > len(block):
-            return None
-        out += block[i + 1:i + code]
-        i += code
-        if code != 0xFF and i < len(block):
-            out.append(0)
-    return bytes(out)
 
 
 def control_frame(device, op, flags=0, token=1, offset=0, payload=b""):

@@ -25,6 +25,7 @@ import tty
 from pathlib import Path
 
 import pytest
+from wire_reference import cobs_decode, crc32c, crc32c_bitwise
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = Path(os.environ.get("QF_BUILD", ROOT / "build"))
@@ -471,33 +472,15 @@ def test_udp_loopback_equals_replay(capture):
 
 
 # ---- an independent decoder of the wire format (docs/wire-format.md) ----------------------
-def crc32c(data):
-    """Bitwise CRC-32C (reflected 0x82F63B78, init/xorout 0xFFFFFFFF)."""
-    crc = 0xFFFFFFFF
-    for b in data:
-        crc ^= b
-        for _ in range(8):
-            crc = (crc >> 1) ^ (0x82F63B78 if crc & 1 else 0)
-    return crc ^ 0xFFFFFFFF
-
-
-def cobs_decode(block):
-    out, i = bytearray(), 0
-    while i < len(block):
-        code = block[i]
-        out += block[i + 1:i + code]
-        i += code
-        if code != 0xFF and i < len(block):
-            out.append(0)
-    return bytes(out)
-
-
 STATUS_NAMES = ["ok", "warmup", "reset_jump", "reset_gap", "reject_nonfinite", "reject_zero",
                 "reject_nonunit", "reject_time", "reject_lost"]
 
 
 def test_crc32c_oracle_check_value():
     assert crc32c(b"123456789") == 0xE3069283
+    # the byte table agrees with the bit-by-bit definition it is built from
+    for data in (b"", b"\x00", bytes(range(256)), b"\xff" * 47):
+        assert crc32c(data) == crc32c_bitwise(data)
 
 
 def test_serial_output_frames_carry_replay_values(capture, tmp_path):

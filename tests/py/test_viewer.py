@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from wire_reference import cobs_encode
 
 from conftest import ROOT
 from qfilter import capture as qc
@@ -43,21 +44,6 @@ INDICES = [0, 3, 7, 8, 39, 100, 201, 361]
 
 needs_chromium = pytest.mark.skipif(qvb.find_chromium() is None,
                                     reason="chromium is not installed (make deps installs it)")
-
-
-def cobs_encode(data: bytes) -> bytes:
-    """COBS (Cheshire & Baker 1999), written here from the paper's definition."""
-    out, block = bytearray(), bytearray()
-    for b in data:
-        if b == 0:
-            out += bytes([len(block) + 1]) + block
-            block = bytearray()
-        else:
-            block.append(b)
-            if len(block) == 254:
-                out += b"\xff" + block
-                block = bytearray()
-    return bytes(out + bytes([len(block) + 1]) + block)
 
 
 def wire_frame(device, flags, status, seq, t_ns, p, q, crc_fix=0):
