@@ -32,36 +32,59 @@ static float to_float(double v)
     return (float)v;
 }
 
+/* Samples are converted, filtered and written back a block at a time. Not
+ * one at a time: a sample written as seven scalar stores just before the
+ * step reads it as vectors defeats the CPU's store-to-load forwarding, which
+ * cost 26 ns a sample on x86 (more than the whole "none" step, make bench);
+ * a block has left the store buffer by the time it is read. */
+enum { RUN_BLOCK = 16 };
+
 qf_status qf_chain_run_f64(qf_chain *ch, size_t n, const int64_t *t_ns, const double *q,
                            const double *p, const uint32_t *flags, double *q_out, double *p_out,
                            qf_status *status)
 {
     if (!ch || (n && (!t_ns || !q || !q_out || !status || (p && !p_out)))) return QF_ERR_NULL;
-    for (size_t i = 0; i < n; i++) {
-        const double *qi = q + 4 * i;
-        qf_sample s;
-        qf_pose o;
-        s.t_ns = t_ns[i];
-        s.q.w = to_float(qi[0]);
-        s.q.x = to_float(qi[1]);
-        s.q.y = to_float(qi[2]);
-        s.q.z = to_float(qi[3]);
-        s.p.x = p ? to_float(p[3 * i]) : 0.0f;
-        s.p.y = p ? to_float(p[3 * i + 1]) : 0.0f;
-        s.p.z = p ? to_float(p[3 * i + 2]) : 0.0f;
-        s.flags = flags ? flags[i] : (p ? (uint32_t)QF_SAMPLE_POSITION : 0u);
-        const qf_status st = qf_chain_step(ch, &s, &o);
-        if (qf_status_is_error(st)) return st;
-        status[i] = st;
-        q_out[4 * i] = o.q.w;
-        q_out[4 * i + 1] = o.q.x;
-        q_out[4 * i + 2] = o.q.y;
-        q_out[4 * i + 3] = o.q.z;
-        if (p_out) {
-            p_out[3 * i] = o.p.x;
-            p_out[3 * i + 1] = o.p.y;
-            p_out[3 * i + 2] = o.p.z;
+    const uint32_t default_flags = p ? (uint32_t)QF_SAMPLE_POSITION : 0u;
+    qf_sample s[RUN_BLOCK];
+    qf_pose o[RUN_BLOCK];
+    for (size_t base = 0; base < n; base += RUN_BLOCK) {
+        const size_t m = n - base < RUN_BLOCK ? n - base : RUN_BLOCK;
+        for (size_t j = 0; j < m; j++) {
+            const size_t i = base + j;
+            const double *qi = q + 4 * i;
+            s[j].t_ns = t_ns[i];
+            s[j].q.w = to_float(qi[0]);
+            s[j].q.x = to_float(qi[1]);
+            s[j].q.y = to_float(qi[2]);
+            s[j].q.z = to_float(qi[3]);
+            s[j].p.x = p ? to_float(p[3 * i]) : 0.0f;
+            s[j].p.y = p ? to_float(p[3 * i + 1]) : 0.0f;
+            s[j].p.z = p ? to_float(p[3 * i + 2]) : 0.0f;
+            s[j].flags = flags ? flags[i] : default_flags;
         }
+        size_t done = 0;
+        qf_status error = QF_OK;
+        for (; done < m; done++) {
+            const qf_status st = qf_chain_step(ch, &s[done], &o[done]);
+            if (qf_status_is_error(st)) {
+                error = st; /* the samples before it are written, as one by one */
+                break;
+            }
+            status[base + done] = st;
+        }
+        for (size_t j = 0; j < done; j++) {
+            const size_t i = base + j;
+            q_out[4 * i] = o[j].q.w;
+            q_out[4 * i + 1] = o[j].q.x;
+            q_out[4 * i + 2] = o[j].q.y;
+            q_out[4 * i + 3] = o[j].q.z;
+            if (p_out) {
+                p_out[3 * i] = o[j].p.x;
+                p_out[3 * i + 1] = o[j].p.y;
+                p_out[3 * i + 2] = o[j].p.z;
+            }
+        }
+        if (error != QF_OK) return error;
     }
     return QF_OK;
 }

@@ -22,7 +22,7 @@ import numpy as np
 
 from qfilter import binding as qb
 
-RUNS = 5
+RUNS = 7
 
 
 def motion(n: int):
@@ -41,6 +41,10 @@ def motion(n: int):
 
 
 def median_ns(fn, n: int) -> float:
+    # one untimed call first: the first calls of a process page-fault the
+    # fresh output arrays in (a few ns a sample) until the allocator reuses
+    # memory, which a steady state (qf-tune's sweeps, a replay loop) does not pay
+    fn()
     times = []
     for _ in range(RUNS):
         t0 = time.perf_counter_ns()

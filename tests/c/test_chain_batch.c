@@ -167,6 +167,15 @@ static void test_run_f64_equals_run(void **state)
     assert_int_equal(qf_chain_run_f64(NULL, 0, NULL, NULL, NULL, NULL, NULL, NULL, NULL),
                      QF_ERR_NULL);
     assert_int_equal(qf_chain_run_f64(&b, 0, NULL, NULL, NULL, NULL, NULL, NULL, NULL), QF_OK);
+    /* an instance whose family is out of range: the error comes back and no
+     * output of the block it stopped in is written */
+    b.config.family = QF_FILTER_COUNT;
+    q_out[0] = 7.0;
+    s_f64[0] = QF_RESET_GAP;
+    assert_int_equal(qf_chain_run_f64(&b, 20, t_ns, t_q, t_p, flags, q_out, p_out, s_f64),
+                     QF_ERR_PARAM);
+    assert_true(q_out[0] == 7.0);
+    assert_int_equal(s_f64[0], QF_RESET_GAP);
 }
 
 int main(void)
