@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "fx_inline.h"
+#include "kalman_plan.h"
 
 const qf_fx_kalman_settings qf_fx_kalman_defaults = {QF_KALMAN_CV, 1e-3f, 1e-1f, 0.0f,
                                                      QF_GUARD_DEFAULTS_INIT};
@@ -29,16 +30,7 @@ qf_status qf_fx_kalman_init(qf_fx_kalman *f, const qf_fx_kalman_settings *settin
 
 static void restart_covariance(qf_fx_kalman *f)
 {
-    const float r = f->settings.measure;
-    f->P[0] = r;
-    f->P[1] = f->P[2] = f->P[4] = 0.0f;
-    if (f->settings.model == QF_KALMAN_CA) {
-        f->P[3] = r;
-        f->P[5] = r;
-    } else {
-        f->P[2] = r;
-        f->P[3] = f->P[5] = 0.0f;
-    }
+    qfi_kalman_covariance_start(f->P, f->settings.model, f->settings.measure);
     for (int i = 0; i < 6; i++)
         f->P_before[i] = -1.0f; /* no covariance is negative: matches nothing */
     f->converged = 0;
@@ -97,7 +89,8 @@ static int same_block(const float *a, const float *b)
     return diff == 0;
 }
 
-/* The float filter's covariance step (kalman.c), kept bit-identical. */
+/* The float filter's covariance step (kalman_plan.h), so the gains are
+ * bit-identical to kalman.c's; stops once P has converged. */
 static void covariance_step(qf_fx_kalman *f)
 {
     if (f->converged) return;
@@ -106,36 +99,10 @@ static void covariance_step(qf_fx_kalman *f)
     float old[6];
     memcpy(old, P, sizeof old);
     float k[3];
-    if (f->settings.model == QF_KALMAN_CA) {
-        const float p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
-        const float a00 = p00 + 2.0f * p01 + p11 + process;
-        const float a01 = p01 + p02 + p11 + p12;
-        const float a02 = p02 + p12;
-        const float a11 = p11 + 2.0f * p12 + p22 + process;
-        const float a12 = p12 + p22;
-        const float a22 = p22 + process;
-        const float inv_s = 1.0f / (a00 + measure);
-        k[0] = a00 * inv_s;
-        k[1] = a01 * inv_s;
-        k[2] = a02 * inv_s;
-        P[0] = a00 - k[0] * a00;
-        P[1] = a01 - k[0] * a01;
-        P[2] = a02 - k[0] * a02;
-        P[3] = a11 - k[1] * a01;
-        P[4] = a12 - k[1] * a02;
-        P[5] = a22 - k[2] * a02;
-    } else {
-        const float a00 = P[0] + 2.0f * P[1] + P[2] + process;
-        const float a01 = P[1] + P[2];
-        const float a11 = P[2] + process;
-        const float inv_s = 1.0f / (a00 + measure);
-        k[0] = a00 * inv_s;
-        k[1] = a01 * inv_s;
-        k[2] = 0.0f;
-        P[0] = a00 - k[0] * a00;
-        P[1] = a01 - k[0] * a01;
-        P[2] = a11 - k[1] * a01;
-    }
+    if (f->settings.model == QF_KALMAN_CA)
+        qfi_kalman_covariance_ca(P, process, measure, k);
+    else
+        qfi_kalman_covariance_cv(P, process, measure, k);
     for (int i = 0; i < 3; i++)
         f->k[i] = gain_q30(k[i]);
     /* the recursion is deterministic: a P seen one or two steps before

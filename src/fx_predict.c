@@ -4,16 +4,13 @@
 #include <math.h>
 
 #include "fx_inline.h"
-
-#define QF_FX_MAX_TAU 64.0f
+#include "predict_plan.h"
 
 qf_status qf_fx_predict_init(qf_fx_predict *p, const qf_fx_predict_settings *settings)
 {
     if (!p) return QF_ERR_NULL;
     const qf_predict_settings *s = settings ? settings : &qf_predict_defaults;
-    if (!(s->tau >= 0.0f && s->tau <= QF_FX_MAX_TAU)) return QF_ERR_PARAM;
-    if (s->trace < 1 || s->trace > QF_MAX_TRACE) return QF_ERR_PARAM;
-    if (s->weights != QF_TRACE_BINOMIAL && s->weights != QF_TRACE_UNIFORM) return QF_ERR_PARAM;
+    if (qfi_predict_check(s) != QF_OK) return QF_ERR_PARAM;
     p->settings = *s;
     p->tau_q24 = (int32_t)lrint((double)s->tau * 16777216.0);
     const int n = s->trace;

@@ -36,6 +36,7 @@
 
 #include "parse.h"
 #include "guard_inline.h"
+#include "kalman_plan.h"
 #include "lane4.h"
 
 /* Positions run in four lanes where that is one SIMD register; elsewhere
@@ -78,17 +79,7 @@ qf_status qf_kalman_init(qf_kalman *f, const qf_kalman_settings *settings)
 /* x = (q, 0, 0), P1 = measure·I */
 static void restart_orientation(qf_kalman *f, qf_quat q)
 {
-    const float r = f->settings.measure;
-    f->P[0] = r;
-    f->P[1] = f->P[2] = 0.0f;
-    if (f->settings.model == QF_KALMAN_CA) {
-        f->P[3] = r;
-        f->P[4] = 0.0f;
-        f->P[5] = r;
-    } else {
-        f->P[2] = r; /* cv: (p00, p01, p11) */
-        f->P[3] = f->P[4] = f->P[5] = 0.0f;
-    }
+    qfi_kalman_covariance_start(f->P, f->settings.model, f->settings.measure);
     f->xq[0] = q.w;
     f->xq[1] = q.x;
     f->xq[2] = q.y;
@@ -117,45 +108,6 @@ void qf_kalman_reset(qf_kalman *f)
     f->pos_started = 0;
     f->last.q = QF_QUAT_IDENTITY;
     f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
-}
-
-/* The shared covariance step (predict + update); returns the gain k. */
-static inline void covariance_cv(float P[6], float process, float measure, float k[3])
-{
-    /* A1 P1 A1^T + process·I with A1 = [1 1; 0 1] */
-    const float a00 = P[0] + 2.0f * P[1] + P[2] + process;
-    const float a01 = P[1] + P[2];
-    const float a11 = P[2] + process;
-    const float inv_s = 1.0f / (a00 + measure);
-    k[0] = a00 * inv_s;
-    k[1] = a01 * inv_s;
-    k[2] = 0.0f;
-    /* P1 - k (P1 e0)^T, symmetric */
-    P[0] = a00 - k[0] * a00;
-    P[1] = a01 - k[0] * a01;
-    P[2] = a11 - k[1] * a01;
-}
-
-static inline void covariance_ca(float P[6], float process, float measure, float k[3])
-{
-    /* A1 P1 A1^T + process·I with A1 = [1 1 0; 0 1 1; 0 0 1] */
-    const float p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
-    const float a00 = p00 + 2.0f * p01 + p11 + process;
-    const float a01 = p01 + p02 + p11 + p12;
-    const float a02 = p02 + p12;
-    const float a11 = p11 + 2.0f * p12 + p22 + process;
-    const float a12 = p12 + p22;
-    const float a22 = p22 + process;
-    const float inv_s = 1.0f / (a00 + measure);
-    k[0] = a00 * inv_s;
-    k[1] = a01 * inv_s;
-    k[2] = a02 * inv_s;
-    P[0] = a00 - k[0] * a00;
-    P[1] = a01 - k[0] * a01;
-    P[2] = a02 - k[0] * a02;
-    P[3] = a11 - k[1] * a01;
-    P[4] = a12 - k[1] * a02;
-    P[5] = a22 - k[2] * a02;
 }
 
 /* predict (A of eq. 4.4) and update four components (w,x,y,z or x,y,z,0)
@@ -215,9 +167,9 @@ qf_status qf_kalman_step(qf_kalman *f, const qf_sample *in, qf_pose *out)
     const int ca = f->settings.model == QF_KALMAN_CA;
     float k[3];
     if (ca)
-        covariance_ca(f->P, f->settings.process, f->settings.measure, k);
+        qfi_kalman_covariance_ca(f->P, f->settings.process, f->settings.measure, k);
     else
-        covariance_cv(f->P, f->settings.process, f->settings.measure, k);
+        qfi_kalman_covariance_cv(f->P, f->settings.process, f->settings.measure, k);
     const float z[4] = {x.q.w, x.q.x, x.q.y, x.q.z};
     float o[4];
     if (ca)

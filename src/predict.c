@@ -2,11 +2,10 @@
 #include "qfilter/predict.h"
 
 #include "lane4.h"
+#include "predict_plan.h"
 #include "quat_fast.h"
 
 const qf_predict_settings qf_predict_defaults = {1.0f, 5, QF_TRACE_BINOMIAL};
-
-#define QF_MAX_TAU 64.0f
 
 /* qf_status_is_* of status.c, inlined: three calls a step saved */
 static inline int status_is_error(qf_status s) { return s == QF_ERR_NULL || s == QF_ERR_PARAM; }
@@ -20,9 +19,7 @@ qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings)
 {
     if (!p) return QF_ERR_NULL;
     const qf_predict_settings *s = settings ? settings : &qf_predict_defaults;
-    if (!(s->tau >= 0.0f && s->tau <= QF_MAX_TAU)) return QF_ERR_PARAM;
-    if (s->trace < 1 || s->trace > QF_MAX_TRACE) return QF_ERR_PARAM;
-    if (s->weights != QF_TRACE_BINOMIAL && s->weights != QF_TRACE_UNIFORM) return QF_ERR_PARAM;
+    if (qfi_predict_check(s) != QF_OK) return QF_ERR_PARAM;
     p->settings = *s;
     int n = s->trace;
     /* binomial weights C(n-1, k) by Pascal's rule in place, then normalise */
@@ -122,7 +119,7 @@ qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, 
 qf_status qf_predict_peek(const qf_predict *p, float tau, qf_pose *out)
 {
     if (!p || !out) return QF_ERR_NULL;
-    if (!(tau >= 0.0f && tau <= QF_MAX_TAU)) return QF_ERR_PARAM;
+    if (!(tau >= 0.0f && tau <= QFI_PREDICT_MAX_TAU)) return QF_ERR_PARAM;
     if (p->started)
         extrapolate(p, tau, out);
     else
