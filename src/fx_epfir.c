@@ -6,22 +6,14 @@
 #include "qfilter/fx_spfir.h"
 #include "fx_inline.h"
 
-const qf_fx_epfir_settings qf_fx_epfir_defaults = {
-    5, -1, {1.0f / 16, 4.0f / 16, 6.0f / 16, 4.0f / 16, 1.0f / 16}, QF_GUARD_DEFAULTS_INIT};
+const qf_fx_epfir_settings qf_fx_epfir_defaults = QF_FIR_DEFAULTS_INIT;
 
 qf_status qf_fx_epfir_init(qf_fx_epfir *f, const qf_fx_epfir_settings *settings)
 {
     if (!f) return QF_ERR_NULL;
     const qf_fx_epfir_settings *s = settings ? settings : &qf_fx_epfir_defaults;
-    /* same layout as the spfir settings (kernel.h helpers serve both) */
-    qf_spfir_settings k;
-    k.length = s->length;
-    k.future = s->future;
-    for (int i = 0; i < QF_MAX_TAPS; i++)
-        k.kernel[i] = s->kernel[i];
-    k.guard = s->guard;
     int past = 0, future = 0;
-    qf_status st = qfi_fx_fir_kernel(&k, f->a, NULL, &past, &future);
+    qf_status st = qfi_fx_fir_kernel(s, f->a, NULL, &past, &future);
     if (st != QF_OK) return st;
     st = qf_fx_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;

@@ -5,8 +5,7 @@
 
 #include "fx_inline.h"
 
-const qf_fx_spfir_settings qf_fx_spfir_defaults = {
-    5, -1, {1.0f / 16, 4.0f / 16, 6.0f / 16, 4.0f / 16, 1.0f / 16}, QF_GUARD_DEFAULTS_INIT};
+const qf_fx_spfir_settings qf_fx_spfir_defaults = QF_FIR_DEFAULTS_INIT;
 
 /* v in Q(31-frac).frac if |v| < limit */
 static int to_fixed(float v, float limit, double one, int32_t *out)

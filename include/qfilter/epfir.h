@@ -11,34 +11,20 @@
 #ifndef QFILTER_EPFIR_H
 #define QFILTER_EPFIR_H
 
-#include "qfilter/guard.h"
-#include "qfilter/kernel.h"
+#include "qfilter/fir.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct qf_epfir_settings {
-    int length;                /* taps L+R+1, 1..QF_MAX_TAPS */
-    int future;                /* R, 0..length-1; -1: symmetric, (length-1)/2 */
-    float kernel[QF_MAX_TAPS]; /* a[-L..R], oldest first, non-zero sum */
-    qf_guard_settings guard;
-} qf_epfir_settings;
+typedef qf_fir_settings qf_epfir_settings;
 
 /* Binomial order 4: (1 4 6 4 1)/16, symmetric (future -1), delay 2. */
 extern const qf_epfir_settings qf_epfir_defaults;
 
-/* History: rings of n slots with every entry written twice (slot h and
- * h + n), so the window oldest..newest is the contiguous run [h+1, h+n]. */
+/* History: rings of n slots with every entry written twice (fir.h). */
 typedef struct qf_epfir {
-    /* scalars before the arrays (short load offsets on Thumb-2) */
-    qf_guard guard;
-    int past, future;            /* L and R */
-    int n;                       /* L + R + 1 */
-    int head;                    /* newest entry at head and head + n */
-    int count;                   /* accepted samples since (re)start, saturates at n */
-    int position_started;        /* the position history holds real data */
-    qf_pose last;                /* previous output, repeated on rejection */
+    qf_fir_state fir;            /* scalars before the arrays (short load offsets on Thumb-2) */
     qf_lane4 a4[QF_MAX_TAPS];    /* a_k in every lane */
     qf_lane4 q[2 * QF_MAX_TAPS]; /* sign-aligned orientation ring (w, x, y, z) */
     qf_lane4 p[2 * QF_MAX_TAPS]; /* position ring (x, y, z, 0) */

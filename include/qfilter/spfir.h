@@ -29,43 +29,28 @@
 #ifndef QFILTER_SPFIR_H
 #define QFILTER_SPFIR_H
 
-#include "qfilter/guard.h"
-#include "qfilter/kernel.h"
+#include "qfilter/fir.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct qf_spfir_settings {
-    int length;                /* taps L+R+1, 1..QF_MAX_TAPS */
-    int future;                /* R, 0..length-1; -1: symmetric, (length-1)/2 */
-    float kernel[QF_MAX_TAPS]; /* a[-L..R]; any finite values with non-zero sum */
-    qf_guard_settings guard;
-} qf_spfir_settings;
+typedef qf_fir_settings qf_spfir_settings;
 
 /* Binomial order 4: (1 4 6 4 1)/16, symmetric (future -1), delay 2. */
 extern const qf_spfir_settings qf_spfir_defaults;
 
 /*
- * History layout: one ring of n slots per signal, every entry written twice
- * (at slot h and h + n), so the window oldest..newest is always the
- * contiguous run [h+1, h+n] — no modulo, no shifting. In the omega ring the
- * window's first entry (omega_{newest-n}) is not used by the mask. Only
- * entries written since the last (re)start are read (count says how many).
+ * History layout (fir.h): one ring of n slots per signal, every entry
+ * written twice. In the omega ring the window's first entry
+ * (omega_{newest-n}) is not used by the mask. Only entries written since the
+ * last (re)start are read (fir.count says how many).
  */
 typedef struct qf_spfir {
-    /* scalars before the arrays (short load offsets on Thumb-2) */
-    qf_guard guard;
-    int past, future;                /* L and R */
-    int n;                           /* L + R + 1 */
-    int head;                        /* newest entry at head and head + n */
-    int count;                       /* accepted samples since (re)start, saturates at n */
-    int position_started;            /* the position history holds real data */
+    qf_fir_state fir;                /* scalars before the arrays (short load offsets on Thumb-2) */
     qf_quat q_start;                 /* first sample since the (re)start: the virtual history */
     qf_lane4 gain;                   /* last gain sum_m b_m omega_{c+m} (eq. 3.12), lane 3 zero;
                                         kept whole so the sum stays 4-wide */
-    qf_lane4 p_sum;                  /* last sum_m a_m p_{c+m}, likewise */
-    qf_pose last;                    /* previous output, repeated on rejection */
     qf_lane4 b4[QF_MAX_TAPS];        /* b_m in every lane */
     qf_lane4 a4[QF_MAX_TAPS];        /* a_k in every lane (positions) */
     qf_lane4 omega[2 * QF_MAX_TAPS]; /* displacement ring (x, y, z, 0) */

@@ -40,8 +40,8 @@ static void test_defaults_and_null(void **state)
 {
     qf_epfir f;
     assert_int_equal(qf_epfir_init(&f, NULL), QF_OK);
-    assert_int_equal(f.past, 2);
-    assert_int_equal(f.future, 2);
+    assert_int_equal(f.fir.past, 2);
+    assert_int_equal(f.fir.future, 2);
     assert_int_equal(qf_epfir_init(NULL, NULL), QF_ERR_NULL);
     qf_pose out;
     assert_int_equal(qf_epfir_step(&f, NULL, &out), QF_ERR_NULL);
@@ -60,8 +60,8 @@ static void test_matches_normalised_sum(void **state)
         for (int i = 0; i < N; i++) {
             qf_sample in = tu_sample((i + 1) * MS, seq[i]);
             qf_pose out;
-            assert_int_equal(qf_epfir_step(&f, &in, &out), i + 1 < f.n ? QF_WARMUP : QF_OK);
-            qf_quat want = reference(seq, i - f.future, f.a, f.n, f.past);
+            assert_int_equal(qf_epfir_step(&f, &in, &out), i + 1 < f.fir.n ? QF_WARMUP : QF_OK);
+            qf_quat want = reference(seq, i - f.fir.future, f.a, f.fir.n, f.fir.past);
             assert_true(tu_angle(out.q, want) < 1e-6);
             assert_float_equal(qf_quat_norm(out.q), 1.0, 1e-6);
         }
@@ -117,7 +117,7 @@ static void test_bad_settings(void **state)
     assert_int_equal(qf_epfir_set(&s, "kernel", "1,x"), QF_ERR_PARAM);
     assert_int_equal(qf_epfir_set(&s, "binomial", "2"), QF_OK);
     assert_int_equal(qf_epfir_init(&f, &s), QF_OK);
-    assert_int_equal(f.n, 3);
+    assert_int_equal(f.fir.n, 3);
 }
 
 static void test_positions(void **state)

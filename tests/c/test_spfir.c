@@ -35,8 +35,8 @@ static void test_defaults_and_null(void **state)
 {
     qf_spfir f;
     assert_int_equal(qf_spfir_init(&f, NULL), QF_OK);
-    assert_int_equal(f.past, 2);
-    assert_int_equal(f.future, 2);
+    assert_int_equal(f.fir.past, 2);
+    assert_int_equal(f.fir.future, 2);
     assert_float_equal(f.a[2], 6.0 / 16, 1e-7);
     assert_int_equal(qf_spfir_init(NULL, NULL), QF_ERR_NULL);
     qf_sample in = tu_sample(1, QF_QUAT_IDENTITY);
@@ -76,15 +76,15 @@ static void test_matches_absolute_form(void **state)
     for (size_t k = 0; k < sizeof kernels / sizeof kernels[0]; k++) {
         qf_spfir f = make(kernels[k], futures[k]);
         double a[QF_MAX_TAPS];
-        for (int j = 0; j < f.n; j++)
+        for (int j = 0; j < f.fir.n; j++)
             a[j] = f.a[j];
         double worst = 0;
         for (int i = 0; i < N; i++) {
             qf_sample in = tu_sample((i + 1) * MS, seq[i]);
             qf_pose out;
             qf_status st = qf_spfir_step(&f, &in, &out);
-            assert_int_equal(st, i + 1 < f.n ? QF_WARMUP : QF_OK);
-            ref_quat want = ref_lee_shin(rseq, i - f.future, a, f.n, f.past);
+            assert_int_equal(st, i + 1 < f.fir.n ? QF_WARMUP : QF_OK);
+            ref_quat want = ref_lee_shin(rseq, i - f.fir.future, a, f.fir.n, f.fir.past);
             double err = ref_angle(want, out.q);
             if (err > worst) worst = err;
         }
@@ -131,7 +131,7 @@ static void test_delay_is_r(void **state)
     const int delays[] = {2, 1, 3, 0};
     for (int k = 0; k < 4; k++) {
         qf_spfir f = make(kernels[k], futures[k]);
-        assert_int_equal(f.future, delays[k]);
+        assert_int_equal(f.fir.future, delays[k]);
         for (int i = 0; i < N; i++) {
             qf_sample in = tu_sample((i + 1) * MS, seq[i]);
             qf_pose out;
@@ -211,8 +211,8 @@ static void test_bad_settings(void **state)
     assert_int_equal(qf_spfir_set(&s, "asymmetric", "5"), QF_ERR_PARAM);
     assert_int_equal(qf_spfir_set(&s, "asymmetric", "4"), QF_OK);
     assert_int_equal(qf_spfir_init(&f, &s), QF_OK);
-    assert_int_equal(f.past, 3);
-    assert_int_equal(f.future, 1);
+    assert_int_equal(f.fir.past, 3);
+    assert_int_equal(f.fir.future, 1);
 }
 
 static void test_positions(void **state)
