@@ -150,10 +150,10 @@ qf_status qf_fx_chain_last(const qf_fx_chain *ch, qf_fx_pose *out)
         *out = ch->f.none.last;
         break;
     case QF_FILTER_SPFIR:
-        *out = ch->f.spfir.last;
+        *out = ch->f.spfir.fir.last;
         break;
     case QF_FILTER_EPFIR:
-        *out = ch->f.epfir.last;
+        *out = ch->f.epfir.fir.last;
         break;
     case QF_FILTER_DES:
         *out = ch->f.des.last;
@@ -174,9 +174,9 @@ static const qf_fx_guard *chain_guard(const qf_fx_chain *ch)
 {
     switch (ch->family) {
     case QF_FILTER_SPFIR:
-        return &ch->f.spfir.guard;
+        return &ch->f.spfir.fir.guard;
     case QF_FILTER_EPFIR:
-        return &ch->f.epfir.guard;
+        return &ch->f.epfir.fir.guard;
     case QF_FILTER_DES:
         return &ch->f.des.guard;
     case QF_FILTER_KALMAN:

@@ -3,6 +3,7 @@
 
 #include <math.h>
 
+#include "fx_fir_scaffold.h"
 #include "fx_inline.h"
 
 const qf_fx_spfir_settings qf_fx_spfir_defaults = QF_FIR_DEFAULTS_INIT;
@@ -15,7 +16,7 @@ static int to_fixed(float v, float limit, double one, int32_t *out)
     return 1;
 }
 
-qf_status qfi_fx_fir_kernel(const qf_spfir_settings *s, int32_t *a, int32_t *b, int *past,
+qf_status qfi_fx_fir_kernel(const qf_fir_settings *s, int32_t *a, int32_t *b, int *past,
                             int *future)
 {
     float af[QF_MAX_TAPS], bf[QF_MAX_TAPS];
@@ -50,64 +51,35 @@ qf_status qfi_fx_fir_kernel(const qf_spfir_settings *s, int32_t *a, int32_t *b, 
 qf_status qf_fx_spfir_init(qf_fx_spfir *f, const qf_fx_spfir_settings *settings)
 {
     if (!f) return QF_ERR_NULL;
-    const qf_fx_spfir_settings *s = settings ? settings : &qf_fx_spfir_defaults;
-    int past = 0, future = 0;
-    qf_status st = qfi_fx_fir_kernel(s, f->a, f->b, &past, &future);
-    if (st != QF_OK) return st;
-    st = qf_fx_guard_init(&f->guard, &s->guard);
+    const qf_status st =
+        qfi_fx_fir_init(&f->fir, settings ? settings : &qf_fx_spfir_defaults, f->a, f->b);
     if (st != QF_OK) return st;
     /* the mask sum fits Q3.28 in int32 when sum |b| pi/2 < 8 (every
      * displacement is a short-arc log, |omega| <= pi/2), with room for the
      * rounding of the 32 terms */
     float sum_b = 0.0f;
-    for (int k = 0; k < past + future; k++)
+    for (int k = 0; k < f->fir.n - 1; k++)
         sum_b += fabsf((float)f->b[k] / 536870912.0f);
     f->mask_sum32 = sum_b <= 5.0f;
-    f->taps16 = qfi_fx_taps16(f->a, past + future + 1);
-    f->past = past;
-    f->future = future;
-    f->n = past + future + 1;
     qf_fx_spfir_reset(f);
     return QF_OK;
 }
 
 /* the first sample held still (§3.2 warm-up): every displacement zero */
-/* the window length; QF_MAX_TAPS for an instance not initialised (a reset
- * before init must not write outside the rings) */
-static int ring_taps(const qf_fx_spfir *f)
-{
-    return f->n >= 1 && f->n <= QF_MAX_TAPS ? f->n : QF_MAX_TAPS;
-}
-
 static void restart_orientation(qf_fx_spfir *f, qf_fx_quat q)
 {
     const qf_fx_vec3 zero = {0, 0, 0};
-    for (int k = 0; k < 2 * ring_taps(f); k++) {
+    for (int k = 0; k < 2 * qfi_fx_fir_ring_taps(&f->fir); k++) {
         f->omega[k] = zero;
         f->q[k] = q;
     }
-    f->head = 0;
-    f->count = 1;
-    f->position_started = 0;
-}
-
-static void restart_position(qf_fx_spfir *f, qf_fx_pos p)
-{
-    for (int k = 0; k < 2 * ring_taps(f); k++)
-        f->p[k] = p;
-    f->position_started = 1;
 }
 
 void qf_fx_spfir_reset(qf_fx_spfir *f)
 {
     if (!f) return;
-    qf_fx_guard_reset(&f->guard);
+    qfi_fx_fir_reset(&f->fir, f->p);
     restart_orientation(f, QF_FX_QUAT_IDENTITY);
-    restart_position(f, qfi_fx_pos(0, 0, 0));
-    f->position_started = 0;
-    f->count = 0;
-    f->last.q = QF_FX_QUAT_IDENTITY;
-    f->last.p = qfi_fx_pos(0, 0, 0);
 }
 
 qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *out)
@@ -115,25 +87,16 @@ qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *o
     if (!f || !in || !out) return QF_ERR_NULL;
     qf_fx_quat q;
     qf_fx_pos p;
-    qf_status st = qf_fx_guard_admit(&f->guard, in, &q, &p);
+    const qf_status st = qfi_fx_fir_admit(&f->fir, in, &q, &p, out);
     if (st != QF_OK) {
-        if (st > QF_RESET_GAP) {
-            *out = f->last;
-            return st;
-        }
+        if (st > QF_RESET_GAP) return st;
         restart_orientation(f, q);
-        if (f->guard.has_position) restart_position(f, p);
-        f->last.q = q;
-        f->last.p = p;
-        *out = f->last;
-        return st == QF_WARMUP && f->n == 1 ? QF_OK : st;
+        return qfi_fx_fir_restart(&f->fir, f->p, q, p, st, out);
     }
-    const int n = f->n;
-    int h = f->head;
+    const int n = f->fir.n;
     /* omega = log(q_{i-1}^-1 q_i), eq. 3.3 (short arc: q is sign-aligned) */
-    const qf_fx_vec3 w = qfi_fx_log(qfi_fx_between_unit(f->q[h], q));
-    h = h + 1 == n ? 0 : h + 1;
-    f->head = h;
+    const qf_fx_vec3 w = qfi_fx_log(qfi_fx_between_unit(f->q[f->fir.head], q));
+    const int h = qfi_fx_fir_advance(&f->fir);
     f->omega[h] = f->omega[h + n] = w;
     f->q[h] = f->q[h + n] = q;
     /* eq. 3.12: sum over the last n-1 displacements with the mask b */
@@ -152,17 +115,8 @@ qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *o
         gain.y = qfi_fx_sat32(gy >> 29);
         gain.z = qfi_fx_sat32(gz >> 29);
     }
-    f->last.q = qfi_fx_mul_unit(f->q[h + 1 + f->past], qfi_fx_exp(gain));
-    if (f->guard.has_position) {
-        if (!f->position_started) restart_position(f, p);
-        f->p[h] = f->p[h + n] = p;
-        f->last.p = qfi_fx_pos_tap_sum(f->a, &f->p[h + 1], n, f->taps16);
-    } else {
-        f->last.p = p;
-    }
-    if (f->count < n) f->count++;
-    *out = f->last;
-    return f->count < n ? QF_WARMUP : QF_OK;
+    f->fir.last.q = qfi_fx_mul_unit(f->q[h + 1 + f->fir.past], qfi_fx_exp(gain));
+    return qfi_fx_fir_finish(&f->fir, f->p, f->a, h, p, out);
 }
 
 qf_status qf_fx_spfir_set(qf_fx_spfir_settings *s, const char *key, const char *value)

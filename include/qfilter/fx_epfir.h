@@ -9,6 +9,7 @@
 #define QFILTER_FX_EPFIR_H
 
 #include "qfilter/epfir.h"
+#include "qfilter/fx_fir.h"
 #include "qfilter/fx_guard.h"
 
 #ifdef __cplusplus
@@ -19,13 +20,10 @@ typedef qf_epfir_settings qf_fx_epfir_settings;
 extern const qf_fx_epfir_settings qf_fx_epfir_defaults;
 
 typedef struct qf_fx_epfir {
-    qf_fx_guard guard;
-    int past, future, n, head, count, position_started;
+    qf_fx_fir_state fir;
     int32_t a[QF_MAX_TAPS]; /* Q1.30 */
-    int taps16;             /* every a has zero low 16 bits: exact 2-MULS position sums */
     qf_fx_quat q[2 * QF_MAX_TAPS];
     qf_fx_pos p[2 * QF_MAX_TAPS];
-    qf_fx_pose last;
 } qf_fx_epfir;
 
 qf_status qf_fx_epfir_init(qf_fx_epfir *f, const qf_fx_epfir_settings *settings);

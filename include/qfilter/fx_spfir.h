@@ -16,6 +16,7 @@
 #ifndef QFILTER_FX_SPFIR_H
 #define QFILTER_FX_SPFIR_H
 
+#include "qfilter/fx_fir.h"
 #include "qfilter/fx_guard.h"
 #include "qfilter/spfir.h"
 
@@ -27,16 +28,13 @@ typedef qf_spfir_settings qf_fx_spfir_settings;
 extern const qf_fx_spfir_settings qf_fx_spfir_defaults;
 
 typedef struct qf_fx_spfir {
-    qf_fx_guard guard;
-    int past, future, n, head, count, position_started;
+    qf_fx_fir_state fir;
     int32_t a[QF_MAX_TAPS]; /* normalised kernel, Q1.30 */
     int32_t b[QF_MAX_TAPS]; /* offset mask (eq. 3.10), Q2.29 */
     int mask_sum32;         /* sum |b| <= 5: the mask sum fits int32 (set at init) */
-    int taps16;             /* every a has zero low 16 bits: exact 2-MULS position sums */
     qf_fx_vec3 omega[2 * QF_MAX_TAPS];
     qf_fx_quat q[2 * QF_MAX_TAPS];
     qf_fx_pos p[2 * QF_MAX_TAPS];
-    qf_fx_pose last;
 } qf_fx_spfir;
 
 qf_status qf_fx_spfir_init(qf_fx_spfir *f, const qf_fx_spfir_settings *settings);
@@ -46,7 +44,7 @@ qf_status qf_fx_spfir_set(qf_fx_spfir_settings *s, const char *key, const char *
 
 /* Internal, shared with fx_epfir: the kernel a (and optionally the mask b)
  * of FIR settings in Q1.30 under the bounds above. */
-qf_status qfi_fx_fir_kernel(const qf_spfir_settings *s, int32_t *a, int32_t *b, int *past,
+qf_status qfi_fx_fir_kernel(const qf_fir_settings *s, int32_t *a, int32_t *b, int *past,
                             int *future);
 
 #ifdef __cplusplus

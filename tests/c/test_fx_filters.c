@@ -216,7 +216,7 @@ static void test_family_api(void **state)
     assert_int_equal(qf_fx_spfir_set(&s, "binomial", "6"), QF_OK);
     assert_int_equal(qf_fx_spfir_set(&s, "nonsense", "1"), QF_ERR_PARAM);
     assert_int_equal(qf_fx_spfir_init(&sp, &s), QF_OK);
-    assert_int_equal(sp.n, 7);
+    assert_int_equal(sp.fir.n, 7);
     assert_int_equal(sp.a[3], (int32_t)lrint(20.0 / 64.0 * 1073741824.0));
     qf_fx_des d;
     assert_int_equal(qf_fx_des_init(&d, NULL), QF_OK);
