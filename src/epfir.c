@@ -18,8 +18,9 @@ qf_status qf_epfir_init(qf_epfir *f, const qf_epfir_settings *settings)
 /* Virtual history for a (re)start: the first sample held still. The
  * virtual samples weigh in the kernel sum like real ones, so the ring in
  * use is filled, and only it: 2n entries, not the capacity. */
-static void restart_orientation(qf_epfir *f, qf_quat q)
+static void restart_orientation(void *self, qf_quat q)
 {
+    qf_epfir *f = self;
     for (int k = 0; k < 2 * f->fir.n; k++)
         f->q[k] = qfi_lane4_quat(q);
 }
@@ -31,27 +32,27 @@ void qf_epfir_reset(qf_epfir *f)
     restart_orientation(f, QF_QUAT_IDENTITY);
 }
 
-qf_status qf_epfir_step(qf_epfir *f, const qf_sample *in, qf_pose *out)
+/* §3.3 on a steady sample q */
+static int kernel(void *self, qf_quat q)
 {
-    if (!f || !in || !out) return QF_ERR_NULL;
-    qf_sample s;
-    const qf_status st = qfi_fir_admit(&f->fir, in, &s, out);
-    if (st != QF_OK) {
-        if (st > QF_RESET_GAP) return st;
-        restart_orientation(f, s.q);
-        return qfi_fir_restart(&f->fir, f->p, &s, st, out);
-    }
+    qf_epfir *f = self;
     const int n = f->fir.n;
     const int h = qfi_fir_advance(&f->fir);
-    /* s.q is sign-aligned with its predecessor by the guard (§3.2), so the
+    /* q is sign-aligned with its predecessor by the guard (§3.2), so the
      * window lies in one hemisphere for motion below 90 degrees a step */
-    f->q[h] = f->q[h + n] = qfi_lane4_quat(s.q);
+    f->q[h] = f->q[h + n] = qfi_lane4_quat(q);
     qf_quat sum = qfi_quat_lane4(qfi_lane4_weighted_sum(f->a4, &f->q[h + 1], n));
     float norm2 = qfi_dot(sum, sum);
     /* renormalisation (§3.3); a near-zero sum has no direction */
     f->fir.last.q = norm2 >= 1e-12f ? qfi_scale(sum, 1.0f / sqrtf(norm2))
                                     : qfi_quat_lane4(f->q[h + 1 + f->fir.past]);
-    return qfi_fir_finish(&f->fir, f->p, f->a4, h, s.p, out);
+    return h;
+}
+
+qf_status qf_epfir_step(qf_epfir *f, const qf_sample *in, qf_pose *out)
+{
+    if (!f) return QF_ERR_NULL;
+    return qfi_fir_step(f, &f->fir, f->p, f->a4, in, out, restart_orientation, kernel);
 }
 
 qf_status qf_epfir_set(qf_epfir_settings *s, const char *key, const char *value)

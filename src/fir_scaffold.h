@@ -7,15 +7,12 @@
  * window (fir_positions.h: the kernel a over a ring of positions) is the
  * scaffold's too.
  *
- *     qf_status st = qfi_fir_admit(&f->fir, in, &s, out);
- *     if (st != QF_OK) {
- *         if (st > QF_RESET_GAP) return st;        (rejected: *out = last)
- *         ...the family's own virtual history for s.q...
- *         return qfi_fir_restart(&f->fir, f->p, &s, st, out);
- *     }
- *     const int h = qfi_fir_advance(&f->fir);
- *     ...kernel: f->fir.last.q from the window ending at h...
- *     return qfi_fir_finish(&f->fir, f->p, f->a4, h, s.p, out);
+ * A family supplies two functions of its own state and the scaffold runs
+ * the step (qfi_fir_step, inlined: the calls through the two pointers are
+ * direct calls the compiler inlines):
+ *     restart(f, q)    its virtual history for a (re)start on q;
+ *     kernel(f, q)     a steady sample q: advance the ring (qfi_fir_advance),
+ *                      set f->fir.last.q, return the new head.
  */
 #ifndef QFILTER_FIR_SCAFFOLD_H
 #define QFILTER_FIR_SCAFFOLD_H
@@ -90,6 +87,9 @@ static inline qf_status qfi_fir_restart(qf_fir_state *w, qf_lane4 *p_ring, const
     return st == QF_WARMUP && w->n == 1 ? QF_OK : st;
 }
 
+typedef void (*qfi_fir_restart_fn)(void *f, qf_quat q);
+typedef int (*qfi_fir_kernel_fn)(void *f, qf_quat q);
+
 /* The slot the new sample goes to: the head, one on. */
 static inline int qfi_fir_advance(qf_fir_state *w)
 {
@@ -113,6 +113,24 @@ static inline qf_status qfi_fir_finish(qf_fir_state *w, qf_lane4 *p_ring, const 
     if (w->count < n) w->count++;
     *out = w->last;
     return w->count < n ? QF_WARMUP : QF_OK;
+}
+
+/* One step: admit; rejected: hold the previous output; start or reset:
+ * restart; steady: the family's kernel, then the position half. */
+static inline qf_status qfi_fir_step(void *f, qf_fir_state *w, qf_lane4 *p_ring, const qf_lane4 *a4,
+                                     const qf_sample *in, qf_pose *out, qfi_fir_restart_fn restart,
+                                     qfi_fir_kernel_fn kernel)
+{
+    if (!in || !out) return QF_ERR_NULL;
+    qf_sample s;
+    const qf_status st = qfi_fir_admit(w, in, &s, out);
+    if (st != QF_OK) {
+        if (st > QF_RESET_GAP) return st;
+        restart(f, s.q);
+        return qfi_fir_restart(w, p_ring, &s, st, out);
+    }
+    const int h = kernel(f, s.q);
+    return qfi_fir_finish(w, p_ring, a4, h, s.p, out);
 }
 
 #endif

@@ -27,8 +27,9 @@ qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings)
  * filled: the step reads only entries written since the restart (count of
  * them) and takes the virtual ones as zero displacements and q_start, so a
  * restart costs a few stores whatever the kernel length. */
-static void restart_orientation(qf_spfir *f, qf_quat q)
+static void restart_orientation(void *self, qf_quat q)
 {
+    qf_spfir *f = self;
     f->q[0] = f->q[f->fir.n] = q; /* both copies of slot 0 (the head) */
     f->q_start = q;
 }
@@ -41,23 +42,17 @@ void qf_spfir_reset(qf_spfir *f)
     f->gain = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
 }
 
-qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
+/* eq. 3.10-3.12 on a steady sample q */
+static int kernel(void *self, qf_quat q)
 {
-    if (!f || !in || !out) return QF_ERR_NULL;
-    qf_sample s;
-    const qf_status st = qfi_fir_admit(&f->fir, in, &s, out);
-    if (st != QF_OK) {
-        if (st > QF_RESET_GAP) return st;
-        restart_orientation(f, s.q);
-        return qfi_fir_restart(&f->fir, f->p, &s, st, out);
-    }
+    qf_spfir *f = self;
     const int n = f->fir.n;
     /* newest displacement omega = log(q_{i-1}^-1 q_i) (eq. 3.3); the guard
      * sign-aligned q_i, so this is the short arc */
-    const qf_lane4 w = qfi_lane4_vec3(qfi_log_small(qfi_between(f->q[f->fir.head], s.q)));
+    const qf_lane4 w = qfi_lane4_vec3(qfi_log_small(qfi_between(f->q[f->fir.head], q)));
     const int h = qfi_fir_advance(&f->fir);
     f->omega[h] = f->omega[h + n] = w;
-    f->q[h] = f->q[h + n] = s.q;
+    f->q[h] = f->q[h + n] = q;
     /* gain on the centre sample, eq. 3.12: the window [h+1, h+n] holds
      * omega_{i-n} .. omega_{i-1}; the mask b_{-L..R-1} covers the last n-1.
      * Of those, the newest `written` were computed since the restart; the
@@ -71,7 +66,13 @@ qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
      * reach back to it */
     const qf_quat centre = f->fir.past + count + 1 >= n ? f->q[h + 1 + f->fir.past] : f->q_start;
     f->fir.last.q = qfi_mul(centre, qfi_exp_small(qfi_vec3_lane4(f->gain)));
-    return qfi_fir_finish(&f->fir, f->p, f->a4, h, s.p, out);
+    return h;
+}
+
+qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
+{
+    if (!f) return QF_ERR_NULL;
+    return qfi_fir_step(f, &f->fir, f->p, f->a4, in, out, restart_orientation, kernel);
 }
 
 qf_status qf_spfir_set(qf_spfir_settings *s, const char *key, const char *value)
