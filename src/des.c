@@ -41,6 +41,7 @@
 #include <float.h>
 
 #include "parse.h"
+#include "des_plan.h"
 #include "guard_inline.h"
 #include "lane4.h"
 
@@ -48,33 +49,24 @@
  * the fourth (input 0, its states stay 0 for ever) is left out. */
 #define POSITION_LANES (QFI_LANE4_SIMD ? 4 : 3)
 
-#define QF_DES_MAX_TAU 64.0f
 /* |qhat|^2 below (1e-6)^2 counts as degenerate */
 #define QF_DES_MIN_NORM2 1e-12f
 
 const qf_des_settings qf_des_defaults = {0.3f, 1.0f, QF_INTERP_SLERP, QF_GUARD_DEFAULTS_INIT};
 
-static int settings_valid(const qf_des_settings *s)
-{
-    return s->alpha > 0.0f && s->alpha < 1.0f && s->tau >= 0.0f && s->tau <= QF_DES_MAX_TAU &&
-           (s->interp == QF_INTERP_SLERP || s->interp == QF_INTERP_LERP);
-}
-
 qf_status qf_des_init(qf_des *f, const qf_des_settings *settings)
 {
     if (!f) return QF_ERR_NULL;
     const qf_des_settings *s = settings ? settings : &qf_des_defaults;
-    if (!settings_valid(s)) return QF_ERR_PARAM;
+    if (!qfi_des_settings_valid(s)) return QF_ERR_PARAM;
     qf_status st = qf_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
     f->settings = *s;
-    /* gains in double: k grows without bound as alpha -> 1 */
-    double k = (double)s->alpha / (1.0 - (double)s->alpha);
-    double lo = floor((double)s->tau), hi = ceil((double)s->tau);
-    f->gain_lo = (float)(1.0 + lo * k);
-    f->gain_hi = (float)(1.0 + hi * k);
-    f->gain_pos = (float)(1.0 + (double)s->tau * k);
-    f->rho = (float)((double)s->tau - lo);
+    const qfi_des_plan plan = qfi_des_plan_make(s);
+    f->gain_lo = (float)plan.gain_lo;
+    f->gain_hi = (float)plan.gain_hi;
+    f->gain_pos = (float)plan.gain_pos;
+    f->rho = (float)plan.rho;
     qf_des_reset(f);
     return QF_OK;
 }
@@ -206,7 +198,7 @@ qf_status qf_des_set(qf_des_settings *s, const char *key, const char *value)
     } else {
         return QF_ERR_PARAM;
     }
-    if (!settings_valid(&t)) return QF_ERR_PARAM;
+    if (!qfi_des_settings_valid(&t)) return QF_ERR_PARAM;
     *s = t;
     return QF_OK;
 }

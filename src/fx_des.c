@@ -3,6 +3,7 @@
 
 #include <math.h>
 
+#include "des_plan.h"
 #include "fx_inline.h"
 
 const qf_fx_des_settings qf_fx_des_defaults = {0.3f, 1.0f, QF_INTERP_SLERP, QF_GUARD_DEFAULTS_INIT};
@@ -11,22 +12,19 @@ qf_status qf_fx_des_init(qf_fx_des *f, const qf_fx_des_settings *settings)
 {
     if (!f) return QF_ERR_NULL;
     const qf_des_settings *s = settings ? settings : &qf_fx_des_defaults;
-    /* the float family's validation: every accepted setting fits the formats */
-    qf_des tmp;
-    qf_status st = qf_des_init(&tmp, s);
-    if (st != QF_OK) return st;
-    st = qf_fx_guard_init(&f->guard, &s->guard);
+    /* the float family's rules: every accepted setting fits the formats */
+    if (!qfi_des_settings_valid(s)) return QF_ERR_PARAM;
+    qf_status st = qf_fx_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
     f->settings = *s;
-    const double a = (double)s->alpha, k = a / (1.0 - a);
-    const double lo = floor((double)s->tau), hi = ceil((double)s->tau);
-    f->alpha = (int32_t)lrint(a * 1073741824.0);
+    const qfi_des_plan plan = qfi_des_plan_make(s);
+    f->alpha = (int32_t)lrint((double)s->alpha * 1073741824.0);
     f->beta = QF_FX_ONE - f->alpha;
-    f->gain_lo = (int64_t)llrint((1.0 + lo * k) * 1073741824.0);
-    f->gain_hi = (int64_t)llrint((1.0 + hi * k) * 1073741824.0);
-    f->gain_pos = (int64_t)llrint((1.0 + (double)s->tau * k) * 1073741824.0);
-    f->rho_q24 = (int32_t)lrint(((double)s->tau - lo) * 16777216.0);
-    f->rho_q30 = (int32_t)lrint(((double)s->tau - lo) * 1073741824.0);
+    f->gain_lo = (int64_t)llrint(plan.gain_lo * 1073741824.0);
+    f->gain_hi = (int64_t)llrint(plan.gain_hi * 1073741824.0);
+    f->gain_pos = (int64_t)llrint(plan.gain_pos * 1073741824.0);
+    f->rho_q24 = (int32_t)lrint(plan.rho * 16777216.0);
+    f->rho_q30 = (int32_t)lrint(plan.rho * 1073741824.0);
     qf_fx_des_reset(f);
     return QF_OK;
 }

@@ -14,10 +14,8 @@ qf_status qf_fx_kalman_init(qf_fx_kalman *f, const qf_fx_kalman_settings *settin
 {
     if (!f) return QF_ERR_NULL;
     const qf_kalman_settings *s = settings ? settings : &qf_fx_kalman_defaults;
-    qf_kalman tmp; /* the float family's validation */
-    qf_status st = qf_kalman_init(&tmp, s);
-    if (st != QF_OK) return st;
-    st = qf_fx_guard_init(&f->guard, &s->guard);
+    if (!qfi_kalman_settings_valid(s)) return QF_ERR_PARAM; /* the float family's rules */
+    qf_status st = qf_fx_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
     f->settings = *s;
     f->tau_v_q24 = (int32_t)lrint((double)s->tau * 16777216.0);

@@ -4,6 +4,7 @@
 #include <math.h>
 
 #include "fx_recip.h"
+#include "oneeuro_plan.h"
 
 const qf_fx_oneeuro_settings qf_fx_oneeuro_defaults = {1.0f, 30.0f, 1.0f, 500.0f,
                                                        QF_GUARD_DEFAULTS_INIT};
@@ -38,11 +39,9 @@ qf_status qf_fx_oneeuro_init(qf_fx_oneeuro *f, const qf_fx_oneeuro_settings *set
 {
     if (!f) return QF_ERR_NULL;
     const qf_oneeuro_settings *s = settings ? settings : &qf_fx_oneeuro_defaults;
-    /* the float family's validation; every accepted setting is representable */
-    qf_oneeuro tmp;
-    qf_status st = qf_oneeuro_init(&tmp, s);
-    if (st != QF_OK) return st;
-    st = qf_fx_guard_init(&f->guard, &s->guard);
+    /* the float family's rules; every accepted setting is representable */
+    if (!qfi_oneeuro_settings_valid(s)) return QF_ERR_PARAM;
+    qf_status st = qf_fx_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
     f->settings = *s;
     /* r = 2π f dt with dt in ns: 2π f 1e-9 per ns */

@@ -43,29 +43,16 @@
  * the fourth (z = 0, its states stay 0 for ever) is left out. */
 #define POSITION_LANES (QFI_LANE4_SIMD ? 4 : 3)
 
-#define QF_KALMAN_MAX_TAU 64.0f
-/* Noise magnitudes are kept far from float under/overflow: P stays within a
- * few orders of magnitude of them. */
-#define QF_KALMAN_MIN_NOISE 1e-12f
-#define QF_KALMAN_MAX_NOISE 1e12f
 #define QF_KALMAN_MIN_NORM2 1e-12f
 
 const qf_kalman_settings qf_kalman_defaults = {QF_KALMAN_CV, 1e-3f, 1e-1f, 0.0f,
                                                QF_GUARD_DEFAULTS_INIT};
 
-static int noise_valid(float v) { return v >= QF_KALMAN_MIN_NOISE && v <= QF_KALMAN_MAX_NOISE; }
-
-static int settings_valid(const qf_kalman_settings *s)
-{
-    return (s->model == QF_KALMAN_CV || s->model == QF_KALMAN_CA) && noise_valid(s->process) &&
-           noise_valid(s->measure) && s->tau >= 0.0f && s->tau <= QF_KALMAN_MAX_TAU;
-}
-
 qf_status qf_kalman_init(qf_kalman *f, const qf_kalman_settings *settings)
 {
     if (!f) return QF_ERR_NULL;
     const qf_kalman_settings *s = settings ? settings : &qf_kalman_defaults;
-    if (!settings_valid(s)) return QF_ERR_PARAM;
+    if (!qfi_kalman_settings_valid(s)) return QF_ERR_PARAM;
     qf_status st = qf_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
     f->settings = *s;
@@ -194,7 +181,7 @@ qf_status qf_kalman_step(qf_kalman *f, const qf_sample *in, qf_pose *out)
 static qf_status set_noise(const char *value, float *out)
 {
     float v;
-    if (qfp_float(value, &v) != QF_OK || !noise_valid(v)) return QF_ERR_PARAM;
+    if (qfp_float(value, &v) != QF_OK || !qfi_kalman_noise_valid(v)) return QF_ERR_PARAM;
     *out = v;
     return QF_OK;
 }
@@ -215,7 +202,7 @@ qf_status qf_kalman_set(qf_kalman_settings *s, const char *key, const char *valu
     if (qfp_eq(key, "measure")) return set_noise(value, &s->measure);
     if (qfp_eq(key, "tau")) {
         float v;
-        if (qfp_float(value, &v) != QF_OK || !(v >= 0.0f && v <= QF_KALMAN_MAX_TAU))
+        if (qfp_float(value, &v) != QF_OK || !(v >= 0.0f && v <= QFI_KALMAN_MAX_TAU))
             return QF_ERR_PARAM;
         s->tau = v;
         return QF_OK;

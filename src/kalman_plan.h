@@ -3,13 +3,32 @@
  * Internal: the Kalman family's plan, the part that does not depend on the
  * number type of the states: the shared covariance recursion on the
  * per-component block P1 (kalman.c's header comment derives it) and its
- * start value. Both builds run it in float, so the float filter (kalman.c)
+ * start value, and the settings rules. Both builds run it in float, so the float filter (kalman.c)
  * and the fixed-point one (fx_kalman.c) compute bit-identical gains.
  */
 #ifndef QFILTER_KALMAN_PLAN_H
 #define QFILTER_KALMAN_PLAN_H
 
 #include "qfilter/kalman.h"
+
+#define QFI_KALMAN_MAX_TAU 64.0f
+/* Noise magnitudes are kept far from float under/overflow: P stays within a
+ * few orders of magnitude of them. */
+#define QFI_KALMAN_MIN_NOISE 1e-12f
+#define QFI_KALMAN_MAX_NOISE 1e12f
+
+static inline int qfi_kalman_noise_valid(float v)
+{
+    return v >= QFI_KALMAN_MIN_NOISE && v <= QFI_KALMAN_MAX_NOISE;
+}
+
+/* The settings rules of both builds. */
+static inline int qfi_kalman_settings_valid(const qf_kalman_settings *s)
+{
+    return (s->model == QF_KALMAN_CV || s->model == QF_KALMAN_CA) &&
+           qfi_kalman_noise_valid(s->process) && qfi_kalman_noise_valid(s->measure) &&
+           s->tau >= 0.0f && s->tau <= QFI_KALMAN_MAX_TAU;
+}
 
 /* P1 = measure·I: cv (p00, p01, p11) in P[0..2], ca (p00, p01, p02, p11,
  * p12, p22) in P[0..5]; the unused entries of cv zero. */

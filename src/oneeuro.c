@@ -4,6 +4,7 @@
 #include <float.h>
 
 #include "guard_inline.h"
+#include "oneeuro_plan.h"
 #include "parse.h"
 #include "quat_fast.h"
 
@@ -27,8 +28,6 @@
  */
 const qf_oneeuro_settings qf_oneeuro_defaults = {1.0f, 30.0f, 1.0f, 500.0f, QF_GUARD_DEFAULTS_INIT};
 
-/* Largest accepted cutoff: finite and far beyond any sample rate. */
-#define QFI_MAX_CUTOFF_HZ 1.0e30f
 /* Cap of r = 2π f dt in alpha: above it alpha rounds to 1 in float anyway,
  * and the cap turns an overflowing r (huge beta·speed, dt of days) into 1
  * instead of inf/inf. */
@@ -39,20 +38,11 @@ const qf_oneeuro_settings qf_oneeuro_defaults = {1.0f, 30.0f, 1.0f, 500.0f, QF_G
  * near FLT_MAX, 1 ns apart) reach it. */
 #define QFI_MAX_SPEED 1.0e18f
 
-static int cutoff_ok(float hz) { return hz > 0.0f && hz <= QFI_MAX_CUTOFF_HZ; }
-static int beta_ok(float b) { return b >= 0.0f && b <= 3.0e38f; }
-
-static int settings_ok(const qf_oneeuro_settings *s)
-{
-    return cutoff_ok(s->min_cutoff_hz) && cutoff_ok(s->d_cutoff_hz) && beta_ok(s->beta) &&
-           beta_ok(s->beta_position);
-}
-
 qf_status qf_oneeuro_init(qf_oneeuro *f, const qf_oneeuro_settings *settings)
 {
     if (!f) return QF_ERR_NULL;
     const qf_oneeuro_settings *s = settings ? settings : &qf_oneeuro_defaults;
-    if (!settings_ok(s)) return QF_ERR_PARAM;
+    if (!qfi_oneeuro_settings_valid(s)) return QF_ERR_PARAM;
     qf_status st = qf_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
     f->min_cutoff_hz = s->min_cutoff_hz;
@@ -182,9 +172,9 @@ static qf_status set_checked(float *dst, const char *value, int (*ok)(float))
 qf_status qf_oneeuro_set(qf_oneeuro_settings *s, const char *key, const char *value)
 {
     if (!s || !key || !value) return QF_ERR_NULL;
-    if (qfp_eq(key, "min_cutoff")) return set_checked(&s->min_cutoff_hz, value, cutoff_ok);
-    if (qfp_eq(key, "beta")) return set_checked(&s->beta, value, beta_ok);
-    if (qfp_eq(key, "d_cutoff")) return set_checked(&s->d_cutoff_hz, value, cutoff_ok);
-    if (qfp_eq(key, "beta_position")) return set_checked(&s->beta_position, value, beta_ok);
+    if (qfp_eq(key, "min_cutoff")) return set_checked(&s->min_cutoff_hz, value, qfi_oneeuro_cutoff_ok);
+    if (qfp_eq(key, "beta")) return set_checked(&s->beta, value, qfi_oneeuro_beta_ok);
+    if (qfp_eq(key, "d_cutoff")) return set_checked(&s->d_cutoff_hz, value, qfi_oneeuro_cutoff_ok);
+    if (qfp_eq(key, "beta_position")) return set_checked(&s->beta_position, value, qfi_oneeuro_beta_ok);
     return QF_ERR_PARAM;
 }
