@@ -172,9 +172,11 @@ static qf_status set_checked(float *dst, const char *value, int (*ok)(float))
 qf_status qf_oneeuro_set(qf_oneeuro_settings *s, const char *key, const char *value)
 {
     if (!s || !key || !value) return QF_ERR_NULL;
-    if (qfp_eq(key, "min_cutoff")) return set_checked(&s->min_cutoff_hz, value, qfi_oneeuro_cutoff_ok);
+    if (qfp_eq(key, "min_cutoff"))
+        return set_checked(&s->min_cutoff_hz, value, qfi_oneeuro_cutoff_ok);
     if (qfp_eq(key, "beta")) return set_checked(&s->beta, value, qfi_oneeuro_beta_ok);
     if (qfp_eq(key, "d_cutoff")) return set_checked(&s->d_cutoff_hz, value, qfi_oneeuro_cutoff_ok);
-    if (qfp_eq(key, "beta_position")) return set_checked(&s->beta_position, value, qfi_oneeuro_beta_ok);
+    if (qfp_eq(key, "beta_position"))
+        return set_checked(&s->beta_position, value, qfi_oneeuro_beta_ok);
     return QF_ERR_PARAM;
 }
