@@ -268,7 +268,7 @@ deps-build:
 	$(call install_missing,$(BUILD_PKGS))
 
 test: deps
-	$(MAKE) --no-print-directory check-spdx
+	$(MAKE) --no-print-directory check-spdx check-registry
 	$(MAKE) --no-print-directory lib
 	$(MAKE) --no-print-directory test-install
 	$(MAKE) --no-print-directory test-cmake test-firmware-guide
@@ -336,7 +336,7 @@ PC_CFLAGS := $(QF_RESULT_FLAGS) $(QF_CAPS)
 install: lib tools
 	install -d $(DESTDIR)$(PREFIX)/include/qfilter $(DESTDIR)$(PREFIX)/lib/pkgconfig \
 	  $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/doc/qfilter
-	install -m 644 include/qfilter/*.h include/qfilter/families.def $(DESTDIR)$(PREFIX)/include/qfilter/
+	install -m 644 include/qfilter/*.h include/qfilter/*.def $(DESTDIR)$(PREFIX)/include/qfilter/
 	install -m 644 $(BUILD)/libqfilter.a $(DESTDIR)$(PREFIX)/lib/libqfilter.a
 	install -m 755 $(BUILD)/libqfilter.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/libqfilter.so.$(VERSION)
 	ln -sf libqfilter.so.$(VERSION) $(DESTDIR)$(PREFIX)/lib/$(SONAME)
@@ -350,7 +350,7 @@ install: lib tools
 	  "(system prefixes) or link them with -Wl,-rpath,$(PREFIX)/lib"
 
 uninstall:
-	rm -f $(addprefix $(DESTDIR)$(PREFIX)/include/qfilter/,$(notdir $(wildcard include/qfilter/*.h)) families.def)
+	rm -f $(addprefix $(DESTDIR)$(PREFIX)/include/qfilter/,$(notdir $(wildcard include/qfilter/*.h include/qfilter/*.def)))
 	-rmdir $(DESTDIR)$(PREFIX)/include/qfilter 2>/dev/null
 	rm -f $(DESTDIR)$(PREFIX)/lib/libqfilter.a $(DESTDIR)$(PREFIX)/lib/libqfilter.so \
 	      $(DESTDIR)$(PREFIX)/lib/$(SONAME) $(DESTDIR)$(PREFIX)/lib/libqfilter.so.$(VERSION) \
@@ -379,10 +379,14 @@ test-firmware-guide: lib venv
 	QFILTER_LIB=$(abspath $(BUILD)/libqfilter.so) sh tests/firmware_guide.sh $(BUILD)/fwguide \
 	  $(VPY) $(BUILD)/libqfilter.so $(BUILD)/libqfilter.a
 
-# a tracked source file without an SPDX line fails (not in `make test` yet)
-.PHONY: check-spdx
+# a tracked source file without an SPDX line fails
+.PHONY: check-spdx check-registry
 check-spdx:
 	sh tests/check_spdx.sh
+
+# the registry (families.def, fx_families.def) against each family's files and includes
+check-registry:
+	sh tests/check_registry.sh
 
 # ---- lint, coverage ----------------------------------------------------------
 LINT_FILES := $(wildcard src/*.c src/*.h include/qfilter/*.h tests/c/*.c tests/c/*.h tests/bench/*.c \

@@ -7,8 +7,14 @@
 
 int qf_fx_family_supported(qf_family family)
 {
-    return family == QF_FILTER_NONE || family == QF_FILTER_SPFIR || family == QF_FILTER_EPFIR ||
-           family == QF_FILTER_DES || family == QF_FILTER_KALMAN || family == QF_FILTER_ONEEURO;
+    switch (family) {
+#define QF_FX_FAMILY(name, NAME, state) case QF_FILTER_##NAME:
+#include "qfilter/fx_families.def"
+#undef QF_FX_FAMILY
+        return 1;
+    default:
+        return 0;
+    }
 }
 
 qf_status(qf_fx_chain_init)(qf_fx_chain *ch, const qf_config *c)
@@ -19,42 +25,15 @@ qf_status(qf_fx_chain_init)(qf_fx_chain *ch, const qf_config *c)
     ch->family = c->family;
     ch->predict = c->predict;
     switch (c->family) {
-    case QF_FILTER_NONE: {
-        qf_none_settings s = c->s.none;
-        s.guard = c->guard;
-        st = qf_fx_none_init(&ch->f.none, &s);
-        break;
+#define QF_FX_FAMILY(name, NAME, state)                                                            \
+    case QF_FILTER_##NAME: {                                                                       \
+        qf_fx_##name##_settings s = c->s.name;                                                     \
+        s.guard = c->guard;                                                                        \
+        st = qf_fx_##name##_init(&ch->f.name, &s);                                                 \
+        break;                                                                                     \
     }
-    case QF_FILTER_SPFIR: {
-        qf_spfir_settings s = c->s.spfir;
-        s.guard = c->guard;
-        st = qf_fx_spfir_init(&ch->f.spfir, &s);
-        break;
-    }
-    case QF_FILTER_EPFIR: {
-        qf_epfir_settings s = c->s.epfir;
-        s.guard = c->guard;
-        st = qf_fx_epfir_init(&ch->f.epfir, &s);
-        break;
-    }
-    case QF_FILTER_DES: {
-        qf_des_settings s = c->s.des;
-        s.guard = c->guard;
-        st = qf_fx_des_init(&ch->f.des, &s);
-        break;
-    }
-    case QF_FILTER_KALMAN: {
-        qf_kalman_settings s = c->s.kalman;
-        s.guard = c->guard;
-        st = qf_fx_kalman_init(&ch->f.kalman, &s);
-        break;
-    }
-    case QF_FILTER_ONEEURO: {
-        qf_oneeuro_settings s = c->s.oneeuro;
-        s.guard = c->guard;
-        st = qf_fx_oneeuro_init(&ch->f.oneeuro, &s);
-        break;
-    }
+#include "qfilter/fx_families.def"
+#undef QF_FX_FAMILY
     default:
         break;
     }
@@ -81,24 +60,12 @@ void qf_fx_chain_reset(qf_fx_chain *ch)
 {
     if (!ch) return;
     switch (ch->family) {
-    case QF_FILTER_NONE:
-        qf_fx_none_reset(&ch->f.none);
+#define QF_FX_FAMILY(name, NAME, state)                                                            \
+    case QF_FILTER_##NAME:                                                                         \
+        qf_fx_##name##_reset(&ch->f.name);                                                         \
         break;
-    case QF_FILTER_SPFIR:
-        qf_fx_spfir_reset(&ch->f.spfir);
-        break;
-    case QF_FILTER_EPFIR:
-        qf_fx_epfir_reset(&ch->f.epfir);
-        break;
-    case QF_FILTER_DES:
-        qf_fx_des_reset(&ch->f.des);
-        break;
-    case QF_FILTER_KALMAN:
-        qf_fx_kalman_reset(&ch->f.kalman);
-        break;
-    case QF_FILTER_ONEEURO:
-        qf_fx_oneeuro_reset(&ch->f.oneeuro);
-        break;
+#include "qfilter/fx_families.def"
+#undef QF_FX_FAMILY
     default:
         break;
     }
@@ -108,18 +75,11 @@ void qf_fx_chain_reset(qf_fx_chain *ch)
 static qf_status family_step(qf_fx_chain *ch, const qf_fx_sample *in, qf_fx_pose *out)
 {
     switch (ch->family) {
-    case QF_FILTER_NONE:
-        return qf_fx_none_step(&ch->f.none, in, out);
-    case QF_FILTER_SPFIR:
-        return qf_fx_spfir_step(&ch->f.spfir, in, out);
-    case QF_FILTER_EPFIR:
-        return qf_fx_epfir_step(&ch->f.epfir, in, out);
-    case QF_FILTER_DES:
-        return qf_fx_des_step(&ch->f.des, in, out);
-    case QF_FILTER_KALMAN:
-        return qf_fx_kalman_step(&ch->f.kalman, in, out);
-    case QF_FILTER_ONEEURO:
-        return qf_fx_oneeuro_step(&ch->f.oneeuro, in, out);
+#define QF_FX_FAMILY(name, NAME, state)                                                            \
+    case QF_FILTER_##NAME:                                                                         \
+        return qf_fx_##name##_step(&ch->f.name, in, out);
+#include "qfilter/fx_families.def"
+#undef QF_FX_FAMILY
     default:
         return QF_ERR_PARAM;
     }
@@ -146,24 +106,12 @@ qf_status qf_fx_chain_last(const qf_fx_chain *ch, qf_fx_pose *out)
         return QF_OK;
     }
     switch (ch->family) {
-    case QF_FILTER_NONE:
-        *out = ch->f.none.last;
+#define QF_FX_FAMILY(name, NAME, state)                                                            \
+    case QF_FILTER_##NAME:                                                                         \
+        *out = ch->f.name.state last;                                                              \
         break;
-    case QF_FILTER_SPFIR:
-        *out = ch->f.spfir.fir.last;
-        break;
-    case QF_FILTER_EPFIR:
-        *out = ch->f.epfir.fir.last;
-        break;
-    case QF_FILTER_DES:
-        *out = ch->f.des.last;
-        break;
-    case QF_FILTER_KALMAN:
-        *out = ch->f.kalman.last;
-        break;
-    case QF_FILTER_ONEEURO:
-        *out = ch->f.oneeuro.last;
-        break;
+#include "qfilter/fx_families.def"
+#undef QF_FX_FAMILY
     default:
         return QF_ERR_PARAM;
     }
@@ -173,16 +121,11 @@ qf_status qf_fx_chain_last(const qf_fx_chain *ch, qf_fx_pose *out)
 static const qf_fx_guard *chain_guard(const qf_fx_chain *ch)
 {
     switch (ch->family) {
-    case QF_FILTER_SPFIR:
-        return &ch->f.spfir.fir.guard;
-    case QF_FILTER_EPFIR:
-        return &ch->f.epfir.fir.guard;
-    case QF_FILTER_DES:
-        return &ch->f.des.guard;
-    case QF_FILTER_KALMAN:
-        return &ch->f.kalman.guard;
-    case QF_FILTER_ONEEURO:
-        return &ch->f.oneeuro.guard;
+#define QF_FX_FAMILY(name, NAME, state)                                                            \
+    case QF_FILTER_##NAME:                                                                         \
+        return &ch->f.name.state guard;
+#include "qfilter/fx_families.def"
+#undef QF_FX_FAMILY
     default:
         return &ch->f.none.guard;
     }

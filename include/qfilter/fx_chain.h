@@ -3,9 +3,9 @@
  * The fixed-point chain: guard -> smoother -> optional predictor, like
  * qf_chain (qfilter/chain.h) and selected by the same settings text: parse
  * with qf_config_parse() and pass the qf_config here; init converts the
- * settings to the fixed-point formats once. Families: none, spfir, epfir,
- * des, kalman, oneeuro (its adaptive cutoff by a per-sample reciprocal with
- * exponent tracking, qfilter/fx_oneeuro.h).
+ * settings to the fixed-point formats once. Families: those of
+ * qfilter/fx_families.def (fx_oneeuro's adaptive cutoff by a per-sample
+ * reciprocal with exponent tracking, qfilter/fx_oneeuro.h).
  */
 #ifndef QFILTER_FX_CHAIN_H
 #define QFILTER_FX_CHAIN_H
@@ -13,6 +13,7 @@
 #include <stddef.h>
 
 #include "qfilter/chain.h"
+/* one include per family of fx_families.def (tests/check_registry.sh) */
 #include "qfilter/fx_des.h"
 #include "qfilter/fx_epfir.h"
 #include "qfilter/fx_kalman.h"
@@ -29,12 +30,9 @@ typedef struct qf_fx_chain {
     qf_family family;
     int predict;
     union {
-        qf_fx_none none;
-        qf_fx_spfir spfir;
-        qf_fx_epfir epfir;
-        qf_fx_des des;
-        qf_fx_kalman kalman;
-        qf_fx_oneeuro oneeuro;
+#define QF_FX_FAMILY(name, NAME, state) qf_fx_##name name;
+#include "qfilter/fx_families.def"
+#undef QF_FX_FAMILY
     } f;
     qf_fx_predict predictor;
 } qf_fx_chain;
