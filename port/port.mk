@@ -5,23 +5,15 @@
 WIRE_SRC      := $(sort $(wildcard port/wire/*.c))
 WIRE_HDR      := $(wildcard port/wire/*.h)
 WIRE_OBJ      := $(WIRE_SRC:port/wire/%.c=$(BUILD)/wire/%.o)
-WIRE_ASAN_OBJ := $(WIRE_SRC:port/wire/%.c=$(ASAN_DIR)/wire/%.o)
 PORT_INC      := -Iport/wire
 
-$(BUILD)/wire/%.o: port/wire/%.c $(WIRE_HDR) $(wildcard include/qfilter/*.h)
+$(BUILD)/wire/%.o: port/wire/%.c
 	@mkdir -p $(@D)
-	$(CC) $(QF_CFLAGS) $(PORT_INC) -c $< -o $@
-
-$(ASAN_DIR)/wire/%.o: port/wire/%.c $(WIRE_HDR) $(wildcard include/qfilter/*.h)
-	@mkdir -p $(@D)
-	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(PORT_INC) -c $< -o $@
+	$(CC) $(QF_CFLAGS) $(QF_DEPFLAGS) $(PORT_INC) -c $< -o $@
 
 # test_wire links the codec as well as the library.
 $(BUILD)/tests/test_wire: tests/c/test_wire.c tests/c/testutil.h $(WIRE_OBJ) $(BUILD)/libqfilter.a | $(BUILD)/tests
 	$(CC) $(QF_CFLAGS) $(PORT_INC) -Wno-unused-parameter $< -o $@ $(WIRE_OBJ) $(BUILD)/libqfilter.a -lcmocka $(LDLIBS)
-
-$(ASAN_DIR)/tests/test_wire: tests/c/test_wire.c tests/c/testutil.h $(WIRE_ASAN_OBJ) $(ASAN_OBJ) | $(ASAN_DIR)/tests
-	$(CC) $(WARN) $(ASAN_FLAGS) -Wno-unused-parameter -fno-math-errno -Iinclude -Isrc $(PORT_INC) $< -o $@ $(WIRE_ASAN_OBJ) $(ASAN_OBJ) -lcmocka $(LDLIBS)
 
 # ---- libFuzzer targets (clang) ---------------------------------------------------
 # tests/fuzz/fuzz_<target>.c; seeds and any crash inputs found are kept in
@@ -69,7 +61,6 @@ test-port: test-fuzz
 
 # ---- POSIX bridge and tracker simulator --------------------------------------------
 POSIX_INC  := $(PORT_INC) -Iport/posix -Ihost_tools/c
-POSIX_HDR  := $(wildcard port/posix/*.h) $(WIRE_HDR) host_tools/c/capture.h host_tools/c/pose_csv.h
 POSIX_DEPS := $(BUILD)/posix/link.o $(BUILD)/posix/link_usb.o $(WIRE_OBJ) $(BUILD)/host/capture.o \
               $(BUILD)/host/pose_csv.o
 # The usb: link needs libusb-1.0 (pkg-config). QF_USB=auto (default) uses it
@@ -89,13 +80,15 @@ USB_DEF   := $(if $(USB_LIBS),-DQF_HAVE_LIBUSB)
 USB_STAMP := $(call qf_feature,usb,$(if $(USB_LIBS),libusb-1.0 $(shell pkg-config --modversion \
                libusb-1.0 2>/dev/null) $(USB_CFLAGS) $(USB_LIBS),none))
 
-$(BUILD)/posix/%.o: port/posix/%.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
+$(BUILD)/posix/%.o: port/posix/%.c
 	@mkdir -p $(@D)
-	$(CC) $(QF_CFLAGS) $(POSIX_INC) -c $< -o $@
+	$(CC) $(QF_CFLAGS) $(QF_DEPFLAGS) $(POSIX_INC) -c $< -o $@
 
-$(BUILD)/posix/link_usb.o: port/posix/link_usb.c $(POSIX_HDR) $(wildcard include/qfilter/*.h) $(USB_STAMP)
+$(BUILD)/posix/link_usb.o: port/posix/link_usb.c $(USB_STAMP)
 	@mkdir -p $(@D)
-	$(CC) $(QF_CFLAGS) $(POSIX_INC) $(USB_DEF) $(USB_CFLAGS) -c $< -o $@
+	$(CC) $(QF_CFLAGS) $(QF_DEPFLAGS) $(POSIX_INC) $(USB_DEF) $(USB_CFLAGS) -c $< -o $@
+
+-include $(wildcard $(BUILD)/wire/*.d $(BUILD)/posix/*.d)
 
 $(BUILD)/qf-bridge: $(BUILD)/posix/qf_bridge.o $(POSIX_DEPS) $(BUILD)/libqfilter.a
 	$(CC) $^ -o $@ $(USB_LIBS) $(LDLIBS)
@@ -116,29 +109,10 @@ bench-bridge: $(BUILD)/qf-bridge $(BUILD)/qf-bridge-bench
 	$(BUILD)/qf-bridge-bench --transport udp --bridge $(BUILD)/qf-bridge -- --filter none predict=2 trace=3
 
 # ---- the bridge and simulator under ASan+UBSan, through the same pty tests -----------
-ASAN_POSIX_DEPS := $(ASAN_DIR)/posix/link.o $(ASAN_DIR)/posix/link_usb.o $(WIRE_ASAN_OBJ) $(ASAN_DIR)/host/capture.o \
-                   $(ASAN_DIR)/host/pose_csv.o $(ASAN_OBJ)
-
-$(ASAN_DIR)/posix/%.o: port/posix/%.c $(POSIX_HDR) $(wildcard include/qfilter/*.h)
-	@mkdir -p $(@D)
-	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(POSIX_INC) -c $< -o $@
-
-$(ASAN_DIR)/posix/link_usb.o: port/posix/link_usb.c $(POSIX_HDR) $(wildcard include/qfilter/*.h) $(USB_STAMP)
-	@mkdir -p $(@D)
-	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude $(POSIX_INC) $(USB_DEF) $(USB_CFLAGS) -c $< -o $@
-
-$(ASAN_DIR)/host/pose_csv.o: host_tools/c/pose_csv.c host_tools/c/pose_csv.h include/qfilter/types.h
-	@mkdir -p $(@D)
-	$(CC) $(WARN) $(ASAN_FLAGS) -fno-math-errno -Iinclude -Ihost_tools/c -c $< -o $@
-
-$(ASAN_DIR)/qf-bridge: $(ASAN_DIR)/posix/qf_bridge.o $(ASAN_POSIX_DEPS)
-	$(CC) $(ASAN_FLAGS) $^ -o $@ $(USB_LIBS) $(LDLIBS)
-
-$(ASAN_DIR)/qf-tracker-sim: $(ASAN_DIR)/posix/qf_tracker_sim.o $(ASAN_DIR)/posix/ffs_gadget.o $(ASAN_POSIX_DEPS)
-	$(CC) $(ASAN_FLAGS) $^ -o $@ $(USB_LIBS) $(LDLIBS)
-
+# (the same rules in the sanitizer build directory, mk/checks.mk)
 .PHONY: test-port-asan
-test-port-asan: $(ASAN_DIR)/qf-bridge $(ASAN_DIR)/qf-tracker-sim $(BUILD)/qf-replay venv
+test-port-asan: $(BUILD)/qf-replay venv
+	$(ASAN_MAKE) $(ASAN_DIR)/qf-bridge $(ASAN_DIR)/qf-tracker-sim
 	@echo "== qf-bridge, qf-tracker-sim under ASan+UBSan (tests/py/test_bridge.py)"
 	QF_BUILD=$(abspath $(BUILD)) QF_BRIDGE_BUILD=$(abspath $(ASAN_DIR)) \
 	  $(VPY) -m pytest -q tests/py/test_bridge.py
