@@ -138,7 +138,7 @@ rebaseline: firmware
 FW_DEV_DIR     := $(FW_PORT)/device
 FW_DEV_TARGETS := m4f m0plus
 FW_DEV_BOARD_m4f    := mps2
-FW_DEV_DEFS_m4f     :=
+FW_DEV_DEFS_m4f     := -DQFD_BOARD_IDLE_WFI
 FW_DEV_BOARD_m0plus := nrf51
 # 16 KiB of RAM: one fixed-point chain (6.5 KiB) and no scratch chain (device.c)
 FW_DEV_DEFS_m0plus  := -DQFD_FX -DQFD_NO_SCRATCH -DQFD_MAX_DEVICES=1 -DQFD_TX_RING=256u \

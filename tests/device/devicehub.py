@@ -134,7 +134,8 @@ class Pty:
 class DeviceHub:
     """QEMU + firmware + the byte pump between it and the host tools."""
 
-    def __init__(self, tmp, machine, elf, boot_timeout=20.0, window=8, devices=4):
+    def __init__(self, tmp, machine, elf, boot_timeout=20.0, window=8, devices=4, qemu_args=(),
+                 byte_gap=0.0):
         self.tmp = Path(tmp)
         self.sock_path = self.tmp / "uart.sock"
         self.tracker = Pty(self.tmp / "ttyTRACKER")
@@ -148,13 +149,14 @@ class DeviceHub:
         self.sent = bytearray()  # bytes handed to QEMU's socket
         self.window = window
         self.devices = devices  # the firmware's QFD_MAX_DEVICES: ids it answers
+        self.byte_gap = byte_gap  # s between the bytes handed to QEMU (0: whole chunks)
         self.expected = 0  # answerable frames forwarded
         self.answered = 0  # frames the device sent
         self.qemu = subprocess.Popen(
             ["qemu-system-arm", "-M", machine, "-display", "none", "-monitor", "none",
              "-semihosting", "-icount", "shift=6",
              "-chardev", f"socket,id=u0,path={self.sock_path},server=on,wait=on",
-             "-serial", "chardev:u0", "-kernel", str(elf)],
+             "-serial", "chardev:u0", "-kernel", str(elf), *qemu_args],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         threading.Thread(target=self._pump_log, daemon=True).start()
         # wait (bounded) for QEMU to create its listening socket; it waits for us
@@ -228,7 +230,12 @@ class DeviceHub:
                             self.expected += 1
                 chunk = bytes(pending[:n])
                 del pending[:n]
-                self.sock.sendall(chunk)
+                if self.byte_gap:  # one byte at a time, as a UART at a slow rate
+                    for k in range(len(chunk)):
+                        self.sock.sendall(chunk[k:k + 1])
+                        time.sleep(self.byte_gap)
+                else:
+                    self.sock.sendall(chunk)
                 with self.lock:
                     self.sent += chunk
                 if self.window is None:

@@ -37,54 +37,60 @@ void qfd_board_poll(void);
 
 /* Device loop hooks called from the board's interrupt handlers. */
 void qfd_rx_byte(uint8_t b);
-/* The same, inlined in the handler (both QEMU boards): the ring of
- * device.c, a store and an index per byte, the frame's start time taken at
- * its first byte (the cost per frame counts from there). */
-extern uint8_t qfd_rx_ring[QFD_RX_RING];
-extern volatile uint32_t qfd_rx_head, qfd_rx_tail, qfd_rx_overflow, qfd_rx_delims;
-extern volatile int qfd_frame_open;
-void qfd_frame_start(void);
+/* The same, inlined in the handler (both QEMU boards): the receive state of
+ * device.c in one structure (one base address in the handler). The handler
+ * stores the byte and publishes it (head), and bumps `wake` when the main
+ * loop has work: a delimiter (a whole frame is in the ring) or head at a
+ * multiple of half the ring (so that a stream without delimiters is
+ * consumed before the ring fills). `limit` = the main loop's tail +
+ * QFD_RX_RING: head == limit is a full ring (the byte is dropped and
+ * counted; the stream decoder drops its frame at the next delimiter). No
+ * call, no modulo, no time read: the frame's window opens in the main loop
+ * (device.c, "cost per frame"). */
+typedef struct qfd_rx_state {
+    volatile uint32_t head;     /* written by the RX interrupt */
+    volatile uint32_t limit;    /* written by the main loop */
+    volatile uint32_t wake;     /* written by the RX interrupt */
+    volatile uint32_t overflow; /* bytes dropped: the ring was full */
+    uint8_t ring[QFD_RX_RING];
+} qfd_rx_state;
+extern qfd_rx_state qfd_rx;
+
+/* h: head held by the caller (a register), returned advanced */
+static inline uint32_t qfd_rx_store(qfd_rx_state *r, uint32_t h, uint32_t limit, uint8_t b)
+{
+    if (h == limit) {
+        r->overflow++;
+        return h;
+    }
+    r->ring[h & (QFD_RX_RING - 1u)] = b;
+    h++;
+    if (b == 0 || (h & (QFD_RX_RING / 2u - 1u)) == 0) r->wake++;
+    return h;
+}
+
 static inline void qfd_rx_put(uint8_t b)
 {
-    if (!qfd_frame_open) qfd_frame_start();
-    const uint32_t h = qfd_rx_head;
-    if (h - qfd_rx_tail >= QFD_RX_RING) {
-        qfd_rx_overflow++; /* the stream decoder drops the frame at its delimiter */
-        return;
-    }
-    qfd_rx_ring[h & (QFD_RX_RING - 1u)] = b;
+    qfd_rx_state *const r = &qfd_rx;
+    const uint32_t h = qfd_rx_store(r, r->head, r->limit, b);
     __asm__ volatile("" ::: "memory"); /* the byte, then the index that publishes it */
-    qfd_rx_head = h + 1u;
-    if (b == 0) qfd_rx_delims++;
+    r->head = h;
 }
 
 /* A receive handler's loop: while HAS_BYTE (an expression: a byte is
  * waiting, its event cleared if the UART needs that) store READ_BYTE (an
- * expression reading it). The same as qfd_rx_put per byte, with the
- * indices held in registers and published once at the end (the main loop
- * does not run while the handler does). */
+ * expression reading it). The same as qfd_rx_put per byte, with head held
+ * in a register and published once at the end (the main loop does not run
+ * while the handler does). */
 #define QFD_RX_DRAIN(HAS_BYTE, READ_BYTE)                                                          \
     do {                                                                                           \
-        uint32_t qfd_h_ = qfd_rx_head, qfd_d_ = 0u, qfd_o_ = 0u;                                   \
-        const uint32_t qfd_t_ = qfd_rx_tail;                                                       \
-        int qfd_first_ = 1;                                                                        \
-        while (HAS_BYTE) {                                                                         \
-            const uint8_t qfd_b_ = (uint8_t)(READ_BYTE);                                           \
-            if (qfd_first_) {                                                                      \
-                qfd_first_ = 0;                                                                    \
-                if (!qfd_frame_open) qfd_frame_start();                                            \
-            }                                                                                      \
-            if (qfd_h_ - qfd_t_ >= QFD_RX_RING) {                                                  \
-                qfd_o_++;                                                                          \
-                continue;                                                                          \
-            }                                                                                      \
-            qfd_rx_ring[qfd_h_++ & (QFD_RX_RING - 1u)] = qfd_b_;                                   \
-            qfd_d_ += qfd_b_ == 0;                                                                 \
-        }                                                                                          \
+        qfd_rx_state *const qfd_r_ = &qfd_rx;                                                      \
+        uint32_t qfd_h_ = qfd_r_->head;                                                            \
+        const uint32_t qfd_l_ = qfd_r_->limit;                                                     \
+        while (HAS_BYTE)                                                                           \
+            qfd_h_ = qfd_rx_store(qfd_r_, qfd_h_, qfd_l_, (uint8_t)(READ_BYTE));                   \
         __asm__ volatile("" ::: "memory"); /* the bytes, then the index */                         \
-        qfd_rx_head = qfd_h_;                                                                      \
-        if (qfd_d_) qfd_rx_delims += qfd_d_;                                                       \
-        if (qfd_o_) qfd_rx_overflow += qfd_o_;                                                     \
+        qfd_r_->head = qfd_h_;                                                                     \
     } while (0)
 
 /* The next byte to send: 1 with *b, or 0 when the queue is empty (the board

@@ -48,11 +48,11 @@ static void tx_fill(void)
     const uint8_t *p;
     size_t n;
     while ((n = qfd_tx_span(&p)) != 0) {
-        size_t k = 0;
-        while (k < n && !(UART_STATE & STATE_TXFULL))
-            UART_DATA = p[k++];
-        qfd_tx_done(k);
-        if (k < n) return;
+        const uint8_t *q = p, *const end = p + n;
+        while (q != end && !(UART_STATE & STATE_TXFULL))
+            UART_DATA = *q++;
+        qfd_tx_done((size_t)(q - p));
+        if (q != end) return;
     }
 }
 
@@ -67,10 +67,12 @@ void qfd_board_poll(void) {}
 void qfd_irq0_handler(void); /* UART0 RX */
 void qfd_irq1_handler(void); /* UART0 TX */
 
+/* One byte per interrupt (the UART holds one): the event cleared before
+ * the read, so a byte that comes after the read interrupts again. */
 void qfd_irq0_handler(void)
 {
     UART_INT = INT_RX;
-    QFD_RX_DRAIN(UART_STATE & STATE_RXFULL, UART_DATA);
+    qfd_rx_put((uint8_t)UART_DATA);
 }
 
 void qfd_irq1_handler(void)

@@ -49,13 +49,10 @@ typedef qf_chain qfd_chain;
  * and the consumer can then hand a contiguous run to the decoder (or the
  * UART) as it is, with no copy. */
 #define QFD_BARRIER() __asm__ volatile("" ::: "memory")
-/* the receive side is shared with board.h's qfd_rx_put (inlined in the
- * board's RX interrupt) */
-uint8_t qfd_rx_ring[QFD_RX_RING];
-volatile uint32_t qfd_rx_head;     /* written by the RX interrupt */
-volatile uint32_t qfd_rx_tail;     /* written by the main loop */
-volatile uint32_t qfd_rx_overflow; /* bytes dropped: the ring was full */
-volatile uint32_t qfd_rx_delims;   /* 0x00 bytes received: frames complete in the ring */
+/* the receive side is shared with board.h's qfd_rx_put / QFD_RX_DRAIN
+ * (inlined in the board's RX interrupt) */
+qfd_rx_state qfd_rx = {0u, QFD_RX_RING, 0u, 0u, {0}};
+static uint32_t rx_tail; /* main loop only; qfd_rx.limit = rx_tail + QFD_RX_RING */
 
 static uint8_t tx_ring[QFD_TX_RING];
 static volatile uint32_t tx_head; /* written by the main loop */
@@ -65,13 +62,17 @@ static volatile int tx_busy;      /* the TX interrupt chain is running */
 /* ---- cost per frame (README.md "Cost per frame") -------------------------
  * Instructions from the receive interrupt of a frame's first byte to the
  * last byte of its answer handed to the UART, idle time (WFI, or a polling
- * board's empty passes, both with interrupts masked) taken out. Exact when
- * frames do not overlap (the host waits for each answer: qf-devctl's
- * profile runs); with frames overlapping, the next frame's interrupts fall
- * into this one's window and the figure is an upper bound. */
+ * board's empty passes, both with interrupts masked) taken out. The window
+ * opens at the wake-up from idle on which the first byte's interrupt runs
+ * (the time read just before it), or, when bytes came while the main loop
+ * was busy, when the main loop sees them. Exact when frames do not overlap
+ * (the host waits for each answer: qf-devctl's profile runs); with frames
+ * overlapping, every instruction still falls into one window (the next
+ * frame's interrupts into this one's, its window opening at this one's
+ * end), so a frame's figure is an upper bound and the mean stays right. */
 static qfp_counter counter;
-static uint32_t idle_ticks;  /* main loop only */
-volatile int qfd_frame_open; /* a frame's first byte came, its answer not yet out (board.h) */
+static volatile uint32_t idle_ticks; /* main loop only (read by frame_done in the TX interrupt) */
+static volatile int frame_open;      /* a frame's first byte came, its answer not yet out */
 static volatile uint32_t frame_t0, frame_idle0;
 static uint32_t frame_step_ticks;    /* the chain step of the frame being answered */
 static volatile int tx_pose_pending; /* the last bytes queued end a pose answer */
@@ -116,29 +117,15 @@ static inline uint64_t now64(void)
     return (uint64_t)w * (QFD_SYSTICK_RELOAD + 1u) + v;
 }
 
-/* One load: for the idle periods, which the masked WFI (or a polling
- * board's wait for a pending interrupt) ends at the latest at the next
- * SysTick wrap, so a difference modulo the counter width is exact. */
-static inline uint32_t tick_now(void)
-{
-    return counter.kind == QFP_COUNTER_DWT ? DWT_CYCCNT : QFD_SYSTICK_RELOAD - SYST_CVR;
-}
-
-/* The same in the idle loop, with the counter's choice made once: the
- * register and an xor (SysTick counts down from QFD_SYSTICK_RELOAD, so
- * RELOAD - v = v ^ RELOAD for its 24-bit values; DWT counts up, xor 0). */
+/* The counter register the idle loop reads (one load a side): the idle
+ * periods, which the masked WFI (or a polling board's wait for a pending
+ * interrupt) ends at the latest at the next SysTick wrap, so a difference
+ * modulo the counter width is exact. */
 static volatile const uint32_t *tick_reg;
-static uint32_t tick_xor;
-
-static inline uint32_t tick_mask(void)
-{
-    return counter.kind == QFP_COUNTER_DWT ? 0xFFFFFFFFu : QFD_SYSTICK_RELOAD;
-}
 
 static void timebase_init(void)
 {
     tick_reg = counter.kind == QFP_COUNTER_DWT ? &DWT_CYCCNT : &SYST_CVR;
-    tick_xor = counter.kind == QFP_COUNTER_DWT ? 0u : QFD_SYSTICK_RELOAD;
     if (counter.kind == QFP_COUNTER_DWT) return;
     SCB_SHPR3 &= 0x00FFFFFFu; /* SysTick priority 0: above the UART's */
     SYST_CSR = 0u;
@@ -161,11 +148,11 @@ static void cost_clear(void)
 }
 
 /* interrupt context (the TX interrupt, or the main loop for a polling board) */
-static void frame_done(void)
+__attribute__((noinline)) static void frame_done(void)
 {
     const uint64_t elapsed = now64() - frame_t0;
-    const uint64_t idle = idle_ticks - frame_idle0;
-    qfd_frame_open = 0;
+    const uint64_t idle = (uint32_t)(idle_ticks - frame_idle0);
+    frame_open = 0;
     if (idle > elapsed) return; /* cannot happen with a monotonic time base */
     const uint32_t units = ticks_to_units(elapsed - idle);
     const uint32_t step = ticks_to_units(frame_step_ticks);
@@ -183,12 +170,13 @@ static void frame_done(void)
     if (step > cost.step_max) cost.step_max = step;
 }
 
-/* interrupt context: the first byte of a frame (qfd_rx_put) */
-void qfd_frame_start(void)
+/* main loop: a frame's window opens (t0 read at the wake-up before its
+ * first byte's interrupt, or now) */
+static void frame_start(uint64_t t0)
 {
-    qfd_frame_open = 1;
-    frame_t0 = now64();
+    frame_t0 = t0;
     frame_idle0 = idle_ticks;
+    frame_open = 1;
 }
 
 void qfd_rx_byte(uint8_t b) { qfd_rx_put(b); }
@@ -198,11 +186,11 @@ void qfd_rx_byte(uint8_t b) { qfd_rx_put(b); }
  * answers are queued whole). */
 static void tx_drained(void)
 {
-    if (qfd_frame_open) {
+    if (frame_open) {
         if (tx_pose_pending)
             frame_done();
         else
-            qfd_frame_open = 0; /* an acknowledgement: not a frame's cost */
+            frame_open = 0; /* an acknowledgement: not a frame's cost */
     }
 }
 
@@ -266,6 +254,20 @@ static size_t text_len;
 static int text_device = -1;
 static uint16_t text_token;
 
+/* Publish n bytes written at tx_head and start the transmitter if idle. */
+static void tx_publish(uint32_t h, size_t n, int pose)
+{
+    QFD_BARRIER(); /* the bytes, then the index that publishes them */
+    const uint32_t m = qfd_irq_save();
+    tx_pose_pending = pose;
+    tx_head = h + (uint32_t)n;
+    if (!tx_busy) {
+        tx_busy = 1;
+        qfd_board_tx_kick();
+    }
+    qfd_irq_restore(m);
+}
+
 /* Queue n bytes whole, or drop them all. Returns 1 if queued. */
 static int tx_queue(const uint8_t *p, size_t n, int pose)
 {
@@ -278,15 +280,7 @@ static int tx_queue(const uint8_t *p, size_t n, int pose)
     const size_t first = n < QFD_TX_RING - at ? n : QFD_TX_RING - at;
     memcpy(tx_ring + at, p, first);
     memcpy(tx_ring, p + first, n - first);
-    QFD_BARRIER(); /* the bytes, then the index that publishes them */
-    const uint32_t m = qfd_irq_save();
-    tx_pose_pending = pose;
-    tx_head = h + (uint32_t)n;
-    if (!tx_busy) {
-        tx_busy = 1;
-        qfd_board_tx_kick();
-    }
-    qfd_irq_restore(m);
+    tx_publish(h, n, pose);
     return 1;
 }
 
@@ -334,6 +328,20 @@ static void handle_pose(const qf_wire_pose *in)
     qf_wire_pose w;
     qf_wire_from_output(&w, in->device, in->seq, in->t_ns, &out, st,
                         (in->flags & QF_WIRE_F_POSITION) != 0);
+    /* encoded straight into the tx ring when it has the room in one run (a
+     * pose on the line is always QF_WIRE_SERIAL_MAX bytes), else through a
+     * buffer and split at the ring's end */
+    const uint32_t h = tx_head;
+    const uint32_t at = h & (QFD_TX_RING - 1u);
+    if (QFD_TX_RING - (h - tx_tail) >= QF_WIRE_SERIAL_MAX &&
+        QFD_TX_RING - at >= QF_WIRE_SERIAL_MAX) {
+        const size_t n = qf_wire_encode_serial(&w, tx_ring + at, QF_WIRE_SERIAL_MAX);
+        if (n) {
+            tx_publish(h, n, 1);
+            stats.v[QF_CTL_STAT_FRAMES_OUT]++;
+        }
+        return;
+    }
     uint8_t frame[QF_WIRE_SERIAL_MAX];
     const size_t n = qf_wire_encode_serial(&w, frame, sizeof frame);
     if (n && tx_queue(frame, n, 1)) stats.v[QF_CTL_STAT_FRAMES_OUT]++;
@@ -349,7 +357,7 @@ static void snapshot_stats(void)
     stats.v[QF_CTL_STAT_OVERSIZE] = (uint32_t)w->oversize;
     stats.v[QF_CTL_STAT_RESYNCS] = (uint32_t)w->resyncs;
     stats.v[QF_CTL_STAT_CONTROL] = (uint32_t)w->controls;
-    stats.v[QF_CTL_STAT_RX_OVERFLOW] = qfd_rx_overflow;
+    stats.v[QF_CTL_STAT_RX_OVERFLOW] = qfd_rx.overflow;
     stats.v[QF_CTL_STAT_WORST_UNITS] = worst_units;
 }
 
@@ -413,7 +421,7 @@ static uint32_t stack_peak(void)
     return (uint32_t)((const char *)__stack_top__ - (const char *)w);
 }
 
-static void handle_control(const qf_ctl_frame *c)
+__attribute__((noinline)) static void handle_control(const qf_ctl_frame *c)
 {
     qf_ctl_frame ack;
     memset(&ack, 0, sizeof ack);
@@ -453,6 +461,58 @@ static void handle_control(const qf_ctl_frame *c)
     }
 }
 
+/* ---- idle (interrupts masked) -------------------------------------------- */
+#ifdef QFD_BOARD_IDLE_WFI
+#define BOARD_IDLE() __asm__ volatile("wfi" ::: "memory") /* the board's idle is WFI: inlined */
+#else
+#define BOARD_IDLE() qfd_board_idle()
+#endif
+/* let the pending handler run, then mask again */
+#define IRQ_WINDOW() __asm__ volatile("cpsie i\n\tcpsid i" ::: "memory")
+
+/* Nothing received and no frame open: wait for a byte. The frame's window
+ * opens at the time read on the wake-up before its interrupt runs. */
+static void wait_first_byte(void)
+{
+    uint32_t idle = idle_ticks;
+    uint64_t t1;
+    do {
+        const uint64_t t0 = now64();
+        BOARD_IDLE();
+        t1 = now64();
+        idle += (uint32_t)(t1 - t0);
+        idle_ticks = idle;
+        IRQ_WINDOW();
+    } while (qfd_rx.head == rx_tail);
+    frame_start(t1);
+}
+
+/* Wait until the RX interrupt has work for the main loop (qfd_rx.wake moved
+ * from seen): the pass per received byte, so kept to two counter loads
+ * around WFI, the idle sum and the unmask/mask. */
+static void idle_wait(uint32_t seen)
+{
+    volatile const uint32_t *const reg = tick_reg;
+    uint32_t idle = idle_ticks;
+    if (counter.kind == QFP_COUNTER_DWT) { /* counts up, 32 bits */
+        do {
+            const uint32_t t0 = *reg;
+            BOARD_IDLE();
+            idle += *reg - t0;
+            idle_ticks = idle;
+            IRQ_WINDOW();
+        } while (qfd_rx.wake == seen);
+    } else { /* SysTick: counts down, 24 bits */
+        do {
+            const uint32_t t0 = *reg;
+            BOARD_IDLE();
+            idle += (t0 - *reg) & QFD_SYSTICK_RELOAD;
+            idle_ticks = idle;
+            IRQ_WINDOW();
+        } while (qfd_rx.wake == seen);
+    }
+}
+
 int main(void)
 {
     {
@@ -478,36 +538,26 @@ int main(void)
            qfd_board_name, QFD_CHAIN_KIND, (unsigned)QFD_MAX_DEVICES, (unsigned)sizeof(qfd_chain),
            (unsigned)QFD_RX_RING, (unsigned)QFD_TX_RING, (unsigned long)counter.ticks_per_1000);
     qfd_board_init();
-    uint32_t delims_seen = 0;
+    uint32_t wake_seen = 0;
     for (;;) {
-        /* No whole frame received (and the ring under half full): idle, with
-         * interrupts masked so that no handler runs inside the idle time (an
-         * interrupt still wakes WFI; it runs between the unmask and the mask
-         * below, outside the idle time). Waking per frame rather than per
-         * byte keeps the main loop's cost per frame, not per byte; the pass
-         * per received byte is kept to a few instructions. */
-        uint32_t m = qfd_irq_save();
-        if (qfd_rx_delims == delims_seen && qfd_rx_head - qfd_rx_tail < QFD_RX_RING / 2u) {
-            volatile const uint32_t *const reg = tick_reg;
-            const uint32_t x = tick_xor, mask = tick_mask();
-            uint32_t idle = idle_ticks;
-            do {
-                const uint32_t t_idle = *reg ^ x;
-                qfd_board_idle();
-                idle += ((*reg ^ x) - t_idle) & mask;
-                idle_ticks = idle;
-                qfd_irq_restore(m); /* the pending handler runs here */
-                (void)qfd_irq_save();
-            } while (qfd_rx_delims == delims_seen && qfd_rx_head - qfd_rx_tail < QFD_RX_RING / 2u);
+        /* Nothing to do (no whole frame received, the ring under half
+         * full: qfd_rx.wake unchanged): idle, with interrupts masked so
+         * that no handler runs inside the idle time (an interrupt still
+         * wakes WFI; it runs between the unmask and the mask, outside the
+         * idle time). Woken per frame, not per byte: the pass per received
+         * byte is the few instructions of idle_wait. */
+        const uint32_t m = qfd_irq_save();
+        if (qfd_rx.wake == wake_seen) {
+            if (!frame_open && qfd_rx.head == rx_tail) wait_first_byte();
+            idle_wait(wake_seen);
         }
         qfd_irq_restore(m);
         qfd_board_poll();
-        /* Every whole frame counted so far (qfd_rx_delims, read before qfd_rx_head)
-         * lies before h: all of them are consumed below. A delimiter that
-         * came after the read is consumed too and costs one empty pass. */
-        delims_seen = qfd_rx_delims;
-        const uint32_t h = qfd_rx_head;
-        uint32_t t = qfd_rx_tail;
+        /* Every wake counted so far (read before head) is for bytes before
+         * h: all of them are consumed below. */
+        wake_seen = qfd_rx.wake;
+        const uint32_t h = qfd_rx.head;
+        uint32_t t = rx_tail;
         QFD_BARRIER(); /* the index, then the bytes it publishes */
         while (t != h) {
             const uint32_t at = t & (QFD_RX_RING - 1u);
@@ -517,14 +567,18 @@ int main(void)
             qf_wire_pose pose;
             qf_ctl_frame ctl;
             const qf_wire_kind k =
-                qf_wire_stream_feed_any(&stream, qfd_rx_ring + at, n, &used, &pose, &ctl);
+                qf_wire_stream_feed_any(&stream, qfd_rx.ring + at, n, &used, &pose, &ctl);
             t += (uint32_t)used;
             QFD_BARRIER(); /* the bytes read, then the index that frees them */
-            qfd_rx_tail = t;
+            rx_tail = t;
+            qfd_rx.limit = t + QFD_RX_RING;
             if (k == QF_WIRE_POSE)
                 handle_pose(&pose);
             else if (k == QF_WIRE_CONTROL)
                 handle_control(&ctl);
         }
+        /* bytes of the next frame came while this pass ran: its window
+         * opens now */
+        if (!frame_open && qfd_rx.head != rx_tail) frame_start(now64());
     }
 }
