@@ -72,10 +72,11 @@ long qf_cobs_decode(const uint8_t *in, size_t n, uint8_t *out, size_t cap)
 
 size_t qf_wire_encode_serial(const qf_wire_pose *pose, uint8_t *out, size_t cap)
 {
-    uint8_t frame[QF_WIRE_FRAME_SIZE];
-    if (!out || qf_wire_encode(pose, frame, sizeof frame) != QF_WIRE_OK) return 0;
+    uint32_t words[QF_WIRE_FRAME_SIZE / 4u]; /* aligned: qf_wire_encode stores words */
+    uint8_t *const frame = (uint8_t *)words;
+    if (!out || qf_wire_encode(pose, frame, sizeof words) != QF_WIRE_OK) return 0;
     if (cap < 2) return 0;
-    size_t n = qf_cobs_encode(frame, sizeof frame, out, cap - 1);
+    size_t n = qf_cobs_encode(frame, sizeof words, out, cap - 1);
     if (n == 0) return 0;
     out[n] = 0;
     return n + 1;

@@ -58,6 +58,74 @@ static void test_crc_check_value(void **state)
     assert_int_equal(c, 0xE3069283u);
 }
 
+/* The slicing-by-4 CRC takes words where the data is aligned and bytes
+ * around them: every start offset 0..7 and length 0..100 against the
+ * bitwise definition (reflected 0x82F63B78, init/xorout 0xFFFFFFFF). */
+static uint32_t crc_bitwise(const uint8_t *d, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; i++) {
+        c ^= d[i];
+        for (int k = 0; k < 8; k++)
+            c = (c & 1u) ? (c >> 1) ^ 0x82F63B78u : c >> 1;
+    }
+    return ~c;
+}
+
+static void test_crc_alignments(void **state)
+{
+    uint32_t words[28]; /* aligned storage; offsets 0..7 into it */
+    uint8_t *buf = (uint8_t *)words;
+    uint64_t rng = 0x243F6A8885A308D3ull;
+    for (size_t i = 0; i < sizeof words; i++)
+        buf[i] = (uint8_t)(tu_rand(&rng) * 256.0);
+    for (size_t off = 0; off < 8; off++) {
+        for (size_t n = 0; n + off <= 100; n++) {
+            const uint32_t want = crc_bitwise(buf + off, n);
+            assert_int_equal(qf_wire_crc32c(buf + off, n), want);
+            const size_t half = n / 3; /* chained across an odd split */
+            assert_int_equal(
+                qf_wire_crc32c_update(qf_wire_crc32c(buf + off, half), buf + off + half, n - half),
+                want);
+        }
+    }
+}
+
+/* Encode and decode through aligned (words) and unaligned (bytes) buffers:
+ * the same bytes, the same pose. */
+static void test_frame_unaligned(void **state)
+{
+    uint32_t store[2][16];
+    uint64_t rng = 0x13198A2E03707344ull;
+    for (int i = 0; i < 200; i++) {
+        qf_wire_pose p, d;
+        memset(&p, 0, sizeof p);
+        p.device = (uint8_t)(i * 13);
+        p.flags = (uint8_t)(i & QF_WIRE_F_KNOWN);
+        p.status = (uint8_t)i;
+        p.seq = (uint32_t)(tu_rand(&rng) * 4294967296.0);
+        p.t_ns = (int64_t)(tu_rand(&rng) * 9.0e18) - 4500000000000000000LL;
+        p.p.x = (float)tu_rand(&rng);
+        p.q.w = 1.0f;
+        p.q.z = (float)-tu_rand(&rng);
+        uint8_t *a = (uint8_t *)store[0];
+        uint8_t *u = (uint8_t *)store[1] + 1 + i % 3;
+        assert_int_equal(qf_wire_encode(&p, a, QF_WIRE_FRAME_SIZE), QF_WIRE_OK);
+        assert_int_equal(qf_wire_encode(&p, u, QF_WIRE_FRAME_SIZE), QF_WIRE_OK);
+        assert_memory_equal(a, u, QF_WIRE_FRAME_SIZE);
+        assert_int_equal(crc_bitwise(a, 44),
+                         a[44] | a[45] << 8 | a[46] << 16 | (uint32_t)a[47] << 24);
+        assert_int_equal(qf_wire_decode(u, QF_WIRE_FRAME_SIZE, &d), QF_WIRE_OK);
+        assert_memory_equal(&d.q, &p.q, sizeof p.q);
+        assert_int_equal(d.t_ns, p.t_ns);
+        assert_int_equal(d.seq, p.seq);
+        u[5] ^= 0x10; /* one bit: the CRC catches it on the byte path too */
+        assert_int_equal(qf_wire_decode(u, QF_WIRE_FRAME_SIZE, &d), QF_WIRE_ERR_CRC);
+        a[5] ^= 0x10;
+        assert_int_equal(qf_wire_decode(a, QF_WIRE_FRAME_SIZE, &d), QF_WIRE_ERR_CRC);
+    }
+}
+
 /* ---- frame ------------------------------------------------------------------ */
 static void test_frame_layout(void **state)
 {
@@ -828,6 +896,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_crc_check_value),
+        cmocka_unit_test(test_crc_alignments),
+        cmocka_unit_test(test_frame_unaligned),
         cmocka_unit_test(test_frame_layout),
         cmocka_unit_test(test_frame_round_trip),
         cmocka_unit_test(test_frame_rejects),

@@ -73,7 +73,9 @@ static volatile int tx_busy;      /* the TX interrupt chain is running */
 static qfp_counter counter;
 static volatile uint32_t idle_ticks; /* main loop only (read by frame_done in the TX interrupt) */
 static volatile int frame_open;      /* a frame's first byte came, its answer not yet out */
-static volatile uint32_t frame_t0, frame_idle0;
+/* 64 bits: the time base passes 2^32 ticks after ~4.5 min (virtual time, idle included) */
+static volatile uint64_t frame_t0;
+static volatile uint32_t frame_idle0;
 static uint32_t frame_step_ticks;    /* the chain step of the frame being answered */
 static volatile int tx_pose_pending; /* the last bytes queued end a pose answer */
 typedef struct qfd_cost {
@@ -107,13 +109,17 @@ void qfd_systick_handler(void) { systick_wraps++; }
 static inline uint64_t now64(void)
 {
     if (counter.kind == QFP_COUNTER_DWT) return DWT_CYCCNT;
-    uint32_t w, v, pend;
+    /* the pending bit read before and after the counter: equal, it says
+     * whether the value read is past a wrap the interrupt has not counted
+     * yet (masked sections); different, the wrap came in between: again */
+    uint32_t w, v, p0, p1;
     do {
         w = systick_wraps;
+        p0 = SCB_ICSR & (1u << 26); /* PENDSTSET */
         v = QFD_SYSTICK_RELOAD - SYST_CVR;
-        pend = SCB_ICSR & (1u << 26); /* PENDSTSET */
-    } while (w != systick_wraps);
-    if (pend && v < (QFD_SYSTICK_RELOAD + 1u) / 2u) w++; /* wrapped, interrupt not yet taken */
+        p1 = SCB_ICSR & (1u << 26);
+    } while (w != systick_wraps || p0 != p1);
+    if (p0) w++; /* wrapped, interrupt not yet taken */
     return (uint64_t)w * (QFD_SYSTICK_RELOAD + 1u) + v;
 }
 
@@ -148,10 +154,25 @@ static void cost_clear(void)
 }
 
 /* interrupt context (the TX interrupt, or the main loop for a polling board) */
+#ifndef QFD_BOARD_IDLE_WFI
+/* A polling board's idle moves the transmitter (qfd_board_poll), so an
+ * answer can end inside an idle period: frame_done then takes out the part
+ * of that period already passed (idle_wait's start of it). */
+static volatile uint32_t idle_t0;
+static volatile int idle_in;
+#endif
+
 __attribute__((noinline)) static void frame_done(void)
 {
-    const uint64_t elapsed = now64() - frame_t0;
-    const uint64_t idle = (uint32_t)(idle_ticks - frame_idle0);
+    const uint64_t end = now64();
+    const uint64_t elapsed = end - frame_t0;
+    uint32_t idle32 = idle_ticks - frame_idle0;
+#ifndef QFD_BOARD_IDLE_WFI
+    if (idle_in)
+        idle32 += counter.kind == QFP_COUNTER_DWT ? *tick_reg - idle_t0
+                                                  : (idle_t0 - *tick_reg) & QFD_SYSTICK_RELOAD;
+#endif
+    const uint64_t idle = idle32;
     frame_open = 0;
     if (idle > elapsed) return; /* cannot happen with a monotonic time base */
     const uint32_t units = ticks_to_units(elapsed - idle);
@@ -463,9 +484,13 @@ __attribute__((noinline)) static void handle_control(const qf_ctl_frame *c)
 
 /* ---- idle (interrupts masked) -------------------------------------------- */
 #ifdef QFD_BOARD_IDLE_WFI
-#define BOARD_IDLE() __asm__ volatile("wfi" ::: "memory") /* the board's idle is WFI: inlined */
+#define BOARD_IDLE()   __asm__ volatile("wfi" ::: "memory") /* the board's idle is WFI: inlined */
+#define IDLE_ENTER(t0) ((void)0)
+#define IDLE_LEAVE()   ((void)0)
 #else
-#define BOARD_IDLE() qfd_board_idle()
+#define BOARD_IDLE()   qfd_board_idle()
+#define IDLE_ENTER(t0) (idle_t0 = (t0), idle_in = 1)
+#define IDLE_LEAVE()   (idle_in = 0)
 #endif
 /* let the pending handler run, then mask again */
 #define IRQ_WINDOW() __asm__ volatile("cpsie i\n\tcpsid i" ::: "memory")
@@ -474,14 +499,13 @@ __attribute__((noinline)) static void handle_control(const qf_ctl_frame *c)
  * opens at the time read on the wake-up before its interrupt runs. */
 static void wait_first_byte(void)
 {
-    uint32_t idle = idle_ticks;
     uint64_t t1;
     do {
-        const uint64_t t0 = now64();
+        const uint32_t t0 = *tick_reg;
         BOARD_IDLE();
+        const uint32_t t = *tick_reg;
         t1 = now64();
-        idle += (uint32_t)(t1 - t0);
-        idle_ticks = idle;
+        idle_ticks += counter.kind == QFP_COUNTER_DWT ? t - t0 : (t0 - t) & QFD_SYSTICK_RELOAD;
         IRQ_WINDOW();
     } while (qfd_rx.head == rx_tail);
     frame_start(t1);
@@ -497,7 +521,9 @@ static void idle_wait(uint32_t seen)
     if (counter.kind == QFP_COUNTER_DWT) { /* counts up, 32 bits */
         do {
             const uint32_t t0 = *reg;
+            IDLE_ENTER(t0);
             BOARD_IDLE();
+            IDLE_LEAVE();
             idle += *reg - t0;
             idle_ticks = idle;
             IRQ_WINDOW();
@@ -505,7 +531,9 @@ static void idle_wait(uint32_t seen)
     } else { /* SysTick: counts down, 24 bits */
         do {
             const uint32_t t0 = *reg;
+            IDLE_ENTER(t0);
             BOARD_IDLE();
+            IDLE_LEAVE();
             idle += (t0 - *reg) & QFD_SYSTICK_RELOAD;
             idle_ticks = idle;
             IRQ_WINDOW();
