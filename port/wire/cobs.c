@@ -12,19 +12,20 @@ size_t qf_cobs_encode(const uint8_t *in, size_t n, uint8_t *out, size_t cap)
         /* Fewer than 254 bytes (every frame of wire.h / ctl.h): no block
          * can fill up, and the output (n + 1 bytes) fits: the loop below
          * without its bounds and block-length checks, same bytes. */
-        for (size_t i = 0; i < n; i++) {
-            const uint8_t b = in[i];
-            if (b == 0) {
-                out[code_at] = code;
-                code = 1;
-                code_at = o++;
+        /* pointers only: a block's code is the distance from its code
+         * byte to the next one */
+        uint8_t *cp = out, *op = out + 1;
+        for (const uint8_t *ip = in, *const end = in + n; ip != end; ip++) {
+            const uint8_t b = *ip;
+            if (b != 0) {
+                *op++ = b;
             } else {
-                out[o++] = b;
-                code++;
+                *cp = (uint8_t)(op - cp);
+                cp = op++;
             }
         }
-        out[code_at] = code;
-        return o;
+        *cp = (uint8_t)(op - cp);
+        return (size_t)(op - out);
     }
     for (size_t i = 0; i < n; i++) {
         if (in[i] == 0) {
@@ -161,6 +162,41 @@ static qf_wire_kind end_frame(qf_wire_stream *s, qf_wire_pose *pose, qf_ctl_fram
     return got;
 }
 
+/* The common case at a frame's start: the whole frame and its delimiter in
+ * data, well formed and short enough. Decodes it into s->buf (s->len) in one
+ * tight pass and returns the bytes it took, delimiter included; anything
+ * else (no delimiter in data, a 0x00 inside a block, a frame over
+ * QF_WIRE_STREAM_MAX) returns 0 with no state changed but the bytes of
+ * s->buf, and the byte loop below takes the frame from its first byte, so
+ * the results and counters are those of the byte loop in every case. */
+static size_t whole_frame(qf_wire_stream *s, const uint8_t *data, size_t n)
+{
+    const uint8_t *p = data;
+    const uint8_t *const end = data + n;
+    uint8_t *o = s->buf;
+    uint8_t *const oend = s->buf + sizeof s->buf;
+    if (n == 0 || *p == 0) return 0; /* a lone delimiter: the byte loop's idle fill */
+    for (;;) {
+        const unsigned code = *p++; /* not 0 */
+        const size_t run = code - 1u;
+        /* the block and the byte after it (a delimiter or the next code) */
+        if (run >= (size_t)(end - p) || run > (size_t)(oend - o)) return 0;
+        for (const uint8_t *const q = p + run; p != q; p++) {
+            const uint8_t b = *p;
+            if (b == 0) return 0; /* the frame ends inside a block: a COBS error */
+            *o++ = b;
+        }
+        if (*p == 0) { /* the delimiter: a block's implied zero is not data */
+            s->len = (size_t)(o - s->buf);
+            return (size_t)(p + 1 - data);
+        }
+        if (code != 0xFFu) {
+            if (o == oend) return 0;
+            *o++ = 0;
+        }
+    }
+}
+
 static qf_wire_kind feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_t *used,
                          qf_wire_pose *pose, qf_ctl_frame *ctl)
 {
@@ -176,6 +212,24 @@ static qf_wire_kind feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_
     unsigned block = s->block;
     int zero_pending = s->zero_pending, started = s->started, discard = s->discard;
     while (i < n) {
+        if (!started) { /* a frame's first byte: try it whole */
+            const size_t k = whole_frame(s, data + i, n - i);
+            if (k) {
+                i += k;
+                s->block = 0;
+                s->zero_pending = 0;
+                s->started = 1;
+                s->discard = 0;
+                got = end_frame(s, pose, ctl); /* restarts the frame state */
+                len = s->len;
+                block = s->block;
+                zero_pending = s->zero_pending;
+                started = s->started;
+                discard = s->discard;
+                if (got != QF_WIRE_NONE) break;
+                continue;
+            }
+        }
         const uint8_t b = data[i++];
         if (b == 0) {
             s->len = len;

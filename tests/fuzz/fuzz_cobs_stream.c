@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /* libFuzzer target: COBS and the streaming frame decoder. The input is fed
- * in chunks whose sizes come from the first byte; the decoded poses must not
- * depend on the chunking, every decoded pose must survive a re-encode, the
- * counters must add up, and COBS decode/encode must be inverse. */
+ * whole, in chunks whose sizes come from the first byte and a byte at a
+ * time; the decoded poses and counters must not depend on the chunking, every decoded pose must
+ * survive a re-encode, the counters must add up, and COBS decode/encode must be inverse. */
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -77,7 +77,7 @@ static void check_any(const uint8_t *d, size_t n, const qf_wire_pose *poses, siz
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static qf_wire_pose a[MAX_POSES], b[MAX_POSES];
+    static qf_wire_pose a[MAX_POSES], b[MAX_POSES], c1[MAX_POSES];
     if (size == 0) return 0;
     size_t chunk = (size_t)data[0] % 61 + 1;
     data++, size--;
@@ -85,9 +85,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     size_t ka = run(data, size, size ? size : 1, a, &s1);
     size_t kb = run(data, size, chunk, b, &s2);
     if (ka != kb || memcmp(&s1.stats, &s2.stats, sizeof s1.stats) != 0) abort();
+    /* a byte at a time: the byte loop alone (the whole-frame pass needs the
+     * frame and its delimiter in one call), the same poses and counters */
+    qf_wire_stream s3;
+    size_t kc = run(data, size, 1, c1, &s3);
+    if (ka != kc || memcmp(&s1.stats, &s3.stats, sizeof s1.stats) != 0) abort();
     size_t m = ka < MAX_POSES ? ka : MAX_POSES;
     for (size_t i = 0; i < m; i++) {
-        if (memcmp(&a[i], &b[i], sizeof a[i]) != 0) abort();
+        if (memcmp(&a[i], &b[i], sizeof a[i]) != 0 || memcmp(&a[i], &c1[i], sizeof a[i]) != 0)
+            abort();
         uint8_t ser[QF_WIRE_SERIAL_MAX];
         if (qf_wire_encode_serial(&a[i], ser, sizeof ser) == 0) abort();
     }

@@ -40,9 +40,10 @@ void qfd_rx_byte(uint8_t b);
 /* The same, inlined in the handler (both QEMU boards): the receive state of
  * device.c in one structure (one base address in the handler). The handler
  * stores the byte and publishes it (head), and bumps `wake` when the main
- * loop has work: a delimiter (a whole frame is in the ring) or head at a
- * multiple of half the ring (so that a stream without delimiters is
- * consumed before the ring fills). `limit` = the main loop's tail +
+ * loop has work: a delimiter (a whole frame is in the ring) or the ring
+ * at least half full (so that a stream without delimiters is consumed
+ * before the ring fills; frames that come one at a time never get there,
+ * so the main loop sees each frame whole). `limit` = the main loop's tail +
  * QFD_RX_RING: head == limit is a full ring (the byte is dropped and
  * counted; the stream decoder drops its frame at the next delimiter). No
  * call, no modulo, no time read: the frame's window opens in the main loop
@@ -52,6 +53,7 @@ typedef struct qfd_rx_state {
     volatile uint32_t limit;    /* written by the main loop */
     volatile uint32_t wake;     /* written by the RX interrupt */
     volatile uint32_t overflow; /* bytes dropped: the ring was full */
+    volatile uint32_t idle;     /* main loop: its idle sum (device.c), here for one base register */
     uint8_t ring[QFD_RX_RING];
 } qfd_rx_state;
 extern qfd_rx_state qfd_rx;
@@ -65,7 +67,7 @@ static inline uint32_t qfd_rx_store(qfd_rx_state *r, uint32_t h, uint32_t limit,
     }
     r->ring[h & (QFD_RX_RING - 1u)] = b;
     h++;
-    if (b == 0 || (h & (QFD_RX_RING / 2u - 1u)) == 0) r->wake++;
+    if (b == 0 || limit - h <= QFD_RX_RING / 2u) r->wake++;
     return h;
 }
 

@@ -51,7 +51,7 @@ typedef qf_chain qfd_chain;
 #define QFD_BARRIER() __asm__ volatile("" ::: "memory")
 /* the receive side is shared with board.h's qfd_rx_put / QFD_RX_DRAIN
  * (inlined in the board's RX interrupt) */
-qfd_rx_state qfd_rx = {0u, QFD_RX_RING, 0u, 0u, {0}};
+qfd_rx_state qfd_rx = {0u, QFD_RX_RING, 0u, 0u, 0u, {0}};
 static uint32_t rx_tail; /* main loop only; qfd_rx.limit = rx_tail + QFD_RX_RING */
 
 static uint8_t tx_ring[QFD_TX_RING];
@@ -71,8 +71,8 @@ static volatile int tx_busy;      /* the TX interrupt chain is running */
  * frame's interrupts into this one's, its window opening at this one's
  * end), so a frame's figure is an upper bound and the mean stays right. */
 static qfp_counter counter;
-static volatile uint32_t idle_ticks; /* main loop only (read by frame_done in the TX interrupt) */
-static volatile int frame_open;      /* a frame's first byte came, its answer not yet out */
+#define idle_ticks qfd_rx.idle  /* main loop only (read by frame_done in the TX interrupt) */
+static volatile int frame_open; /* a frame's first byte came, its answer not yet out */
 /* 64 bits: the time base passes 2^32 ticks after ~4.5 min (virtual time, idle included) */
 static volatile uint64_t frame_t0;
 static volatile uint32_t frame_idle0;

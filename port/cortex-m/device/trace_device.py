@@ -78,9 +78,10 @@ def run(target, opt, settings, frames, tmp, byte_gap=0.0, trace=True):
     hub = DeviceHub(tmp, MACHINE[target], elf, window=1, devices=1, qemu_args=args,
                     byte_gap=byte_gap)
     try:
-        r = hub.devctl(BUILD / "qf-devctl", "--token", "1", "--configure-device", "0", settings)
+        r = hub.devctl(BUILD / "qf-devctl", "--token", "1", "--configure-device", "0", settings,
+                     timeout_ms=120000)
         assert r.returncode == 0, r.stdout + r.stderr
-        hub.devctl(BUILD / "qf-devctl", "--token", "2", "--profile", "0")
+        hub.devctl(BUILD / "qf-devctl", "--token", "2", "--profile", "0", timeout_ms=120000)
         cap = tmp / "cap.csv"
         capture(cap, frames)
         before = len(hub.poses())
@@ -100,9 +101,10 @@ def windows(elf, log, target):
     addr = {name: a for a, (name, _) in syms.items()}
     a_start, a_end = addr[RX_HANDLER[target]], addr["frame_done"]
     a_ctl = addr["handle_control"]
+    a_idle = addr.get("qfd_board_idle")  # a polling board's idle wait (the firmware takes it out)
     a_step = {addr[n] for n in STEP if n in addr}
     res, where = [], collections.Counter()
-    cur, step_ret, prev, dups = None, None, None, 0
+    cur, step_ret, idle_ret, prev, dups = None, None, None, None, 0
     prev_pc = None
     with open(log, "rb") as f:
         for line in f:
@@ -115,15 +117,24 @@ def windows(elf, log, target):
                 continue
             prev = pc
             if pc == a_start and cur is None:
-                cur = {"all": 0, "step": 0, "fn": collections.Counter()}
+                cur = {"all": 0, "step": 0, "idle": 0, "fn": collections.Counter()}
             if pc == a_ctl:
                 cur = None
             if cur is not None:
-                if pc == a_end:
+                if pc == a_end:  # also inside a polling board's idle (its transmitter)
                     res.append(cur)
                     for k, v in cur["fn"].items():
                         where[k] += v
-                    cur = None
+                    cur, idle_ret = None, None
+                elif idle_ret is not None or pc == a_idle:
+                    if idle_ret is None:
+                        idle_ret = prev_pc + 4  # the bl's return address
+                    if pc == idle_ret:
+                        idle_ret = None
+                        cur["all"] += 1
+                        cur["fn"][syms[starts[bisect.bisect_right(starts, pc) - 1]][0]] += 1
+                    else:
+                        cur["idle"] += 1
                 else:
                     cur["all"] += 1
                     if step_ret is None and pc in a_step:
@@ -165,6 +176,8 @@ def main():
     print(f"  trace:              frame {stats([w['all'] for w in res])}"
           f"  io {stats([w['all'] - w['step'] for w in res])}"
           f"  step {stats([w['step'] for w in res])}")
+    if any(w["idle"] for w in res):
+        print(f"  idle wait (qfd_board_idle, not counted): {stats([w['idle'] for w in res])}")
     print("  io by function (per frame):")
     for k, v in where.most_common():
         print(f"    {v / len(res):8.1f}  {k}")
