@@ -279,7 +279,7 @@ static void words_store(uint8_t *out, const uint32_t *w)
     }
 #endif
     for (unsigned k = 0; k < QF_WIRE_WORDS; k++)
-        put_u32(out + 4u * k, w[k]);
+        put_u32(out + (size_t)4u * k, w[k]);
 }
 
 static void words_load(uint32_t *w, const uint8_t *in)
@@ -291,7 +291,7 @@ static void words_load(uint32_t *w, const uint8_t *in)
     }
 #endif
     for (unsigned k = 0; k < QF_WIRE_WORDS; k++)
-        w[k] = get_u32(in + 4u * k);
+        w[k] = get_u32(in + (size_t)4u * k);
 }
 
 /* CRC-32C of bytes 0..43 from their words */
