@@ -47,6 +47,7 @@ import numpy as np
 from scipy import signal
 
 from . import capture as qc
+from . import quat as Q
 from . import usable
 
 SEGMENTS = (128, 256, 512)
@@ -126,33 +127,16 @@ def sign_continuous(q: np.ndarray) -> np.ndarray:
     return q * np.where(flip, -1.0, 1.0)[:, None]
 
 
-def _qmul(a, b):
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw],
-                    axis=-1)
-
-
-def _qlog(q):
-    """Half-angle vector of unit quaternions with w >= 0."""
-    q = q * np.where(q[..., :1] < 0, -1.0, 1.0)
-    s = np.linalg.norm(q[..., 1:], axis=-1)
-    half = np.arctan2(s, q[..., 0])
-    k = np.where(s < 1e-12, 1.0, half / np.where(s < 1e-12, 1.0, s))
-    return q[..., 1:] * k[..., None]
-
-
 def angular_velocity(t_ns: np.ndarray, q: np.ndarray, mean_interval: bool = False
                      ) -> np.ndarray:
     """Full-angle angular velocity per axis, 2·log(q_j⁻¹ q_{j+1})/Δt_j (rad/s), (N−1, 3).
     mean_interval: divide by the mean Δt instead (the displacement per sample)."""
     q = hold_valid(q)
-    rel = _qmul(q[:-1] * np.array([1.0, -1, -1, -1]), q[1:])
+    rel = Q.between(q[:-1], q[1:])
     dt = np.diff(np.asarray(t_ns, dtype=np.int64)) * 1e-9
     if mean_interval:
         dt = np.full_like(dt, np.mean(dt))
-    return 2.0 * _qlog(rel) / dt[:, None]
+    return 2.0 * Q.log(rel) / dt[:, None]
 
 
 def velocity_spectrum(t_ns, q, segment: int = DEFAULT_SEGMENT, mean_interval: bool = False):

@@ -39,6 +39,7 @@ from typing import Optional, Sequence
 import numpy as np
 from . import capture as qc
 from . import design as qd
+from . import quat as Q
 from . import usable
 
 IDEAL_ORDER = 32  # QF_MAX_TAPS - 1: the highest order the library's spfir runs
@@ -74,13 +75,6 @@ def run_chain(settings: str, t_ns: np.ndarray, q: np.ndarray):
 
 
 # ---- metric primitives (pure numpy, tested on known answers) ---------------------
-def angle_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Rotation angle between quaternion rows (q ~ −q), radians, accurate when small."""
-    rel = qd._qmul(a * np.array([1.0, -1, -1, -1]), b)
-    s = np.linalg.norm(rel[..., 1:], axis=-1)
-    return 2.0 * np.arctan2(s, np.abs(rel[..., 0]))
-
-
 def gain_error(omega: np.ndarray, g_f: np.ndarray, cons: qd.Constraints) -> float:
     """Steps 5–9 of §5.1.1: ε_f, the RMS error of the clipped gain against the
     constraints (in-band: squared difference; between bands: squared excess over
@@ -123,7 +117,7 @@ def lag_samples(out_q: np.ndarray, ref_q: np.ndarray, mask: np.ndarray,
     ms = []
     for s in shifts:
         sel = idx[ref_valid[idx - s]]
-        ms.append(np.mean(angle_rad(out_q[sel], ref_q[sel - s]) ** 2))
+        ms.append(np.mean(Q.angle(out_q[sel], ref_q[sel - s]) ** 2))
     ms = np.array(ms)
     if not np.all(np.isfinite(ms)):  # a shift with no sample to compare: no estimate
         return float("nan")
@@ -139,7 +133,7 @@ def lag_samples(out_q: np.ndarray, ref_q: np.ndarray, mask: np.ndarray,
 def rms_deg(a, b, mask) -> float:
     if not np.any(mask):
         return float("nan")
-    return float(np.degrees(np.sqrt(np.mean(angle_rad(a[mask], b[mask]) ** 2))))
+    return float(np.degrees(np.sqrt(np.mean(Q.angle(a[mask], b[mask]) ** 2))))
 
 
 # ---- the evaluation context of one capture ----------------------------------------
@@ -250,7 +244,7 @@ def residual_noise(t_ns: np.ndarray, q: np.ndarray, truth: np.ndarray) -> qd.Str
     is known, the spectrum of the noise is that of this residual)."""
     qh = qd.hold_valid(q)
     tr = truth / np.linalg.norm(truth, axis=1, keepdims=True)
-    return qd.Stream(t_ns, qd._qmul(tr * np.array([1.0, -1, -1, -1]), qh), "residual")
+    return qd.Stream(t_ns, Q.between(tr, qh), "residual")
 
 
 # ---- CLI ---------------------------------------------------------------------------

@@ -33,26 +33,11 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from . import design as qd
+from . import quat as Q
 
 DEFAULT_TAPS = 16
 DEFAULT_BANDS = 4
 DEFAULT_SPEED_WINDOW = 4
-
-
-def _conj(q: np.ndarray) -> np.ndarray:
-    return q * np.array([1.0, -1, -1, -1])
-
-
-def _qexp(v: np.ndarray) -> np.ndarray:
-    """Unit quaternion of a half-angle vector (inverse of design._qlog)."""
-    a = np.linalg.norm(v, axis=-1)
-    k = np.where(a < 1e-12, 1.0, np.sin(a) / np.where(a < 1e-12, 1.0, a))
-    return np.concatenate([np.cos(a)[..., None], v * k[..., None]], axis=-1)
-
-
-def angle_rad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    rel = qd._qmul(_conj(a), b)
-    return 2.0 * np.arctan2(np.linalg.norm(rel[..., 1:], axis=-1), np.abs(rel[..., 0]))
 
 
 def offsets(q: np.ndarray, taps: int) -> np.ndarray:
@@ -60,17 +45,17 @@ def offsets(q: np.ndarray, taps: int) -> np.ndarray:
     for the missing history (they are never scored)."""
     n = len(q)
     out = np.zeros((n, taps - 1, 3))
-    qi_inv = _conj(q)
+    qi_inv = Q.conj(q)
     for k in range(1, taps):
         idx = np.maximum(np.arange(n) - k, 0)
-        out[:, k - 1] = qd._qlog(qd._qmul(qi_inv, q[idx]))
+        out[:, k - 1] = Q.log(Q.mul(qi_inv, q[idx]))
     return out
 
 
 def speeds(q: np.ndarray, window: int = DEFAULT_SPEED_WINDOW) -> np.ndarray:
     """Recent measured angular speed, rad/sample: 2·|log(q_i⁻¹ q_{i−M})|/M."""
     idx = np.maximum(np.arange(len(q)) - window, 0)
-    return 2.0 * np.linalg.norm(qd._qlog(qd._qmul(_conj(q), q[idx])), axis=1) / window
+    return 2.0 * np.linalg.norm(Q.log(Q.between(q, q[idx])), axis=1) / window
 
 
 def lagged_speeds(q: np.ndarray, window: int, lag: int = 0) -> np.ndarray:
@@ -79,7 +64,7 @@ def lagged_speeds(q: np.ndarray, window: int, lag: int = 0) -> np.ndarray:
     n = len(q)
     a = q[np.maximum(np.arange(n) - lag, 0)]
     b = q[np.maximum(np.arange(n) - lag - window, 0)]
-    return 2.0 * np.linalg.norm(qd._qlog(qd._qmul(_conj(a), b)), axis=1) / window
+    return 2.0 * np.linalg.norm(Q.log(Q.between(a, b)), axis=1) / window
 
 
 def hats(s: np.ndarray, knots: np.ndarray) -> np.ndarray:
@@ -123,7 +108,7 @@ def _fit(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def _apply(q: np.ndarray, x: np.ndarray, w: np.ndarray) -> np.ndarray:
-    return qd._qmul(q, _qexp(np.einsum("nkc,k->nc", x, w)))
+    return Q.mul(q, Q.exp(np.einsum("nkc,k->nc", x, w)))
 
 
 @dataclass
@@ -174,7 +159,7 @@ def fit(q_meas: np.ndarray, truth: np.ndarray, h: int = 0, taps: int = DEFAULT_T
     if len(fit_i) < 4 * taps or len(test_i) == 0:
         raise ValueError("capture too short for the oracle fit")
     x = offsets(q, taps)
-    y = qd._qlog(qd._qmul(_conj(q), g[np.minimum(np.arange(n) + h, n - 1)]))
+    y = Q.log(Q.between(q, g[np.minimum(np.arange(n) + h, n - 1)]))
     w_lin = _fit(x[fit_i], y[fit_i])
     s = speeds(q, speed_window)
     edges = np.quantile(s[fit_i], np.linspace(0, 1, bands + 1)[1:-1])
@@ -185,11 +170,11 @@ def fit(q_meas: np.ndarray, truth: np.ndarray, h: int = 0, taps: int = DEFAULT_T
         # an empty band (ties in s) falls back to the linear fit
         w_band[b] = _fit(x[sel], y[sel]) if len(sel) >= taps else w_lin
     est_lin = _apply(q, x, w_lin)
-    est_ad = qd._qmul(q, _qexp(np.einsum("nkc,nk->nc", x, w_band[band])))
+    est_ad = Q.mul(q, Q.exp(np.einsum("nkc,nk->nc", x, w_band[band])))
     target = g[np.minimum(np.arange(n) + h, n - 1)]
 
     def rms(est):
-        return float(np.degrees(np.sqrt(np.mean(angle_rad(est[test_i], target[test_i]) ** 2))))
+        return float(np.degrees(np.sqrt(np.mean(Q.angle(est[test_i], target[test_i]) ** 2))))
 
     return Oracle(h, taps, w_lin, edges, w_band, test_i, rms(est_lin), rms(est_ad),
                   {"linear": est_lin, "adaptive": est_ad})
@@ -205,7 +190,7 @@ def score(out_q: np.ndarray, truth: np.ndarray, h: int, index: np.ndarray,
         idx = idx[ok[idx]]
     if len(idx) == 0:
         return float("nan")
-    return float(np.degrees(np.sqrt(np.mean(angle_rad(out_q[idx], g[idx + h]) ** 2))))
+    return float(np.degrees(np.sqrt(np.mean(Q.angle(out_q[idx], g[idx + h]) ** 2))))
 
 
 def relative(err_deg: float, oracle: Oracle) -> Dict[str, float]:

@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from . import capture as qc
+from . import quat as Q
 from . import usable
 
 TICK_NS = 100_000  # PSS time resolution: 0.1 ms
@@ -101,65 +102,7 @@ PRESETS = {
 # have none in a short capture).
 
 
-# ---- quaternion helpers (float64, scalar first) -----------------------------
-
-
-def qmul(a, b):
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
-
-
-def qexp_rotvec(v):
-    """Unit quaternion of the rotation vector v (full angle |v| about v/|v|)."""
-    v = np.asarray(v, dtype=np.float64)
-    angle = np.linalg.norm(v, axis=-1, keepdims=True)
-    half = 0.5 * angle
-    with np.errstate(invalid="ignore", divide="ignore"):
-        s = np.where(angle > 1e-12, np.sin(half) / np.where(angle > 0, angle, 1), 0.5)
-    return np.concatenate([np.cos(half), v * s], axis=-1)
-
-
-def quat_to_matrix(q):
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
-
-def matrix_to_quat(m):
-    """Shepperd's method: the largest of 4w², 4x², 4y², 4z² is taken positive,
-    the others follow from the off-diagonal terms. No sign convention beyond
-    that, so the sign flips when the largest component changes."""
-    m = np.asarray(m, dtype=np.float64)
-    tr = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
-    cand = np.stack([tr, m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]], -1)
-    k = np.argmax(cand, axis=-1)
-    q = np.empty(m.shape[:-2] + (4,))
-    r = m
-    # w largest
-    s = np.sqrt(np.maximum(1 + tr, 0)) * 2
-    qw = np.stack([s / 4, (r[..., 2, 1] - r[..., 1, 2]) / s, (r[..., 0, 2] - r[..., 2, 0]) / s,
-                   (r[..., 1, 0] - r[..., 0, 1]) / s], -1)
-    s = np.sqrt(np.maximum(1 + r[..., 0, 0] - r[..., 1, 1] - r[..., 2, 2], 0)) * 2
-    qx = np.stack([(r[..., 2, 1] - r[..., 1, 2]) / s, s / 4, (r[..., 0, 1] + r[..., 1, 0]) / s,
-                   (r[..., 0, 2] + r[..., 2, 0]) / s], -1)
-    s = np.sqrt(np.maximum(1 - r[..., 0, 0] + r[..., 1, 1] - r[..., 2, 2], 0)) * 2
-    qy = np.stack([(r[..., 0, 2] - r[..., 2, 0]) / s, (r[..., 0, 1] + r[..., 1, 0]) / s, s / 4,
-                   (r[..., 1, 2] + r[..., 2, 1]) / s], -1)
-    s = np.sqrt(np.maximum(1 - r[..., 0, 0] - r[..., 1, 1] + r[..., 2, 2], 0)) * 2
-    qz = np.stack([(r[..., 1, 0] - r[..., 0, 1]) / s, (r[..., 0, 2] + r[..., 2, 0]) / s,
-                   (r[..., 1, 2] + r[..., 2, 1]) / s, s / 4], -1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        for idx, cand_q in enumerate((qw, qx, qy, qz)):
-            sel = k == idx
-            q[sel] = cand_q[sel]
-    return q
+# ---- random rotations (the quaternion maths is qfilter.quat) ------------------
 
 
 def random_unit_quat(rng):
@@ -197,7 +140,7 @@ class HandMotion:
         # orientation at the start of every turn
         ends = [self.q_start]
         for v in self.turn_vec:
-            ends.append(qmul(ends[-1], qexp_rotvec(v)))
+            ends.append(Q.mul(ends[-1], Q.from_rotvec(v)))
         self.q_before = np.array(ends[:-1])
         # slow wander: 4 sinusoids per axis, amplitudes scaled to wander_deg RMS
         n = 4
@@ -220,11 +163,11 @@ class HandMotion:
         kk = np.clip(k, 0, None)
         u = np.clip((t - self.turn_t0[kk]) / self.turn_T[kk], 0.0, 1.0)
         s = u**3 * (10 - 15 * u + 6 * u * u)  # minimum-jerk profile
-        turn = qexp_rotvec(self.turn_vec[kk] * s[:, None])
-        q[has] = qmul(self.q_before[kk], turn)[has]
+        turn = Q.from_rotvec(self.turn_vec[kk] * s[:, None])
+        q[has] = Q.mul(self.q_before[kk], turn)[has]
         wander = (self.w_amp[None] * np.sin(2 * np.pi * self.w_freq[None] * t[:, None, None]
                                             + self.w_phase[None])).sum(axis=2)
-        return qmul(q, qexp_rotvec(wander))
+        return Q.mul(q, Q.from_rotvec(wander))
 
     def position(self, t):
         t = np.asarray(t, dtype=np.float64)
@@ -287,7 +230,7 @@ class HeadMotion:
         self.turn_vec = np.array(self.turn_vec).reshape(-1, 3)
         ends = [self.q_start]
         for v in self.turn_vec:
-            ends.append(qmul(ends[-1], qexp_rotvec(v)))
+            ends.append(Q.mul(ends[-1], Q.from_rotvec(v)))
         self.q_before = np.array(ends[:-1]).reshape(-1, 4)
         n = 4
         self.w_freq = rng.uniform(*cfg.head_sway_hz, size=(3, n))
@@ -327,12 +270,12 @@ class HeadMotion:
             kk = np.clip(k, 0, None)
             u = np.clip((t - self.turn_t0[kk]) / self.turn_T[kk], 0.0, 1.0)
             s = u**3 * (10 - 15 * u + 6 * u * u)  # minimum-jerk profile
-            turn = qexp_rotvec(self.turn_vec[kk] * s[:, None])
-            q[has] = qmul(self.q_before[kk], turn)[has]
+            turn = Q.from_rotvec(self.turn_vec[kk] * s[:, None])
+            q[has] = Q.mul(self.q_before[kk], turn)[has]
         env = self.rest_sway + (1 - self.rest_sway) * self.activity(t)
         sway = (self.w_amp[None] * np.sin(2 * np.pi * self.w_freq[None] * t[:, None, None]
                                           + self.w_phase[None])).sum(axis=2)
-        return qmul(q, qexp_rotvec(sway * env[:, None]))
+        return Q.mul(q, Q.from_rotvec(sway * env[:, None]))
 
     def position(self, t):
         t = np.asarray(t, dtype=np.float64)
@@ -360,7 +303,7 @@ def sample_times_ns(cfg: SynthConfig, rng) -> np.ndarray:
 def noisy(q_true, noise_deg, rng):
     sigma = math.radians(noise_deg) / math.sqrt(3.0)
     n = rng.normal(scale=sigma, size=q_true.shape[:-1] + (3,))
-    return qmul(q_true, qexp_rotvec(n))
+    return Q.mul(q_true, Q.from_rotvec(n))
 
 
 def dropout_mask(n, runs, length, rng):
@@ -388,7 +331,7 @@ def simulate(cfg: SynthConfig):
     for d in range(2):
         flip = np.cumsum(np.r_[0, np.sum(q_true[1:, d] * q_true[:-1, d], axis=1) < 0]) % 2
         q_true[:, d] *= np.where(flip, -1.0, 1.0)[:, None]
-    q_meas = matrix_to_quat(quat_to_matrix(noisy(q_true, cfg.noise_deg, rng)))
+    q_meas = Q.from_matrix(Q.to_matrix(noisy(q_true, cfg.noise_deg, rng)))
     p_meas = p_true + rng.normal(scale=cfg.pos_noise_mm * 1e-3, size=p_true.shape)
     drop = np.stack([dropout_mask(n, 1, cfg.dropout_len, rng),
                      dropout_mask(n, cfg.dropouts, cfg.dropout_len, rng)], axis=1)

@@ -46,6 +46,7 @@ import numpy as np
 
 from . import design as qd
 from . import oracle as qo
+from . import quat as Q
 from . import usable
 
 SEED = 1234
@@ -104,13 +105,13 @@ def noise_correlation(cov: np.ndarray) -> float:
 
 def _tangent(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Full-angle tangent vector from a to b, 2 log(a⁻¹ b)."""
-    return 2.0 * qd._qlog(qd._qmul(a * np.array([1.0, -1, -1, -1]), b))
+    return Q.to_rotvec(Q.between(a, b))
 
 
 def perturbed(q: np.ndarray, eps: float, rng) -> tuple:
     """q_j exp(ε b_j / 2) (full-angle perturbation ε b_j), and b."""
     b = rng.standard_normal((len(q), 3))
-    return qd._qmul(q, qo._qexp(0.5 * eps * b)), b
+    return Q.mul(q, Q.exp(0.5 * eps * b)), b
 
 
 @dataclass
@@ -242,7 +243,7 @@ def knot_features(q: np.ndarray, taps: int = FIT_TAPS, speed_window: int = FIT_S
         return x, np.degrees(qo.lagged_speeds(q, speed_window, speed_lag))
     n = len(q)
     om = np.zeros((n, 3))
-    om[1:] = qd._qlog(qd._qmul(qo._conj(q[:-1]), q[1:]))
+    om[1:] = Q.log(Q.between(q[:-1], q[1:]))
     lagged = np.zeros((n, taps - 1, 3))  # lagged[i, j] = ω_{i−j}
     for j in range(taps - 1):
         lagged[j:, j] = om[: n - j]
@@ -290,7 +291,7 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
     if target is not None or h >= 1:
         ref = target if target is not None else q
         ref = qd.sign_continuous(ref / np.linalg.norm(ref, axis=1, keepdims=True))
-        y = qd._qlog(qd._qmul(qo._conj(q[idx]), ref[idx + h]))
+        y = Q.log(Q.between(q[idx], ref[idx + h]))
         cross = a.T @ y.reshape(-1)
         if target is None and noise_cov is not None:
             k = np.arange(1, x.shape[1] + 1)

@@ -1,24 +1,16 @@
 # SPDX-License-Identifier: MIT
 """Thesis identities of the FIR filters (ch. 3, §4.3), checked through the
 binding against float64 numpy/SciPy written here from the equations, not from
-the C code."""
+the C code (the quaternion maths is qfilter.quat, itself tested against SciPy's
+Rotation in test_quat.py)."""
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation as Rot
 
 from qfilter import binding as qb
+from qfilter import quat as Q
 
 MS = 1_000_000
-
-
-def to_wxyz(r: Rot) -> np.ndarray:
-    q = r.as_quat()  # SciPy is scalar-last
-    return np.concatenate([q[..., 3:], q[..., :3]], axis=-1)
-
-
-def from_wxyz(q) -> Rot:
-    q = np.asarray(q, dtype=np.float64)
-    return Rot.from_quat(np.concatenate([q[..., 1:], q[..., :1]], axis=-1))
 
 
 def angle(a: Rot, b: Rot) -> np.ndarray:
@@ -41,34 +33,7 @@ def smooth_rotations(n, seed, step=0.02):
 def run(settings, rots, positions=None):
     ch = qb.Chain(settings)
     t = (np.arange(len(rots)) + 1) * MS
-    return ch.run(t, to_wxyz(rots), positions)
-
-
-def qlog(q):
-    """Half-angle log of unit quaternions (w,x,y,z), shortest arc."""
-    q = np.where(q[..., :1] < 0, -q, q)
-    s = np.linalg.norm(q[..., 1:], axis=-1, keepdims=True)
-    k = np.where(s > 0, np.arctan2(s, q[..., :1]) / np.where(s > 0, s, 1), 1.0)
-    return q[..., 1:] * k
-
-
-def qexp(v):
-    a = np.linalg.norm(v, axis=-1, keepdims=True)
-    k = np.where(a > 0, np.sin(a) / np.where(a > 0, a, 1), 1.0)
-    return np.concatenate([np.cos(a), v * k], axis=-1)
-
-
-def qmul(a, b):
-    aw, ax, ay, az = np.moveaxis(a, -1, 0)
-    bw, bx, by, bz = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
-
-
-def qconj(q):
-    return q * np.array([1, -1, -1, -1])
+    return ch.run(t, Q.from_rotation(rots), positions)
 
 
 def lee_shin_absolute(q, kernel, future):
@@ -83,12 +48,12 @@ def lee_shin_absolute(q, kernel, future):
     for i in range(1, len(pad)):  # sign continuity, as the guard does
         if np.dot(pad[i - 1], pad[i]) < 0:
             pad[i] = -pad[i]
-    p = np.concatenate([np.zeros((1, 3)), np.cumsum(qlog(qmul(qconj(pad[:-1]), pad[1:])), axis=0)])
+    p = np.concatenate([np.zeros((1, 3)), np.cumsum(Q.log(Q.between(pad[:-1], pad[1:])), axis=0)])
     out = []
     for i in range(len(q)):
         c = n + i - future  # index of the centre in pad
         gain = (a[:, None] * (p[c - L:c + future + 1] - p[c])).sum(axis=0)
-        out.append(qmul(pad[c], qexp(gain)))
+        out.append(Q.mul(pad[c], Q.exp(gain)))
     return np.array(out)
 
 
@@ -100,8 +65,8 @@ def test_b_mask_equals_absolute_form(kernel, future):
     taps = [float(v) for v in kernel.split(",")]
     r = (len(taps) - 1) // 2 if future == -1 else future
     st, q, _ = run(f"spfir kernel={kernel} future={future}", rots)
-    want = lee_shin_absolute(to_wxyz(rots), taps, r)
-    err = angle(from_wxyz(q), from_wxyz(want))
+    want = lee_shin_absolute(Q.from_rotation(rots), taps, r)
+    err = angle(Q.to_rotation(q), Q.to_rotation(want))
     assert err.max() < 1e-6
     assert [qb.STATUS[s] for s in st[:len(taps) - 1]] == ["warmup"] * (len(taps) - 1)
     assert set(qb.STATUS[s] for s in st[len(taps) - 1:]) == {"ok"}
@@ -116,7 +81,7 @@ def test_symmetric_kernel_passes_constant_velocity(settings, delay):
     rots = Rot.from_rotvec([0.3, 0.1, -2.0]) * rots
     _, q, _ = run(settings, rots)
     n = 2 * delay + 1
-    err = angle(from_wxyz(q[n - 1:]), rots[n - 1 - delay:len(rots) - delay])
+    err = angle(Q.to_rotation(q[n - 1:]), rots[n - 1 - delay:len(rots) - delay])
     assert err.max() < 2e-6
 
 
@@ -127,7 +92,7 @@ def test_coordinate_invariance(settings):
     g = Rot.from_rotvec([1.1, -0.4, 2.2])
     _, q_plain, _ = run(settings, rots)
     _, q_moved, _ = run(settings, g * rots)
-    err = angle(g * from_wxyz(q_plain), from_wxyz(q_moved))
+    err = angle(g * Q.to_rotation(q_plain), Q.to_rotation(q_moved))
     assert err.max() < 2e-6
 
 
@@ -136,7 +101,7 @@ def test_epfir_close_to_spfir_on_small_steps():
     for kernel in ["binomial=4", "asymmetric=4", "kernel=1,2,3,2,1"]:
         _, qs, _ = run(f"spfir {kernel}", rots)
         _, qe, _ = run(f"epfir {kernel}", rots)
-        err = np.degrees(angle(from_wxyz(qs), from_wxyz(qe)))
+        err = np.degrees(angle(Q.to_rotation(qs), Q.to_rotation(qe)))
         assert err.max() < 0.01  # "far less than 0.1 degree"
         assert err.max() > 0  # they are different filters
 
@@ -170,7 +135,7 @@ def constant_velocity(n, rate=0.03):
 def test_predict_compensates_delay(weights):
     rots = constant_velocity(60)
     st, q, _ = run(f"spfir predict=2 trace=5 trace_weights={weights}", rots)
-    err = angle(from_wxyz(q[10:]), rots[10:])
+    err = angle(Q.to_rotation(q[10:]), rots[10:])
     assert err.max() < 2e-6
     # warm-up: W = 5 of the smoother, n + 1 = 6 samples of the predictor
     # (the 6th sample completes it)
@@ -181,11 +146,11 @@ def weighted_prediction(f, w, tau):
     """f_i exp(tau sum_k w_k v_{i-n+1+k}), v_j = log(f_{j-1}^-1 f_j), zeros
     before the start (docs/filters.md)."""
     n = len(w)
-    v = np.concatenate([np.zeros((n, 3)), qlog(qmul(qconj(f[:-1]), f[1:]))])
+    v = np.concatenate([np.zeros((n, 3)), Q.log(Q.between(f[:-1], f[1:]))])
     out = [f[0]]
     for i in range(1, len(f)):
         vbar = w @ v[i:i + n]
-        out.append(qmul(f[i], qexp(tau * vbar)))
+        out.append(Q.mul(f[i], Q.exp(tau * vbar)))
     return np.array(out)
 
 
@@ -197,10 +162,10 @@ def test_predict_weights_binomial_vs_uniform():
     unif = np.full(n, 1 / n)
     _, qb_, _ = run(f"spfir predict=1.5 trace={n} trace_weights=binomial", rots)
     _, qu, _ = run(f"spfir predict=1.5 trace={n} trace_weights=uniform", rots)
-    eb = angle(from_wxyz(qb_), from_wxyz(weighted_prediction(filtered, binom, 1.5)))
-    eu = angle(from_wxyz(qu), from_wxyz(weighted_prediction(filtered, unif, 1.5)))
+    eb = angle(Q.to_rotation(qb_), Q.to_rotation(weighted_prediction(filtered, binom, 1.5)))
+    eu = angle(Q.to_rotation(qu), Q.to_rotation(weighted_prediction(filtered, unif, 1.5)))
     assert eb.max() < 2e-6 and eu.max() < 2e-6
-    assert angle(from_wxyz(qb_), from_wxyz(qu)).max() > 1e-4  # the weights matter
+    assert angle(Q.to_rotation(qb_), Q.to_rotation(qu)).max() > 1e-4  # the weights matter
 
 
 def test_predict_peek_equals_step():
@@ -209,12 +174,12 @@ def test_predict_peek_equals_step():
     for tau in [0.0, 0.7, 2.0, 5.5]:
         stepper = qb.Chain(f"epfir predict={tau} trace=3")
         probe = qb.Chain("epfir predict=0 trace=3")
-        for i, q in enumerate(to_wxyz(rots)):
+        for i, q in enumerate(Q.from_rotation(rots)):
             _, q_step, _ = stepper.step(t[i], q, (i * 0.01, 0, 1))
             probe.step(t[i], q, (i * 0.01, 0, 1))
             st, q_peek, p_peek = probe.peek(tau)
             assert qb.STATUS[st] == "ok"
-            assert angle(from_wxyz(q_step), from_wxyz(q_peek)) < 1e-6
+            assert angle(Q.to_rotation(q_step), Q.to_rotation(q_peek)) < 1e-6
     assert qb.STATUS[qb.Chain("spfir").peek(1.0)[0]] == "err_param"
 
 
@@ -222,9 +187,9 @@ def test_predict_restart_on_reset():
     rots = constant_velocity(30)
     ch = qb.Chain("spfir predict=2 trace=3")
     t = (np.arange(30) + 1) * MS
-    q = to_wxyz(rots)
+    q = Q.from_rotation(rots)
     for i in range(20):
         ch.step(t[i], q[i])
     st, out, _ = ch.step(t[19] + 300 * MS, q[20])  # gap: filter and predictor restart
     assert qb.STATUS[st] == "reset_gap"
-    assert angle(from_wxyz(out), rots[20]) < 1e-6
+    assert angle(Q.to_rotation(out), rots[20]) < 1e-6

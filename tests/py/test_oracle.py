@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from conftest import ROOT
 from qfilter import oracle as qo
+from qfilter import quat as Q
 
 
 def _wxyz(rot):
@@ -37,7 +38,7 @@ def test_noise_free_constant_velocity_is_predicted_exactly(h):
     if h:
         est = orc.estimates["linear"][orc.test_index]
         want = q[orc.test_index + h]
-        assert np.max(qo.angle_rad(est, want)) < 1e-8
+        assert np.max(Q.angle(est, want)) < 1e-8
 
 
 def test_pure_delay_truth_is_fitted_exactly():

@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from conftest import SHARED
 from qfilter import evaluate as qe
+from qfilter import quat as Q
 from qfilter import report as qr
 
 DS = SHARED / "datasets"
@@ -21,7 +22,7 @@ def test_resample_hits_the_original_samples():
     assert np.all(np.diff(t30) == 33_333_333)
     # every 4th 120 Hz sample is a 30 Hz sample (up to the ns rounding of the grid)
     k = np.arange(0, len(t30), 10)
-    ang = qe.angle_rad(q30[k], q[4 * k])
+    ang = Q.angle(q30[k], q[4 * k])
     assert np.max(np.degrees(ang)) < 1e-4
 
 
@@ -31,7 +32,7 @@ def test_quest_alignment_reproduces_the_stated_residual(dev, median, p95):
     still_s, rx = qr.QUEST[dev]
     c = qr.quest_condition(DS / qr.QUEST_DIR, dev, still_s, rx)
     ev = c["eval"]
-    err = np.degrees(qe.angle_rad(ev.q, c["truth"]))
+    err = np.degrees(Q.angle(ev.q, c["truth"]))
     # the datasets README: median / p95 over the whole file; ours stops before the braking
     assert np.median(err) == pytest.approx(median, abs=0.02)
     assert np.percentile(err, 95) == pytest.approx(p95, abs=0.08)

@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from conftest import ROOT
 from qfilter import capture as qc
+from qfilter import quat as Q
 from qfilter import synth
 
 CAPTURES = ROOT / "captures"
@@ -151,9 +152,9 @@ def test_matrix_to_quat_is_a_rotation_inverse():
     rng = np.random.default_rng(3)
     q = rng.normal(size=(500, 4))
     q /= np.linalg.norm(q, axis=1, keepdims=True)
-    back = synth.matrix_to_quat(synth.quat_to_matrix(q))
+    back = Q.from_matrix(Q.to_matrix(q))
     np.testing.assert_allclose(np.abs(np.sum(q * back, axis=1)), 1.0, atol=1e-12)
-    np.testing.assert_allclose(synth.quat_to_matrix(q), rot(q).as_matrix(), atol=1e-12)
+    np.testing.assert_allclose(Q.to_matrix(q), rot(q).as_matrix(), atol=1e-12)
 
 
 def test_dropouts_are_nan_records(default):

@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 from conftest import ROOT
 from qfilter import design as qd
 from qfilter import oracle as qo
+from qfilter import quat as Q
 from qfilter import tune as qt
 
 DT_NS = 16_666_667
@@ -141,7 +142,7 @@ def test_no_truth_fit_recovers_the_truth_fit(white_capture, h):
     e_free, out_free = _heldout(c, free, h)
     e_truth, out_truth = _heldout(c, truth_fit, h)
     assert e_free < 1.01 * e_truth
-    diff = np.degrees(np.sqrt(np.mean(qo.angle_rad(out_free[c["test"]],
+    diff = np.degrees(np.sqrt(np.mean(Q.angle(out_free[c["test"]],
                                                    out_truth[c["test"]]) ** 2)))
     assert diff < 0.1 * e_truth
     # and the fitted filter really smooths/predicts: well below the raw stream's error
@@ -172,7 +173,7 @@ def test_fitted_settings_round_trip_and_match_the_reference(white_capture, tmp_p
     st, out = qt.run_chain(text, c["t"][:n], c["meas"][:n])
     rst, rq, _ = ref.run(text, c["t"][:n], c["meas"][:n], np.zeros((n, 3)))
     np.testing.assert_array_equal(st, rst)
-    assert np.max(np.degrees(qo.angle_rad(out, rq))) < 1e-3
+    assert np.max(np.degrees(Q.angle(out, rq))) < 1e-3
     # the written weights are the fitted ones to float32 precision
     parsed = ref.parse(text).fam
     for j in range(qt.FIT_KNOTS):

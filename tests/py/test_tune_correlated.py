@@ -10,6 +10,7 @@ import pytest
 
 from qfilter import design as qd
 from qfilter import oracle as qo
+from qfilter import quat as Q
 from qfilter import report as qr
 from qfilter import tune
 
@@ -32,7 +33,7 @@ def ar1_noise(n, rho, deg, rng):
 
 
 def with_noise(q, noise):
-    return qd._qmul(q, qo._qexp(0.5 * noise))
+    return Q.mul(q, Q.exp(0.5 * noise))
 
 
 def still_capture(n, rate, rho, rng):

@@ -24,6 +24,7 @@ from typing import List
 
 import numpy as np
 
+from .. import quat as Q
 from .. import usable
 from .session import STREAMS, Session
 
@@ -58,12 +59,8 @@ VIEW = _rot_x(math.radians(25)) @ _rot_y(math.radians(-35))
 
 
 def matrix_of_quat(q) -> np.ndarray:
-    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+    """The rotation matrix of q, normalised first (the page's cubes take any length)."""
+    return Q.to_matrix(np.asarray(q, float) / np.linalg.norm(q))
 
 
 def _project(v):
