@@ -274,10 +274,10 @@ TUNE_PARTS = (("adaptive",), ("kalman",), ("oneeuro",))  # qf-tune's families, o
 def _tune_job(part: int):
     """qf-tune's estimates for the families TUNE_PARTS[part] (each candidate's estimate
     is independent of the others, so the parts together are qf-tune's full list)."""
-    from . import design as qd
+    from . import streams as qst
     from . import tune as qt
 
-    rest, motion = qd.load_stream(_DATA["capture"] + ":0"), qd.load_stream(_DATA["capture"] + ":1")
+    rest, motion = qst.load_stream(_DATA["capture"] + ":0"), qst.load_stream(_DATA["capture"] + ":1")
     done, total = _DATA["tune_done"], _DATA["tune_total"]
 
     def progress(k, n, what):
@@ -400,10 +400,9 @@ def picture(path: Path, t_ns, raw_q, truth_q, rest, ok, lines: List[Tuple[str, n
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from scipy.spatial.transform import Rotation
+    from . import quat as Q
 
-    def rot(q):
-        return Rotation.from_quat(np.asarray(q)[:, [1, 2, 3, 0]])
+    rot = Q.to_rotation
 
     dt = float(np.mean(np.diff(t_ns))) * 1e-9
     n = int(round(1.0 / dt))
@@ -479,7 +478,7 @@ def run_demo(args) -> int:
     _DATA["tune_total"] = ctx.Array("i", len(TUNE_PARTS))
     from tqdm import tqdm
 
-    from . import design as qd
+    from . import streams as qst
     from . import tune as qt
 
     results: Dict[str, dict] = {}
@@ -507,7 +506,7 @@ def run_demo(args) -> int:
         bar.update(bar.total - bar.n)
         bar.close()
         estimates = sorted((e for p in parts for e in p.get()), key=lambda e: e.rms_deg)
-    rest_stream = qd.load_stream(f"{capture}:0")
+    rest_stream = qst.load_stream(f"{capture}:0")
     noise_deg = math.degrees(math.sqrt(qt.noise_variance(rest_stream)))
     tuned_path = str(qt.write_outputs(estimates, out / "tuned", 0, noise_deg)["settings"])
     tuned, tuned_est = estimates[0].settings, estimates[0].rms_deg
@@ -567,9 +566,9 @@ def run_demo(args) -> int:
 
 def qc_hold(q: np.ndarray) -> np.ndarray:
     """Raw samples for plotting: dropouts held, signs continuous."""
-    from . import design as qd
+    from . import streams as qst
 
-    return qd.hold_valid(q)
+    return qst.hold_valid(q)
 
 
 def main(argv=None) -> int:

@@ -38,7 +38,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 from . import capture as qc
-from . import design as qd
+from . import fir_design as qd
+from . import streams as qst
 from . import quat as Q
 from . import usable
 
@@ -150,7 +151,7 @@ class Evaluator:
 
     def __post_init__(self):
         self.valid = np.all(np.isfinite(self.q), axis=1)
-        self.q_held = qd.hold_valid(self.q)  # the unfiltered reference, sign-continuous
+        self.q_held = qst.hold_valid(self.q)  # the unfiltered reference, sign-continuous
         self.omega, self.p_m = self._spectrum(self.q_held)
         self.ideal_kernel = qd.target_fit(IDEAL_ORDER, self.constraints)
         # non-causal: the output for sample c appears delay samples later. The shift
@@ -167,7 +168,7 @@ class Evaluator:
             self.ideal_ok[rows[:-delay]] = st[delay:] == STATUS_OK
         self.oracle = None
         if self.truth is not None:
-            self.truth = qd.sign_continuous(self.truth / np.linalg.norm(self.truth, axis=1,
+            self.truth = qst.sign_continuous(self.truth / np.linalg.norm(self.truth, axis=1,
                                                                       keepdims=True))
             from . import oracle as qo
 
@@ -233,18 +234,18 @@ def align_truth(t_ns: np.ndarray, truth: qc.Capture, tol_ns: int = 500_000,
     if np.any(np.abs(tt[j].astype(np.float64) - t_ns) > tol_ns):
         raise usable.Unusable(f"{name}: no sample at some capture times")
     q = truth.q[j, 0]
-    if not np.all(qd.usable_rows(q)):
+    if not np.all(qst.usable_rows(q)):
         raise usable.Unusable(f"{name}: non-finite or zero quaternions at some capture "
                               "times")
     return q
 
 
-def residual_noise(t_ns: np.ndarray, q: np.ndarray, truth: np.ndarray) -> qd.Stream:
+def residual_noise(t_ns: np.ndarray, q: np.ndarray, truth: np.ndarray) -> qst.Stream:
     """truth⁻¹·measured: a noise-only stream at the capture's times (when the truth
     is known, the spectrum of the noise is that of this residual)."""
-    qh = qd.hold_valid(q)
+    qh = qst.hold_valid(q)
     tr = truth / np.linalg.norm(truth, axis=1, keepdims=True)
-    return qd.Stream(t_ns, Q.between(tr, qh), "residual")
+    return qst.Stream(t_ns, Q.between(tr, qh), "residual")
 
 
 # ---- CLI ---------------------------------------------------------------------------
@@ -384,19 +385,19 @@ def main(argv=None) -> int:
         device = (qopt.default_device(cap.q) if args.device == "auto"
                   else qopt.parse_device(args.device, cap.ndev))
         t_ns, q = cap.t_ns, cap.q[:, device]
-        qd.check_stream(qd.Stream(t_ns, q, str(args.capture)))
+        qd.check_stream(qst.Stream(t_ns, q, str(args.capture)))
         truth = (align_truth(t_ns, qc.read(args.truth, "csv"), name=f"--truth {args.truth}")
                  if args.truth else None)
         if args.design:
             cons = design_constraints(args.design)
         else:
             if args.noise:
-                noises = [qd.load_stream(s) for s in args.noise]
+                noises = [qst.load_stream(s) for s in args.noise]
             elif truth is not None:
                 noises = [residual_noise(t_ns, q, truth)]
             else:
                 raise ValueError("need --design, --noise or --truth for the gain model")
-            cons = qd.design([qd.Stream(t_ns, q, "capture")], noises, 4, args.segment
+            cons = qd.design([qst.Stream(t_ns, q, "capture")], noises, 4, args.segment
                              ).constraints
         ev = Evaluator(t_ns, q, cons, args.segment, truth)
         status, out_q = run_chain(settings, t_ns, q)

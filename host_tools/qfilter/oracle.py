@@ -32,7 +32,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from . import design as qd
+from . import streams as qst
 from . import quat as Q
 
 DEFAULT_TAPS = 16
@@ -152,8 +152,8 @@ def fit(q_meas: np.ndarray, truth: np.ndarray, h: int = 0, taps: int = DEFAULT_T
         raise ValueError("the oracle needs at least 2 taps")
     if valid is None:
         valid = np.all(np.isfinite(q_meas), axis=1)
-    q = qd.hold_valid(q_meas)
-    g = qd.sign_continuous(truth / np.linalg.norm(truth, axis=1, keepdims=True))
+    q = qst.hold_valid(q_meas)
+    g = qst.sign_continuous(truth / np.linalg.norm(truth, axis=1, keepdims=True))
     n = len(q)
     fit_i, test_i = split_index(n, max(taps, speed_window + 1), h, valid)
     if len(fit_i) < 4 * taps or len(test_i) == 0:

@@ -37,7 +37,9 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from . import capture as qc
-from . import design as qd
+from . import fir_design as qd
+from . import quat as Q
+from . import streams as qst
 from . import sweep as qs
 from .synth import noisy
 
@@ -74,20 +76,20 @@ CREDITS = """\
 
 
 # ---- data conditions ----------------------------------------------------------------
-def _stream(cap: qc.Capture, dev: int, name: str) -> qd.Stream:
-    return qd.Stream(cap.t_ns.copy(), cap.q[:, dev].copy(), name)
+def _stream(cap: qc.Capture, dev: int, name: str) -> qst.Stream:
+    return qst.Stream(cap.t_ns.copy(), cap.q[:, dev].copy(), name)
 
 
 def resample(t_ns: np.ndarray, q: np.ndarray, rate_hz: float):
     """Slerp onto a uniform grid at rate_hz: (t_ns, q (M,4) w-first)."""
-    from scipy.spatial.transform import Rotation, Slerp
+    from scipy.spatial.transform import Slerp
 
     t = (t_ns - t_ns[0]) * 1e-9
-    rot = Rotation.from_quat(qd.sign_continuous(qd.hold_valid(q))[:, [1, 2, 3, 0]])
+    rot = Q.to_rotation(qst.sign_continuous(qst.hold_valid(q)))
     period_ns = int(round(1e9 / rate_hz))
     tn = np.arange(0, int((t[-1]) * 1e9) + 1, period_ns, dtype=np.int64)
-    out = Slerp(t, rot)(tn * 1e-9).as_quat()[:, [3, 0, 1, 2]]
-    return t_ns[0] + tn, qd.sign_continuous(out)
+    out = Q.from_rotation(Slerp(t, rot)(tn * 1e-9))
+    return t_ns[0] + tn, qst.sign_continuous(out)
 
 
 def conditions(shared: Path, names: Optional[List[str]] = None) -> Dict[str, dict]:
@@ -118,8 +120,8 @@ def conditions(shared: Path, names: Optional[List[str]] = None) -> Dict[str, dic
                 meas = noisy(clean, deg, rng)
                 still = noisy(np.tile(clean[0], (len(clean), 1)), deg, rng)
                 name = f"head{rate}_{deg:g}"
-                s = qd.Stream(t_ns, meas, f"{name} motion")
-                out[name] = dict(signals=[s], noises=[qd.Stream(t_ns, still, f"{name} still")],
+                s = qst.Stream(t_ns, meas, f"{name} motion")
+                out[name] = dict(signals=[s], noises=[qst.Stream(t_ns, still, f"{name} still")],
                                  eval=s, truth=clean,
                                  description=f"OptiTrack VR head motion resampled to {rate} Hz "
                                              f"+ seeded white tangent noise {deg:g}° RMS; clean "
@@ -157,20 +159,20 @@ def quest_condition(folder: Path, dev: str, still_s: float, rx) -> dict:
     keep = (t_ns - t_ns[0]) * 1e-9 <= QUEST_END_S
     keep &= (t_ns >= robot.t_ns[0]) & (t_ns <= robot.t_ns[-1])
     t_ns = t_ns[keep]
-    u = Rotation.from_quat((head.q[keep, 0] * np.array([1, 1, -1, -1]))[:, [1, 2, 3, 0]])
+    u = Q.to_rotation(head.q[keep, 0] * np.array([1, 1, -1, -1]))
     r = Rotation.from_matrix(np.array(rx))
     du = r * (u[0].inv() * u) * r.inv()
-    b = Rotation.from_quat(qd.sign_continuous(robot.q[:, 0])[:, [1, 2, 3, 0]])
+    b = Q.to_rotation(qst.sign_continuous(robot.q[:, 0]))
     bh = Slerp((robot.t_ns - robot.t_ns[0]) * 1e-9, b)((t_ns - robot.t_ns[0]) * 1e-9)
     db = bh[0].inv() * bh
-    meas = qd.sign_continuous(du.as_quat()[:, [3, 0, 1, 2]])
-    truth = qd.sign_continuous(db.as_quat()[:, [3, 0, 1, 2]])
+    meas = qst.sign_continuous(Q.from_rotation(du))
+    truth = qst.sign_continuous(Q.from_rotation(db))
     rel_s = (t_ns - t_ns[0]) * 1e-9
     still = rel_s < still_s
     moving = rel_s > still_s + 0.8
-    ev = qd.Stream(t_ns, meas, f"{dev} headset")
-    return dict(signals=[qd.Stream(t_ns[moving], meas[moving], f"{dev} moving")],
-                noises=[qd.Stream(t_ns[still], meas[still], f"{dev} still")],
+    ev = qst.Stream(t_ns, meas, f"{dev} headset")
+    return dict(signals=[qst.Stream(t_ns[moving], meas[moving], f"{dev} moving")],
+                noises=[qst.Stream(t_ns[still], meas[still], f"{dev} still")],
                 eval=ev, truth=truth,
                 description=f"Meta {'Quest 2' if dev == 'quest2' else 'Quest Pro'} headset "
                             f"tracking (~72 Hz, jittering Unity frame times) while a UR5e robot "

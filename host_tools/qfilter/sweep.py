@@ -29,7 +29,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import design as qd
+from . import fir_design as qd
 from . import evaluate as qe
 
 PKF_PROCESS, PKF_MEASURE = 1e-3, 0.1

@@ -50,6 +50,7 @@ import numpy as np
 
 from . import capture as qc
 from . import quat as Q
+from . import streams as qst
 from . import usable
 
 TICK_NS = 100_000  # PSS time resolution: 0.1 ms
@@ -329,8 +330,7 @@ def simulate(cfg: SynthConfig):
     p_true = np.stack([np.tile(p_still, (n, 1)), hand.position(t)], axis=1)
     # sign-continuous truth (the measurement's signs come from the matrix route)
     for d in range(2):
-        flip = np.cumsum(np.r_[0, np.sum(q_true[1:, d] * q_true[:-1, d], axis=1) < 0]) % 2
-        q_true[:, d] *= np.where(flip, -1.0, 1.0)[:, None]
+        q_true[:, d] = qst.sign_continuous(q_true[:, d])
     q_meas = Q.from_matrix(Q.to_matrix(noisy(q_true, cfg.noise_deg, rng)))
     p_meas = p_true + rng.normal(scale=cfg.pos_noise_mm * 1e-3, size=p_true.shape)
     drop = np.stack([dropout_mask(n, 1, cfg.dropout_len, rng),

@@ -44,7 +44,8 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from . import design as qd
+from . import fir_design as qd
+from . import streams as qst
 from . import oracle as qo
 from . import quat as Q
 from . import usable
@@ -63,7 +64,7 @@ def run_chain(settings: str, t_ns, q):
     return st, qo_
 
 
-def noise_variance(rest: qd.Stream) -> float:
+def noise_variance(rest: qst.Stream) -> float:
     """3 s² (rad², full angle) of the white tangent noise, from a still capture."""
     v = qd.angular_velocity(rest.t_ns, rest.q, mean_interval=True) * rest.mean_dt
     return float(np.mean(np.sum(v ** 2, axis=1)) / 2.0)
@@ -73,7 +74,7 @@ NOISE_LAGS = 32  # lags of the noise autocovariance (>= FIT_TAPS + the largest l
 NOISE_CORRELATION_MIN = 0.1  # |C(1)/C(0)| below this: the noise is taken as white
 
 
-def noise_autocovariance(rest: qd.Stream, lags: int = NOISE_LAGS) -> np.ndarray:
+def noise_autocovariance(rest: qst.Stream, lags: int = NOISE_LAGS) -> np.ndarray:
     """C(τ), τ = 0..lags (rad², full angle, summed over the axes) of the tracker noise, from
     a still capture, by the variogram D(τ) = E|r_{i+τ} − r_i|²/2 of its tangent vectors
     (robust to a slow drift): C(0) = the plateau of D (its mean over τ = lags/2..lags),
@@ -82,7 +83,7 @@ def noise_autocovariance(rest: qd.Stream, lags: int = NOISE_LAGS) -> np.ndarray:
     estimates unchanged."""
     white = np.zeros(lags + 1)
     white[0] = noise_variance(rest)
-    q = qd.hold_valid(rest.q)
+    q = qst.hold_valid(rest.q)
     if len(q) < 4 * lags:
         return white
     r = _tangent(np.repeat(q[:1], len(q), axis=0), q)
@@ -132,7 +133,7 @@ def estimate_error(settings: str, t_ns, q, noise3: float, h: int, index: np.ndar
     u_l = Σ_{τ ≥ h} C(τ)/3 · b_{l−τ} (for white noise and h = 0 the divergence term)."""
     if cov is not None and np.any(cov[1:] != 0.0):
         return _estimate_error_correlated(settings, t_ns, q, h, index, rng, cov)
-    qh = qd.hold_valid(q)
+    qh = qst.hold_valid(q)
     st, out = run_chain(settings, t_ns, q)
     idx = index[(index + h < len(q))]
     idx = idx[st[idx] == 0]
@@ -151,7 +152,7 @@ def estimate_error(settings: str, t_ns, q, noise3: float, h: int, index: np.ndar
 
 
 def _estimate_error_correlated(settings, t_ns, q, h, index, rng, cov) -> float:
-    qh = qd.hold_valid(q)
+    qh = qst.hold_valid(q)
     st, out = run_chain(settings, t_ns, q)
     idx = index[(index + h < len(q))]
     idx = idx[st[idx] == 0]
@@ -278,7 +279,7 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
     Knots: quantiles FIT_KNOT_QUANTILES of the measured speed on `index`."""
     if speed_lag is None:
         speed_lag = default_speed_lag(h, target is not None)
-    q = qd.hold_valid(q_meas)
+    q = qst.hold_valid(q_meas)
     n = len(q)
     x, speed = knot_features(q, taps, speed_window, speed_lag, form)
     idx = index[index + h < n]
@@ -290,7 +291,7 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
     gram = a.T @ a
     if target is not None or h >= 1:
         ref = target if target is not None else q
-        ref = qd.sign_continuous(ref / np.linalg.norm(ref, axis=1, keepdims=True))
+        ref = qst.sign_continuous(ref / np.linalg.norm(ref, axis=1, keepdims=True))
         y = Q.log(Q.between(q[idx], ref[idx + h]))
         cross = a.T @ y.reshape(-1)
         if target is None and noise_cov is not None:
@@ -309,7 +310,7 @@ def fit_knot_weights(q_meas: np.ndarray, h: int, index: np.ndarray, noise3: Opti
     return KnotFit(np.asarray(knots_deg, dtype=float), w, speed_window, speed_lag, form)
 
 
-def fitted_candidate(motion: qd.Stream, noise3: float, h: int, index: np.ndarray,
+def fitted_candidate(motion: qst.Stream, noise3: float, h: int, index: np.ndarray,
                      cov: Optional[np.ndarray] = None, **kw) -> Estimate:
     """The fitted adaptive filter (weights from all of `index`) and its estimated error,
     2-fold cross-fitted: weights fitted on one half of `index` (by time), the error
@@ -330,7 +331,7 @@ def fitted_candidate(motion: qd.Stream, noise3: float, h: int, index: np.ndarray
     return Estimate(full.settings(), "adaptive", math.degrees(math.sqrt(mse / count)))
 
 
-def tune(rest: qd.Stream, motion: qd.Stream, h: int, families: Optional[Sequence[str]] = None,
+def tune(rest: qst.Stream, motion: qst.Stream, h: int, families: Optional[Sequence[str]] = None,
          progress=None) -> List[Estimate]:
     """Every candidate's estimated error, best first. Never reads any truth. Correlated
     noise (noise_autocovariance of the still capture) enters the estimates and the fit.
@@ -396,7 +397,7 @@ def write_outputs(results: List[Estimate], prefix: Path, h: int, noise_deg: floa
     return paths
 
 
-def lookahead_samples(text: str, motion: qd.Stream) -> int:
+def lookahead_samples(text: str, motion: qst.Stream) -> int:
     """'2' (samples) or '33ms' (rounded to the motion capture's mean interval)."""
     if text.endswith("ms"):
         return int(round(float(text[:-2]) * 1e-3 / motion.mean_dt))
@@ -432,20 +433,20 @@ def lookahead_problem(text: str) -> str:
     if not (math.isfinite(v) and 0 <= v <= 1e6):
         return f"--lookahead must be 0..1e6, not {text!r}"
     return ""
-def _load(spec: str, device: Optional[str], still: bool) -> qd.Stream:
+def _load(spec: str, device: Optional[str], still: bool) -> qst.Stream:
     """A device of a capture: PATH:DEVICE, else --device N, else the rule of
     every tool (options.default_device) for the motion capture and the
     first device that does not move for the rest capture."""
     from . import capture as qc
     from . import options as qopt
 
-    path, dev = qd.split_device(spec)
+    path, dev = qst.split_device(spec)
     if path == spec and device not in (None, "auto"):
         dev = qopt.parse_device(device)
     elif path == spec:
         q = qc.read(path).q
         dev = qopt.still_device(q) if still else qopt.default_device(q)
-    return qd.load_stream(path, dev)
+    return qst.load_stream(path, dev)
 
 
 def main(argv=None) -> int:
@@ -542,7 +543,7 @@ def table(conds: Dict[str, dict], lookaheads: Sequence[int] = (0, 1, 2),
         ev, truth = c["eval"], c["truth"]
         n = len(ev.q)
         half = n // 2
-        first = qd.Stream(ev.t_ns[:half], ev.q[:half], ev.name + " first half")
+        first = qst.Stream(ev.t_ns[:half], ev.q[:half], ev.name + " first half")
         for h in lookaheads:
             say(f"{name} look-ahead {h}: the oracles (least squares with the truth)")
             orc = qo.fit(ev.q, truth, h)

@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 from qfilter import capture as qc
-from qfilter import design as qd
+from qfilter import fir_design as qd
+from qfilter import streams as qst
 from qfilter import oracle as qo
 from qfilter import report as qr
 from qfilter import tune
@@ -96,11 +97,11 @@ def test_forms_on_every_dataset_file():
             q_rec = cap.q[:, dev]
             if not np.any(np.all(np.isfinite(q_rec), axis=1)):
                 continue
-            truth = qd.hold_valid(q_rec)
+            truth = qst.hold_valid(q_rec)
             rng = np.random.default_rng(18)
             meas = qr.noisy(truth, 0.3, rng)
             meas[~np.all(np.isfinite(q_rec), axis=1)] = np.nan  # the dropouts stay dropouts
-            ev = qd.Stream(cap.t_ns, meas, path.name)
+            ev = qst.Stream(cap.t_ns, meas, path.name)
             n = len(meas)
             half = n // 2
             test_idx = np.arange(half, n)

@@ -17,7 +17,8 @@ from scipy.spatial.transform import Rotation
 
 from conftest import ROOT
 from qfilter import binding as qb
-from qfilter import design as qd
+from qfilter import fir_design as qd
+from qfilter import streams as qst
 from qfilter import reference as ref
 
 BUILD = Path(os.environ.get("QF_BUILD", ROOT / "build"))
@@ -28,7 +29,7 @@ def _stream(rotvec, name):
     n = len(rotvec)
     t_ns = (np.arange(n) * (1e9 / RATE)).astype(np.int64)
     q = Rotation.from_rotvec(rotvec).as_quat()[:, [3, 0, 1, 2]]
-    return qd.Stream(t_ns, q, name)
+    return qst.Stream(t_ns, q, name)
 
 
 def _known_streams(omega_c, n=8192, seed=1):
@@ -114,8 +115,8 @@ def _replay(args):
 @pytest.mark.skipif(not (BUILD / "qf-replay").exists(), reason="build/qf-replay not built")
 def test_settings_file_round_trips_through_replay_and_binding(tmp_path):
     cap_path = ROOT / "captures" / "synth_short.pss"
-    sig = qd.load_stream(f"{cap_path}:1")
-    noise = qd.load_stream(f"{cap_path}:0")
+    sig = qst.load_stream(f"{cap_path}:1")
+    noise = qst.load_stream(f"{cap_path}:0")
     for kernel in ("constrained", "asymmetric"):
         des = qd.design([sig], [noise], order=4, segment=128, chosen=kernel)
         paths = qd.write_outputs(des, tmp_path / f"d_{kernel}")
@@ -136,7 +137,7 @@ def test_settings_file_round_trips_through_replay_and_binding(tmp_path):
 @pytest.mark.skipif(not (BUILD / "libqfilter.a").exists(), reason="build/libqfilter.a not built")
 def test_c_header_compiles_and_parses(tmp_path):
     cap_path = ROOT / "captures" / "synth_short.pss"
-    des = qd.design([qd.load_stream(f"{cap_path}:1")], [qd.load_stream(f"{cap_path}:0")])
+    des = qd.design([qst.load_stream(f"{cap_path}:1")], [qst.load_stream(f"{cap_path}:0")])
     paths = qd.write_outputs(des, tmp_path / "designed")
     src = tmp_path / "main.c"
     src.write_text(

@@ -11,7 +11,8 @@ from scipy.spatial.transform import Rotation
 
 from conftest import ROOT
 from qfilter import capture as qc
-from qfilter import design as qd
+from qfilter import fir_design as qd
+from qfilter import streams as qst
 from qfilter import evaluate as qe
 from qfilter import sweep as qs
 
@@ -23,7 +24,7 @@ TRUTH = ROOT / "captures" / "synth_default.truth.csv"
 def synth():
     cap = qc.read(CAP)
     truth = qe.align_truth(cap.t_ns, qc.read(TRUTH, "csv"))
-    des = qd.design([qd.Stream(cap.t_ns, cap.q[:, 1], "s")], [qd.Stream(cap.t_ns, cap.q[:, 0], "n")])
+    des = qd.design([qst.Stream(cap.t_ns, cap.q[:, 1], "s")], [qst.Stream(cap.t_ns, cap.q[:, 0], "n")])
     return qe.Evaluator(cap.t_ns, cap.q[:, 1], des.constraints, truth=truth)
 
 

@@ -7,7 +7,6 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from conftest import SHARED
-from qfilter import evaluate as qe
 from qfilter import quat as Q
 from qfilter import report as qr
 
@@ -105,7 +104,8 @@ def test_spectra_leave_out_the_empty_interval_column(tmp_path):
     import struct
     from types import SimpleNamespace
 
-    from qfilter import design as qd
+    from qfilter import fir_design as qd
+    from qfilter import streams as qst
 
     rng = np.random.default_rng(2)
     n = 600
@@ -118,6 +118,6 @@ def test_spectra_leave_out_the_empty_interval_column(tmp_path):
         return struct.unpack(">I", path.read_bytes()[16:20])[0]
 
     a, b = tmp_path / "uniform.png", tmp_path / "jitter.png"
-    qd.plot_spectra(des, [qd.Stream(uniform, q, "m")], [qd.Stream(uniform, q, "s")], a)
-    qd.plot_spectra(des, [qd.Stream(jitter, q, "m")], [qd.Stream(jitter, q, "s")], b)
+    qd.plot_spectra(des, [qst.Stream(uniform, q, "m")], [qst.Stream(uniform, q, "s")], a)
+    qd.plot_spectra(des, [qst.Stream(jitter, q, "m")], [qst.Stream(jitter, q, "s")], b)
     assert width(a) < 0.6 * width(b)  # one column of panels instead of two

@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from conftest import ROOT
-from qfilter import design as qd
+from qfilter import streams as qst
 from qfilter import oracle as qo
 from qfilter import quat as Q
 from qfilter import tune as qt
@@ -36,7 +36,7 @@ def test_noise_variance_of_a_still_capture():
     rng = np.random.default_rng(1)
     n = 20000
     still = _noisy(np.tile([1.0, 0, 0, 0], (n, 1)), 0.7, rng)
-    s = qd.Stream(np.arange(n, dtype=np.int64) * DT_NS, still)
+    s = qst.Stream(np.arange(n, dtype=np.int64) * DT_NS, still)
     assert np.degrees(np.sqrt(qt.noise_variance(s))) == pytest.approx(0.7, rel=0.02)
 
 
@@ -86,8 +86,8 @@ def test_table_on_a_synthetic_condition():
     truth = _motion(n, rng)
     t = np.arange(n, dtype=np.int64) * DT_NS
     still = _noisy(np.tile(truth[0], (n, 1)), 0.5, rng)
-    cond = {"synthetic": {"eval": qd.Stream(t, _noisy(truth, 0.5, rng), "motion"),
-                          "noises": [qd.Stream(t, still, "still")], "truth": truth}}
+    cond = {"synthetic": {"eval": qst.Stream(t, _noisy(truth, 0.5, rng), "motion"),
+                          "noises": [qst.Stream(t, still, "still")], "truth": truth}}
     rows = qt.table(cond, lookaheads=(1,))
     assert len(rows) == 1
     r = rows[0]
@@ -190,7 +190,7 @@ def test_cross_fitted_estimate_tracks_the_truth_error(white_capture):
     # the candidate's 2-fold cross-fitted estimate (no truth) against its true error on
     # the same samples: within the estimators' accuracy on white noise (test above: 4 %)
     c = white_capture
-    motion = qd.Stream(c["t"][:8000], c["meas"][:8000])
+    motion = qst.Stream(c["t"][:8000], c["meas"][:8000])
     idx = np.arange(40, 8000)
     for h in (0, 1):
         est = qt.fitted_candidate(motion, c["noise3"], h, idx)

@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from qfilter import design as qd
+from qfilter import streams as qst
 from qfilter import oracle as qo
 from qfilter import quat as Q
 from qfilter import report as qr
@@ -38,7 +38,7 @@ def with_noise(q, noise):
 
 def still_capture(n, rate, rho, rng):
     q = with_noise(np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)), ar1_noise(n, rho, NOISE_DEG, rng))
-    return qd.Stream(np.arange(n, dtype=np.int64) * int(round(1e9 / rate)), q, "still")
+    return qst.Stream(np.arange(n, dtype=np.int64) * int(round(1e9 / rate)), q, "still")
 
 
 @pytest.mark.parametrize("rho", [0.3, 0.8])
@@ -81,7 +81,7 @@ def test_pick_is_no_worse_than_the_truth_fitted_fir(rho, rate, h):
     meas = with_noise(truth, ar1_noise(len(truth), rho, NOISE_DEG, rng))
     rest = still_capture(len(truth), rate, rho, rng)
     half = len(meas) // 2
-    first = qd.Stream(t_ns[:half], meas[:half], "first half")
+    first = qst.Stream(t_ns[:half], meas[:half], "first half")
     picks = tune.tune(rest, first, h)
     st, out = tune.run_chain(picks[0].settings, t_ns, meas)
     orc = qo.fit(meas, truth, h)  # 16 taps, truth of the first half, scored on the second
@@ -104,7 +104,7 @@ def test_estimate_follows_the_correlation(monkeypatch):
     meas = with_noise(truth, ar1_noise(len(truth), rho, NOISE_DEG, rng))
     rest = still_capture(len(truth), rate, rho, rng)
     half = len(meas) // 2
-    first = qd.Stream(t_ns[:half], meas[:half], "first half")
+    first = qst.Stream(t_ns[:half], meas[:half], "first half")
     orc_index = qo.fit(meas, truth, h).test_index
 
     def pick_and_truth():
