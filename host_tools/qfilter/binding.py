@@ -76,12 +76,6 @@ class Pose(C.Structure):
 SAMPLE_POSITION = 0x1
 SAMPLE_LOST = 0x2
 
-STATUS = {
-    0: "ok", 1: "warmup", 2: "reset_jump", 3: "reset_gap", 4: "reject_nonfinite",
-    5: "reject_zero", 6: "reject_nonunit", 7: "reject_time", 8: "reject_lost",
-    16: "err_null", 17: "err_param", 18: "err_abi",
-}
-
 
 def _sig(name, restype, *argtypes):
     f = getattr(lib, name)
@@ -91,6 +85,26 @@ def _sig(name, restype, *argtypes):
 
 
 _sig("qf_status_str", C.c_char_p, C.c_int)
+_sig("qf_family_name", C.c_char_p, C.c_int)
+# The names the C library gives: {code: qf_status_str(code)} for every qf_status
+# (codes 0..255, those it does not call "unknown"), and the families in qf_family
+# order (qf_family_name until NULL: include/qfilter/families.def).
+STATUS = {code: name for code, name in ((c, lib.qf_status_str(c).decode()) for c in range(256))
+          if name != "unknown"}
+
+
+def _family_names() -> Tuple[str, ...]:
+    names = []
+    for i in range(256):
+        name = lib.qf_family_name(i)
+        if name is None:
+            break
+        names.append(name.decode())
+    return tuple(names)
+
+
+FAMILIES = _family_names()
+
 _sig("qf_quat_mul", Quat, Quat, Quat)
 _sig("qf_quat_conj", Quat, Quat)
 _sig("qf_quat_between", Quat, Quat, Quat)

@@ -18,7 +18,7 @@ import ctypes as C
 
 from . import binding as qb
 
-FAMILIES = ["none", "spfir", "epfir", "des", "kalman", "oneeuro", "adaptive"]  # families.def
+FAMILIES = list(qb.FAMILIES)  # qf_family order: the qf_config union's members
 qb._sig("qf_max_taps", C.c_int)
 qb._sig("qf_config_sizeof", C.c_size_t)
 TAPS = qb.lib.qf_max_taps()

@@ -256,7 +256,7 @@ def settings_from_options(family: Optional[str], config_text: Optional[str],
     body = "\n".join(ln for ln in (config_text or "").splitlines()
                      if not ln.lstrip().startswith("#"))
     first = body.split()
-    names = _binding_family_names()
+    names = _binding().FAMILIES
     if config_text is not None and first and first[0] in names:
         if family and family != first[0]:
             raise ValueError(f"--filter {family} conflicts with the family named in --config")
@@ -267,10 +267,6 @@ def settings_from_options(family: Optional[str], config_text: Optional[str],
             parts.append(config_text)
     parts += [f"{k}={v}" for k, v in options]
     return "\n".join(parts)
-
-
-def _binding_family_names():
-    return ("none", "spfir", "epfir", "des", "kalman", "oneeuro", "adaptive")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -40,11 +40,9 @@ GOLDEN = CAPTURES / "golden"
 SETTINGS = GOLDEN / "settings.txt"
 SIZE_LIMIT = 1_000_000  # bytes of captures/ in all
 
-STATUS_NAMES = {
-    0: "ok", 1: "warmup", 2: "reset_jump", 3: "reset_gap", 4: "reject_nonfinite",
-    5: "reject_zero", 6: "reject_nonunit", 7: "reject_time", 8: "reject_lost",
-    16: "err_null", 17: "err_param", 18: "err_abi",
-}
+# the reference's names (golden files are made without the C library;
+# tests/py/test_reference.py checks them against the binding's)
+STATUS_NAMES = ref.STATUS_NAMES
 STATUS_CODES = {v: k for k, v in STATUS_NAMES.items()}
 
 

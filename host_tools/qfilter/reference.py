@@ -31,7 +31,15 @@ import numpy as np
 # ---- status codes (include/qfilter/types.h) ---------------------------------
 OK, WARMUP, RESET_JUMP, RESET_GAP = 0, 1, 2, 3
 REJECT_NONFINITE, REJECT_ZERO, REJECT_NONUNIT, REJECT_TIME, REJECT_LOST = 4, 5, 6, 7, 8
-ERR_NULL, ERR_PARAM = 16, 17
+ERR_NULL, ERR_PARAM, ERR_ABI = 16, 17, 18
+# qf_status_str's names, this module's own copy (test_reference.py checks it
+# against the C library's through the binding); golden files write them
+STATUS_NAMES = {
+    OK: "ok", WARMUP: "warmup", RESET_JUMP: "reset_jump", RESET_GAP: "reset_gap",
+    REJECT_NONFINITE: "reject_nonfinite", REJECT_ZERO: "reject_zero",
+    REJECT_NONUNIT: "reject_nonunit", REJECT_TIME: "reject_time", REJECT_LOST: "reject_lost",
+    ERR_NULL: "err_null", ERR_PARAM: "err_param", ERR_ABI: "err_abi",
+}
 
 SAMPLE_POSITION = 0x1
 SAMPLE_LOST = 0x2
@@ -44,6 +52,8 @@ RESTART_RUN = 3
 # largest |max_gap_ms| the parser accepts (the ns value fits int64)
 MAX_GAP_MS_LIMIT = 9.0e9
 
+# the families of include/qfilter/families.def in order, this module's own copy
+# (test_reference.py checks it against qf_family_name through the binding)
 FAMILIES = ("none", "spfir", "epfir", "des", "kalman", "oneeuro", "adaptive")
 
 

@@ -58,6 +58,23 @@ def c_chain(settings):
 
 
 # ---- quaternion maths against SciPy ------------------------------------------
+def test_its_own_family_and_status_names_agree_with_the_c_library():
+    """The reference keeps its own copies on purpose (it is independent of the C
+    code); they must still be the names the library gives (qf_family_name,
+    qf_status_str through the binding), code for code and in qf_family order."""
+    from qfilter import binding as qb
+
+    assert ref.FAMILIES == qb.FAMILIES
+    assert ref.STATUS_NAMES == qb.STATUS
+    codes = {ref.OK: "ok", ref.WARMUP: "warmup", ref.RESET_JUMP: "reset_jump",
+             ref.RESET_GAP: "reset_gap", ref.REJECT_NONFINITE: "reject_nonfinite",
+             ref.REJECT_ZERO: "reject_zero", ref.REJECT_NONUNIT: "reject_nonunit",
+             ref.REJECT_TIME: "reject_time", ref.REJECT_LOST: "reject_lost",
+             ref.ERR_NULL: "err_null", ref.ERR_PARAM: "err_param", ref.ERR_ABI: "err_abi"}
+    assert {c: qb.status_str(c) for c in codes} == codes
+    assert qb.status_str(9) == "unknown" and 9 not in ref.STATUS_NAMES
+
+
 def test_quaternion_maths_matches_scipy_rotation():
     rng = np.random.default_rng(3)
     a = Rot.random(200, random_state=4)

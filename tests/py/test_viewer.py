@@ -345,7 +345,11 @@ def test_wire_codec_vectors():
             qvl.decode_wire_frame(bad)
     from qfilter import binding as qb
 
-    assert qvl.STATUS_NAMES == qb.STATUS
+    # a filtered frame's status is named as the C library names it, an unknown code by number
+    for code in (0, 1, 3, 8, 18, 99):
+        frame = wire_frame(0, 1 | 4, code, 1, 0, (0, 0, 0), q)
+        want = "status_99" if code == 99 else qb.status_str(code)
+        assert qvl.decode_wire_frame(frame)["status"] == want
 
 
 def test_relay_follows_one_device_of_wire_frames():

@@ -45,12 +45,14 @@ RCVBUF_BYTES = 4 << 20
 LIVE_STREAMS = ("raw", "filtered", "predicted")
 
 
-# qf_status values of include/qfilter/types.h ("stable: they appear in files and on the wire")
-STATUS_NAMES = {
-    0: "ok", 1: "warmup", 2: "reset_jump", 3: "reset_gap", 4: "reject_nonfinite",
-    5: "reject_zero", 6: "reject_nonunit", 7: "reject_time", 8: "reject_lost",
-    16: "err_null", 17: "err_param", 18: "err_abi",
-}
+def status_name(status: int) -> str:
+    """The C library's name of a qf_status code on the wire (qf_status_str, through
+    the binding, loaded at the first frame), status_N for a code it does not know."""
+    from .. import binding
+
+    return binding.STATUS.get(status, f"status_{status}")
+
+
 WIRE_VERSION = 1
 WIRE_FRAME = struct.Struct("<BBBBIq3f4fI")  # version device flags status seq t_ns p q crc
 FLAG_VALID, FLAG_POSITION, FLAG_FILTERED = 1, 2, 4
@@ -112,7 +114,7 @@ def decode_wire_frame(frame: bytes) -> dict:
     if not filtered and not flags & FLAG_VALID:
         name = "reject_lost"
     else:
-        name = STATUS_NAMES.get(status, f"status_{status}") if filtered else "ok"
+        name = status_name(status) if filtered else "ok"
     pose = {"stream": "filtered" if filtered else "raw", "t": t_ns * 1e-9, "q": q,
             "status": name, "device": device, "seq": seq}
     if flags & FLAG_POSITION:
