@@ -71,6 +71,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from . import capture as qc
+from . import quat as Q
 
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN_TOLERANCE_DEG = 1e-3  # make check's bound (C float32 vs the float64 reference)
@@ -96,16 +97,8 @@ def parse_replay_output(text: str):
     return t_ns, q, status
 
 
-def angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Rotation angle between quaternion rows (q ~ -q), degrees."""
-    na = np.linalg.norm(a, axis=-1)
-    nb = np.linalg.norm(b, axis=-1)
-    d = np.abs(np.sum(a * b, axis=-1)) / (na * nb)
-    return np.degrees(2.0 * np.arccos(np.clip(d, 0.0, 1.0)))
-
-
 def rms_deg(out_q, truth_q, mask) -> float:
-    return float(np.sqrt(np.mean(angle_deg(out_q[mask], truth_q[mask]) ** 2)))
+    return float(np.sqrt(np.mean(Q.angle_deg(out_q[mask], truth_q[mask]) ** 2)))
 
 
 def lag_samples(out_q, truth_q, mask, shifts=range(-3, 13)) -> float:
@@ -140,7 +133,7 @@ def golden_deviation(golden_dir: Path, stem: str, family: str, t_ns, q):
     idx = np.searchsorted(t_ns, gold.t_ns)
     if len(gold) == 0 or np.any(idx >= len(t_ns)) or not np.array_equal(t_ns[idx], gold.t_ns):
         return None
-    return float(np.max(angle_deg(q[idx], gold.q[:, 0])))
+    return float(np.max(Q.angle_deg(q[idx], gold.q[:, 0])))
 
 
 def read_settings(path: Path):
@@ -178,7 +171,7 @@ def read_truth(path: Path):
 
 def plateau_mask(t_ns, truth_q, slow_rad_s: float = 0.1, half: int = 15):
     """Samples where the truth turns slower than slow_rad_s for `half` samples either side."""
-    speed = np.radians(angle_deg(truth_q[1:], truth_q[:-1])) / (np.diff(t_ns) * 1e-9)
+    speed = np.radians(Q.angle_deg(truth_q[1:], truth_q[:-1])) / (np.diff(t_ns) * 1e-9)
     speed = np.r_[speed[0], speed]
     pad = np.pad(speed, half, mode="edge")
     return np.max([pad[k:k + len(speed)] for k in range(2 * half + 1)], axis=0) < slow_rad_s
@@ -366,7 +359,7 @@ def reference_deviation(settings: str, t_ns, q) -> float:
     if not np.array_equal(st_c, st_r):
         return float("inf")
     ok = st_c == 0
-    return float(np.max(angle_deg(q_c[ok], q_r[ok])))
+    return float(np.max(Q.angle_deg(q_c[ok], q_r[ok])))
 
 
 def golden_check(replay: Path, capture: Path) -> Tuple[int, float]:
@@ -400,13 +393,12 @@ def picture(path: Path, t_ns, raw_q, truth_q, rest, ok, lines: List[Tuple[str, n
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from . import quat as Q
 
     rot = Q.to_rotation
 
     dt = float(np.mean(np.diff(t_ns))) * 1e-9
     n = int(round(1.0 / dt))
-    speed = np.r_[0, angle_deg(truth_q[1:], truth_q[:-1])] / dt
+    speed = np.r_[0, Q.angle_deg(truth_q[1:], truth_q[:-1])] / dt
     good = np.array([np.all(ok[i:i + n]) for i in range(len(t_ns) - n)])
     # the fastest sample a third into the window: the turn's approach, peak and settling
     peak = np.where(np.r_[good, np.zeros(n, bool)][np.maximum(np.arange(len(speed)) - n // 3, 0)]

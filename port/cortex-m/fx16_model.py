@@ -20,6 +20,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "host_tools"))
 from qfilter import golden as gd  # noqa: E402
+from qfilter import quat as Q  # noqa: E402
 from qfilter import reference as ref  # noqa: E402
 
 Q_ULP, V_ULP = 2.0**-15, 2.0**-14
@@ -40,11 +41,6 @@ def use_16_bit(enable):
             setattr(ref, k, f)
 
 
-def angle_deg(a, b):
-    c = np.abs(np.sum(a * b, axis=-1)) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1))
-    return np.degrees(2 * np.arccos(np.clip(c, -1, 1)))
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("settings", nargs="?", default="spfir kernel=1,4,6,4,1 predict=2 trace=5")
@@ -62,7 +58,7 @@ def main():
         s1, q1, _ = ref.run(a.settings, cap.t_ns, q_in, cap.p)
         use_16_bit(False)
         ok = (s0 >= 0) & (s0 <= 3) & (s1 >= 0) & (s1 <= 3)  # accepted samples of both
-        d = float(np.nanmax(angle_deg(q0[ok], q1[ok]))) if ok.any() else 0.0
+        d = float(np.nanmax(Q.angle_deg(q0[ok], q1[ok]))) if ok.any() else 0.0
         worst = max(worst, d)
         print(f"{f.name:50s} {d:.2e} deg  status mismatches {int(np.sum(s0 != s1))}")
     print(f"worst {worst:.4f} deg")

@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 from conftest import ROOT
 from qfilter import capture as qc
 from qfilter import demo
+from qfilter import quat as Q
 
 BUILD = Path(os.environ.get("QF_BUILD", ROOT / "build"))
 
@@ -48,7 +49,7 @@ def test_lag_of_a_delayed_copy_is_the_delay():
 def test_rms_and_angle_against_scipy():
     a = smooth_path(100, 1)
     b = smooth_path(100, 2)
-    ang = demo.angle_deg(a, -b)  # sign does not matter
+    ang = Q.angle_deg(a, -b)  # sign does not matter (demo's angle is qfilter.quat's)
     want = np.degrees((Rotation.from_quat(a[:, [1, 2, 3, 0]]).inv()
                        * Rotation.from_quat(b[:, [1, 2, 3, 0]])).magnitude())
     np.testing.assert_allclose(ang, want, atol=1e-6)

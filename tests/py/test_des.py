@@ -12,6 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from conftest import ROOT, SHARED
 from qfilter import binding as qb
+from qfilter import quat as Q
 
 DATASETS = next(
     (d for d in (SHARED / "datasets", ROOT.parents[1] / "shared" / "datasets") if d.is_dir()),
@@ -35,11 +36,6 @@ def load(name: str):
 @pytest.fixture(scope="module")
 def data():
     return {name: load(name) for name in FILES}
-
-
-def angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    s = np.where(np.sum(a * b, axis=1) < 0, -1.0, 1.0)[:, None]
-    return 2 * np.arctan2(np.linalg.norm(a - s * b, axis=1), np.linalg.norm(a + s * b, axis=1))
 
 
 def reference_des(q: np.ndarray, alpha: float, tau: float, interp: str) -> np.ndarray:
@@ -87,7 +83,7 @@ def run_c(t_ns, q, alpha, tau, interp):
 )
 def test_c_equals_float64_reference(data, name, alpha, tau, interp):
     t_ns, q = data[name]
-    err = angle(run_c(t_ns, q, alpha, tau, interp), reference_des(q, alpha, tau, interp))
+    err = Q.angle(run_c(t_ns, q, alpha, tau, interp), reference_des(q, alpha, tau, interp))
     print(f"{name} alpha={alpha} tau={tau} {interp}: max {err.max():.3g} rad")
     assert err.max() < 1e-5
 
@@ -117,8 +113,8 @@ def test_thesis_sdes_edes_differ_by_far_less_than_a_degree(data, name):
     worst_c = worst_ref = 0.0
     for alpha in (0.1, 0.2, 0.3, 0.4):
         for tau in (0.25, 1.75, 2.25):
-            d = angle(run_c(t_ns, q, alpha, tau, "slerp"), run_c(t_ns, q, alpha, tau, "lerp"))
-            ref = angle(reference_des(q, alpha, tau, "slerp"), reference_des(q, alpha, tau, "lerp"))
+            d = Q.angle(run_c(t_ns, q, alpha, tau, "slerp"), run_c(t_ns, q, alpha, tau, "lerp"))
+            ref = Q.angle(reference_des(q, alpha, tau, "slerp"), reference_des(q, alpha, tau, "lerp"))
             worst_c = max(worst_c, np.degrees(d.max()))
             worst_ref = max(worst_ref, np.degrees(ref.max()))
     print(f"{name}: max |SDES - EDES| = {worst_ref:.3g} deg (float64), {worst_c:.3g} deg (C, float32)")

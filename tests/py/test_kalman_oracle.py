@@ -16,6 +16,7 @@ from filterpy.kalman import KalmanFilter
 
 from conftest import ROOT, SHARED
 from qfilter import binding as qb
+from qfilter import quat as Q
 
 # /work/shared seen from the main checkout (ROOT/../shared) or from a
 # worktree one level deeper (ROOT/../../shared)
@@ -25,12 +26,6 @@ DATASETS = next(
 )
 VR_FILE = DATASETS / "vr_head_trajectory" / "optitrack_head_vr_gameplay_example0.csv"
 N = 3000
-
-
-def angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Rotation angle between rows of unit quaternions, q ~ -q, accurate near 0."""
-    s = np.where(np.sum(a * b, axis=1) < 0, -1.0, 1.0)[:, None]
-    return 2 * np.arctan2(np.linalg.norm(a - s * b, axis=1), np.linalg.norm(a + s * b, axis=1))
 
 
 @pytest.fixture(scope="module")
@@ -107,13 +102,13 @@ def test_shared_covariance_equals_full_filterpy(noisy_motion, model, process, me
     assert set(qb.STATUS[s] for s in st) == {"ok"}
     ref = oracle(guard_like(q), model, process, measure, tau)
     ref /= np.linalg.norm(ref, axis=1, keepdims=True)
-    err = angle(q_c, ref)
+    err = Q.angle(q_c, ref)
     print(f"{model} Q={process} R={measure} tau={tau}: max {err.max():.3g} rad, "
           f"rms {np.sqrt(np.mean(err**2)):.3g} rad over {N} samples")
-    # float32 against float64: measured about 2e-7 rad at most
+    # float32 against float64: measured 4.1e-7 rad at most (the full rotation angle)
     assert err.max() < 1e-6
     # and the comparison is not vacuous: the filter really changes the signal
-    assert angle(q_c, guard_like(q)).max() > 1e-3
+    assert Q.angle(q_c, guard_like(q)).max() > 1e-3
 
 
 @pytest.mark.parametrize("model,process,measure,tau", CASES[:2] + CASES[3:])

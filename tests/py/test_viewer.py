@@ -29,7 +29,8 @@ from conftest import ROOT
 from qfilter import capture as qc
 from qfilter.viewer import browser as qvb
 from qfilter.viewer import live as qvl
-from qfilter.viewer.session import angle_deg, build_session, parse_replay_csv, strip_predictor_keys
+from qfilter.quat import angle_deg
+from qfilter.viewer.session import build_session, parse_replay_csv, strip_predictor_keys
 
 BUILD = Path(os.environ.get("QF_BUILD", ROOT / "build"))
 REPLAY = BUILD / "qf-replay"

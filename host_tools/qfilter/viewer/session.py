@@ -32,6 +32,7 @@ from typing import List, Optional, Sequence
 import numpy as np
 
 from .. import capture as qc
+from .. import quat as Q
 
 DEFAULT_PREDICT = "2"
 # qf-replay options that take a value (docs/captures.md); the viewer splits
@@ -48,15 +49,6 @@ STREAMS = ("raw", "filtered", "predicted")
 
 class SessionError(RuntimeError):
     """qf-replay failed or the settings are malformed (the message says why)."""
-
-
-def angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Rotation angle between quaternion rows (q ~ -q), degrees; NaN rows give NaN."""
-    na = np.linalg.norm(a, axis=-1)
-    nb = np.linalg.norm(b, axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        d = np.abs(np.sum(a * b, axis=-1)) / (na * nb)
-    return np.degrees(2.0 * np.arccos(np.clip(d, 0.0, 1.0)))
 
 
 def split_options(args: Sequence[str]):
@@ -159,19 +151,19 @@ class Session:
         raw, fil, pre = (self.stream(n).q for n in STREAMS)
         dropout = np.array([s == "dropout" for s in self.stream("raw").status])
         out = {}
-        e = angle_deg(fil, raw)
+        e = Q.angle_deg(fil, raw)
         e[dropout] = np.nan
         out["filtered ↔ raw"] = e
-        e = angle_deg(pre, raw)
+        e = Q.angle_deg(pre, raw)
         e[dropout] = np.nan
         out["predicted ↔ raw"] = e
-        out["predicted ↔ filtered"] = angle_deg(pre, fil)
+        out["predicted ↔ filtered"] = Q.angle_deg(pre, fil)
         if self.truth is not None:
-            e = angle_deg(raw, self.truth)
+            e = Q.angle_deg(raw, self.truth)
             e[dropout] = np.nan
             out["raw ↔ truth"] = e
-            out["filtered ↔ truth"] = angle_deg(fil, self.truth)
-            out["predicted ↔ truth"] = angle_deg(pre, self.truth)
+            out["filtered ↔ truth"] = Q.angle_deg(fil, self.truth)
+            out["predicted ↔ truth"] = Q.angle_deg(pre, self.truth)
         return out
 
     def to_json(self) -> dict:
