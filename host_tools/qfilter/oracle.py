@@ -32,8 +32,8 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from . import streams as qst
 from . import quat as Q
+from . import streams as qst
 
 DEFAULT_TAPS = 16
 DEFAULT_BANDS = 4

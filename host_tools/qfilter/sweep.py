@@ -30,7 +30,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from . import fir_design as qd
-from . import evaluate as qe
+from . import metrics as qm
 
 PKF_PROCESS, PKF_MEASURE = 1e-3, 0.1
 
@@ -124,7 +124,7 @@ def grid(condition: str, kernels: dict, full: bool = False) -> List[Job]:
 
 # ---- workers -----------------------------------------------------------------------
 _CONDITIONS: Dict[str, dict] = {}
-_EVALUATORS: Dict[str, qe.Evaluator] = {}
+_EVALUATORS: Dict[str, qm.Evaluator] = {}
 
 
 def _init(conditions: Dict[str, dict]) -> None:
@@ -133,26 +133,26 @@ def _init(conditions: Dict[str, dict]) -> None:
     _EVALUATORS.clear()
 
 
-def _evaluator(name: str) -> qe.Evaluator:
+def _evaluator(name: str) -> qm.Evaluator:
     if name not in _EVALUATORS:
         c = _CONDITIONS[name]
-        _EVALUATORS[name] = qe.Evaluator(c["t_ns"], c["q"], qd.Constraints.from_dict(
+        _EVALUATORS[name] = qm.Evaluator(c["t_ns"], c["q"], qd.Constraints.from_dict(
             c["constraints"]), c["segment"], c.get("truth"), with_oracle=True)
     return _EVALUATORS[name]
 
 
 def _run(job: Job) -> dict:
     ev = _evaluator(job.condition)
-    st, qo = qe.run_chain(job.settings, ev.t_ns, ev.q)
+    st, qo = qm.run_chain(job.settings, ev.t_ns, ev.q)
     row = {"condition": job.condition, "family": job.family, "p1_name": job.p1_name,
            "p1": float(job.p1), "p2_name": job.p2_name, "p2": float(job.p2),
            "settings": job.settings}
     row.update(ev.metrics(st, qo))
     if job.extra:
-        st2, qs = qe.run_chain(job.extra, ev.t_ns, ev.q)
-        ok = (st == qe.STATUS_OK) & (st2 == qe.STATUS_OK) & ev.valid
-        row["sph_eucl_diff_deg"] = qe.rms_deg(qo, qs, ok)
-        row["sph_overshoot_deg"] = qe.rms_deg(qs, np.nan_to_num(ev.ideal), ok & ev.ideal_ok)
+        st2, qs = qm.run_chain(job.extra, ev.t_ns, ev.q)
+        ok = (st == qm.STATUS_OK) & (st2 == qm.STATUS_OK) & ev.valid
+        row["sph_eucl_diff_deg"] = qm.rms_deg(qo, qs, ok)
+        row["sph_overshoot_deg"] = qm.rms_deg(qs, np.nan_to_num(ev.ideal), ok & ev.ideal_ok)
     return row
 
 

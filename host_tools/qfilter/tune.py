@@ -45,10 +45,11 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from . import fir_design as qd
-from . import streams as qst
 from . import oracle as qo
 from . import quat as Q
+from . import streams as qst
 from . import usable
+from .metrics import run_chain
 
 SEED = 1234
 
@@ -57,11 +58,6 @@ def _binding():
     from . import binding
 
     return binding
-
-
-def run_chain(settings: str, t_ns, q):
-    st, qo_, _ = _binding().Chain(settings).run(t_ns, q)
-    return st, qo_
 
 
 def noise_variance(rest: qst.Stream) -> float:

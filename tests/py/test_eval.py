@@ -14,6 +14,7 @@ from qfilter import capture as qc
 from qfilter import fir_design as qd
 from qfilter import streams as qst
 from qfilter import evaluate as qe
+from qfilter import metrics as qm
 from qfilter import sweep as qs
 
 CAP = ROOT / "captures" / "synth_default.pss"
@@ -23,9 +24,9 @@ TRUTH = ROOT / "captures" / "synth_default.truth.csv"
 @pytest.fixture(scope="module")
 def synth():
     cap = qc.read(CAP)
-    truth = qe.align_truth(cap.t_ns, qc.read(TRUTH, "csv"))
+    truth = qm.align_truth(cap.t_ns, qc.read(TRUTH, "csv"))
     des = qd.design([qst.Stream(cap.t_ns, cap.q[:, 1], "s")], [qst.Stream(cap.t_ns, cap.q[:, 0], "n")])
-    return qe.Evaluator(cap.t_ns, cap.q[:, 1], des.constraints, truth=truth)
+    return qm.Evaluator(cap.t_ns, cap.q[:, 1], des.constraints, truth=truth)
 
 
 def _smooth_motion(n=600, seed=0):
@@ -42,7 +43,7 @@ def test_pure_delay_of_k_samples_has_lag_k(k):
     out = np.concatenate([np.repeat(q[:1], k, axis=0), q[: len(q) - k]])
     mask = np.zeros(len(q), dtype=bool)
     mask[k + 30:] = True
-    assert qe.lag_samples(out, q, mask) == pytest.approx(k, abs=0.01)
+    assert qm.lag_samples(out, q, mask) == pytest.approx(k, abs=0.01)
 
 
 def test_delay_through_the_c_chain(synth):
@@ -50,7 +51,7 @@ def test_delay_through_the_c_chain(synth):
     # (of accepted samples: the capture without its dropout rows, which would
     # otherwise shift the row index against the sample index)
     v = synth.valid
-    ev = qe.Evaluator(synth.t_ns[v], synth.q[v], synth.constraints)
+    ev = qm.Evaluator(synth.t_ns[v], synth.q[v], synth.constraints)
     assert ev.evaluate("spfir kernel=1,0,0 future=2")["lag_samples"] == pytest.approx(2, abs=0.01)
     assert ev.evaluate("spfir kernel=1,0,0,0 future=3")["lag_samples"] == pytest.approx(3, abs=0.01)
 
@@ -61,7 +62,7 @@ def test_prediction_gives_negative_lag():
     t_ns = (np.arange(n) * 33_333_333).astype(np.int64)
     q = Rotation.from_rotvec(np.outer(np.arange(n) * 0.02, [0.3, 0.8, 0.52])).as_quat()[:, [3, 0, 1, 2]]
     cons = qd.Constraints(1.0, 0.3, 2.5, (1.0, -0.4))
-    ev = qe.Evaluator(t_ns, q, cons)
+    ev = qm.Evaluator(t_ns, q, cons)
     assert ev.evaluate("none predict=2 trace=1")["lag_samples"] == pytest.approx(-2, abs=0.02)
 
 
@@ -76,21 +77,21 @@ def test_identity_filter_has_zero_noise_reduction(synth):
 def test_gain_equal_to_the_target_scores_100_and_identity_0():
     cons = qd.Constraints(1.2, 0.4, 2.2, (1.1, -0.5))
     om = np.linspace(0, np.pi, 129)
-    assert qe.noise_reduction_from_gain(om, cons.target(om), cons) == pytest.approx(100.0)
-    assert qe.noise_reduction_from_gain(om, np.ones_like(om), cons) == pytest.approx(0.0)
+    assert qm.noise_reduction_from_gain(om, cons.target(om), cons) == pytest.approx(100.0)
+    assert qm.noise_reduction_from_gain(om, np.ones_like(om), cons) == pytest.approx(0.0)
     # gains above 1 are clipped (overshoot is measured separately, step 5)
-    assert qe.noise_reduction_from_gain(om, np.full_like(om, 3.0), cons) == pytest.approx(0.0)
+    assert qm.noise_reduction_from_gain(om, np.full_like(om, 3.0), cons) == pytest.approx(0.0)
     # below the line between the bands there is no penalty (step 7)
     g = cons.target(om)
     between = (om > cons.omega_slope) & (om < cons.omega_zero)
     g[between] *= 0.5
-    assert qe.noise_reduction_from_gain(om, g, cons) == pytest.approx(100.0)
+    assert qm.noise_reduction_from_gain(om, g, cons) == pytest.approx(100.0)
     # a gain missing the pass band loses
-    assert qe.noise_reduction_from_gain(om, np.zeros_like(om), cons) < 50
+    assert qm.noise_reduction_from_gain(om, np.zeros_like(om), cons) < 50
 
 
 def test_ideal_filter_has_zero_overshoot_and_the_target_gain(synth):
-    ok = np.where(synth.ideal_ok, qe.STATUS_OK, 1)
+    ok = np.where(synth.ideal_ok, qm.STATUS_OK, 1)
     res = synth.metrics(ok, np.where(np.isfinite(synth.ideal), synth.ideal, synth.q_held))
     assert res["overshoot_deg"] == pytest.approx(0.0, abs=1e-12)
     # the ideal filter's gain is its design target: high noise reduction, no lag

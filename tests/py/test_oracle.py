@@ -107,17 +107,17 @@ def test_evaluator_adds_the_oracle_ratios_for_the_report():
     from qfilter import capture as qc
     from qfilter import fir_design as qd
     from qfilter import streams as qst
-    from qfilter import evaluate as qe
+    from qfilter import metrics as qm
 
     cap = qc.read(ROOT / "captures" / "synth_default.pss")
-    truth = qe.align_truth(cap.t_ns, qc.read(ROOT / "captures" / "synth_default.truth.csv",
+    truth = qm.align_truth(cap.t_ns, qc.read(ROOT / "captures" / "synth_default.truth.csv",
                                              "csv"))
     q = cap.q[:, 1]
-    cons = qd.design([qst.Stream(cap.t_ns, q)], [qe.residual_noise(cap.t_ns, q, truth)]
+    cons = qd.design([qst.Stream(cap.t_ns, q)], [qm.residual_noise(cap.t_ns, q, truth)]
                      ).constraints
-    plain = qe.Evaluator(cap.t_ns, q, cons, truth=truth).evaluate("kalman")
+    plain = qm.Evaluator(cap.t_ns, q, cons, truth=truth).evaluate("kalman")
     assert "vs_linear_oracle" not in plain  # qf-eval's default keys stay as they were
-    ev = qe.Evaluator(cap.t_ns, q, cons, truth=truth, with_oracle=True)
+    ev = qm.Evaluator(cap.t_ns, q, cons, truth=truth, with_oracle=True)
     res = ev.evaluate("kalman")
     assert res["vs_linear_oracle"] == pytest.approx(res["heldout_truth_rms_deg"]
                                                     / ev.oracle.linear_deg)
