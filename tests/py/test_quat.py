@@ -162,3 +162,19 @@ def test_scipy_reorder_in_one_place(rng):
     np.testing.assert_allclose(r.as_matrix(), Q.to_matrix(q), rtol=0, atol=TOL)
     same_rotation(Q.from_rotation(r), q)
     assert np.array_equal(Q.from_rotation(Rotation.identity()), Q.IDENTITY)
+
+
+def test_the_firmware_input_generator_product_is_the_same_product(rng):
+    """port/cortex-m/capture2c.py runs without numpy (stdlib only), so it keeps a
+    scalar copy of the Hamilton product; it must give the same bits as Q.mul."""
+    import importlib.util
+
+    from conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("capture2c", ROOT / "port/cortex-m/capture2c.py")
+    c2c = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(c2c)
+    a, b = unit(rng, 500), unit(rng, 500)
+    scalar = np.array([c2c.qmul(tuple(x), tuple(y)) for x, y in zip(a, b)])
+    assert np.array_equal(scalar, Q.mul(a, b))
+    assert c2c.qmul((1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0)) == (0.0, 1.0, 0.0, 0.0)
