@@ -268,7 +268,7 @@ def _tune_job(part: int):
     """qf-tune's estimates for the families TUNE_PARTS[part] (each candidate's estimate
     is independent of the others, so the parts together are qf-tune's full list)."""
     from . import streams as qst
-    from . import tune as qt
+    from . import tuning as qt
 
     rest, motion = qst.load_stream(_DATA["capture"] + ":0"), qst.load_stream(_DATA["capture"] + ":1")
     done, total = _DATA["tune_done"], _DATA["tune_total"]
@@ -471,7 +471,7 @@ def run_demo(args) -> int:
     from tqdm import tqdm
 
     from . import streams as qst
-    from . import tune as qt
+    from . import tuning as qt
 
     results: Dict[str, dict] = {}
     with ctx.Pool(max(1, args.workers)) as pool:

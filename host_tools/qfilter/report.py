@@ -697,7 +697,7 @@ def main(argv=None) -> int:
               "hundredths of a degree are within the grid's resolution: the coarse and the "
               "`--full` grids can swap such winners.\n")
     if args.beyond:
-        from . import tune as qt
+        from . import tuning as qt
 
         heads = {k: v for k, v in conds.items() if k.startswith("head")}
         _say(f"beyond the thesis: oracles, qf-tune and the tuned families on {len(heads)} "

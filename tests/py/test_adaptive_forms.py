@@ -2,7 +2,7 @@
 """The adaptive filter's incremental form (form=incremental) against the direct
 form, by their truth error (include/qfilter/adaptive.h; issue 18).
 
-Per cell, each form gets the weights fitted for it (tune.fit_knot_weights with
+Per cell, each form gets the weights fitted for it (tuning.fit_knot_weights with
 its own features) and both run in the C filter (binding) and are scored against
 the truth on the second half:
 * the head-motion cells of the docs/tuning.md table (4 conditions x h = 0, 1, 2)
@@ -24,7 +24,7 @@ from qfilter import fir_design as qd
 from qfilter import streams as qst
 from qfilter import oracle as qo
 from qfilter import report as qr
-from qfilter import tune
+from qfilter import tuning
 
 pytestmark = pytest.mark.skipif(not os.environ.get("QFILTER_LIB"), reason="needs the C binding")
 
@@ -35,7 +35,7 @@ CELLS = ["head30_0.3", "head30_1", "head60_0.3", "head60_1", "quest2", "quest_pr
 
 
 def _score(settings, ev, truth, h, test_idx):
-    st, out = tune.run_chain(settings, ev.t_ns, ev.q)
+    st, out = tuning.run_chain(settings, ev.t_ns, ev.q)
     return qo.score(out, truth, h, test_idx, st == 0)
 
 
@@ -60,17 +60,17 @@ def test_forms_on_the_tuning_table_cells():
         half = n // 2
         test_idx = np.arange(half, n)
         fit_idx = np.arange(qd.MAX_TAPS, half)
-        noise3 = tune.noise_variance(c["noises"][0])
+        noise3 = tuning.noise_variance(c["noises"][0])
         valid = np.all(np.isfinite(ev.q), axis=1)
         auto_idx = fit_idx[valid[fit_idx]]
         for h in (0, 1, 2):
             rows.append((f"{name} h={h} qf-tune fit",) + _pair(
                 ev, truth, h, test_idx,
-                lambda form: tune.fit_knot_weights(ev.q[:half], h, auto_idx, noise3, form=form)))
+                lambda form: tuning.fit_knot_weights(ev.q[:half], h, auto_idx, noise3, form=form)))
             for lag in (0, 1):
                 rows.append((f"{name} h={h} truth fit lag {lag}",) + _pair(
                     ev, truth, h, test_idx,
-                    lambda form: tune.fit_knot_weights(ev.q, h, fit_idx[fit_idx + h < half],
+                    lambda form: tuning.fit_knot_weights(ev.q, h, fit_idx[fit_idx + h < half],
                                                        target=truth, speed_lag=lag, form=form)))
     _report(rows)
     assert len(rows) == 3 * 3 * len(conds) and len(conds) >= 4
@@ -109,7 +109,7 @@ def test_forms_on_every_dataset_file():
                 fit_idx = np.arange(qd.MAX_TAPS, half - h)
                 rows.append((f"{path.name[:34]}:{dev} h={h}",) + _pair(
                     ev, truth, h, test_idx,
-                    lambda form: tune.fit_knot_weights(meas, h, fit_idx, target=truth, form=form)))
+                    lambda form: tuning.fit_knot_weights(meas, h, fit_idx, target=truth, form=form)))
     _report(rows)
     worst = max(abs(i / d - 1.0) for _, d, i in rows)
     print(f"worst |incremental/direct - 1| = {worst:.5f} over {len(rows)} streams")

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""qf-tune (host_tools/qfilter/tune.py): truth-free error estimates and the CLI."""
+"""qf-tune (host_tools/qfilter/tuning.py, its CLI tune.py): truth-free error estimates and the CLI."""
 
 import subprocess
 import sys
@@ -12,7 +12,7 @@ from conftest import ROOT
 from qfilter import streams as qst
 from qfilter import oracle as qo
 from qfilter import quat as Q
-from qfilter import tune as qt
+from qfilter import tuning as qt
 
 DT_NS = 16_666_667
 

@@ -12,7 +12,7 @@ from qfilter import streams as qst
 from qfilter import oracle as qo
 from qfilter import quat as Q
 from qfilter import report as qr
-from qfilter import tune
+from qfilter import tuning
 
 pytestmark = pytest.mark.skipif(not os.environ.get("QFILTER_LIB"), reason="needs the C binding")
 
@@ -45,20 +45,20 @@ def still_capture(n, rate, rho, rng):
 def test_autocovariance_of_an_ar1_still_capture(rho):
     rng = np.random.default_rng(int(rho * 100))
     rest = still_capture(20000, 60, rho, rng)
-    cov = tune.noise_autocovariance(rest)
+    cov = tuning.noise_autocovariance(rest)
     c0 = math.radians(NOISE_DEG) ** 2
     assert cov[0] == pytest.approx(c0, rel=0.08)
-    assert tune.noise_correlation(cov) == pytest.approx(rho, abs=0.04)
+    assert tuning.noise_correlation(cov) == pytest.approx(rho, abs=0.04)
     assert cov[3] / cov[0] == pytest.approx(rho ** 3, abs=0.05)
     # the white-noise estimate (consecutive differences) sees only C(0) - C(1)
-    assert tune.noise_variance(rest) == pytest.approx(c0 * (1 - rho), rel=0.08)
+    assert tuning.noise_variance(rest) == pytest.approx(c0 * (1 - rho), rel=0.08)
 
 
 def test_white_still_capture_stays_white():
     rest = still_capture(20000, 60, 0.0, np.random.default_rng(5))
-    cov = tune.noise_autocovariance(rest)
+    cov = tuning.noise_autocovariance(rest)
     assert np.all(cov[1:] == 0.0)
-    assert cov[0] == tune.noise_variance(rest)
+    assert cov[0] == tuning.noise_variance(rest)
 
 
 def _head(rate, seconds):
@@ -82,14 +82,14 @@ def test_pick_is_no_worse_than_the_truth_fitted_fir(rho, rate, h):
     rest = still_capture(len(truth), rate, rho, rng)
     half = len(meas) // 2
     first = qst.Stream(t_ns[:half], meas[:half], "first half")
-    picks = tune.tune(rest, first, h)
-    st, out = tune.run_chain(picks[0].settings, t_ns, meas)
+    picks = tuning.tune(rest, first, h)
+    st, out = tuning.run_chain(picks[0].settings, t_ns, meas)
     orc = qo.fit(meas, truth, h)  # 16 taps, truth of the first half, scored on the second
     err = qo.score(out, truth, h, orc.test_index, st == 0)
     print(f"rho {rho} {rate} Hz h={h}: qf-tune {err:.4f} deg ({picks[0].family}, estimated "
           f"{picks[0].rms_deg:.4f}), truth-fitted 16-tap FIR {orc.linear_deg:.4f} deg, ratio "
           f"{err / orc.linear_deg:.4f}, estimated correlation "
-          f"{tune.noise_correlation(tune.noise_autocovariance(rest)):.3f}")
+          f"{tuning.noise_correlation(tuning.noise_autocovariance(rest)):.3f}")
     assert err <= orc.linear_deg
 
 
@@ -108,14 +108,14 @@ def test_estimate_follows_the_correlation(monkeypatch):
     orc_index = qo.fit(meas, truth, h).test_index
 
     def pick_and_truth():
-        pick = tune.tune(rest, first, h)[0]
-        st, out = tune.run_chain(pick.settings, t_ns, meas)
+        pick = tuning.tune(rest, first, h)[0]
+        st, out = tuning.run_chain(pick.settings, t_ns, meas)
         return pick.rms_deg, qo.score(out, truth, h, orc_index, st == 0)
 
     est, err = pick_and_truth()
     assert abs(est / err - 1.0) <= 0.1
-    monkeypatch.setattr(tune, "noise_autocovariance",
-                        lambda r, lags=tune.NOISE_LAGS: np.concatenate(
-                            [[tune.noise_variance(r)], np.zeros(lags)]))
+    monkeypatch.setattr(tuning, "noise_autocovariance",
+                        lambda r, lags=tuning.NOISE_LAGS: np.concatenate(
+                            [[tuning.noise_variance(r)], np.zeros(lags)]))
     est_w, err_w = pick_and_truth()
     assert est_w / err_w < 0.7
