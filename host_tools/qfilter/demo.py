@@ -71,6 +71,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from . import capture as qc
+from . import quat as Q
 
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN_TOLERANCE_DEG = 1e-3  # make check's bound (C float32 vs the float64 reference)
@@ -96,16 +97,8 @@ def parse_replay_output(text: str):
     return t_ns, q, status
 
 
-def angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Rotation angle between quaternion rows (q ~ -q), degrees."""
-    na = np.linalg.norm(a, axis=-1)
-    nb = np.linalg.norm(b, axis=-1)
-    d = np.abs(np.sum(a * b, axis=-1)) / (na * nb)
-    return np.degrees(2.0 * np.arccos(np.clip(d, 0.0, 1.0)))
-
-
 def rms_deg(out_q, truth_q, mask) -> float:
-    return float(np.sqrt(np.mean(angle_deg(out_q[mask], truth_q[mask]) ** 2)))
+    return float(np.sqrt(np.mean(Q.angle_deg(out_q[mask], truth_q[mask]) ** 2)))
 
 
 def lag_samples(out_q, truth_q, mask, shifts=range(-3, 13)) -> float:
@@ -140,7 +133,7 @@ def golden_deviation(golden_dir: Path, stem: str, family: str, t_ns, q):
     idx = np.searchsorted(t_ns, gold.t_ns)
     if len(gold) == 0 or np.any(idx >= len(t_ns)) or not np.array_equal(t_ns[idx], gold.t_ns):
         return None
-    return float(np.max(angle_deg(q[idx], gold.q[:, 0])))
+    return float(np.max(Q.angle_deg(q[idx], gold.q[:, 0])))
 
 
 def read_settings(path: Path):
@@ -178,7 +171,7 @@ def read_truth(path: Path):
 
 def plateau_mask(t_ns, truth_q, slow_rad_s: float = 0.1, half: int = 15):
     """Samples where the truth turns slower than slow_rad_s for `half` samples either side."""
-    speed = np.radians(angle_deg(truth_q[1:], truth_q[:-1])) / (np.diff(t_ns) * 1e-9)
+    speed = np.radians(Q.angle_deg(truth_q[1:], truth_q[:-1])) / (np.diff(t_ns) * 1e-9)
     speed = np.r_[speed[0], speed]
     pad = np.pad(speed, half, mode="edge")
     return np.max([pad[k:k + len(speed)] for k in range(2 * half + 1)], axis=0) < slow_rad_s
@@ -274,10 +267,10 @@ TUNE_PARTS = (("adaptive",), ("kalman",), ("oneeuro",))  # qf-tune's families, o
 def _tune_job(part: int):
     """qf-tune's estimates for the families TUNE_PARTS[part] (each candidate's estimate
     is independent of the others, so the parts together are qf-tune's full list)."""
-    from . import design as qd
-    from . import tune as qt
+    from . import streams as qst
+    from . import tuning as qt
 
-    rest, motion = qd.load_stream(_DATA["capture"] + ":0"), qd.load_stream(_DATA["capture"] + ":1")
+    rest, motion = qst.load_stream(_DATA["capture"] + ":0"), qst.load_stream(_DATA["capture"] + ":1")
     done, total = _DATA["tune_done"], _DATA["tune_total"]
 
     def progress(k, n, what):
@@ -366,7 +359,7 @@ def reference_deviation(settings: str, t_ns, q) -> float:
     if not np.array_equal(st_c, st_r):
         return float("inf")
     ok = st_c == 0
-    return float(np.max(angle_deg(q_c[ok], q_r[ok])))
+    return float(np.max(Q.angle_deg(q_c[ok], q_r[ok])))
 
 
 def golden_check(replay: Path, capture: Path) -> Tuple[int, float]:
@@ -400,14 +393,12 @@ def picture(path: Path, t_ns, raw_q, truth_q, rest, ok, lines: List[Tuple[str, n
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from scipy.spatial.transform import Rotation
 
-    def rot(q):
-        return Rotation.from_quat(np.asarray(q)[:, [1, 2, 3, 0]])
+    rot = Q.to_rotation
 
     dt = float(np.mean(np.diff(t_ns))) * 1e-9
     n = int(round(1.0 / dt))
-    speed = np.r_[0, angle_deg(truth_q[1:], truth_q[:-1])] / dt
+    speed = np.r_[0, Q.angle_deg(truth_q[1:], truth_q[:-1])] / dt
     good = np.array([np.all(ok[i:i + n]) for i in range(len(t_ns) - n)])
     # the fastest sample a third into the window: the turn's approach, peak and settling
     peak = np.where(np.r_[good, np.zeros(n, bool)][np.maximum(np.arange(len(speed)) - n // 3, 0)]
@@ -479,8 +470,8 @@ def run_demo(args) -> int:
     _DATA["tune_total"] = ctx.Array("i", len(TUNE_PARTS))
     from tqdm import tqdm
 
-    from . import design as qd
-    from . import tune as qt
+    from . import streams as qst
+    from . import tuning as qt
 
     results: Dict[str, dict] = {}
     with ctx.Pool(max(1, args.workers)) as pool:
@@ -507,7 +498,7 @@ def run_demo(args) -> int:
         bar.update(bar.total - bar.n)
         bar.close()
         estimates = sorted((e for p in parts for e in p.get()), key=lambda e: e.rms_deg)
-    rest_stream = qd.load_stream(f"{capture}:0")
+    rest_stream = qst.load_stream(f"{capture}:0")
     noise_deg = math.degrees(math.sqrt(qt.noise_variance(rest_stream)))
     tuned_path = str(qt.write_outputs(estimates, out / "tuned", 0, noise_deg)["settings"])
     tuned, tuned_est = estimates[0].settings, estimates[0].rms_deg
@@ -567,9 +558,9 @@ def run_demo(args) -> int:
 
 def qc_hold(q: np.ndarray) -> np.ndarray:
     """Raw samples for plotting: dropouts held, signs continuous."""
-    from . import design as qd
+    from . import streams as qst
 
-    return qd.hold_valid(q)
+    return qst.hold_valid(q)
 
 
 def main(argv=None) -> int:

@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from conftest import SHARED
-from qfilter import evaluate as qe
+from qfilter import quat as Q
 from qfilter import report as qr
 
 DS = SHARED / "datasets"
@@ -21,7 +21,7 @@ def test_resample_hits_the_original_samples():
     assert np.all(np.diff(t30) == 33_333_333)
     # every 4th 120 Hz sample is a 30 Hz sample (up to the ns rounding of the grid)
     k = np.arange(0, len(t30), 10)
-    ang = qe.angle_rad(q30[k], q[4 * k])
+    ang = Q.angle(q30[k], q[4 * k])
     assert np.max(np.degrees(ang)) < 1e-4
 
 
@@ -31,7 +31,7 @@ def test_quest_alignment_reproduces_the_stated_residual(dev, median, p95):
     still_s, rx = qr.QUEST[dev]
     c = qr.quest_condition(DS / qr.QUEST_DIR, dev, still_s, rx)
     ev = c["eval"]
-    err = np.degrees(qe.angle_rad(ev.q, c["truth"]))
+    err = np.degrees(Q.angle(ev.q, c["truth"]))
     # the datasets README: median / p95 over the whole file; ours stops before the braking
     assert np.median(err) == pytest.approx(median, abs=0.02)
     assert np.percentile(err, 95) == pytest.approx(p95, abs=0.08)
@@ -104,7 +104,8 @@ def test_spectra_leave_out_the_empty_interval_column(tmp_path):
     import struct
     from types import SimpleNamespace
 
-    from qfilter import design as qd
+    from qfilter import fir_design as qd
+    from qfilter import streams as qst
 
     rng = np.random.default_rng(2)
     n = 600
@@ -117,6 +118,6 @@ def test_spectra_leave_out_the_empty_interval_column(tmp_path):
         return struct.unpack(">I", path.read_bytes()[16:20])[0]
 
     a, b = tmp_path / "uniform.png", tmp_path / "jitter.png"
-    qd.plot_spectra(des, [qd.Stream(uniform, q, "m")], [qd.Stream(uniform, q, "s")], a)
-    qd.plot_spectra(des, [qd.Stream(jitter, q, "m")], [qd.Stream(jitter, q, "s")], b)
+    qd.plot_spectra(des, [qst.Stream(uniform, q, "m")], [qst.Stream(uniform, q, "s")], a)
+    qd.plot_spectra(des, [qst.Stream(jitter, q, "m")], [qst.Stream(jitter, q, "s")], b)
     assert width(a) < 0.6 * width(b)  # one column of panels instead of two

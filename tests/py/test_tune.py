@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""qf-tune (host_tools/qfilter/tune.py): truth-free error estimates and the CLI."""
+"""qf-tune (host_tools/qfilter/tuning.py, its CLI tune.py): truth-free error estimates and the CLI."""
 
 import subprocess
 import sys
@@ -9,9 +9,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from conftest import ROOT
-from qfilter import design as qd
+from qfilter import streams as qst
 from qfilter import oracle as qo
-from qfilter import tune as qt
+from qfilter import quat as Q
+from qfilter import tuning as qt
 
 DT_NS = 16_666_667
 
@@ -35,7 +36,7 @@ def test_noise_variance_of_a_still_capture():
     rng = np.random.default_rng(1)
     n = 20000
     still = _noisy(np.tile([1.0, 0, 0, 0], (n, 1)), 0.7, rng)
-    s = qd.Stream(np.arange(n, dtype=np.int64) * DT_NS, still)
+    s = qst.Stream(np.arange(n, dtype=np.int64) * DT_NS, still)
     assert np.degrees(np.sqrt(qt.noise_variance(s))) == pytest.approx(0.7, rel=0.02)
 
 
@@ -85,8 +86,8 @@ def test_table_on_a_synthetic_condition():
     truth = _motion(n, rng)
     t = np.arange(n, dtype=np.int64) * DT_NS
     still = _noisy(np.tile(truth[0], (n, 1)), 0.5, rng)
-    cond = {"synthetic": {"eval": qd.Stream(t, _noisy(truth, 0.5, rng), "motion"),
-                          "noises": [qd.Stream(t, still, "still")], "truth": truth}}
+    cond = {"synthetic": {"eval": qst.Stream(t, _noisy(truth, 0.5, rng), "motion"),
+                          "noises": [qst.Stream(t, still, "still")], "truth": truth}}
     rows = qt.table(cond, lookaheads=(1,))
     assert len(rows) == 1
     r = rows[0]
@@ -141,7 +142,7 @@ def test_no_truth_fit_recovers_the_truth_fit(white_capture, h):
     e_free, out_free = _heldout(c, free, h)
     e_truth, out_truth = _heldout(c, truth_fit, h)
     assert e_free < 1.01 * e_truth
-    diff = np.degrees(np.sqrt(np.mean(qo.angle_rad(out_free[c["test"]],
+    diff = np.degrees(np.sqrt(np.mean(Q.angle(out_free[c["test"]],
                                                    out_truth[c["test"]]) ** 2)))
     assert diff < 0.1 * e_truth
     # and the fitted filter really smooths/predicts: well below the raw stream's error
@@ -172,7 +173,7 @@ def test_fitted_settings_round_trip_and_match_the_reference(white_capture, tmp_p
     st, out = qt.run_chain(text, c["t"][:n], c["meas"][:n])
     rst, rq, _ = ref.run(text, c["t"][:n], c["meas"][:n], np.zeros((n, 3)))
     np.testing.assert_array_equal(st, rst)
-    assert np.max(np.degrees(qo.angle_rad(out, rq))) < 1e-3
+    assert np.max(np.degrees(Q.angle(out, rq))) < 1e-3
     # the written weights are the fitted ones to float32 precision
     parsed = ref.parse(text).fam
     for j in range(qt.FIT_KNOTS):
@@ -189,7 +190,7 @@ def test_cross_fitted_estimate_tracks_the_truth_error(white_capture):
     # the candidate's 2-fold cross-fitted estimate (no truth) against its true error on
     # the same samples: within the estimators' accuracy on white noise (test above: 4 %)
     c = white_capture
-    motion = qd.Stream(c["t"][:8000], c["meas"][:8000])
+    motion = qst.Stream(c["t"][:8000], c["meas"][:8000])
     idx = np.arange(40, 8000)
     for h in (0, 1):
         est = qt.fitted_candidate(motion, c["noise3"], h, idx)

@@ -29,7 +29,8 @@ from conftest import ROOT
 from qfilter import capture as qc
 from qfilter.viewer import browser as qvb
 from qfilter.viewer import live as qvl
-from qfilter.viewer.session import angle_deg, build_session, parse_replay_csv, strip_predictor_keys
+from qfilter.quat import angle_deg
+from qfilter.viewer.session import build_session, parse_replay_csv, strip_predictor_keys
 
 BUILD = Path(os.environ.get("QF_BUILD", ROOT / "build"))
 REPLAY = BUILD / "qf-replay"
@@ -345,7 +346,11 @@ def test_wire_codec_vectors():
             qvl.decode_wire_frame(bad)
     from qfilter import binding as qb
 
-    assert qvl.STATUS_NAMES == qb.STATUS
+    # a filtered frame's status is named as the C library names it, an unknown code by number
+    for code in (0, 1, 3, 8, 18, 99):
+        frame = wire_frame(0, 1 | 4, code, 1, 0, (0, 0, 0), q)
+        want = "status_99" if code == 99 else qb.status_str(code)
+        assert qvl.decode_wire_frame(frame)["status"] == want
 
 
 def test_relay_follows_one_device_of_wire_frames():
