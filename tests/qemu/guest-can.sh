@@ -54,7 +54,10 @@ start_bridges() {
     wait_up /tmp/$tag.1.err
 }
 stop_bridges() {
-    sleep 0.5 # let the last frames through
+    drain $B0 /tmp/$tag.0.err "qf-bridge device 0 ($tag) taking the last frames" ||
+        fail "${tag}_drain" "device 0"
+    drain $B1 /tmp/$tag.1.err "qf-bridge device 1 ($tag) taking the last frames" ||
+        fail "${tag}_drain" "device 1"
     stop_pid $B0 "qf-bridge device 0"
     stop_pid $B1 "qf-bridge device 1"
 }
@@ -75,6 +78,7 @@ CD=$!
 start_bridges classic $FILTER
 sim --out can:vcan0 --interleave --rate $RATE $CAP 2>/tmp/classic.sim
 stop_bridges
+settle /tmp/classic.log "candump recording the last frames (classic)" || fail classic_settle ""
 stop_pid $CD candump
 same classic 0 /tmp/ref0.csv
 same classic 1 /tmp/ref1.csv
@@ -85,6 +89,7 @@ CD=$!
 start_bridges fd $FILTER
 sim --out can:vcan0,fd --rate $RATE $CAP 2>/tmp/fd.sim
 stop_bridges
+settle /tmp/fd.log "candump recording the last frames (fd)" || fail fd_settle ""
 stop_pid $CD candump
 same fd 0 /tmp/ref0.csv
 same fd 1 /tmp/ref1.csv
@@ -121,7 +126,7 @@ B0=$!
 wait_up /tmp/lost.0.err
 sim --out can:vcan0 --interleave --rate $RATE --drop-fragments 0.03 --seed 7 \
     --fault-log /tmp/lost.log $CAP 2>/tmp/lost.sim
-sleep 0.5
+drain $B0 /tmp/lost.0.err "qf-bridge (lost fragments) taking the last frames" || fail lost_drain ""
 stop_pid $B0 qf-bridge
 lost0=$(grep '^lost 0 ' /tmp/lost.log | uniq | wc -l)
 want=$(($(wc -l </tmp/refnone0.csv) - lost0))
@@ -167,7 +172,7 @@ ip link set vcan0 down
 sleep 0.3
 ip link set vcan0 up
 wait_pid $S $SIM_SECS "the simulator (iface down/up)" || fail sim_run "iface down/up"
-sleep 0.5
+drain $B0 /tmp/down.0.err "qf-bridge (iface down/up) taking the last frames" || fail down_drain ""
 stop_pid $B0 qf-bridge
 # frames sent while the interface is down are lost (the guard may reject
 # the first one after the gap); the stream carries on to the capture's end
@@ -191,8 +196,9 @@ qf-bridge --in can:vcan0 --out can:vcan1,fd $FILTER 2>/tmp/bout.err &
 B0=$!
 wait_up /tmp/bout.err
 sim --out can:vcan0 --interleave --rate $RATE $CAP 2>/tmp/bout.sim
-sleep 0.5
+drain $B0 /tmp/bout.err "qf-bridge (CAN output) taking the last frames" || fail bout_drain ""
 stop_pid $B0 qf-bridge
+settle /tmp/out.log "candump recording the bridge's last frames" || fail bout_settle ""
 stop_pid $CD candump
 qfc-dump --format candump /tmp/out.log >/tmp/out.dump
 for d in 0 1; do

@@ -83,11 +83,12 @@ run() {
     B=$!
     wait_pid $S $SIM_SECS "the simulator ($tag)"
     src=$?
-    sleep 0.5 # let the last transfers through
+    drain $B /tmp/$tag.err "qf-bridge ($tag) taking the last transfers"
+    drc=$?
     stop_pid $B "qf-bridge ($tag)"
     brc=$?
-    if [ $src != 0 ] || [ $brc != 0 ]; then
-        fail "${tag}_run" "simulator rc $src, bridge rc $brc"
+    if [ $src != 0 ] || [ $brc != 0 ] || [ $drc != 0 ]; then
+        fail "${tag}_run" "simulator rc $src, bridge rc $brc, drain rc $drc"
         show /tmp/$tag.sim /tmp/$tag.err
         return 1
     fi
@@ -106,7 +107,7 @@ same() {
 # 1. lossless run: every frame of both devices through libusb bulk IN
 run lossless 0
 frames=$(stat_of /tmp/lossless.err stats frames_in)
-same lossless /tmp/ref0.csv "frames_in=$frames, $(grep -o 'transfers=[0-9]*' /tmp/lossless.err)"
+same lossless /tmp/ref0.csv "frames_in=$frames, transfers=$(stat_of /tmp/lossless.err usb transfers)"
 [ "$frames" = 724 ] && pass lossless_all_frames "724 frames of 2 devices" ||
     fail lossless_all_frames "frames_in=$frames"
 
