@@ -101,15 +101,16 @@ static float *diff_set(float (*a)[QF_ADAPTIVE_MAX_TAPS], int n, int seg)
     return n <= QF_ADAPTIVE_MAX_KNOT_TAPS ? a[seg] + QF_ADAPTIVE_MAX_KNOT_TAPS : a[seg + 2];
 }
 
-qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
+qf_status qfi_adaptive_weights(const qf_adaptive_settings *s, int *n_out, int *knots_out,
+                               float knot_deg[QF_ADAPTIVE_MAX_KNOTS],
+                               float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS])
 {
-    if (!f) return QF_ERR_NULL;
-    const qf_adaptive_settings *s = settings ? settings : &qf_adaptive_defaults;
     const int explicit_form = s->knot_count != 0;
     int n;
-    float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS] = {{0.0f}};
-    float knot_deg[QF_ADAPTIVE_MAX_KNOTS];
     int knots;
+    for (int j = 0; j < QF_ADAPTIVE_MAX_KNOTS; j++)
+        for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
+            a[j][k] = 0.0f;
     if (explicit_form) {
         knots = s->knot_count;
         if (knots < 1 || knots > QF_ADAPTIVE_MAX_KNOTS) return QF_ERR_PARAM;
@@ -145,6 +146,20 @@ qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
     if (s->speed_window < 1 || s->speed_lag < 0 || s->speed_lag > n - s->speed_window)
         return QF_ERR_PARAM;
     if (s->form != QF_ADAPTIVE_DIRECT && s->form != QF_ADAPTIVE_INCREMENTAL) return QF_ERR_PARAM;
+    *n_out = n;
+    *knots_out = knots;
+    return QF_OK;
+}
+
+qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
+{
+    if (!f) return QF_ERR_NULL;
+    const qf_adaptive_settings *s = settings ? settings : &qf_adaptive_defaults;
+    int n, knots;
+    float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS];
+    float knot_deg[QF_ADAPTIVE_MAX_KNOTS];
+    const qf_status wst = qfi_adaptive_weights(s, &n, &knots, knot_deg, a);
+    if (wst != QF_OK) return wst;
     if (s->form == QF_ADAPTIVE_INCREMENTAL) {
         /* the displacement basis (header): B_k = -sum_{m > k} A_m, k = 0..n-1,
          * summed oldest first in double (A_m at a[j][m - 1], zero beyond n) */

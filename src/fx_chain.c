@@ -8,7 +8,8 @@
 int qf_fx_family_supported(qf_family family)
 {
     return family == QF_FILTER_NONE || family == QF_FILTER_SPFIR || family == QF_FILTER_EPFIR ||
-           family == QF_FILTER_DES || family == QF_FILTER_KALMAN || family == QF_FILTER_ONEEURO;
+           family == QF_FILTER_DES || family == QF_FILTER_KALMAN || family == QF_FILTER_ONEEURO ||
+           family == QF_FILTER_ADAPTIVE;
 }
 
 qf_status(qf_fx_chain_init)(qf_fx_chain *ch, const qf_config *c)
@@ -55,6 +56,12 @@ qf_status(qf_fx_chain_init)(qf_fx_chain *ch, const qf_config *c)
         st = qf_fx_oneeuro_init(&ch->f.oneeuro, &s);
         break;
     }
+    case QF_FILTER_ADAPTIVE: { /* the incremental form only: direct is QF_ERR_PARAM */
+        qf_adaptive_settings s = c->s.adaptive;
+        s.guard = c->guard;
+        st = qf_fx_adaptive_init(&ch->f.adaptive, &s);
+        break;
+    }
     default:
         break;
     }
@@ -99,6 +106,9 @@ void qf_fx_chain_reset(qf_fx_chain *ch)
     case QF_FILTER_ONEEURO:
         qf_fx_oneeuro_reset(&ch->f.oneeuro);
         break;
+    case QF_FILTER_ADAPTIVE:
+        qf_fx_adaptive_reset(&ch->f.adaptive);
+        break;
     default:
         break;
     }
@@ -120,6 +130,8 @@ static qf_status family_step(qf_fx_chain *ch, const qf_fx_sample *in, qf_fx_pose
         return qf_fx_kalman_step(&ch->f.kalman, in, out);
     case QF_FILTER_ONEEURO:
         return qf_fx_oneeuro_step(&ch->f.oneeuro, in, out);
+    case QF_FILTER_ADAPTIVE:
+        return qf_fx_adaptive_step(&ch->f.adaptive, in, out);
     default:
         return QF_ERR_PARAM;
     }
@@ -164,6 +176,9 @@ qf_status qf_fx_chain_last(const qf_fx_chain *ch, qf_fx_pose *out)
     case QF_FILTER_ONEEURO:
         *out = ch->f.oneeuro.last;
         break;
+    case QF_FILTER_ADAPTIVE:
+        *out = ch->f.adaptive.last;
+        break;
     default:
         return QF_ERR_PARAM;
     }
@@ -183,6 +198,8 @@ static const qf_fx_guard *chain_guard(const qf_fx_chain *ch)
         return &ch->f.kalman.guard;
     case QF_FILTER_ONEEURO:
         return &ch->f.oneeuro.guard;
+    case QF_FILTER_ADAPTIVE:
+        return &ch->f.adaptive.guard;
     default:
         return &ch->f.none.guard;
     }

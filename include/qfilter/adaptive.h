@@ -172,6 +172,13 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out);
 /* Keys above; QF_ERR_PARAM for unknown keys or bad values. */
 qf_status qf_adaptive_set(qf_adaptive_settings *s, const char *key, const char *value);
 
+/* Internal, shared with fx_adaptive: the settings validated as init does and
+ * the weights A^(j)_k (at [j][k - 1], zero beyond n) with the knots in
+ * degrees per sample, the window n and the knot count. */
+qf_status qfi_adaptive_weights(const qf_adaptive_settings *s, int *n, int *knots,
+                               float knot_deg[QF_ADAPTIVE_MAX_KNOTS],
+                               float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS]);
+
 #ifdef __cplusplus
 }
 #endif

@@ -5,7 +5,8 @@
  * with qf_config_parse() and pass the qf_config here; init converts the
  * settings to the fixed-point formats once. Families: none, spfir, epfir,
  * des, kalman, oneeuro (its adaptive cutoff by a per-sample reciprocal with
- * exponent tracking, qfilter/fx_oneeuro.h).
+ * exponent tracking, qfilter/fx_oneeuro.h), adaptive (form=incremental only;
+ * form=direct is QF_ERR_PARAM, qfilter/fx_adaptive.h).
  */
 #ifndef QFILTER_FX_CHAIN_H
 #define QFILTER_FX_CHAIN_H
@@ -13,6 +14,7 @@
 #include <stddef.h>
 
 #include "qfilter/chain.h"
+#include "qfilter/fx_adaptive.h"
 #include "qfilter/fx_des.h"
 #include "qfilter/fx_epfir.h"
 #include "qfilter/fx_kalman.h"
@@ -35,6 +37,7 @@ typedef struct qf_fx_chain {
         qf_fx_des des;
         qf_fx_kalman kalman;
         qf_fx_oneeuro oneeuro;
+        qf_fx_adaptive adaptive;
     } f;
     qf_fx_predict predictor;
 } qf_fx_chain;

@@ -190,8 +190,7 @@ static void test_settings_outside_fixed_point(void **state)
 {
     (void)state;
     static qf_fx_chain fx;
-    qf_config c = config("adaptive"); /* no fixed-point build */
-    assert_int_equal(qf_fx_family_supported(c.family), 0);
+    qf_config c = config("adaptive"); /* form=direct: no fixed-point build */
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
     c = config("spfir kernel=-3,1,5"); /* a = (-3,1,5)/3: tap 5/3 ok, sum |a| = 3 ok */
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);

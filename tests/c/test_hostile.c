@@ -48,6 +48,9 @@ static int any_init(any_chain *a, int fx, qf_family f, int predict, const char *
     assert_int_equal(qf_config_defaults(&c, QF_FILTER_NONE), QF_OK);
     size_t err = 0;
     assert_int_equal(qf_config_parse(&c, settings_for(f, predict, extra), &err), QF_OK);
+    /* the fixed-point adaptive filter has the incremental form only */
+    if (fx && f == QF_FILTER_ADAPTIVE)
+        assert_int_equal(qf_config_parse(&c, "form=incremental", &err), QF_OK);
     memset(a, 0, sizeof *a);
     a->fx = fx;
     if (fx)

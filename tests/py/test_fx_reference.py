@@ -19,6 +19,20 @@ from qfilter import reference as ref
 
 MAX_DEG = 0.01
 
+# qf-tune's shape, as the profiling firmware's adaptive_fit rows
+# (port/cortex-m/filters.c)
+ADAPTIVE_FIT = (
+    "adaptive knots=0.2,0.6,1.5,4 "
+    "weights0=0.1125,0.105,0.0975,0.09,0.0825,0.075,0.0675,0.06,0.0525,0.045,0.0375,0.03,"
+    "0.0225,0.015,0.0075 "
+    "weights1=0.0875,0.08167,0.07583,0.07,0.06417,0.05833,0.0525,0.04667,0.04083,0.035,"
+    "0.02917,0.02333,0.0175,0.01167,0.005833 "
+    "weights2=0.05,0.04667,0.04333,0.04,0.03667,0.03333,0.03,0.02667,0.02333,0.02,0.01667,"
+    "0.01333,0.01,0.006667,0.003333 "
+    "weights3=0.01875,0.0175,0.01625,0.015,0.01375,0.0125,0.01125,0.01,0.00875,0.0075,"
+    "0.00625,0.005,0.00375,0.0025,0.00125 "
+    "speed_window=4 speed_lag=1")
+
 # every fixed-point family, the predictor after the guard alone and after
 # both FIRs, the firmware's profiled settings, asymmetric and causal kernels, both DES
 # interpolations, both Kalman models, the 1€ filter (defaults; and another cutoff
@@ -43,6 +57,14 @@ SETTINGS = {
     # samples (with beta = 0 fast motion drives the lag to 180 degrees, where
     # the short arc flips and the float builds diverge from float64 as well)
     "oneeuro_slow": "oneeuro min_cutoff=0.05 beta=30 d_cutoff=2 beta_position=500",
+    # the adaptive filter in its incremental form (the one with a fixed-point
+    # build): the generator's defaults, qf-tune's shape (4 knots x 15
+    # offsets, int32 tangent sums), a look-ahead of 12 (sum |B| > 9.9: int64
+    # sums) and one with the predictor
+    "adaptive_inc": "adaptive form=incremental",
+    "adaptive_fit_inc": ADAPTIVE_FIT + " form=incremental",
+    "adaptive_inc_ahead12": "adaptive form=incremental ahead=12 speed_lo=0.5 speed_hi=3",
+    "adaptive_inc_pred": "adaptive form=incremental slow_ramp=10 fast_ramp=4 predict=2 trace=5",
 }
 
 
@@ -100,8 +122,13 @@ def test_fixed_point_matches_reference(name):
 
 
 def test_family_without_fixed_point_build():
+    """The adaptive filter's direct form (the float default) has no
+    fixed-point build; its incremental form has (SETTINGS above)."""
     with pytest.raises(qb.QfError):
         qb.FxChain("adaptive")
+    with pytest.raises(qb.QfError):
+        qb.FxChain("adaptive form=direct")
+    qb.FxChain("adaptive form=incremental")
 
 
 def test_fixed_point_kernels_through_the_binding():
