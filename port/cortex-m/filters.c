@@ -52,6 +52,9 @@ const qfp_filter qfp_filters[] = {
     {"kalman_cv_fx", "kalman model=cv process=0.001 measure=0.1"},
     {"kalman_ca_fx", "kalman model=ca process=0.001 measure=0.1"},
     {"oneeuro_fx", "oneeuro min_cutoff=1 beta=0.5 d_cutoff=1"},
+    /* the adaptive filter's fixed-point build has the incremental form only
+     * (include/qfilter/fx_adaptive.h) */
+    {"adaptive_fit_fx", QFP_ADAPTIVE_FIT " form=incremental"},
 };
 const unsigned qfp_filter_count = sizeof qfp_filters / sizeof qfp_filters[0];
 

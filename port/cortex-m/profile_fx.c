@@ -41,6 +41,9 @@ size_t qfp_fx_ram(const qf_config *cfg)
     case QF_FILTER_ONEEURO:
         n = sizeof(qf_fx_oneeuro);
         break;
+    case QF_FILTER_ADAPTIVE:
+        n = sizeof(qf_fx_adaptive);
+        break;
     default:
         break;
     }

@@ -16,6 +16,25 @@
 __attribute__((noinline)) void qft_begin(unsigned i) { __asm__ volatile("" ::"r"(i) : "memory"); }
 __attribute__((noinline)) void qft_end(void) { __asm__ volatile("" ::: "memory"); }
 
+#ifdef QFT_FLOAT
+/* trace_step.py --float: the float chain, the profiling firmware's timed call */
+static qf_chain chain;
+
+int main(void)
+{
+    qf_config cfg;
+    qf_config_defaults(&cfg, QF_FILTER_NONE);
+    if (qf_config_parse(&cfg, QFT_SPEC, NULL) != QF_OK) return 3;
+    if (qf_chain_init(&chain, &cfg) != QF_OK) return 4;
+    for (unsigned i = 0; i < qfp_input_count; i++) {
+        qf_pose o;
+        qft_begin(i);
+        qf_chain_step(&chain, &qfp_input[i], &o);
+        qft_end();
+    }
+    return 0;
+}
+#else
 static qf_fx_chain chain;
 
 int main(void)
@@ -34,3 +53,4 @@ int main(void)
     }
     return 0;
 }
+#endif

@@ -3,6 +3,10 @@
 """Where a fixed-point step's instructions go on a Cortex-M (stdlib only).
 
     port/cortex-m/trace_step.py [--target m0plus] [--opt O2] [--spec TEXT] [--step worst|all|N]
+                                [--float]
+
+--float traces the float chain (qf_chain_step) instead, e.g. on the M4F:
+    port/cortex-m/trace_step.py --target m4f --float --spec "adaptive ... form=incremental"
 
 Builds the library (with -g: same code, plus line tables) and
 port/cortex-m/trace_main.c for the target into build/fw-trace/, runs it in
@@ -26,16 +30,18 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CPU = {"m0plus": ["-mcpu=cortex-m0plus", "-mfloat-abi=soft"],
-       "m3": ["-mcpu=cortex-m3", "-mfloat-abi=soft"]}
-MACHINE = {"m0plus": ("microbit", "microbit.ld"), "m3": ("mps2-an385", "mps2-an385.ld")}
-SKIP = ("main", "qf_fx_chain_step", "qf_fx_chain_step.part.0")
+       "m3": ["-mcpu=cortex-m3", "-mfloat-abi=soft"],
+       "m4f": ["-mcpu=cortex-m4", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"]}
+MACHINE = {"m0plus": ("microbit", "microbit.ld"), "m3": ("mps2-an385", "mps2-an385.ld"),
+           "m4f": ("mps2-an386", "mps2-an386.ld")}
+SKIP = ("main", "qf_fx_chain_step", "qf_fx_chain_step.part.0", "qf_chain_step")
 
 
 def run(cmd, **kw):
     return subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT, **kw).stdout
 
 
-def build(target, opt, spec):
+def build(target, opt, spec, use_float=False):
     out = os.path.join(ROOT, "build", "fw-trace", target, opt)
     os.makedirs(out, exist_ok=True)
     cflags = ["-mthumb"] + CPU[target] + ["-" + opt, "-g", "-std=c99", "-fno-math-errno",
@@ -48,6 +54,8 @@ def build(target, opt, spec):
     for src in srcs:
         obj = os.path.join(out, os.path.basename(src)[:-2] + ".o")
         extra = ['-DQFT_SPEC="%s"' % spec] if src.endswith("trace_main.c") else []
+        if use_float and src.endswith("trace_main.c"):
+            extra.append("-DQFT_FLOAT")
         run(["arm-none-eabi-gcc"] + cflags + extra + ["-c", src, "-o", obj])
         objs.append(obj)
     elf = os.path.join(out, "trace.elf")
@@ -201,12 +209,13 @@ def main():
     ap.add_argument("--opt", default="O2", choices=["O2", "Os"])
     ap.add_argument("--spec", default="spfir kernel=1,4,6,4,1 predict=2 trace=5")
     ap.add_argument("--step", default="worst", help="worst, all (mean) or a step index")
+    ap.add_argument("--float", action="store_true", help="the float chain (qf_chain_step)")
     ap.add_argument("--depth", type=int, default=2)
     ap.add_argument("--top", type=int, default=30)
     a = ap.parse_args()
     if not os.path.exists(os.path.join(ROOT, "build", "fw", "gen", "input.c")):
         sys.exit("build/fw/gen/input.c missing: run make firmware first")
-    elf = build(a.target, a.opt, a.spec)
+    elf = build(a.target, a.opt, a.spec, a.float)
     fd, log = tempfile.mkstemp(prefix="qf_trace_", suffix=".log")
     os.close(fd)
     try:
