@@ -95,12 +95,6 @@ static int weights_ok(const float *a, int n)
     return abs_sum <= QF_ADAPTIVE_MAX_ABS_WEIGHT; /* false for NaN and inf */
 }
 
-/* Where the incremental form keeps D^(j) = B^(j+1) - B^(j) (init). */
-static float *diff_set(float (*a)[QF_ADAPTIVE_MAX_TAPS], int n, int seg)
-{
-    return n <= QF_ADAPTIVE_MAX_KNOT_TAPS ? a[seg] + QF_ADAPTIVE_MAX_KNOT_TAPS : a[seg + 2];
-}
-
 qf_status qfi_adaptive_weights(const qf_adaptive_settings *s, int *n_out, int *knots_out,
                                float knot_deg[QF_ADAPTIVE_MAX_KNOTS],
                                float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS])
@@ -175,21 +169,30 @@ qf_status qf_adaptive_init(qf_adaptive *f, const qf_adaptive_settings *settings)
             for (int m = 0; m < QF_ADAPTIVE_MAX_TAPS; m++)
                 a[j][m] = m < n ? b_basis[n - 1 - m] : 0.0f;
         }
-        /* the differences D^(j) = B^(j+1) - B^(j) of each segment, so that
-         * the blend is one multiply-add a tap: in the unused upper half of
-         * the set (n <= QF_ADAPTIVE_MAX_KNOT_TAPS), else (only the
-         * generator's 2 knots have longer sets) in the unused set 2 */
-        for (int j = 0; j + 1 < knots; j++) {
-            float *d = diff_set(a, n, j);
-            for (int k = 0; k < n; k++)
-                d[k] = a[j + 1][k] - a[j][k];
-        }
     }
     const qf_status st = qf_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
+    if (s->form == QF_ADAPTIVE_INCREMENTAL) {
+        /* the pairs (B^(s)_m, D^(s)_m) of each segment (header), so that the
+         * blend is one multiply-add a tap on one load; with one knot D = B
+         * and the blend weight is 0 */
+        const int segments = knots > 1 ? knots - 1 : 1;
+        for (int k = 0; k < QF_ADAPTIVE_MAX_KNOTS * QF_ADAPTIVE_MAX_TAPS; k++)
+            f->w.pair[k] = 0.0f;
+        for (int j = 0; j < segments; j++) {
+            const int base = 2 * j * n;
+            float *pr = &f->w.pair[base];
+            for (int k = 0; k < n; k++, pr += 2) {
+                pr[0] = a[j][k];
+                pr[1] = knots > 1 ? a[j + 1][k] - a[j][k] : a[j][k];
+            }
+        }
+    } else {
+        for (int j = 0; j < QF_ADAPTIVE_MAX_KNOTS; j++)
+            for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
+                f->w.a[j][k] = j < knots ? a[j][k] : 0.0f;
+    }
     for (int j = 0; j < QF_ADAPTIVE_MAX_KNOTS; j++) {
-        for (int k = 0; k < QF_ADAPTIVE_MAX_TAPS; k++)
-            f->a[j][k] = j < knots || s->form == QF_ADAPTIVE_INCREMENTAL ? a[j][k] : 0.0f;
         f->knot[j] = j < knots ? knot_deg[j] * QFI_DEG2RAD : 0.0f;
         f->knot_inv_span[j] = 0.0f;
         if (j + 1 < knots) {
@@ -214,7 +217,7 @@ static void restart_orientation(qf_adaptive *f, qf_quat q)
     if (f->form == QF_ADAPTIVE_INCREMENTAL) {
         /* every displacement of the virtual history is zero */
         for (int k = 0; k < 2 * f->n; k++)
-            f->ring.incremental.omega[k] = qfi_vec3(0.0f, 0.0f, 0.0f);
+            f->ring.incremental.d[k].omega = qfi_vec3(0.0f, 0.0f, 0.0f);
     } else {
         for (int k = 0; k < 2 * f->window; k++)
             f->ring.direct.q[k] = q;
@@ -226,13 +229,13 @@ static void restart_orientation(qf_adaptive *f, qf_quat q)
 
 static void restart_position(qf_adaptive *f, qf_vec3 p)
 {
-    if (f->form == QF_ADAPTIVE_INCREMENTAL) {
-        for (int k = 0; k < 2 * f->n; k++)
-            f->ring.incremental.dp[k] = qfi_vec3(0.0f, 0.0f, 0.0f);
-    } else {
+    /* incremental: the position displacements of the virtual history are
+     * zero; rather than written, they are left out of the sum (a zero term
+     * adds +0 to a +0 sum: the same bits), position_started counting the
+     * real ones (header) */
+    if (f->form != QF_ADAPTIVE_INCREMENTAL)
         for (int k = 0; k < 2 * f->window; k++)
             f->ring.direct.p[k] = p;
-    }
     f->prev_p = p;
     f->position_started = 1;
 }
@@ -270,51 +273,148 @@ static float blend(const qf_adaptive *f, float speed, int *seg_out, int *next_ou
     return t;
 }
 
+/* blend for the incremental step, inlined: the same segment (the knots are
+ * non-decreasing, so the search stops at the first knot above the speed)
+ * and the same t, 0 with one knot (next == seg) */
+static inline float blend_inc(const qf_adaptive *f, float speed, int *seg_out)
+{
+    int seg = 0;
+#if QF_ADAPTIVE_MAX_KNOTS == 4
+    /* the inner knots 1 and 2, unrolled */
+    const int k = f->knot_count;
+    if (k > 2 && speed >= f->knot[1]) seg = k > 3 && speed >= f->knot[2] ? 2 : 1;
+#else
+    for (int j = 1; j + 1 < f->knot_count && speed >= f->knot[j]; j++)
+        seg = j;
+#endif
+    *seg_out = seg;
+    const float inv = f->knot_inv_span[seg], k0 = f->knot[seg];
+    if (inv > 0.0f) {
+        const float t = (speed - k0) * inv;
+        return t < 0.0f ? 0.0f : (t > 1.0f ? 1.0f : t);
+    }
+    return speed >= k0 && f->knot_count > 1 ? 1.0f : 0.0f;
+}
+
+/* acc + a b, the product rounded, then the sum: on cores with a
+ * single-precision FPU (Cortex-M4F, M7) one VMLA, which rounds exactly so
+ * (it is not the fused VFMA: the same bits as the two operations, which gcc
+ * writes at -O2 for its cycle costs; the instruction counts of
+ * port/cortex-m are per instruction); elsewhere the C expression */
+#if defined(__GNUC__) && defined(__arm__) && defined(__ARM_FP) && (__ARM_FP & 4)
+static inline float qfi_mla(float acc, float a, float b)
+{
+    __asm__("vmla.f32 %0, %1, %2" : "+t"(acc) : "t"(a), "t"(b));
+    return acc;
+}
+#else
+static inline float qfi_mla(float acc, float a, float b) { return acc + a * b; }
+#endif
+
+/* e += sum_k (B_k + t D_k) w_k over the count ring entries from r with
+ * their pairs from bd, in order (the products and sums of qfi_v3_madd),
+ * two taps an iteration */
+static inline void tangent_sum(qf_vec3 *acc, const float *bd, float t, const qf_adaptive_delta *r,
+                               int count)
+{
+    float ex = acc->x, ey = acc->y, ez = acc->z;
+    for (int c = count >> 1; c > 0; c--, r += 2, bd += 4) {
+        const float b0 = qfi_mla(bd[0], t, bd[1]), b1 = qfi_mla(bd[2], t, bd[3]);
+        ex = qfi_mla(ex, b0, r[0].omega.x);
+        ey = qfi_mla(ey, b0, r[0].omega.y);
+        ez = qfi_mla(ez, b0, r[0].omega.z);
+        ex = qfi_mla(ex, b1, r[1].omega.x);
+        ey = qfi_mla(ey, b1, r[1].omega.y);
+        ez = qfi_mla(ez, b1, r[1].omega.z);
+    }
+    if (count & 1) {
+        const float b = qfi_mla(bd[0], t, bd[1]);
+        ex = qfi_mla(ex, b, r->omega.x);
+        ey = qfi_mla(ey, b, r->omega.y);
+        ez = qfi_mla(ez, b, r->omega.z);
+    }
+    *acc = qfi_vec3(ex, ey, ez);
+}
+
+/* tangent_sum and d += sum_k (B_k + t D_k) dp_k with the same weights */
+static inline void both_sums(qf_vec3 *acc, qf_vec3 *dacc, const float *bd, float t,
+                             const qf_adaptive_delta *r, int count)
+{
+    float ex = acc->x, ey = acc->y, ez = acc->z, dx = dacc->x, dy = dacc->y, dz = dacc->z;
+    for (int c = count >> 1; c > 0; c--, r += 2, bd += 4) {
+        const float b0 = qfi_mla(bd[0], t, bd[1]), b1 = qfi_mla(bd[2], t, bd[3]);
+        ex = qfi_mla(ex, b0, r[0].omega.x);
+        ey = qfi_mla(ey, b0, r[0].omega.y);
+        ez = qfi_mla(ez, b0, r[0].omega.z);
+        dx = qfi_mla(dx, b0, r[0].dp.x);
+        dy = qfi_mla(dy, b0, r[0].dp.y);
+        dz = qfi_mla(dz, b0, r[0].dp.z);
+        ex = qfi_mla(ex, b1, r[1].omega.x);
+        ey = qfi_mla(ey, b1, r[1].omega.y);
+        ez = qfi_mla(ez, b1, r[1].omega.z);
+        dx = qfi_mla(dx, b1, r[1].dp.x);
+        dy = qfi_mla(dy, b1, r[1].dp.y);
+        dz = qfi_mla(dz, b1, r[1].dp.z);
+    }
+    if (count & 1) {
+        const float b = qfi_mla(bd[0], t, bd[1]);
+        ex = qfi_mla(ex, b, r->omega.x);
+        ey = qfi_mla(ey, b, r->omega.y);
+        ez = qfi_mla(ez, b, r->omega.z);
+        dx = qfi_mla(dx, b, r->dp.x);
+        dy = qfi_mla(dy, b, r->dp.y);
+        dz = qfi_mla(dz, b, r->dp.z);
+    }
+    *acc = qfi_vec3(ex, ey, ez);
+    *dacc = qfi_vec3(dx, dy, dz);
+}
+
 /* The incremental form (header): one displacement a step, the blended
  * weights in the displacement basis on the last n of them. */
 static qf_status step_incremental(qf_adaptive *f, qf_quat q, qf_vec3 p, qf_pose *out)
 {
     const int n = f->n;
-    qf_vec3 *omega = f->ring.incremental.omega;
+    qf_adaptive_delta *ring = f->ring.incremental.d;
     /* newest displacement log(q_{i-1}^-1 q_i); the guard sign-aligned q_i,
      * so this is the short arc */
     const qf_vec3 wn = qfi_log_small(qfi_between(f->prev_q, q));
     f->prev_q = q;
     int h = f->head + 1 == n ? 0 : f->head + 1;
     f->head = h;
-    omega[h] = omega[h + n] = wn;
+    ring[h].omega = ring[h + n].omega = wn;
     /* w_{i-j} sits at h + n - j; the window [h+1, h+n] is oldest..newest */
-    const qf_vec3 *wi = &omega[h + 1]; /* wi[n - 1 - j] = w_{i-j} */
+    const qf_adaptive_delta *ri = &ring[h + 1]; /* ri[n - 1 - j] holds w_{i-j} */
     const int m = f->speed_window, lag = f->speed_lag;
-    qf_vec3 xm = qfi_vec3(0.0f, 0.0f, 0.0f);
-    for (int j = n - lag - m; j < n - lag; j++) /* w_{i-L-M+1} .. w_{i-L} */
-        xm = qfi_v3_add(xm, wi[j]);
+    /* w_{i-L-M+1} .. w_{i-L}, summed from the first (0 + w = w: the same
+     * bits but for the sign of a zero, which the squares below drop) */
+    const qf_adaptive_delta *rs = &ri[n - lag - m], *rs_end = &ri[n - lag];
+    qf_vec3 xm = rs->omega;
+    for (rs++; rs < rs_end; rs++)
+        xm = qfi_v3_add(xm, rs->omega);
     const float speed = 2.0f * sqrtf(qfi_v3_dot(xm, xm)) / (float)m;
-    int seg, next;
-    float t = blend(f, speed, &seg, &next);
-    const float *b0 = f->a[seg];
-    /* one knot: no segment, no difference set (t is 0 then) */
-    const float *db = next != seg ? diff_set(f->a, n, seg) : b0;
-    if (next == seg) t = 0.0f;
+    int seg;
+    /* one knot: no segment, the pairs hold (B, B) and t is 0 */
+    const float t = blend_inc(f, speed, &seg);
+    const int base = 2 * seg * n;
+    const float *bd = &f->w.pair[base]; /* (B_k, D_k) go with ri[k] (init) */
     qf_vec3 e = qfi_vec3(0.0f, 0.0f, 0.0f);
-    /* weights in window order (init): b0[k], db[k] go with wi[k] */
     if (!f->guard.has_position) {
-        for (int k = 0; k < n; k++)
-            e = qfi_v3_madd(e, b0[k] + t * db[k], wi[k]);
+        tangent_sum(&e, bd, t, ri, n);
         f->last.q = qfi_mul(q, qfi_exp_small(e));
         f->last.p = p;
     } else {
         if (!f->position_started) restart_position(f, p);
-        qf_vec3 *dp = f->ring.incremental.dp;
-        dp[h] = dp[h + n] = qfi_v3_sub(p, f->prev_p);
+        ring[h].dp = ring[h + n].dp = qfi_v3_sub(p, f->prev_p);
         f->prev_p = p;
-        const qf_vec3 *di = &dp[h + 1];
+        /* the oldest entries of the window from before the positions
+         * started are zero displacements (restart_position): left out */
+        int real = f->position_started;
+        if (real <= n) f->position_started = ++real;
+        const int start = n - (real - 1);
+        if (start > 0) tangent_sum(&e, bd, t, ri, start);
         qf_vec3 d = qfi_vec3(0.0f, 0.0f, 0.0f);
-        for (int k = 0; k < n; k++) {
-            const float b = b0[k] + t * db[k];
-            e = qfi_v3_madd(e, b, wi[k]);
-            d = qfi_v3_madd(d, b, di[k]);
-        }
+        const int skip = 2 * start;
+        both_sums(&e, &d, bd + skip, t, ri + start, n - start);
         f->last.q = qfi_mul(q, qfi_exp_small(e));
         f->last.p = qfi_v3_add(p, d);
     }
@@ -369,7 +469,7 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
     const float speed = 2.0f * sqrtf(qfi_v3_dot(xm, xm)) / (float)m;
     int seg, next; /* the hat functions (blend) */
     const float t = blend(f, speed, &seg, &next);
-    const float *a0 = f->a[seg], *a1 = f->a[next];
+    const float *a0 = f->w.a[seg], *a1 = f->w.a[next];
     float a[QF_ADAPTIVE_MAX_TAPS];
     qf_vec3 e = qfi_vec3(0.0f, 0.0f, 0.0f);
     for (int k = 0; k < n; k++) {

@@ -134,13 +134,20 @@ typedef struct qf_adaptive_settings {
  * (the tuned settings of 60 Hz head motion with 1° noise, docs/tuning.md). */
 extern const qf_adaptive_settings qf_adaptive_defaults;
 
+/* one entry of the incremental form's ring */
+typedef struct qf_adaptive_delta {
+    qf_vec3 omega; /* w_j = log(q_{j-1}^-1 q_j) */
+    qf_vec3 dp;    /* p_j - p_{j-1} */
+} qf_adaptive_delta;
+
 typedef struct qf_adaptive {
     qf_guard guard;
     int n;                /* offsets per step (the longer kernel's length) */
     int window;           /* n + 1 samples */
     int head;             /* newest entry at head and head + window */
     int count;            /* accepted samples since (re)start, saturates at window */
-    int position_started; /* the position ring holds real data */
+    int position_started; /* the position ring holds real data (incremental: 1 + the
+                           * displacements p_j - p_{j-1} since, at most n + 1) */
     int speed_window;
     int speed_lag;
     int knot_count;                             /* K >= 1 */
@@ -148,8 +155,15 @@ typedef struct qf_adaptive {
     float knot_inv_span[QF_ADAPTIVE_MAX_KNOTS]; /* 1/(s_{j+1} - s_j), sample/rad; 0: a step */
     int form;                                   /* QF_ADAPTIVE_DIRECT / _INCREMENTAL */
     qf_pose last;                               /* previous output, repeated on rejection */
-    /* direct: A^(j)_k at [j][k - 1]; incremental: B^(j)_{n-1-m} at [j][m], oldest first */
-    float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS];
+    union {
+        /* direct: A^(j)_k at [j][k - 1] */
+        float a[QF_ADAPTIVE_MAX_KNOTS][QF_ADAPTIVE_MAX_TAPS];
+        /* incremental: for each segment s (one with a single knot) the pairs
+         * (B^(s)_{n-1-m}, D^(s)_{n-1-m}) at [2 (s n + m)], window order (oldest
+         * displacement first), D^(s) = B^(s+1) - B^(s) (B^(0) with one knot):
+         * one load a tap for the blend */
+        float pair[QF_ADAPTIVE_MAX_KNOTS * QF_ADAPTIVE_MAX_TAPS];
+    } w;
     qf_quat prev_q; /* incremental: the previous accepted sample */
     qf_vec3 prev_p; /* incremental: its position */
     /* the history rings (each entry twice); one form's is live, so they share
@@ -160,8 +174,8 @@ typedef struct qf_adaptive {
             qf_vec3 p[2 * QF_ADAPTIVE_WINDOW]; /* positions, likewise */
         } direct;
         struct {
-            qf_vec3 omega[2 * QF_ADAPTIVE_MAX_TAPS]; /* displacements w_j, newest at head */
-            qf_vec3 dp[2 * QF_ADAPTIVE_MAX_TAPS];    /* p_j - p_{j-1}, likewise */
+            /* displacements w_j and p_j - p_{j-1} side by side, newest at head */
+            qf_adaptive_delta d[2 * QF_ADAPTIVE_MAX_TAPS];
         } incremental;
     } ring;
 } qf_adaptive;

@@ -323,9 +323,9 @@ static void test_explicit_two_knots_equal_the_generator(void **state)
     qf_adaptive_settings ex = qf_adaptive_defaults;
     char buf[512];
     set_ok(&ex, "knots", "0.4,1.7");
-    weights_text(a.a[0], a.n, buf, sizeof buf);
+    weights_text(a.w.a[0], a.n, buf, sizeof buf);
     set_ok(&ex, "weights0", buf);
-    weights_text(a.a[1], a.n, buf, sizeof buf);
+    weights_text(a.w.a[1], a.n, buf, sizeof buf);
     set_ok(&ex, "weights1", buf);
     set_ok(&ex, "speed_window", "3");
     qf_adaptive b;
