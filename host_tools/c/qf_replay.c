@@ -31,6 +31,7 @@
 
 #include "capture.h"
 #include "pose_csv.h"
+#include "qfilter/fx_chain.h"
 #include "qfilter/qfilter.h"
 #include "tool_common.h"
 
@@ -50,6 +51,8 @@ static void usage(FILE *f)
           "                           first 512 records, else 0)\n"
           "  --filter NAME            filter family (see --list-filters; default none)\n"
           "  --config FILE            settings text (qf_config_parse), applied first\n"
+          "  --fixed                  the fixed-point build (qf_fx_chain; float samples in\n"
+          "                           and out, qf_fx_chain_step_float)\n"
           "  --set KEY=VALUE          any chain key (e.g. max_gap_ms=100)\n"
           "  --KEY VALUE, KEY=VALUE   any settings key (--list-keys, docs/filters.md), e.g.\n"
           "  --kernel a,b,c           kernel=        --future R         future=\n"
@@ -122,6 +125,7 @@ int main(int argc, char **argv)
     const char *capture = NULL, *config_path = NULL, *filter_name = NULL;
     qfc_format format = QFC_AUTO;
     long device = -1; /* auto */
+    int fixed = 0;    /* --fixed: qf_fx_chain */
 
     for (int i = 1; i < argc; i++) {
         const char *arg = argv[i];
@@ -132,6 +136,10 @@ int main(int argc, char **argv)
         if (strcmp(arg, "--version") == 0) {
             puts("qf-replay (qfilter) " QFT_VERSION);
             return 0;
+        }
+        if (strcmp(arg, "--fixed") == 0) {
+            fixed = 1;
+            continue;
         }
         if (strcmp(arg, "--list-filters") == 0) {
             for (int f = 0; f < QF_FILTER_COUNT; f++)
@@ -262,10 +270,11 @@ int main(int argc, char **argv)
         }
     }
     static qf_chain chain;
-    qf_status st = qf_chain_init(&chain, &config);
+    static qf_fx_chain fx_chain;
+    qf_status st = fixed ? qf_fx_chain_init(&fx_chain, &config) : qf_chain_init(&chain, &config);
     if (st != QF_OK)
-        return die(2, "invalid settings for filter %s (%s)", qf_family_name(config.family),
-                   qf_status_str(st));
+        return die(2, "invalid settings for filter %s%s (%s)", qf_family_name(config.family),
+                   fixed ? " in fixed point" : "", qf_status_str(st));
 
     static qfc_reader reader;
     if (qfc_open(&reader, capture, format) != 0) return die(1, "%s", qfc_error(&reader));
@@ -303,7 +312,8 @@ int main(int argc, char **argv)
         in.p = r->dev[device].p;
         in.flags = has_p ? QF_SAMPLE_POSITION : 0u;
         qf_pose out;
-        st = qf_chain_step(&chain, &in, &out);
+        st =
+            fixed ? qf_fx_chain_step_float(&fx_chain, &in, &out) : qf_chain_step(&chain, &in, &out);
         if (qf_status_is_error(st)) {
             qfc_close(&reader);
             return die(1, "filter error %s", qf_status_str(st));

@@ -63,7 +63,7 @@ static inline const char *qft_family_keys(const char *family)
         {"oneeuro", "min_cutoff, beta, d_cutoff, beta_position"},
         {"adaptive", "knots, weights0, weights1, weights2, weights3, speed_lag, slow, fast, "
                      "slow_ramp, fast_ramp, slow_binomial, fast_binomial, ahead, slow_ahead, "
-                     "fast_ahead, speed_lo, speed_hi, speed_window"},
+                     "fast_ahead, speed_lo, speed_hi, speed_window, form"},
     };
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++)
         if (strcmp(family, table[i][0]) == 0) return table[i][1];

@@ -37,7 +37,8 @@ FAMILY_KEYS: Dict[str, Tuple[str, ...]] = {
     "oneeuro": ("min_cutoff", "beta", "d_cutoff", "beta_position"),
     "adaptive": ("knots", "weights0", "weights1", "weights2", "weights3", "speed_lag",
                  "slow", "fast", "slow_ramp", "fast_ramp", "slow_binomial", "fast_binomial",
-                 "ahead", "slow_ahead", "fast_ahead", "speed_lo", "speed_hi", "speed_window"),
+                 "ahead", "slow_ahead", "fast_ahead", "speed_lo", "speed_hi", "speed_window",
+                 "form"),
 }
 FAMILIES = tuple(FAMILY_KEYS)
 CHAIN_KEYS = ("predict", "trace", "trace_weights", "unit_tolerance", "max_jump", "max_gap_ms")

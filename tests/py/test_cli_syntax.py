@@ -231,7 +231,7 @@ def test_key_tables_match_the_library():
                "ahead": "1", "slow_ahead": "1", "fast_ahead": "1", "speed_lo": "0.1",
                "speed_hi": "1", "speed_window": "3", "predict": "1", "trace": "4",
                "trace_weights": "uniform", "unit_tolerance": "0.1", "max_jump": "1",
-               "max_gap_ms": "100"}
+               "max_gap_ms": "100", "form": "incremental"}
     for fam, keys in qopt.FAMILY_KEYS.items():
         for k in keys + qopt.CHAIN_KEYS:
             if k == "knots" or k.startswith("weights"):

@@ -165,6 +165,31 @@ def test_replay_equals_library_through_binding(family):
     np.testing.assert_array_equal(q.astype(np.float32), q_lib.astype(np.float32))
 
 
+@pytest.mark.parametrize("text", ["spfir kernel=1,4,6,4,1 predict=2 trace=5",
+                                  "adaptive form=incremental", "adaptive form=incremental ahead=2"])
+def test_replay_fixed_equals_fixed_point_binding(text):
+    """--fixed runs qf_fx_chain: the binding's FxChain gives the same rows."""
+    cap = qc.read(SHORT)
+    family, *keys = text.split()
+    res = replay("--fixed", "--filter", family, *keys, "--device", 1, SHORT)
+    assert res.returncode == 0, res.stderr
+    _, q, status = parse_replay_output(res.stdout)
+    st, q_fx, _ = qb.FxChain(text).run(cap.t_ns, cap.q[:, 1], cap.p[:, 1])
+    assert status == [qb.STATUS[s] for s in st]
+    np.testing.assert_array_equal(q.astype(np.float32), q_fx.astype(np.float32))
+    # and it is not the float chain's output (the two builds round differently)
+    _, q_fl, _ = qb.Chain(text).run(cap.t_ns, cap.q[:, 1], cap.p[:, 1])
+    assert not np.array_equal(q_fx.astype(np.float32), q_fl.astype(np.float32))
+
+
+def test_replay_fixed_without_fixed_point_build():
+    """The adaptive filter's direct form (its default) has no fixed-point build."""
+    res = replay("--fixed", "--filter", "adaptive", SHORT)
+    assert res.returncode == 2
+    assert res.stderr.strip() == ("qf-replay: invalid settings for filter adaptive in fixed point"
+                                  " (err_param)")
+
+
 CHAIN_OPTIONS = [
     (["--predict", "1.5", "--trace", "3", "--trace-weights", "uniform"],
      "predict=1.5 trace=3 trace_weights=uniform"),
