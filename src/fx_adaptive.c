@@ -170,6 +170,27 @@ static int32_t blend(const qf_fx_adaptive *f, int32_t u, int *seg_out)
     return t > QF_FX_ONE ? QF_FX_ONE : (int32_t)t;
 }
 
+/* exp of a tangent given in int64 Q28 components: beyond the Q3.28 range
+ * (|component| >= 8 rad, reached only with sum |B| > 5 and displacements
+ * near pi/2) it is exp(2^s (e / 2^s)), the angle reduced in int64 by
+ * qfi_fx_exp_scaled (|e| < 15.9 pi/2 < 2^4.7 rad: s <= 2) */
+static qf_fx_quat tangent_exp(int64_t x, int64_t y, int64_t z)
+{
+    const int64_t ax = x < 0 ? -x : x, ay = y < 0 ? -y : y, az = z < 0 ? -z : z;
+    const int64_t m = ax > ay ? (ax > az ? ax : az) : (ay > az ? ay : az);
+    if (m <= INT32_MAX) {
+        const qf_fx_vec3 v = {(int32_t)x, (int32_t)y, (int32_t)z};
+        return qfi_fx_exp(v);
+    }
+    int s = 1;
+    while (s < 6 && (m >> s) > INT32_MAX)
+        s++;
+    const int64_t half = (int64_t)1 << (s - 1);
+    const qf_fx_vec3 v = {qfi_fx_sat32((x + half) >> s), qfi_fx_sat32((y + half) >> s),
+                          qfi_fx_sat32((z + half) >> s)};
+    return qfi_fx_exp_scaled(v, (int32_t)QF_FX_TAU_ONE * (1 << s));
+}
+
 qf_status qf_fx_adaptive_step(qf_fx_adaptive *f, const qf_fx_sample *in, qf_fx_pose *out)
 {
     if (!f || !in || !out) return QF_ERR_NULL;
@@ -216,26 +237,26 @@ qf_status qf_fx_adaptive_step(qf_fx_adaptive *f, const qf_fx_sample *in, qf_fx_p
             blended[k] = b0[k] + qfi_fx_mulsp_rn(ts, qfi_fx_split(d[k]), 30);
         bw = blended;
     }
-    qf_fx_vec3 e;
+    int64_t ex, ey, ez; /* the tangent, Q28 */
     if (f->sum32) {
-        /* Q4.27 x Q3.28 -> Q4.27 (|sum| < 9.9 pi/2 < 16), then Q3.28 */
+        /* Q4.27 x Q3.28 -> Q4.27 (|sum| < 9.9 pi/2 < 16) */
         const qf_fx_vec3 e27 = qfi_fx_tap_sum32(bw, wi, n, 28);
-        e.x = qfi_fx_sat32((int64_t)e27.x * 2);
-        e.y = qfi_fx_sat32((int64_t)e27.y * 2);
-        e.z = qfi_fx_sat32((int64_t)e27.z * 2);
+        ex = (int64_t)e27.x * 2;
+        ey = (int64_t)e27.y * 2;
+        ez = (int64_t)e27.z * 2;
     } else {
-        int64_t ex = 0, ey = 0, ez = 0;
+        int64_t sx2 = 0, sy2 = 0, sz2 = 0;
         for (int k = 0; k < n; k++) {
-            ex += qfi_fx_mul64(bw[k], wi[k].x);
-            ey += qfi_fx_mul64(bw[k], wi[k].y);
-            ez += qfi_fx_mul64(bw[k], wi[k].z);
+            sx2 += qfi_fx_mul64(bw[k], wi[k].x);
+            sy2 += qfi_fx_mul64(bw[k], wi[k].y);
+            sz2 += qfi_fx_mul64(bw[k], wi[k].z);
         }
         const int64_t half = (int64_t)1 << 26;
-        e.x = qfi_fx_sat32((ex + half) >> 27);
-        e.y = qfi_fx_sat32((ey + half) >> 27);
-        e.z = qfi_fx_sat32((ez + half) >> 27);
+        ex = (sx2 + half) >> 27;
+        ey = (sy2 + half) >> 27;
+        ez = (sz2 + half) >> 27;
     }
-    f->last.q = qfi_fx_mul_unit(q, qfi_fx_exp(e));
+    f->last.q = qfi_fx_mul_unit(q, tangent_exp(ex, ey, ez));
     if (f->guard.has_position) {
         if (!f->position_started) restart_position(f, p);
         const qf_fx_pos dpn = qfi_fx_pos(qfi_fx_sat32((int64_t)p.x - f->prev_p.x),

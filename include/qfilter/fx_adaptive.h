@@ -23,7 +23,8 @@
  * sum |B| <= 9.9 (smoothing and short look-aheads: qf-tune's fits) the
  * tangent sum runs in int32 split products into Q4.27 (|w| <= pi/2, so
  * the sum stays below 9.9 pi/2 < 16 rad), else in exact int64 products;
- * a tangent beyond the Q3.28 range (8 rad a component) saturates.
+ * a tangent beyond the Q3.28 range (8 rad a component) is exponentiated as
+ * exp(2^s (e / 2^s)) with the angle reduced in int64 (qf_fx_quat_exp_scaled).
  * Positions are exact int64 products.
  */
 #ifndef QFILTER_FX_ADAPTIVE_H

@@ -189,13 +189,63 @@ static void test_reset_and_rejections(void **state)
     assert_int_equal(s1[15], QF_OK); /* window 16 */
 }
 
+/* 179.9-degree steps about a wandering axis and exact 180-degree flips
+ * with random sign (max_jump = pi admits them: speeds beyond the last knot,
+ * tangents of several rad), positions at +-2047 m alternating (the
+ * differences, 4094 m, saturate in Q11.20): statuses as the float build's,
+ * outputs unit and finite, positions inside Q11.20 without a sign change
+ * (run under ASan + UBSan by make test-asan: no overflow). */
+static void test_extremes(void **state)
+{
+    (void)state;
+    const char *texts[] = {
+        "adaptive form=incremental max_jump=3.14159",
+        "adaptive form=incremental ahead=12 max_jump=3.14159 predict=64 trace=64",
+        FIT " max_jump=3.14159"};
+    static qf_chain fl;
+    static qf_fx_chain fx;
+    for (unsigned k = 0; k < sizeof texts / sizeof texts[0]; k++) {
+        qf_config c = config(texts[k]);
+        assert_int_equal(qf_chain_init(&fl, &c), QF_OK);
+        assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
+        uint64_t st = 9;
+        qf_quat q = {1, 0, 0, 0};
+        double worst = 0;
+        for (int i = 0; i < 400; i++) {
+            const double a = i % 5 == 0 ? 3.14159265358979 : 3.1398;
+            const qf_quat r = tu_mul(q, tu_axis_angle(1.0, tu_rand(&st), 0.3, a));
+            const double nr = quat_norm(r);
+            q = (qf_quat){(float)(r.w / nr), (float)(r.x / nr), (float)(r.y / nr),
+                          (float)(r.z / nr)};
+            qf_sample s = tu_sample(1000 + (int64_t)i * 8333333, q);
+            if (tu_rand(&st) < 0.5) s.q = (qf_quat){-q.w, -q.x, -q.y, -q.z};
+            s.flags = QF_SAMPLE_POSITION;
+            s.p = (qf_vec3){(float)(2047.0 * ((i & 1) ? 1 : -1)), 2047.9f, -2047.9f};
+            qf_pose pa, pb;
+            const qf_status sa = qf_chain_step(&fl, &s, &pa);
+            const qf_status sb = qf_fx_chain_step_float(&fx, &s, &pb);
+            assert_int_equal(sa, sb);
+            assert_pose_finite(&pb);
+            assert_true(fabs(quat_norm(pb.q) - 1.0) < 1e-6);
+            assert_true(fabsf(pb.p.x) <= 2048.0f && fabsf(pb.p.y) <= 2048.0f);
+            assert_true(pb.p.y > 0.0f && pb.p.z < 0.0f);
+            worst = fmax(worst, tu_angle(pa.q, pb.q));
+        }
+        print_message("%-70.70s vs float %.2e rad\n", texts[k], worst);
+        /* ahead=12 reaches tangents of ~19 rad (sum |B| = 12.4): beyond
+         * Q3.28, exponentiated with the int64 angle reduction (a saturated
+         * tangent was 3 rad off here); measured <= 3.9e-6 rad with the
+         * horizon 64 */
+        assert_true(worst <= 1e-5);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_matches_float),
-        cmocka_unit_test(test_constant_rate_reads_ahead),
-        cmocka_unit_test(test_settings_bounds),
-        cmocka_unit_test(test_reset_and_rejections),
+        cmocka_unit_test(test_matches_float),   cmocka_unit_test(test_constant_rate_reads_ahead),
+        cmocka_unit_test(test_settings_bounds), cmocka_unit_test(test_reset_and_rejections),
+        cmocka_unit_test(test_extremes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

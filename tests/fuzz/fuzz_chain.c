@@ -32,7 +32,8 @@ static const char *const variants[QF_FILTER_COUNT][4] = {
     {"", "beta=3e38 beta_position=3e38 d_cutoff=1e30 min_cutoff=1e30",
      "min_cutoff=1e-30 beta=0 beta_position=0", "max_gap_ms=0"},
     {"", "slow_ramp=32 fast_binomial=31 ahead=64 speed_lo=0 speed_hi=180",
-     "slow=1e5,-99998,1 slow_ahead=64 fast_ahead=64 speed_lo=0 speed_hi=0", "max_gap_ms=0"},
+     "slow=1e5,-99998,1 slow_ahead=64 fast_ahead=64 speed_lo=0 speed_hi=0",
+     "max_gap_ms=0 form=incremental"},
 };
 static const char *const predictors[4] = {"", "predict=1.5 trace=4", "predict=64 trace=64",
                                           "predict=64 trace=1 trace_weights=uniform"};
