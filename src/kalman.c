@@ -36,35 +36,23 @@
 
 #include "parse.h"
 #include "guard_inline.h"
+#include "kalman_plan.h"
 #include "lane4.h"
 
 /* Positions run in four lanes where that is one SIMD register; elsewhere
  * the fourth (z = 0, its states stay 0 for ever) is left out. */
 #define POSITION_LANES (QFI_LANE4_SIMD ? 4 : 3)
 
-#define QF_KALMAN_MAX_TAU 64.0f
-/* Noise magnitudes are kept far from float under/overflow: P stays within a
- * few orders of magnitude of them. */
-#define QF_KALMAN_MIN_NOISE 1e-12f
-#define QF_KALMAN_MAX_NOISE 1e12f
 #define QF_KALMAN_MIN_NORM2 1e-12f
 
 const qf_kalman_settings qf_kalman_defaults = {QF_KALMAN_CV, 1e-3f, 1e-1f, 0.0f,
                                                QF_GUARD_DEFAULTS_INIT};
 
-static int noise_valid(float v) { return v >= QF_KALMAN_MIN_NOISE && v <= QF_KALMAN_MAX_NOISE; }
-
-static int settings_valid(const qf_kalman_settings *s)
-{
-    return (s->model == QF_KALMAN_CV || s->model == QF_KALMAN_CA) && noise_valid(s->process) &&
-           noise_valid(s->measure) && s->tau >= 0.0f && s->tau <= QF_KALMAN_MAX_TAU;
-}
-
 qf_status qf_kalman_init(qf_kalman *f, const qf_kalman_settings *settings)
 {
     if (!f) return QF_ERR_NULL;
     const qf_kalman_settings *s = settings ? settings : &qf_kalman_defaults;
-    if (!settings_valid(s)) return QF_ERR_PARAM;
+    if (!qfi_kalman_settings_valid(s)) return QF_ERR_PARAM;
     qf_status st = qf_guard_init(&f->guard, &s->guard);
     if (st != QF_OK) return st;
     f->settings = *s;
@@ -78,17 +66,7 @@ qf_status qf_kalman_init(qf_kalman *f, const qf_kalman_settings *settings)
 /* x = (q, 0, 0), P1 = measure·I */
 static void restart_orientation(qf_kalman *f, qf_quat q)
 {
-    const float r = f->settings.measure;
-    f->P[0] = r;
-    f->P[1] = f->P[2] = 0.0f;
-    if (f->settings.model == QF_KALMAN_CA) {
-        f->P[3] = r;
-        f->P[4] = 0.0f;
-        f->P[5] = r;
-    } else {
-        f->P[2] = r; /* cv: (p00, p01, p11) */
-        f->P[3] = f->P[4] = f->P[5] = 0.0f;
-    }
+    qfi_kalman_covariance_start(f->P, f->settings.model, f->settings.measure);
     f->xq[0] = q.w;
     f->xq[1] = q.x;
     f->xq[2] = q.y;
@@ -117,45 +95,6 @@ void qf_kalman_reset(qf_kalman *f)
     f->pos_started = 0;
     f->last.q = QF_QUAT_IDENTITY;
     f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
-}
-
-/* The shared covariance step (predict + update); returns the gain k. */
-static inline void covariance_cv(float P[6], float process, float measure, float k[3])
-{
-    /* A1 P1 A1^T + process·I with A1 = [1 1; 0 1] */
-    const float a00 = P[0] + 2.0f * P[1] + P[2] + process;
-    const float a01 = P[1] + P[2];
-    const float a11 = P[2] + process;
-    const float inv_s = 1.0f / (a00 + measure);
-    k[0] = a00 * inv_s;
-    k[1] = a01 * inv_s;
-    k[2] = 0.0f;
-    /* P1 - k (P1 e0)^T, symmetric */
-    P[0] = a00 - k[0] * a00;
-    P[1] = a01 - k[0] * a01;
-    P[2] = a11 - k[1] * a01;
-}
-
-static inline void covariance_ca(float P[6], float process, float measure, float k[3])
-{
-    /* A1 P1 A1^T + process·I with A1 = [1 1 0; 0 1 1; 0 0 1] */
-    const float p00 = P[0], p01 = P[1], p02 = P[2], p11 = P[3], p12 = P[4], p22 = P[5];
-    const float a00 = p00 + 2.0f * p01 + p11 + process;
-    const float a01 = p01 + p02 + p11 + p12;
-    const float a02 = p02 + p12;
-    const float a11 = p11 + 2.0f * p12 + p22 + process;
-    const float a12 = p12 + p22;
-    const float a22 = p22 + process;
-    const float inv_s = 1.0f / (a00 + measure);
-    k[0] = a00 * inv_s;
-    k[1] = a01 * inv_s;
-    k[2] = a02 * inv_s;
-    P[0] = a00 - k[0] * a00;
-    P[1] = a01 - k[0] * a01;
-    P[2] = a02 - k[0] * a02;
-    P[3] = a11 - k[1] * a01;
-    P[4] = a12 - k[1] * a02;
-    P[5] = a22 - k[2] * a02;
 }
 
 /* predict (A of eq. 4.4) and update four components (w,x,y,z or x,y,z,0)
@@ -215,9 +154,9 @@ qf_status qf_kalman_step(qf_kalman *f, const qf_sample *in, qf_pose *out)
     const int ca = f->settings.model == QF_KALMAN_CA;
     float k[3];
     if (ca)
-        covariance_ca(f->P, f->settings.process, f->settings.measure, k);
+        qfi_kalman_covariance_ca(f->P, f->settings.process, f->settings.measure, k);
     else
-        covariance_cv(f->P, f->settings.process, f->settings.measure, k);
+        qfi_kalman_covariance_cv(f->P, f->settings.process, f->settings.measure, k);
     const float z[4] = {x.q.w, x.q.x, x.q.y, x.q.z};
     float o[4];
     if (ca)
@@ -242,7 +181,7 @@ qf_status qf_kalman_step(qf_kalman *f, const qf_sample *in, qf_pose *out)
 static qf_status set_noise(const char *value, float *out)
 {
     float v;
-    if (qfp_float(value, &v) != QF_OK || !noise_valid(v)) return QF_ERR_PARAM;
+    if (qfp_float(value, &v) != QF_OK || !qfi_kalman_noise_valid(v)) return QF_ERR_PARAM;
     *out = v;
     return QF_OK;
 }
@@ -263,7 +202,7 @@ qf_status qf_kalman_set(qf_kalman_settings *s, const char *key, const char *valu
     if (qfp_eq(key, "measure")) return set_noise(value, &s->measure);
     if (qfp_eq(key, "tau")) {
         float v;
-        if (qfp_float(value, &v) != QF_OK || !(v >= 0.0f && v <= QF_KALMAN_MAX_TAU))
+        if (qfp_float(value, &v) != QF_OK || !(v >= 0.0f && v <= QFI_KALMAN_MAX_TAU))
             return QF_ERR_PARAM;
         s->tau = v;
         return QF_OK;
