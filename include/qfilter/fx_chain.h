@@ -5,7 +5,8 @@
  * with qf_config_parse() and pass the qf_config here; init converts the
  * settings to the fixed-point formats once. Families: those of
  * qfilter/fx_families.def (fx_oneeuro's adaptive cutoff by a per-sample
- * reciprocal with exponent tracking, qfilter/fx_oneeuro.h).
+ * reciprocal with exponent tracking, qfilter/fx_oneeuro.h; fx_adaptive has
+ * the incremental form only: form=direct is QF_ERR_PARAM).
  */
 #ifndef QFILTER_FX_CHAIN_H
 #define QFILTER_FX_CHAIN_H
@@ -14,6 +15,7 @@
 
 #include "qfilter/chain.h"
 /* one include per family of fx_families.def (tests/check_registry.sh) */
+#include "qfilter/fx_adaptive.h"
 #include "qfilter/fx_des.h"
 #include "qfilter/fx_epfir.h"
 #include "qfilter/fx_kalman.h"
