@@ -67,8 +67,9 @@ def main(argv=None) -> int:
     worst = 0.0
     for row in rows:
         text = row["filter"]
-        if len(text) > 60:  # the long adaptive configuration: same family as 'adaptive'
-            continue
+        # the long adaptive configurations (qf-tune's shape) get a short label
+        label = text if len(text) <= 28 else (
+            "adaptive fitted, incremental" if "form=incremental" in text else "adaptive fitted shape")
         ch = qb.Chain(text)
         c_ns = float(row["ns_per_sample"])
 
@@ -86,7 +87,7 @@ def main(argv=None) -> int:
 
         step_ns = median_ns(steps, m)
         worst = max(worst, py_ns / c_ns)
-        print(f"{text:<28} {c_ns:>10.1f} {py_ns:>12.1f} {py_ns / c_ns:>6.2f} {step_ns:>11.0f}")
+        print(f"{label:<28} {c_ns:>10.1f} {py_ns:>12.1f} {py_ns / c_ns:>6.2f} {step_ns:>11.0f}")
     print(f"(Python batch: binding.Chain.run over {args.samples} samples in one qf_chain_run_f64 "
           f"call, numpy conversions included, median of {RUNS}; worst ratio {worst:.2f}x "
           "the C step)")
