@@ -12,20 +12,24 @@ float=$(sed -n 's/^QF_FAMILY(\([a-z0-9_]*\), *[A-Z0-9_]*)$/\1/p' include/qfilter
 fixed=$(sed -n 's/^QF_FX_FAMILY(\([a-z0-9_]*\), *[A-Z0-9_]*, *[a-z0-9_.]*)$/\1/p' include/qfilter/fx_families.def)
 [ -n "$float" ] || say "no QF_FAMILY line in families.def"
 [ -n "$fixed" ] || say "no QF_FX_FAMILY line in fx_families.def"
-# the float families: files, and exactly their includes in chain.h
-for f in $float; do
-    for file in "include/qfilter/$f.h" "src/$f.c"; do
-        [ -f "$file" ] || say "family $f: $file missing"
+# check KIND PREFIX NAMES CHAIN REGISTRY ALLOWED: each family's header and
+# source and its include in CHAIN; CHAIN includes no other PREFIX header but
+# those of ALLOWED
+check() {
+    for f in $3; do
+        for file in "include/qfilter/$2$f.h" "src/$2$f.c"; do
+            [ -f "$file" ] || say "$1 $f: $file missing"
+        done
+        grep -q "^#include \"qfilter/$2$f.h\"" "$4" || say "$1 $f: no #include \"qfilter/$2$f.h\" in $4"
     done
-    grep -q "^#include \"qfilter/$f.h\"" include/qfilter/chain.h ||
-        say "family $f: no #include \"qfilter/$f.h\" in include/qfilter/chain.h"
-done
-for inc in $(sed -n 's/^#include "qfilter\/\([a-z0-9_]*\)\.h"$/\1/p' include/qfilter/chain.h); do
-    case " $(echo $float) version predict " in
-    *" $inc "*) ;;
-    *) say "include/qfilter/chain.h includes qfilter/$inc.h, which is no family of families.def" ;;
-    esac
-done
+    for inc in $(sed -n "s/^#include \"qfilter\/$2\([a-z0-9_]*\)\.h\"\$/\1/p" "$4"); do
+        case " $(echo $3) $6 " in
+        *" $inc "*) ;;
+        *) say "$4 includes qfilter/$2$inc.h, which is no family of $5" ;;
+        esac
+    done
+}
+check family "" "$float" include/qfilter/chain.h families.def "version predict"
 # the fixed-point families: a float family each, in families.def's order
 order=""
 for f in $float; do
@@ -33,18 +37,6 @@ for f in $float; do
 done
 [ "$(echo $order)" = "$(echo $fixed)" ] ||
     say "fx_families.def lists ($(echo $fixed)), not the families.def subsequence ($(echo $order)) in its order"
-for f in $fixed; do
-    for file in "include/qfilter/fx_$f.h" "src/fx_$f.c"; do
-        [ -f "$file" ] || say "fixed-point family $f: $file missing"
-    done
-    grep -q "^#include \"qfilter/fx_$f.h\"" include/qfilter/fx_chain.h ||
-        say "fixed-point family $f: no #include \"qfilter/fx_$f.h\" in include/qfilter/fx_chain.h"
-done
-for inc in $(sed -n 's/^#include "qfilter\/fx_\([a-z0-9_]*\)\.h"$/\1/p' include/qfilter/fx_chain.h); do
-    case " $(echo $fixed) predict " in
-    *" $inc "*) ;;
-    *) say "include/qfilter/fx_chain.h includes qfilter/fx_$inc.h, which is no family of fx_families.def" ;;
-    esac
-done
+check "fixed-point family" fx_ "$fixed" include/qfilter/fx_chain.h fx_families.def predict
 [ "$fail" = 0 ] || exit 1
 echo "check-registry: float $(echo $float | wc -w) families ($(echo $float)), fixed point $(echo $fixed | wc -w) ($(echo $fixed)): files and includes match"

@@ -59,53 +59,48 @@ wait_for() {
     done
 }
 
-# drain PID ERRLOG WHAT: once the source of a bridge has finished, wait (at
-# most 15 s) until the bridge PID has taken in everything: its frames_in
-# (statistics on SIGUSR1, in ERRLOG) the same over 1 s of polls. Not a fixed
-# sleep: a loaded host delays the last frames by more than any fixed pause.
-# 1 after saying "GUEST-TIMEOUT WHAT" if input kept arriving or the bridge died.
-drain() {
+# steady WHAT CMD...: run CMD (it prints one value) every 0.2 s until the
+# value is the same over 1 s; 1 after saying "GUEST-TIMEOUT WHAT" if it is
+# not within 15 s or CMD fails
+steady() {
+    what=$1
+    shift
     last=""
-    steady=0
+    same=0
     n=75
     while [ "$n" -gt 0 ]; do
-        kill -USR1 "$1" 2>/dev/null || { echo "GUEST-TIMEOUT $3: the bridge is gone"; return 1; }
         sleep 0.2
-        now=$(stat_of "$2" stats frames_in)
+        now=$("$@") || { echo "GUEST-TIMEOUT $what: $1 failed"; return 1; }
         if [ -n "$now" ] && [ "$now" = "$last" ]; then
-            steady=$((steady + 1))
-            [ "$steady" -ge 5 ] && return 0
+            same=$((same + 1))
+            [ "$same" -ge 5 ] && return 0
         else
-            steady=0
+            same=0
             last=$now
         fi
         n=$((n - 1))
     done
-    echo "GUEST-TIMEOUT $3: input still arriving after 15 s"
+    echo "GUEST-TIMEOUT $what: still changing after 15 s"
     return 1
 }
 
-# settle FILE WHAT: wait (at most 15 s) until FILE stops growing (1 s unchanged),
-# for a recorder (candump) that writes what it receives asynchronously
-settle() {
-    last=""
-    steady=0
-    n=75
-    while [ "$n" -gt 0 ]; do
-        sleep 0.2
-        now=$(wc -c <"$1" 2>/dev/null)
-        if [ -n "$now" ] && [ "$now" = "$last" ]; then
-            steady=$((steady + 1))
-            [ "$steady" -ge 5 ] && return 0
-        else
-            steady=0
-            last=$now
-        fi
-        n=$((n - 1))
-    done
-    echo "GUEST-TIMEOUT $2: still growing after 15 s"
-    return 1
+# frames_now PID ERRLOG: ask the bridge PID for its statistics (SIGUSR1) and
+# print the frames_in it reported last
+frames_now() {
+    kill -USR1 "$1" 2>/dev/null || return 1
+    sleep 0.05
+    stat_of "$2" stats frames_in
 }
+
+# drain PID ERRLOG WHAT: once the source of a bridge has finished, wait until
+# the bridge has taken in everything: its frames_in steady over 1 s (at most
+# 15 s). Not a fixed sleep: a loaded host delays the last frames by more than
+# any fixed pause.
+drain() { steady "$3" frames_now "$1" "$2"; }
+
+# settle FILE WHAT: wait until FILE stops growing (1 s unchanged, at most
+# 15 s), for a recorder (candump) that writes what it receives asynchronously
+settle() { steady "$2" wc -c "$1"; }
 
 # show FILE...: each file's content under a header, for a failed case
 show() {
