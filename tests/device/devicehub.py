@@ -11,6 +11,7 @@ docs/wire-format.md) turns the device's bytes back into frames and into
 qf-replay's CSV rows.
 """
 
+import math
 import os
 import select
 import socket
@@ -31,6 +32,20 @@ STAT_NAMES = ["frames_in", "frames_out", "crc_errors", "cobs_errors", "length_er
               "format_errors", "oversize", "resyncs", "out_drops", "rejected", "rx_overflow",
               "control", "worst_units"]
 CTL_TYPE = 0xC1
+
+
+def write_capture(path, n):
+    """A 1 kHz CSV capture of n rows, orientation and position both moving
+    (the device cost rows and port/cortex-m/device/trace_device.py)."""
+    rows = ["t,qw,qx,qy,qz,px,py,pz"]
+    for i in range(n):
+        t = i / 1000.0
+        a = 0.8 * math.sin(2 * math.pi * 0.5 * t)
+        s = math.sin(a / 2)
+        q = (math.cos(a / 2), 0.3 * s, 0.8 * s, math.sqrt(1 - 0.73) * s)
+        p = (0.1 * math.cos(t), 1.6 + 0.02 * math.sin(3 * t), -0.05 * t)
+        rows.append(f"{t:.6f}," + ",".join(f"{v:.9f}" for v in q + p))
+    path.write_text("\n".join(rows) + "\n")
 
 
 def control_frame(device, op, flags=0, token=1, offset=0, payload=b""):

@@ -14,7 +14,6 @@ bound (port/cortex-m/bounds.txt, measured + 10 %, like the other rows).
 """
 
 import json
-import math
 import os
 import re
 import subprocess
@@ -22,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from devicehub import DeviceHub
+from devicehub import DeviceHub, write_capture
 
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = Path(os.environ.get("QF_BUILD", ROOT / "build"))
@@ -44,18 +43,6 @@ TARGETS = {"m4f": ("mps2-an386", ""), "m0plus": ("microbit", "_fx")}
 
 pytestmark = pytest.mark.skipif(not (SIM.exists() and DEVCTL.exists()),
                                 reason="build/qf-tracker-sim or qf-devctl not built")
-
-
-def write_capture(path, n):
-    rows = ["t,qw,qx,qy,qz,px,py,pz"]
-    for i in range(n):
-        t = i / 1000.0
-        a = 0.8 * math.sin(2 * math.pi * 0.5 * t)
-        s = math.sin(a / 2)
-        q = (math.cos(a / 2), 0.3 * s, 0.8 * s, math.sqrt(1 - 0.73) * s)
-        p = (0.1 * math.cos(t), 1.6 + 0.02 * math.sin(3 * t), -0.05 * t)
-        rows.append(f"{t:.6f}," + ",".join(f"{v:.9f}" for v in q + p))
-    path.write_text("\n".join(rows) + "\n")
 
 
 def read_bounds():

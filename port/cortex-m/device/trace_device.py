@@ -28,7 +28,6 @@ hundred MB in /tmp (deleted afterwards).
 import argparse
 import bisect
 import collections
-import math
 import os
 import re
 import subprocess
@@ -38,7 +37,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[3]
 sys.path.insert(0, str(ROOT / "tests" / "device"))
-from devicehub import DeviceHub  # noqa: E402
+from devicehub import DeviceHub, write_capture  # noqa: E402
 
 BUILD = ROOT / "build"
 MACHINE = {"m4f": "mps2-an386", "m0plus": "microbit"}
@@ -59,18 +58,6 @@ def functions(elf):
     return starts, syms
 
 
-def capture(path, n):
-    rows = ["t,qw,qx,qy,qz,px,py,pz"]
-    for i in range(n):
-        t = i / 1000.0
-        a = 0.8 * math.sin(2 * math.pi * 0.5 * t)
-        s = math.sin(a / 2)
-        q = (math.cos(a / 2), 0.3 * s, 0.8 * s, math.sqrt(1 - 0.73) * s)
-        p = (0.1 * math.cos(t), 1.6 + 0.02 * math.sin(3 * t), -0.05 * t)
-        rows.append(f"{t:.6f}," + ",".join(f"{v:.9f}" for v in q + p))
-    path.write_text("\n".join(rows) + "\n")
-
-
 def run(target, opt, settings, frames, tmp, byte_gap=0.0, trace=True):
     elf = BUILD / "fw" / target / opt / "device.elf"
     log = tmp / "exec.log"
@@ -83,7 +70,7 @@ def run(target, opt, settings, frames, tmp, byte_gap=0.0, trace=True):
         assert r.returncode == 0, r.stdout + r.stderr
         hub.devctl(BUILD / "qf-devctl", "--token", "2", "--profile", "0", timeout_ms=120000)
         cap = tmp / "cap.csv"
-        capture(cap, frames)
+        write_capture(cap, frames)
         before = len(hub.poses())
         subprocess.run([str(BUILD / "qf-tracker-sim"), str(cap), "--out",
                         f"serial:{hub.tracker.link},921600", "--rate", "max", "--run-id", "1"],
