@@ -93,7 +93,7 @@ check-registry:
 
 # ---- lint, coverage ----------------------------------------------------------
 LINT_FILES := $(wildcard src/*.c src/*.h include/qfilter/*.h tests/c/*.c tests/c/*.h tests/bench/*.c \
-                          host_tools/c/*.c host_tools/c/*.h tests/fuzz/*.c)
+                          host_tools/c/*.c port/common/*.c port/common/*.h tests/fuzz/*.c)
 # cppcheck: missingIncludeSystem (it does not need libc headers to check our
 # code), unusedFunction (public API used only by callers outside src/),
 # unmatchedSuppression (the list is shared by all files), checkersReport
@@ -105,7 +105,7 @@ lint:
 	cppcheck --quiet --enable=warning,performance,portability --error-exitcode=1 --std=c99 \
 	  --inline-suppr $(CPPCHECK_SUPPRESS) -Iinclude -Isrc src
 	cppcheck --quiet --enable=warning,performance,portability --error-exitcode=1 --std=c99 \
-	  $(CPPCHECK_SUPPRESS) -Iinclude -Ihost_tools/c host_tools/c tests/fuzz
+	  $(CPPCHECK_SUPPRESS) -Iinclude -Iport/common -Iport/wire host_tools/c port/common tests/fuzz
 	clang-tidy --quiet $(LIB_SRC) -- $(WARN) -fno-math-errno -Iinclude -Isrc
 	@echo "lint clean"
 

@@ -60,9 +60,9 @@ fuzz: $(FUZZ_BIN)
 test-port: test-fuzz
 
 # ---- POSIX bridge and tracker simulator --------------------------------------------
-POSIX_INC  := $(PORT_INC) -Iport/posix -Ihost_tools/c
-POSIX_DEPS := $(BUILD)/posix/link.o $(BUILD)/posix/link_usb.o $(WIRE_OBJ) $(BUILD)/host/capture.o \
-              $(BUILD)/host/pose_csv.o
+POSIX_INC  := $(PORT_INC) -Iport/posix -Iport/common
+POSIX_DEPS := $(BUILD)/posix/link.o $(BUILD)/posix/link_usb.o $(WIRE_OBJ) $(BUILD)/common/capture.o \
+              $(BUILD)/common/pose_csv.o
 # The usb: link needs libusb-1.0 (pkg-config). QF_USB=auto (default) uses it
 # when pkg-config finds it, QF_USB=on requires it, QF_USB=off builds without
 # it (usb: is then a usage error that says so). What was found is a feature
@@ -126,7 +126,7 @@ lint-port:
 	clang-format --dry-run --Werror $(PORT_LINT_FILES)
 	cppcheck --quiet --enable=warning,performance,portability --error-exitcode=1 --std=c99 \
 	  --suppress=missingIncludeSystem --suppress=unusedFunction --suppress=unmatchedSuppression \
-	  --suppress=checkersReport -Iinclude -Iport/wire -Iport/posix -Ihost_tools/c port/wire port/posix
+	  --suppress=checkersReport -Iinclude -Iport/wire -Iport/posix -Iport/common port/wire port/posix
 	clang-tidy --quiet $(WIRE_SRC) -- $(WARN) -fno-math-errno -Iinclude -Iport/wire
 lint: lint-port
 

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 """Capture files in Python: the same formats and rules as the C reader
-(host_tools/c/capture.h, docs/captures.md).
+(port/common/capture.h, docs/captures.md).
 
 PSS (thesis table 4.2), one record per line::
 

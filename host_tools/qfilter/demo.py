@@ -71,7 +71,9 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from . import capture as qc
+from . import metrics as qm
 from . import quat as Q
+from .metrics import rms_deg
 
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN_TOLERANCE_DEG = 1e-3  # make check's bound (C float32 vs the float64 reference)
@@ -97,27 +99,13 @@ def parse_replay_output(text: str):
     return t_ns, q, status
 
 
-def rms_deg(out_q, truth_q, mask) -> float:
-    return float(np.sqrt(np.mean(Q.angle_deg(out_q[mask], truth_q[mask]) ** 2)))
+# the lag over shifts of -3..12 samples: the demo's captures lag at most ~10
+DEMO_LAG_SHIFTS = range(-3, 13)
 
 
-def lag_samples(out_q, truth_q, mask, shifts=range(-3, 13)) -> float:
-    """argmin over integer s of RMS(angle(out[i], truth[i-s])), refined by the
-    vertex of the parabola through the mean squares at the minimum and its
-    neighbours (a lag s0 over noise of variance v gives MS(s) = v + c (s - s0)^2
-    for small shifts: a parabola, where the RMS is not)."""
-    shifts = list(shifts)
-    n = len(out_q)
-    idx = np.arange(max(shifts), n + min(shifts))
-    idx = idx[mask[idx]]
-    errs = np.array([rms_deg(out_q[idx], truth_q[idx - s], slice(None)) ** 2 for s in shifts])
-    k = int(np.argmin(errs))
-    lag = float(shifts[k])
-    if 0 < k < len(errs) - 1:
-        denom = errs[k - 1] - 2 * errs[k] + errs[k + 1]
-        if denom > 0:
-            lag += 0.5 * (errs[k - 1] - errs[k + 1]) / denom
-    return lag
+def lag_samples(out_q, truth_q, mask, shifts=DEMO_LAG_SHIFTS) -> float:
+    """§5.1.2's lag (qfilter.metrics.lag_samples) over the demo's shifts."""
+    return qm.lag_samples(out_q, truth_q, mask, shifts)
 
 
 def golden_deviation(golden_dir: Path, stem: str, family: str, t_ns, q):

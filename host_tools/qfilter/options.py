@@ -182,7 +182,7 @@ def default_device(q: np.ndarray) -> int:
     """The default device of a capture, q of shape (N, ndev, 4) (NaN at
     dropouts): the first device one of whose valid orientations among the
     first MOVE_WINDOW records is more than MOVE_DEG from its first valid one;
-    0 when none moves. The same rule as host_tools/c/device_pick.c."""
+    0 when none moves. The same rule as qft_motion in port/common/tool_common.h."""
     q = np.asarray(q, dtype=np.float64)
     for d in range(q.shape[1]):
         if _moves(q[:, d]):

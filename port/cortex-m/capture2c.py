@@ -19,12 +19,15 @@ filter row a sample, 70 bytes with 15 rows, so 1000 samples make the M0+ -O2
 image about 180 of the micro:bit's 256 KiB of flash, and the M0+ QEMU run
 takes about a second). All values are rounded to float32 here and written
 as exact hexadecimal literals, so the host reference and the firmware see
-bit-identical input. Python stdlib only.
+bit-identical input. Runs in the project's venv (the Hamilton product is
+qfilter.quat's, the one every tool uses).
 """
 import argparse
 import math
 import struct
 import sys
+
+from qfilter import quat as Q
 
 SAMPLE_POSITION = 0x1
 SAMPLE_LOST = 0x2
@@ -52,12 +55,8 @@ def axis_angle(axis, angle):
 
 
 def qmul(a, b):
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw)
+    """a·b as a tuple of Python floats (float64 either way: the same bits)."""
+    return tuple(float(c) for c in Q.mul(a, b))
 
 
 class Lcg:

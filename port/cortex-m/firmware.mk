@@ -46,9 +46,9 @@ FW_ELFS     := $(foreach t,$(FW_TARGETS),$(foreach o,$(FW_OPTS),$(FW_DIR)/$(t)/$
 # FW_CAPTURE=file.csv profiles a recorded capture instead of the synthetic
 # sequence (which host_ref checks for coverage of every guard outcome).
 FW_CAPTURE ?=
-$(FW_GEN)/input.c: $(FW_PORT)/capture2c.py $(FW_CAPTURE)
+$(FW_GEN)/input.c: $(FW_PORT)/capture2c.py $(FW_CAPTURE) | $(VENV)/.stamp
 	@mkdir -p $(@D)
-	$(PYTHON) $(FW_PORT)/capture2c.py $(if $(FW_CAPTURE),--csv $(FW_CAPTURE)) -o $@
+	$(VPY) $(FW_PORT)/capture2c.py $(if $(FW_CAPTURE),--csv $(FW_CAPTURE)) -o $@
 
 $(FW_GEN)/host_ref: $(FW_PORT)/host_ref.c $(FW_PORT)/filters.c $(FW_GEN)/input.c \
                     $(FW_PORT)/profile_data.h $(BUILD)/libqfilter.a

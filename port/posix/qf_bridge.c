@@ -17,9 +17,9 @@
  * QFB_MAX_DEVICES) and re-emitted with the same device and sequence number,
  * its qf_status in the status byte. Rejected samples are counted and go out
  * with the chain's held (finite) output and their reject_* status, never as
- * NaN. With --out stdout the rows are qf-replay's CSV (host_tools/c/
+ * NaN. With --out stdout the rows are qf-replay's CSV (port/common/
  * pose_csv.c, shared), for the device of --device (default auto: the rule
- * of every tool, host_tools/c/tool_common.h). Options follow the syntax of
+ * of every tool, port/common/tool_common.h). Options follow the syntax of
  * every tool: "--name V", "--name=V" and "name=V" alike.
  *
  * One poll() loop, no threads. A serial port that disappears (EOF, EIO,
@@ -343,7 +343,7 @@ static int drain_input(bridge *b, int limit)
     return 1;
 }
 
-/* The settings syntax of every tool (host_tools/c/tool_common.h): argv with
+/* The settings syntax of every tool (port/common/tool_common.h): argv with
  * "--name=V" and "name=V" for the options below spelt "--name V" ('-' and
  * '_' alike), and "--name V" / "--name=V" for any other name spelt as the
  * settings word "name=V". Returns the new argc, -1 if too many words. */

@@ -1,5 +1,5 @@
 /* SPDX-License-Identifier: MIT */
-/* Capture reader and PSS writer (host_tools/c/capture.c): the thesis's
+/* Capture reader and PSS writer (port/common/capture.c): the thesis's
  * table 4.2 example lines, CSV, exact decimal times, and malformed input. */
 #include <stdio.h>
 #include <string.h>

@@ -122,7 +122,7 @@ def classify(block):
 
 
 def csv_row(p, has_p=True):
-    """qf-replay's row (host_tools/c/pose_csv.c) of a filtered frame."""
+    """qf-replay's row (port/common/pose_csv.c) of a filtered frame."""
     t = p["t_ns"]
     sign, mag = ("-", -t) if t < 0 else ("", t)
     row = f"{sign}{mag // 10**9}.{mag % 10**9:09d}," + ",".join("%.9g" % v for v in p["q"])

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 """One settings syntax in every tool (host_tools/qfilter/options.py,
-host_tools/c/tool_common.h): the same settings words, spelt `--key value`,
+port/common/tool_common.h): the same settings words, spelt `--key value`,
 `--key=value` and `key=value`, drive qf-replay, qf-bridge, qf-eval, qf-view
 and qf-tune to the same result; every tool has the same default device (the
 first device that moves), --version and errors that name the key and list

@@ -770,7 +770,7 @@ def test_qf_view_live_relay_publishes_only_finite_json(data):
 @settings(FAST, max_examples=40)
 @given(captures(max_rows=12))
 def test_python_and_c_readers_agree(cap):
-    """Differential: build/qf-replay (the C reader, host_tools/c/capture.c) and
+    """Differential: build/qf-replay (the C reader, port/common/capture.c) and
     qfilter.capture accept and refuse the same hostile files, and read the same times."""
     text, fmt = cap[0], cap[1]
     with tempfile.TemporaryDirectory() as tmp:
