@@ -25,13 +25,6 @@ static void restart_orientation(void *self, qf_quat q)
         f->q[k] = qfi_lane4_quat(q);
 }
 
-void qf_epfir_reset(qf_epfir *f)
-{
-    if (!f) return;
-    qfi_fir_reset(&f->fir, f->p);
-    restart_orientation(f, QF_QUAT_IDENTITY);
-}
-
 /* §3.3 on a steady sample q */
 static int kernel(void *self, qf_quat q)
 {
@@ -49,14 +42,4 @@ static int kernel(void *self, qf_quat q)
     return h;
 }
 
-qf_status qf_epfir_step(qf_epfir *f, const qf_sample *in, qf_pose *out)
-{
-    if (!f) return QF_ERR_NULL;
-    return qfi_fir_step(f, &f->fir, f->p, f->a4, in, out, restart_orientation, kernel);
-}
-
-qf_status qf_epfir_set(qf_epfir_settings *s, const char *key, const char *value)
-{
-    if (!s) return QF_ERR_NULL;
-    return qf_kernel_set(s->kernel, &s->length, &s->future, key, value);
-}
+QFI_FIR_FAMILY_FUNCTIONS(epfir)

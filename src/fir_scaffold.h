@@ -133,4 +133,28 @@ static inline qf_status qfi_fir_step(void *f, qf_fir_state *w, qf_lane4 *p_ring,
     return qfi_fir_finish(w, p_ring, a4, h, s.p, out);
 }
 
+/* The family's public reset, step and set over the scaffold, written once
+ * for every float FIR family: reset = the scaffold's, then the family's
+ * restart_orientation on the identity; step = qfi_fir_step with the
+ * family's restart_orientation and kernel (both static, defined before
+ * this in the family's file); set = qf_fir_set (one settings struct). */
+#define QFI_FIR_FAMILY_FUNCTIONS(family)                                                           \
+    void qf_##family##_reset(qf_##family *f)                                                       \
+    {                                                                                              \
+        if (!f) return;                                                                            \
+        qfi_fir_reset(&f->fir, f->p);                                                              \
+        restart_orientation(f, QF_QUAT_IDENTITY);                                                  \
+    }                                                                                              \
+                                                                                                   \
+    qf_status qf_##family##_step(qf_##family *f, const qf_sample *in, qf_pose *out)                \
+    {                                                                                              \
+        if (!f) return QF_ERR_NULL;                                                                \
+        return qfi_fir_step(f, &f->fir, f->p, f->a4, in, out, restart_orientation, kernel);        \
+    }                                                                                              \
+                                                                                                   \
+    qf_status qf_##family##_set(qf_##family##_settings *s, const char *key, const char *value)     \
+    {                                                                                              \
+        return qf_fir_set(s, key, value);                                                          \
+    }
+
 #endif

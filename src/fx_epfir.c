@@ -26,27 +26,12 @@ static void restart_orientation(qf_fx_epfir *f, qf_fx_quat q)
         f->q[k] = q;
 }
 
-void qf_fx_epfir_reset(qf_fx_epfir *f)
+/* a steady sample q (position p) */
+static qf_status kernel(qf_fx_epfir *f, const qf_fx_quat *q, const qf_fx_pos *p, qf_fx_pose *out)
 {
-    if (!f) return;
-    qfi_fx_fir_reset(&f->fir, f->p);
-    restart_orientation(f, QF_FX_QUAT_IDENTITY);
-}
-
-qf_status qf_fx_epfir_step(qf_fx_epfir *f, const qf_fx_sample *in, qf_fx_pose *out)
-{
-    if (!f || !in || !out) return QF_ERR_NULL;
-    qf_fx_quat q;
-    qf_fx_pos p;
-    const qf_status st = qfi_fx_fir_admit(&f->fir, in, &q, &p, out);
-    if (st != QF_OK) {
-        if (st > QF_RESET_GAP) return st;
-        restart_orientation(f, q);
-        return qfi_fx_fir_restart(&f->fir, f->p, q, p, st, out);
-    }
     const int n = f->fir.n;
     const int h = qfi_fx_fir_advance(&f->fir);
-    f->q[h] = f->q[h + n] = q;
+    f->q[h] = f->q[h + n] = *q;
     /* sum a_m q_{c+m}: each |a_m q| < 2^61 and sum |a_m| <= 3.99 */
     int64_t s[4] = {0, 0, 0, 0};
     const qf_fx_quat *w = &f->q[h + 1];
@@ -59,10 +44,7 @@ qf_status qf_fx_epfir_step(qf_fx_epfir *f, const qf_fx_sample *in, qf_fx_pose *o
     for (int c = 0; c < 4; c++)
         s[c] >>= 30;
     if (!qfi_fx_normalise64(s, &f->fir.last.q)) f->fir.last.q = w[f->fir.past]; /* degenerate */
-    return qfi_fx_fir_finish(&f->fir, f->p, f->a, h, p, out);
+    return qfi_fx_fir_finish(&f->fir, f->p, f->a, h, *p, out);
 }
 
-qf_status qf_fx_epfir_set(qf_fx_epfir_settings *s, const char *key, const char *value)
-{
-    return qf_epfir_set(s, key, value);
-}
+QFI_FX_FIR_FAMILY_FUNCTIONS(epfir)

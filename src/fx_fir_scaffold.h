@@ -108,4 +108,41 @@ static inline qf_status qfi_fx_fir_finish(qf_fx_fir_state *w, qf_fx_pos *p_ring,
     return w->count < n ? QF_WARMUP : QF_OK;
 }
 
+/* The family's public reset, step and set over the scaffold, written once:
+ * reset = the scaffold's, then the family's restart_orientation on the
+ * identity; step = admit → hold (rejected) or restart (start, jump, gap) →
+ * the family's kernel on a steady sample; set = qf_fir_set. The family file defines, before
+ * this, `static void restart_orientation(qf_fx_<family> *, qf_fx_quat)` and
+ * `static qf_status kernel(qf_fx_<family> *, const qf_fx_quat *, const
+ * qf_fx_pos *, qf_fx_pose *)` (which ends in qfi_fx_fir_finish); both are static and
+ * called once, so the compiler inlines them as it did when each step was
+ * written out (the instruction counts of make profile are unchanged). */
+#define QFI_FX_FIR_FAMILY_FUNCTIONS(family)                                                        \
+    void qf_fx_##family##_reset(qf_fx_##family *f)                                                 \
+    {                                                                                              \
+        if (!f) return;                                                                            \
+        qfi_fx_fir_reset(&f->fir, f->p);                                                           \
+        restart_orientation(f, QF_FX_QUAT_IDENTITY);                                               \
+    }                                                                                              \
+                                                                                                   \
+    qf_status qf_fx_##family##_step(qf_fx_##family *f, const qf_fx_sample *in, qf_fx_pose *out)    \
+    {                                                                                              \
+        if (!f || !in || !out) return QF_ERR_NULL;                                                 \
+        qf_fx_quat q;                                                                              \
+        qf_fx_pos p;                                                                               \
+        const qf_status st = qfi_fx_fir_admit(&f->fir, in, &q, &p, out);                           \
+        if (st != QF_OK) {                                                                         \
+            if (st > QF_RESET_GAP) return st;                                                      \
+            restart_orientation(f, q);                                                             \
+            return qfi_fx_fir_restart(&f->fir, f->p, q, p, st, out);                               \
+        }                                                                                          \
+        return kernel(f, &q, &p, out);                                                             \
+    }                                                                                              \
+                                                                                                   \
+    qf_status qf_fx_##family##_set(qf_fx_##family##_settings *s, const char *key,                  \
+                                   const char *value)                                              \
+    {                                                                                              \
+        return qf_fir_set(s, key, value);                                                          \
+    }
+
 #endif

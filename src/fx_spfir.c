@@ -75,30 +75,15 @@ static void restart_orientation(qf_fx_spfir *f, qf_fx_quat q)
     }
 }
 
-void qf_fx_spfir_reset(qf_fx_spfir *f)
+/* a steady sample q (position p) */
+static qf_status kernel(qf_fx_spfir *f, const qf_fx_quat *q, const qf_fx_pos *p, qf_fx_pose *out)
 {
-    if (!f) return;
-    qfi_fx_fir_reset(&f->fir, f->p);
-    restart_orientation(f, QF_FX_QUAT_IDENTITY);
-}
-
-qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *out)
-{
-    if (!f || !in || !out) return QF_ERR_NULL;
-    qf_fx_quat q;
-    qf_fx_pos p;
-    const qf_status st = qfi_fx_fir_admit(&f->fir, in, &q, &p, out);
-    if (st != QF_OK) {
-        if (st > QF_RESET_GAP) return st;
-        restart_orientation(f, q);
-        return qfi_fx_fir_restart(&f->fir, f->p, q, p, st, out);
-    }
     const int n = f->fir.n;
     /* omega = log(q_{i-1}^-1 q_i), eq. 3.3 (short arc: q is sign-aligned) */
-    const qf_fx_vec3 w = qfi_fx_log(qfi_fx_between_unit(f->q[f->fir.head], q));
+    const qf_fx_vec3 w = qfi_fx_log(qfi_fx_between_unit(f->q[f->fir.head], *q));
     const int h = qfi_fx_fir_advance(&f->fir);
     f->omega[h] = f->omega[h + n] = w;
-    f->q[h] = f->q[h + n] = q;
+    f->q[h] = f->q[h + n] = *q;
     /* eq. 3.12: sum over the last n-1 displacements with the mask b */
     const qf_fx_vec3 *om = &f->omega[h + 2];
     qf_fx_vec3 gain;
@@ -116,10 +101,7 @@ qf_status qf_fx_spfir_step(qf_fx_spfir *f, const qf_fx_sample *in, qf_fx_pose *o
         gain.z = qfi_fx_sat32(gz >> 29);
     }
     f->fir.last.q = qfi_fx_mul_unit(f->q[h + 1 + f->fir.past], qfi_fx_exp(gain));
-    return qfi_fx_fir_finish(&f->fir, f->p, f->a, h, p, out);
+    return qfi_fx_fir_finish(&f->fir, f->p, f->a, h, *p, out);
 }
 
-qf_status qf_fx_spfir_set(qf_fx_spfir_settings *s, const char *key, const char *value)
-{
-    return qf_spfir_set(s, key, value);
-}
+QFI_FX_FIR_FAMILY_FUNCTIONS(spfir)

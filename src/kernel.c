@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "qfilter/kernel.h"
+#include "qfilter/fir.h"
 
 #include <math.h>
 #include <string.h>
@@ -128,4 +129,10 @@ qf_status qf_kernel_set(float *kernel, int *length, int *future, const char *key
         return QF_OK;
     }
     return QF_ERR_PARAM;
+}
+
+qf_status qf_fir_set(qf_fir_settings *s, const char *key, const char *value)
+{
+    if (!s) return QF_ERR_NULL;
+    return qf_kernel_set(s->kernel, &s->length, &s->future, key, value);
 }

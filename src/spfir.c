@@ -23,7 +23,7 @@ qf_status qf_spfir_init(qf_spfir *f, const qf_spfir_settings *settings)
 }
 
 /* Virtual history for a (re)start on q (§3.2 warm-up, docs/filters.md):
- * the first sample held still, i.e. every displacement zero. Nothing is
+ * the first sample held still, i.e. every displacement (and the gain) zero. Nothing is
  * filled: the step reads only entries written since the restart (count of
  * them) and takes the virtual ones as zero displacements and q_start, so a
  * restart costs a few stores whatever the kernel length. */
@@ -32,13 +32,6 @@ static void restart_orientation(void *self, qf_quat q)
     qf_spfir *f = self;
     f->q[0] = f->q[f->fir.n] = q; /* both copies of slot 0 (the head) */
     f->q_start = q;
-}
-
-void qf_spfir_reset(qf_spfir *f)
-{
-    if (!f) return;
-    qfi_fir_reset(&f->fir, f->p);
-    restart_orientation(f, QF_QUAT_IDENTITY);
     f->gain = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
 }
 
@@ -69,14 +62,4 @@ static int kernel(void *self, qf_quat q)
     return h;
 }
 
-qf_status qf_spfir_step(qf_spfir *f, const qf_sample *in, qf_pose *out)
-{
-    if (!f) return QF_ERR_NULL;
-    return qfi_fir_step(f, &f->fir, f->p, f->a4, in, out, restart_orientation, kernel);
-}
-
-qf_status qf_spfir_set(qf_spfir_settings *s, const char *key, const char *value)
-{
-    if (!s) return QF_ERR_NULL;
-    return qf_kernel_set(s->kernel, &s->length, &s->future, key, value);
-}
+QFI_FIR_FAMILY_FUNCTIONS(spfir)

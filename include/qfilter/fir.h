@@ -30,6 +30,11 @@ typedef struct qf_fir_settings {
         5, -1, {1.0f / 16, 4.0f / 16, 6.0f / 16, 4.0f / 16, 1.0f / 16}, QF_GUARD_DEFAULTS_INIT     \
     }
 
+/* One "key=value" setting of any FIR family (keys of qf_kernel_set: kernel,
+ * future, binomial, ...): QF_OK, QF_ERR_NULL, or QF_ERR_PARAM with *s
+ * unchanged. qf_spfir_set, qf_epfir_set and their fixed-point twins are this. */
+qf_status qf_fir_set(qf_fir_settings *s, const char *key, const char *value);
+
 /* The window's bookkeeping. The histories are rings of n slots with every
  * entry written twice (slot h and h + n), so the window oldest..newest is
  * always the contiguous run [h+1, h+n]: no modulo, no shifting. */
