@@ -27,29 +27,25 @@ typedef struct qfi_fx_uf {
     int32_t e;  /* value = m 2^e */
 } qfi_fx_uf;
 
+/* One step of the search below: the top `bits` bits of x all zero? Then
+ * count them and shift them out (a macro: the same code as written out). */
+#define QFI_FX_CLZ_STEP(x, n, bits)                                                                \
+    if (((x) & (0xFFFFFFFFu << (32 - (bits)))) == 0) {                                             \
+        (n) += (bits);                                                                             \
+        (x) <<= (bits);                                                                            \
+    }
+
 /* Leading zeros of a nonzero uint32 by a 5-step binary search (16, 8, 4,
  * 2, 1 bits): the same five tests for every input. 32 for x = 0. */
 static inline int qfi_fx_clz32(uint32_t x)
 {
     if (x == 0) return 32;
     int n = 0;
-    if ((x & 0xFFFF0000u) == 0) {
-        n += 16;
-        x <<= 16;
-    }
-    if ((x & 0xFF000000u) == 0) {
-        n += 8;
-        x <<= 8;
-    }
-    if ((x & 0xF0000000u) == 0) {
-        n += 4;
-        x <<= 4;
-    }
-    if ((x & 0xC0000000u) == 0) {
-        n += 2;
-        x <<= 2;
-    }
-    if ((x & 0x80000000u) == 0) n += 1;
+    QFI_FX_CLZ_STEP(x, n, 16)
+    QFI_FX_CLZ_STEP(x, n, 8)
+    QFI_FX_CLZ_STEP(x, n, 4)
+    QFI_FX_CLZ_STEP(x, n, 2)
+    QFI_FX_CLZ_STEP(x, n, 1) /* x is not read again */
     return n;
 }
 
