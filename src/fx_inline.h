@@ -301,35 +301,29 @@ static inline int32_t qfi_fx_dot4sp(const qfi_fx_sp a[4], qfi_fx_sp b0, qfi_fx_s
 
 /* Hamilton product of unit quaternions (components <= 1 + 2^-29), by
  * qfi_fx_dot4sp: |error| <= 5 ulp per component, |result| <= 1 + 2^-27,
- * so no saturation is needed. */
-static inline qf_fx_quat qfi_fx_mul_unit(qf_fx_quat a, qf_fx_quat b)
-{
-    const qfi_fx_sp A[4] = {qfi_fx_split(a.w), qfi_fx_split(a.x), qfi_fx_split(a.y),
-                            qfi_fx_split(a.z)};
-    const qfi_fx_sp bw = qfi_fx_split(b.w), bx = qfi_fx_split(b.x), by = qfi_fx_split(b.y),
-                    bz = qfi_fx_split(b.z);
-    qf_fx_quat r;
-    r.w = qfi_fx_dot4sp(A, bw, bx, by, bz, -1, -1, -1);
-    r.x = qfi_fx_dot4sp(A, bx, bw, bz, by, 1, 1, -1);
-    r.y = qfi_fx_dot4sp(A, by, bz, bw, bx, -1, 1, 1);
-    r.z = qfi_fx_dot4sp(A, bz, by, bx, bw, 1, -1, 1);
-    return r;
-}
+ * so no saturation is needed. Written once for c = 1, a b, and c = -1,
+ * conj(a) b (negating a's vector part flips the sign of every term it
+ * enters); a macro that defines each function, so each has the constant
+ * signs of its own (the code of two functions written out). */
+#define QFI_FX_MUL_UNIT_DEFINE(name, c)                                                            \
+    static inline qf_fx_quat name(qf_fx_quat a, qf_fx_quat b)                                      \
+    {                                                                                              \
+        const qfi_fx_sp A[4] = {qfi_fx_split(a.w), qfi_fx_split(a.x), qfi_fx_split(a.y),           \
+                                qfi_fx_split(a.z)};                                                \
+        const qfi_fx_sp bw = qfi_fx_split(b.w), bx = qfi_fx_split(b.x), by = qfi_fx_split(b.y),    \
+                        bz = qfi_fx_split(b.z);                                                    \
+        qf_fx_quat r;                                                                              \
+        r.w = qfi_fx_dot4sp(A, bw, bx, by, bz, -(c), -(c), -(c));                                  \
+        r.x = qfi_fx_dot4sp(A, bx, bw, bz, by, (c), (c), -(c));                                    \
+        r.y = qfi_fx_dot4sp(A, by, bz, bw, bx, -(c), (c), (c));                                    \
+        r.z = qfi_fx_dot4sp(A, bz, by, bx, bw, (c), -(c), (c));                                    \
+        return r;                                                                                  \
+    }
 
-/* conj(a) b for unit a, b (the same products with a's vector part negated) */
-static inline qf_fx_quat qfi_fx_between_unit(qf_fx_quat a, qf_fx_quat b)
-{
-    const qfi_fx_sp A[4] = {qfi_fx_split(a.w), qfi_fx_split(a.x), qfi_fx_split(a.y),
-                            qfi_fx_split(a.z)};
-    const qfi_fx_sp bw = qfi_fx_split(b.w), bx = qfi_fx_split(b.x), by = qfi_fx_split(b.y),
-                    bz = qfi_fx_split(b.z);
-    qf_fx_quat r;
-    r.w = qfi_fx_dot4sp(A, bw, bx, by, bz, 1, 1, 1);
-    r.x = qfi_fx_dot4sp(A, bx, bw, bz, by, -1, -1, 1);
-    r.y = qfi_fx_dot4sp(A, by, bz, bw, bx, 1, -1, -1);
-    r.z = qfi_fx_dot4sp(A, bz, by, bx, bw, -1, 1, -1);
-    return r;
-}
+/* a b for unit a, b */
+QFI_FX_MUL_UNIT_DEFINE(qfi_fx_mul_unit, 1)
+/* conj(a) b for unit a, b */
+QFI_FX_MUL_UNIT_DEFINE(qfi_fx_between_unit, -1)
 
 /* src/fx_quat.c */
 qf_fx_vec3 qfi_fx_log(qf_fx_quat q);
