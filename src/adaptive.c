@@ -1,6 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 #include "qfilter/adaptive.h"
 
+#include <stddef.h>
+
 #include "qfilter/kernel.h"
 #include "qfilter/quat.h"
 
@@ -311,63 +313,48 @@ static inline float qfi_mla(float acc, float a, float b)
 static inline float qfi_mla(float acc, float a, float b) { return acc + a * b; }
 #endif
 
-/* e += sum_k (B_k + t D_k) w_k over the count ring entries from r with
- * their pairs from bd, in order (the products and sums of qfi_v3_madd),
- * two taps an iteration */
-static inline void tangent_sum(qf_vec3 *acc, const float *bd, float t, const qf_adaptive_delta *r,
-                               int count)
-{
-    float ex = acc->x, ey = acc->y, ez = acc->z;
-    for (int c = count >> 1; c > 0; c--, r += 2, bd += 4) {
-        const float b0 = qfi_mla(bd[0], t, bd[1]), b1 = qfi_mla(bd[2], t, bd[3]);
-        ex = qfi_mla(ex, b0, r[0].omega.x);
-        ey = qfi_mla(ey, b0, r[0].omega.y);
-        ez = qfi_mla(ez, b0, r[0].omega.z);
-        ex = qfi_mla(ex, b1, r[1].omega.x);
-        ey = qfi_mla(ey, b1, r[1].omega.y);
-        ez = qfi_mla(ez, b1, r[1].omega.z);
+/* One tap of the sums below: e += b w of the ring entry r, and with
+ * positions d += b dp (its products and sums as qfi_v3_madd's) */
+#define QFI_ADAPTIVE_TAP(b, r, positions)                                                          \
+    ex = qfi_mla(ex, b, (r).omega.x);                                                              \
+    ey = qfi_mla(ey, b, (r).omega.y);                                                              \
+    ez = qfi_mla(ez, b, (r).omega.z);                                                              \
+    if (positions) {                                                                               \
+        dx = qfi_mla(dx, b, (r).dp.x);                                                             \
+        dy = qfi_mla(dy, b, (r).dp.y);                                                             \
+        dz = qfi_mla(dz, b, (r).dp.z);                                                             \
     }
-    if (count & 1) {
-        const float b = qfi_mla(bd[0], t, bd[1]);
-        ex = qfi_mla(ex, b, r->omega.x);
-        ey = qfi_mla(ey, b, r->omega.y);
-        ez = qfi_mla(ez, b, r->omega.z);
-    }
-    *acc = qfi_vec3(ex, ey, ez);
-}
 
-/* tangent_sum and d += sum_k (B_k + t D_k) dp_k with the same weights */
-static inline void both_sums(qf_vec3 *acc, qf_vec3 *dacc, const float *bd, float t,
-                             const qf_adaptive_delta *r, int count)
-{
-    float ex = acc->x, ey = acc->y, ez = acc->z, dx = dacc->x, dy = dacc->y, dz = dacc->z;
-    for (int c = count >> 1; c > 0; c--, r += 2, bd += 4) {
-        const float b0 = qfi_mla(bd[0], t, bd[1]), b1 = qfi_mla(bd[2], t, bd[3]);
-        ex = qfi_mla(ex, b0, r[0].omega.x);
-        ey = qfi_mla(ey, b0, r[0].omega.y);
-        ez = qfi_mla(ez, b0, r[0].omega.z);
-        dx = qfi_mla(dx, b0, r[0].dp.x);
-        dy = qfi_mla(dy, b0, r[0].dp.y);
-        dz = qfi_mla(dz, b0, r[0].dp.z);
-        ex = qfi_mla(ex, b1, r[1].omega.x);
-        ey = qfi_mla(ey, b1, r[1].omega.y);
-        ez = qfi_mla(ez, b1, r[1].omega.z);
-        dx = qfi_mla(dx, b1, r[1].dp.x);
-        dy = qfi_mla(dy, b1, r[1].dp.y);
-        dz = qfi_mla(dz, b1, r[1].dp.z);
+/* e += sum_k (B_k + t D_k) w_k over the count ring entries from r with
+ * their pairs from bd, in order, two taps an iteration; with positions
+ * also d += sum_k (B_k + t D_k) dp_k with the same weights (dacc is not
+ * read without). A macro that defines the two functions, tangent_sum and
+ * both_sums, each with its constant `positions` (the code of the two
+ * functions written out). */
+#define QFI_ADAPTIVE_SUMS_DEFINE(name, positions)                                                  \
+    static inline void name(qf_vec3 *acc, qf_vec3 *dacc, const float *bd, float t,                 \
+                            const qf_adaptive_delta *r, int count)                                 \
+    {                                                                                              \
+        float ex = acc->x, ey = acc->y, ez = acc->z, dx = 0.0f, dy = 0.0f, dz = 0.0f;              \
+        if (positions) {                                                                           \
+            dx = dacc->x;                                                                          \
+            dy = dacc->y;                                                                          \
+            dz = dacc->z;                                                                          \
+        }                                                                                          \
+        for (int c = count >> 1; c > 0; c--, r += 2, bd += 4) {                                    \
+            const float b0 = qfi_mla(bd[0], t, bd[1]), b1 = qfi_mla(bd[2], t, bd[3]);              \
+            QFI_ADAPTIVE_TAP(b0, r[0], positions)                                                  \
+            QFI_ADAPTIVE_TAP(b1, r[1], positions)                                                  \
+        }                                                                                          \
+        if (count & 1) {                                                                           \
+            const float b = qfi_mla(bd[0], t, bd[1]);                                              \
+            QFI_ADAPTIVE_TAP(b, r[0], positions)                                                   \
+        }                                                                                          \
+        *acc = qfi_vec3(ex, ey, ez);                                                               \
+        if (positions) *dacc = qfi_vec3(dx, dy, dz);                                               \
     }
-    if (count & 1) {
-        const float b = qfi_mla(bd[0], t, bd[1]);
-        ex = qfi_mla(ex, b, r->omega.x);
-        ey = qfi_mla(ey, b, r->omega.y);
-        ez = qfi_mla(ez, b, r->omega.z);
-        dx = qfi_mla(dx, b, r->dp.x);
-        dy = qfi_mla(dy, b, r->dp.y);
-        dz = qfi_mla(dz, b, r->dp.z);
-    }
-    *acc = qfi_vec3(ex, ey, ez);
-    *dacc = qfi_vec3(dx, dy, dz);
-}
+QFI_ADAPTIVE_SUMS_DEFINE(tangent_sum, 0)
+QFI_ADAPTIVE_SUMS_DEFINE(both_sums, 1)
 
 /* The incremental form (header): one displacement a step, the blended
  * weights in the displacement basis on the last n of them. */
@@ -399,7 +386,7 @@ static qf_status step_incremental(qf_adaptive *f, qf_quat q, qf_vec3 p, qf_pose 
     const float *bd = &f->w.pair[base]; /* (B_k, D_k) go with ri[k] (init) */
     qf_vec3 e = qfi_vec3(0.0f, 0.0f, 0.0f);
     if (!f->guard.has_position) {
-        tangent_sum(&e, bd, t, ri, n);
+        tangent_sum(&e, NULL, bd, t, ri, n);
         f->last.q = qfi_mul(q, qfi_exp_small(e));
         f->last.p = p;
     } else {
@@ -411,7 +398,7 @@ static qf_status step_incremental(qf_adaptive *f, qf_quat q, qf_vec3 p, qf_pose 
         int real = f->position_started;
         if (real <= n) f->position_started = ++real;
         const int start = n - (real - 1);
-        if (start > 0) tangent_sum(&e, bd, t, ri, start);
+        if (start > 0) tangent_sum(&e, NULL, bd, t, ri, start);
         qf_vec3 d = qfi_vec3(0.0f, 0.0f, 0.0f);
         const int skip = 2 * start;
         both_sums(&e, &d, bd + skip, t, ri + start, n - start);
