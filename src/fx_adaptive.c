@@ -191,6 +191,24 @@ static qf_fx_quat tangent_exp(int64_t x, int64_t y, int64_t z)
     return qfi_fx_exp_scaled(v, (int32_t)QF_FX_TAU_ONE * (1 << s));
 }
 
+/* (rx, ry, rz) = sum_k bw[k] v[k], k = 0..n-1, for Q4.27 weights bw and
+ * the n displacements v (orientation or position: fields x, y, z), exact in
+ * int64 and rounded to nearest by 2^-27: the wide tap sum of both halves of
+ * the step */
+#define QFI_FX_TAP_SUM64(bw, v, n, rx, ry, rz)                                                     \
+    do {                                                                                           \
+        int64_t sx_ = 0, sy_ = 0, sz_ = 0;                                                         \
+        for (int k_ = 0; k_ < (n); k_++) {                                                         \
+            sx_ += qfi_fx_mul64((bw)[k_], (v)[k_].x);                                              \
+            sy_ += qfi_fx_mul64((bw)[k_], (v)[k_].y);                                              \
+            sz_ += qfi_fx_mul64((bw)[k_], (v)[k_].z);                                              \
+        }                                                                                          \
+        const int64_t half_ = (int64_t)1 << 26;                                                    \
+        (rx) = (sx_ + half_) >> 27;                                                                \
+        (ry) = (sy_ + half_) >> 27;                                                                \
+        (rz) = (sz_ + half_) >> 27;                                                                \
+    } while (0)
+
 qf_status qf_fx_adaptive_step(qf_fx_adaptive *f, const qf_fx_sample *in, qf_fx_pose *out)
 {
     if (!f || !in || !out) return QF_ERR_NULL;
@@ -245,16 +263,7 @@ qf_status qf_fx_adaptive_step(qf_fx_adaptive *f, const qf_fx_sample *in, qf_fx_p
         ey = (int64_t)e27.y * 2;
         ez = (int64_t)e27.z * 2;
     } else {
-        int64_t sx2 = 0, sy2 = 0, sz2 = 0;
-        for (int k = 0; k < n; k++) {
-            sx2 += qfi_fx_mul64(bw[k], wi[k].x);
-            sy2 += qfi_fx_mul64(bw[k], wi[k].y);
-            sz2 += qfi_fx_mul64(bw[k], wi[k].z);
-        }
-        const int64_t half = (int64_t)1 << 26;
-        ex = (sx2 + half) >> 27;
-        ey = (sy2 + half) >> 27;
-        ez = (sz2 + half) >> 27;
+        QFI_FX_TAP_SUM64(bw, wi, n, ex, ey, ez); /* Q4.27 x Q3.28 -> Q28 */
     }
     f->last.q = qfi_fx_mul_unit(q, tangent_exp(ex, ey, ez));
     if (f->guard.has_position) {
@@ -265,16 +274,10 @@ qf_status qf_fx_adaptive_step(qf_fx_adaptive *f, const qf_fx_sample *in, qf_fx_p
         f->dp[h] = f->dp[h + n] = dpn;
         f->prev_p = p;
         const qf_fx_pos *di = &f->dp[h + 1];
-        int64_t px = 0, py = 0, pz = 0;
-        for (int k = 0; k < n; k++) {
-            px += qfi_fx_mul64(bw[k], di[k].x);
-            py += qfi_fx_mul64(bw[k], di[k].y);
-            pz += qfi_fx_mul64(bw[k], di[k].z);
-        }
-        const int64_t half = (int64_t)1 << 26;
-        f->last.p = qfi_fx_pos(qfi_fx_sat32(p.x + ((px + half) >> 27)),
-                               qfi_fx_sat32(p.y + ((py + half) >> 27)),
-                               qfi_fx_sat32(p.z + ((pz + half) >> 27)));
+        int64_t px, py, pz;
+        QFI_FX_TAP_SUM64(bw, di, n, px, py, pz);
+        f->last.p =
+            qfi_fx_pos(qfi_fx_sat32(p.x + px), qfi_fx_sat32(p.y + py), qfi_fx_sat32(p.z + pz));
     } else {
         f->last.p = p;
     }
