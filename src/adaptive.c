@@ -6,6 +6,7 @@
 #include "qfilter/kernel.h"
 #include "qfilter/quat.h"
 
+#include "adaptive_scaffold.h" /* the step scaffold, shared with fx_adaptive.c */
 #include "guard_inline.h"
 #include "parse.h"
 #include "quat_fast.h"
@@ -246,12 +247,7 @@ void qf_adaptive_reset(qf_adaptive *f)
 {
     if (!f) return;
     qf_guard_reset(&f->guard);
-    restart_orientation(f, QF_QUAT_IDENTITY);
-    restart_position(f, qfi_vec3(0.0f, 0.0f, 0.0f));
-    f->position_started = 0;
-    f->count = 0;
-    f->last.q = QF_QUAT_IDENTITY;
-    f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
+    qfi_adaptive_reset_history(f, QF_QUAT_IDENTITY, qfi_vec3(0.0f, 0.0f, 0.0f));
 }
 
 /* The hat functions: the segment [s_j, s_{j+1}] holding the speed (the last
@@ -405,10 +401,7 @@ static qf_status step_incremental(qf_adaptive *f, qf_quat q, qf_vec3 p, qf_pose 
         f->last.q = qfi_mul(q, qfi_exp_small(e));
         f->last.p = qfi_v3_add(p, d);
     }
-    const int w = f->window;
-    if (f->count < w) f->count++;
-    *out = f->last;
-    return f->count < w ? QF_WARMUP : QF_OK;
+    return qfi_adaptive_finish(f, f->window, out);
 }
 
 qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
@@ -417,21 +410,7 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
     qf_quat q;
     qf_vec3 p;
     const qf_status st = qfi_guard_admit(&f->guard, in, &q, &p);
-    if (st != QF_OK) {
-        if (st > QF_RESET_GAP) { /* rejected: state untouched */
-            *out = f->last;
-            return st;
-        }
-        /* start or reset: every virtual neighbour equals the sample, all
-         * offsets are zero and the output is the sample itself */
-        restart_orientation(f, q);
-        f->position_started = 0;
-        if (f->guard.has_position) restart_position(f, p);
-        f->last.q = q;
-        f->last.p = p;
-        *out = f->last;
-        return st;
-    }
+    if (st != QF_OK) return qfi_adaptive_hold_or_restart(f, st, &q, &p, out);
     if (f->form == QF_ADAPTIVE_INCREMENTAL) return step_incremental(f, q, p, out);
     const int w = f->window, n = f->n;
     qf_quat *ring_q = f->ring.direct.q;
@@ -474,9 +453,7 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
     } else {
         f->last.p = p;
     }
-    if (f->count < w) f->count++;
-    *out = f->last;
-    return f->count < w ? QF_WARMUP : QF_OK;
+    return qfi_adaptive_finish(f, w, out);
 }
 
 static qf_status set_float(float *dst, const char *value, int (*ok)(float))

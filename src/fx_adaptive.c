@@ -3,6 +3,8 @@
 
 #include <math.h>
 
+#define QFI_ADAPTIVE_FIXED_POINT
+#include "adaptive_scaffold.h" /* the step scaffold, shared with adaptive.c */
 #include "fx_inline.h"
 
 #define QFI_FX_B_ONE   134217728.0 /* 1.0 in Q4.27 */
@@ -120,18 +122,6 @@ static void restart_position(qf_fx_adaptive *f, qf_fx_pos p)
     f->position_started = 1;
 }
 
-void qf_fx_adaptive_reset(qf_fx_adaptive *f)
-{
-    if (!f) return;
-    qf_fx_guard_reset(&f->guard);
-    restart_orientation(f, QF_FX_QUAT_IDENTITY);
-    restart_position(f, qfi_fx_pos(0, 0, 0));
-    f->position_started = 0;
-    f->count = 0;
-    f->last.q = QF_FX_QUAT_IDENTITY;
-    f->last.p = qfi_fx_pos(0, 0, 0);
-}
-
 /* |(x, y, z)| of a Q3.28 sum (|components| < 2^34) in Q6.25: the sum of
  * squares in Q50, then sqrt(s) = s / sqrt(s) by qfi_fx_rsqrt */
 static int32_t speed_norm(int64_t x, int64_t y, int64_t z)
@@ -215,19 +205,7 @@ qf_status qf_fx_adaptive_step(qf_fx_adaptive *f, const qf_fx_sample *in, qf_fx_p
     qf_fx_quat q;
     qf_fx_pos p;
     const qf_status st = qf_fx_guard_admit(&f->guard, in, &q, &p);
-    if (st != QF_OK) {
-        if (st > QF_RESET_GAP) { /* rejected: state untouched */
-            *out = f->last;
-            return st;
-        }
-        restart_orientation(f, q);
-        f->position_started = 0;
-        if (f->guard.has_position) restart_position(f, p);
-        f->last.q = q;
-        f->last.p = p;
-        *out = f->last;
-        return st;
-    }
+    if (st != QF_OK) return qfi_adaptive_hold_or_restart(f, st, &q, &p, out);
     const int n = f->n;
     qf_fx_vec3 *omega = f->omega;
     /* newest displacement log(q_{i-1}^-1 q_i), short arc (q sign-aligned) */
@@ -281,10 +259,14 @@ qf_status qf_fx_adaptive_step(qf_fx_adaptive *f, const qf_fx_sample *in, qf_fx_p
     } else {
         f->last.p = p;
     }
-    const int w = f->window;
-    if (f->count < w) f->count++;
-    *out = f->last;
-    return f->count < w ? QF_WARMUP : QF_OK;
+    return qfi_adaptive_finish(f, f->window, out);
+}
+
+void qf_fx_adaptive_reset(qf_fx_adaptive *f)
+{
+    if (!f) return;
+    qf_fx_guard_reset(&f->guard);
+    qfi_adaptive_reset_history(f, QF_FX_QUAT_IDENTITY, qfi_fx_pos(0, 0, 0));
 }
 
 qf_status qf_fx_adaptive_set(qf_fx_adaptive_settings *s, const char *key, const char *value)

@@ -1,0 +1,82 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Internal: the scaffold of the adaptive family's step, written once for
+ * both number types (src/adaptive.c, src/fx_adaptive.c): admit -> (reject:
+ * hold | start or reset: restart) -> the kernel -> the warm-up count. The
+ * kernels stay in their own files; what they share is the control, which
+ * does not depend on the number type.
+ *
+ * A template for the two files: the float one includes it as it is, the
+ * fixed-point one defines QFI_ADAPTIVE_FIXED_POINT first; it names the
+ * types qfi_ad_self (the instance), qfi_ad_quat, qfi_ad_pos, qfi_ad_pose
+ * for that number type and declares the two functions of the family's own
+ * history, which each file defines:
+ *     restart_orientation(f, q)   the first sample held still; head 0, count 1;
+ *     restart_position(f, p)      the same for positions; position_started 1.
+ * The instance has the fields guard (with has_position), window, count,
+ * position_started and last. Every function here is static inline and
+ * called once per file, so the step's code is the one written out.
+ */
+#ifndef QFILTER_ADAPTIVE_SCAFFOLD_H
+#define QFILTER_ADAPTIVE_SCAFFOLD_H
+
+#ifdef QFI_ADAPTIVE_FIXED_POINT
+#include "qfilter/fx_adaptive.h"
+typedef qf_fx_adaptive qfi_ad_self;
+typedef qf_fx_quat qfi_ad_quat;
+typedef qf_fx_pos qfi_ad_pos;
+typedef qf_fx_pose qfi_ad_pose;
+#else
+#include "qfilter/adaptive.h"
+typedef qf_adaptive qfi_ad_self;
+typedef qf_quat qfi_ad_quat;
+typedef qf_vec3 qfi_ad_pos;
+typedef qf_pose qfi_ad_pose;
+#endif
+
+static void restart_orientation(qfi_ad_self *f, qfi_ad_quat q);
+static void restart_position(qfi_ad_self *f, qfi_ad_pos p);
+
+/* The guard said st != QF_OK: a rejection repeats the previous output and
+ * touches nothing; a start or reset restarts the history on (q, p), every
+ * virtual neighbour equal to the sample, so all offsets are zero and the
+ * output is the sample itself. Returns st. */
+static inline qf_status qfi_adaptive_hold_or_restart(qfi_ad_self *f, qf_status st,
+                                                     const qfi_ad_quat *q, const qfi_ad_pos *p,
+                                                     qfi_ad_pose *out)
+{
+    if (st > QF_RESET_GAP) { /* rejected: state untouched */
+        *out = f->last;
+        return st;
+    }
+    restart_orientation(f, *q);
+    f->position_started = 0;
+    if (f->guard.has_position) restart_position(f, *p);
+    f->last.q = *q;
+    f->last.p = *p;
+    *out = f->last;
+    return st;
+}
+
+/* The end of a steady step, f->last written: the warm-up count (W = n + 1
+ * samples, w = f->window) and the status. */
+static inline qf_status qfi_adaptive_finish(qfi_ad_self *f, int w, qfi_ad_pose *out)
+{
+    if (f->count < w) f->count++;
+    *out = f->last;
+    return f->count < w ? QF_WARMUP : QF_OK;
+}
+
+/* As after init, the guard reset by the caller: the identity held, the
+ * positions at the origin, no sample counted. */
+static inline void qfi_adaptive_reset_history(qfi_ad_self *f, qfi_ad_quat identity, qfi_ad_pos zero)
+{
+    restart_orientation(f, identity);
+    restart_position(f, zero);
+    f->position_started = 0;
+    f->count = 0;
+    f->last.q = identity;
+    f->last.p = zero;
+}
+
+#endif
