@@ -45,27 +45,19 @@ qf_status qf_fx_guard_init(qf_fx_guard *g, const qf_guard_settings *settings)
     if (qf_guard_check_settings(s) != QF_OK) return QF_ERR_PARAM; /* the float guard's rules */
     g->settings = *s;
     /* the float guard's thresholds (float arithmetic), then in fixed point */
-    const float lo = (1.0f - s->unit_tolerance) * (1.0f - s->unit_tolerance);
-    const float hi = (1.0f + s->unit_tolerance) * (1.0f + s->unit_tolerance);
-    g->norm2_lo_q58 = (uint64_t)((double)(lo < 1e-12f ? 1e-12f : lo) * Q58);
+    float lo, hi;
+    qfi_guard_thresholds(s, &lo, &hi, &g->max_gap_u);
+    g->norm2_lo_q58 = (uint64_t)((double)lo * Q58);
     g->norm2_hi_q58 = (uint64_t)((double)hi * Q58);
     g->cos_half_jump_q60 =
         s->max_jump_rad > 0.0f ? (int64_t)((double)cosf(0.5f * s->max_jump_rad) * Q60) : INT64_MIN;
-    g->max_gap_u = s->max_gap_ns > 0 ? (uint64_t)s->max_gap_ns : UINT64_MAX;
     qf_fx_guard_reset(g);
     return QF_OK;
 }
 
 void qf_fx_guard_reset(qf_fx_guard *g)
 {
-    if (!g) return;
-    g->started = 0;
-    g->t_prev_ns = 0;
-    g->q_prev = QF_FX_QUAT_IDENTITY;
-    g->has_position = 0;
-    g->p_prev = qfi_fx_pos(0, 0, 0);
-    g->run = 0;
-    g->t_run_ns = 0;
+    if (g) QFI_GUARD_RESET(g, QF_FX_QUAT_IDENTITY, qfi_fx_pos(0, 0, 0));
 }
 
 qf_status qf_fx_guard_norm_status(const qf_fx_guard *g, qf_fx_quat q)
@@ -86,17 +78,7 @@ qf_status qf_fx_guard_admit(qf_fx_guard *g, const qf_fx_sample *in, qf_fx_quat *
     qf_status st = QF_WARMUP;
     qf_fx_quat u = unit_of(in->q, n2);
     if (g->started) {
-        const int64_t t = in->t_ns, t_prev = g->t_prev_ns;
-        st = QF_OK;
-        if (t <= t_prev) {
-            /* behind: rejected unless it completes a restarted timeline
-             * (rule 5 of guard.h, the float guard's code) */
-            if (qfi_guard_behind(t, t_prev, g->max_gap_u, &g->run, &g->t_run_ns) != QF_RESET_GAP)
-                return QF_REJECT_TIME;
-            st = QF_RESET_GAP;
-        } else if ((uint64_t)t - (uint64_t)t_prev > g->max_gap_u) {
-            st = QF_RESET_GAP;
-        }
+        QFI_GUARD_TIMELINE_OR_RETURN(g, in->t_ns, st); /* the float guard's rules */
         const qf_fx_quat r = g->q_prev;
         int64_t c = qfi_fx_mul64(r.w, u.w) + qfi_fx_mul64(r.x, u.x) + qfi_fx_mul64(r.y, u.y) +
                     qfi_fx_mul64(r.z, u.z); /* cos(angle/2), Q60 */

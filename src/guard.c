@@ -26,25 +26,23 @@ qf_status qf_guard_init(qf_guard *g, const qf_guard_settings *settings)
     /* dot(q_prev, q) = cos(angle / 2) for sign-aligned unit quaternions */
     g->cos_half_jump = s->max_jump_rad > 0.0f ? cosf(0.5f * s->max_jump_rad) : -2.0f;
     /* the norm test compares squared norms: no sqrt on the reject path */
-    g->norm2_lo = (1.0f - s->unit_tolerance) * (1.0f - s->unit_tolerance);
-    g->norm2_hi = (1.0f + s->unit_tolerance) * (1.0f + s->unit_tolerance);
-    if (g->norm2_lo < 1e-12f) g->norm2_lo = 1e-12f;
-    /* no gap limit: the largest unsigned interval never exceeds it */
-    g->max_gap_u = s->max_gap_ns > 0 ? (uint64_t)s->max_gap_ns : UINT64_MAX;
+    qfi_guard_thresholds(s, &g->norm2_lo, &g->norm2_hi, &g->max_gap_u);
     qf_guard_reset(g);
     return QF_OK;
 }
 
+void qfi_guard_thresholds(const qf_guard_settings *s, float *norm2_lo, float *norm2_hi,
+                          uint64_t *max_gap_u)
+{
+    const float lo = (1.0f - s->unit_tolerance) * (1.0f - s->unit_tolerance);
+    *norm2_lo = lo < 1e-12f ? 1e-12f : lo;
+    *norm2_hi = (1.0f + s->unit_tolerance) * (1.0f + s->unit_tolerance);
+    *max_gap_u = s->max_gap_ns > 0 ? (uint64_t)s->max_gap_ns : UINT64_MAX;
+}
+
 void qf_guard_reset(qf_guard *g)
 {
-    if (!g) return;
-    g->started = 0;
-    g->t_prev_ns = 0;
-    g->q_prev = QF_QUAT_IDENTITY;
-    g->has_position = 0;
-    g->p_prev = (qf_vec3){0.0f, 0.0f, 0.0f};
-    g->run = 0;
-    g->t_run_ns = 0;
+    if (g) QFI_GUARD_RESET(g, QF_QUAT_IDENTITY, qfi_vec3(0.0f, 0.0f, 0.0f));
 }
 
 qf_status qfi_guard_behind(int64_t t, int64_t t_prev, uint64_t max_gap_u, int *run,

@@ -16,6 +16,27 @@
 /* Slow path: why a squared norm failed the range test (guard.c). */
 qf_status qfi_guard_classify(qf_quat q, float n2);
 
+/* Init of both guards (guard.c; settings already checked): the squared
+ * norm bounds (1 -+ unit_tolerance)^2 in float, the lower one at least
+ * 1e-12, and max_gap as the unsigned bound of the gap test (no gap limit:
+ * the largest unsigned interval never exceeds it). */
+void qfi_guard_thresholds(const qf_guard_settings *s, float *norm2_lo, float *norm2_hi,
+                          uint64_t *max_gap_u);
+
+/* Reset of both guards (g: a qf_guard or qf_fx_guard): not started, no
+ * position, the restarted-timeline run empty, the previous sample the
+ * identity (identity) at the origin (origin). */
+#define QFI_GUARD_RESET(g, identity, origin)                                                       \
+    do {                                                                                           \
+        (g)->started = 0;                                                                          \
+        (g)->t_prev_ns = 0;                                                                        \
+        (g)->q_prev = (identity);                                                                  \
+        (g)->has_position = 0;                                                                     \
+        (g)->p_prev = (origin);                                                                    \
+        (g)->run = 0;                                                                              \
+        (g)->t_run_ns = 0;                                                                         \
+    } while (0)
+
 /* Slow path of rule 5 (guard.h), shared by the float and the fixed-point
  * guard: a sample at t <= t_prev. Returns QF_REJECT_TIME, or QF_RESET_GAP
  * when it is the QF_GUARD_RESTART_RUN-th sample in a row of a consistent
@@ -23,6 +44,30 @@ qf_status qfi_guard_classify(qf_quat q, float n2);
  * only *run and *t_run_ns (the candidate run; reset to 0 on restart). */
 qf_status qfi_guard_behind(int64_t t, int64_t t_prev, uint64_t max_gap_u, int *run,
                            int64_t *t_run_ns);
+
+/* The timeline of a started guard (rules 5 and 6, guard.h), for both
+ * guards (g: a qf_guard or qf_fx_guard, which both have t_prev_ns,
+ * max_gap_u, run and t_run_ns): st = QF_OK, or QF_RESET_GAP after a gap
+ * above max_gap or for the sample that completes a run of a restarted
+ * timeline; any other sample at t <= t_prev makes the CALLER return
+ * QF_REJECT_TIME. A macro, not a function: the admit functions keep the
+ * code they had written out (an inline helper cost 2 % on the Cortex-M4F
+ * none_fx row). */
+#define QFI_GUARD_TIMELINE_OR_RETURN(g, t_ns, st)                                                  \
+    do {                                                                                           \
+        const int64_t t_ = (t_ns), t_prev_ = (g)->t_prev_ns;                                       \
+        (st) = QF_OK;                                                                              \
+        if (t_ <= t_prev_) {                                                                       \
+            /* behind: rejected, unless it completes a restarted timeline */                       \
+            if (qfi_guard_behind(t_, t_prev_, (g)->max_gap_u, &(g)->run, &(g)->t_run_ns) !=        \
+                QF_RESET_GAP)                                                                      \
+                return QF_REJECT_TIME;                                                             \
+            (st) = QF_RESET_GAP;                                                                   \
+        } else if ((uint64_t)t_ - (uint64_t)t_prev_ > (g)->max_gap_u) {                            \
+            /* the gap in unsigned arithmetic: t > t_prev, so no overflow */                       \
+            (st) = QF_RESET_GAP;                                                                   \
+        }                                                                                          \
+    } while (0)
 
 /* Admit one sample (in must not be NULL). On acceptance (QF_OK, QF_WARMUP,
  * QF_RESET_*) *q is unit and sign-aligned and *p the position to filter;
@@ -50,18 +95,7 @@ static inline qf_status qfi_guard_admit(qf_guard *g, const qf_sample *in, qf_qua
     qf_status st = QF_WARMUP; /* the first sample after init/reset starts */
     float inv = 1.0f / sqrtf(n2);
     if (g->started) {
-        const int64_t t = in->t_ns, t_prev = g->t_prev_ns;
-        st = QF_OK;
-        if (t <= t_prev) {
-            /* behind: rejected, unless it completes a run of a restarted
-             * timeline (rule 5, guard.h) */
-            if (qfi_guard_behind(t, t_prev, g->max_gap_u, &g->run, &g->t_run_ns) != QF_RESET_GAP)
-                return QF_REJECT_TIME;
-            st = QF_RESET_GAP;
-        } else if ((uint64_t)t - (uint64_t)t_prev > g->max_gap_u) {
-            /* the gap in unsigned arithmetic: t > t_prev, so no overflow */
-            st = QF_RESET_GAP;
-        }
+        QFI_GUARD_TIMELINE_OR_RETURN(g, in->t_ns, st);
         /* cos(angle/2) to the previous sample; negative: take -q, the
          * representative nearest the previous one (|q - q_prev|^2 > 2, §3.2) */
         const qf_quat r = g->q_prev;
