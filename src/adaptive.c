@@ -503,19 +503,19 @@ qf_status qf_adaptive_set(qf_adaptive_settings *s, const char *key, const char *
     if (!s || !key || !value) return QF_ERR_NULL;
     /* the kernels share their storage with the explicit weights (header) */
     const int generator = s->knot_count == 0;
-    float *slow = s->coef.kernel.slow, *fast = s->coef.kernel.fast;
-    if (qfp_eq(key, "slow"))
-        return generator ? set_kernel(slow, &s->slow_length, value) : QF_ERR_PARAM;
-    if (qfp_eq(key, "fast"))
-        return generator ? set_kernel(fast, &s->fast_length, value) : QF_ERR_PARAM;
-    if (qfp_eq(key, "slow_ramp"))
-        return generator ? set_ramp(slow, &s->slow_length, value) : QF_ERR_PARAM;
-    if (qfp_eq(key, "fast_ramp"))
-        return generator ? set_ramp(fast, &s->fast_length, value) : QF_ERR_PARAM;
-    if (qfp_eq(key, "slow_binomial"))
-        return generator ? set_binomial(slow, &s->slow_length, value) : QF_ERR_PARAM;
-    if (qfp_eq(key, "fast_binomial"))
-        return generator ? set_binomial(fast, &s->fast_length, value) : QF_ERR_PARAM;
+    /* the kernel keys, for the slow kernel and the fast: its taps, a ramp,
+     * a binomial row */
+    static const char *const kernel_key[2][3] = {{"slow", "slow_ramp", "slow_binomial"},
+                                                 {"fast", "fast_ramp", "fast_binomial"}};
+    static qf_status (*const kernel_set[3])(float *, int *, const char *) = {set_kernel, set_ramp,
+                                                                             set_binomial};
+    for (int which = 0; which < 2; which++) {
+        float *kernel = which ? s->coef.kernel.fast : s->coef.kernel.slow;
+        int *length = which ? &s->fast_length : &s->slow_length;
+        for (int form = 0; form < 3; form++)
+            if (qfp_eq(key, kernel_key[which][form]))
+                return generator ? kernel_set[form](kernel, length, value) : QF_ERR_PARAM;
+    }
     if (qfp_eq(key, "slow_ahead")) return set_float(&s->slow_ahead, value, ahead_ok);
     if (qfp_eq(key, "fast_ahead")) return set_float(&s->fast_ahead, value, ahead_ok);
     if (qfp_eq(key, "ahead")) {
