@@ -406,11 +406,9 @@ static qf_status step_incremental(qf_adaptive *f, qf_quat q, qf_vec3 p, qf_pose 
 
 qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
 {
-    if (!f || !in || !out) return QF_ERR_NULL;
     qf_quat q;
     qf_vec3 p;
-    const qf_status st = qfi_guard_admit(&f->guard, in, &q, &p);
-    if (st != QF_OK) return qfi_adaptive_hold_or_restart(f, st, &q, &p, out);
+    QFI_ADAPTIVE_ADMIT_OR_RETURN(f, in, &q, &p, out);
     if (f->form == QF_ADAPTIVE_INCREMENTAL) return step_incremental(f, q, p, out);
     const int w = f->window, n = f->n;
     qf_quat *ring_q = f->ring.direct.q;

@@ -201,11 +201,9 @@ static qf_fx_quat tangent_exp(int64_t x, int64_t y, int64_t z)
 
 qf_status qf_fx_adaptive_step(qf_fx_adaptive *f, const qf_fx_sample *in, qf_fx_pose *out)
 {
-    if (!f || !in || !out) return QF_ERR_NULL;
     qf_fx_quat q;
     qf_fx_pos p;
-    const qf_status st = qf_fx_guard_admit(&f->guard, in, &q, &p);
-    if (st != QF_OK) return qfi_adaptive_hold_or_restart(f, st, &q, &p, out);
+    QFI_ADAPTIVE_ADMIT_OR_RETURN(f, in, &q, &p, out);
     const int n = f->n;
     qf_fx_vec3 *omega = f->omega;
     /* newest displacement log(q_{i-1}^-1 q_i), short arc (q sign-aligned) */
