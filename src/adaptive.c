@@ -1,9 +1,12 @@
 /* SPDX-License-Identifier: MIT */
 #include "qfilter/adaptive.h"
 
+#include <stddef.h>
+
 #include "qfilter/kernel.h"
 #include "qfilter/quat.h"
 
+#include "adaptive_scaffold.h" /* the step scaffold, shared with fx_adaptive.c */
 #include "guard_inline.h"
 #include "parse.h"
 #include "quat_fast.h"
@@ -244,12 +247,7 @@ void qf_adaptive_reset(qf_adaptive *f)
 {
     if (!f) return;
     qf_guard_reset(&f->guard);
-    restart_orientation(f, QF_QUAT_IDENTITY);
-    restart_position(f, qfi_vec3(0.0f, 0.0f, 0.0f));
-    f->position_started = 0;
-    f->count = 0;
-    f->last.q = QF_QUAT_IDENTITY;
-    f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
+    qfi_adaptive_reset_history(f, QF_QUAT_IDENTITY, qfi_vec3(0.0f, 0.0f, 0.0f));
 }
 
 /* The hat functions: the segment [s_j, s_{j+1}] holding the speed (the last
@@ -311,63 +309,48 @@ static inline float qfi_mla(float acc, float a, float b)
 static inline float qfi_mla(float acc, float a, float b) { return acc + a * b; }
 #endif
 
-/* e += sum_k (B_k + t D_k) w_k over the count ring entries from r with
- * their pairs from bd, in order (the products and sums of qfi_v3_madd),
- * two taps an iteration */
-static inline void tangent_sum(qf_vec3 *acc, const float *bd, float t, const qf_adaptive_delta *r,
-                               int count)
-{
-    float ex = acc->x, ey = acc->y, ez = acc->z;
-    for (int c = count >> 1; c > 0; c--, r += 2, bd += 4) {
-        const float b0 = qfi_mla(bd[0], t, bd[1]), b1 = qfi_mla(bd[2], t, bd[3]);
-        ex = qfi_mla(ex, b0, r[0].omega.x);
-        ey = qfi_mla(ey, b0, r[0].omega.y);
-        ez = qfi_mla(ez, b0, r[0].omega.z);
-        ex = qfi_mla(ex, b1, r[1].omega.x);
-        ey = qfi_mla(ey, b1, r[1].omega.y);
-        ez = qfi_mla(ez, b1, r[1].omega.z);
+/* One tap of the sums below: e += b w of the ring entry r, and with
+ * positions d += b dp (its products and sums as qfi_v3_madd's) */
+#define QFI_ADAPTIVE_TAP(b, r, positions)                                                          \
+    ex = qfi_mla(ex, b, (r).omega.x);                                                              \
+    ey = qfi_mla(ey, b, (r).omega.y);                                                              \
+    ez = qfi_mla(ez, b, (r).omega.z);                                                              \
+    if (positions) {                                                                               \
+        dx = qfi_mla(dx, b, (r).dp.x);                                                             \
+        dy = qfi_mla(dy, b, (r).dp.y);                                                             \
+        dz = qfi_mla(dz, b, (r).dp.z);                                                             \
     }
-    if (count & 1) {
-        const float b = qfi_mla(bd[0], t, bd[1]);
-        ex = qfi_mla(ex, b, r->omega.x);
-        ey = qfi_mla(ey, b, r->omega.y);
-        ez = qfi_mla(ez, b, r->omega.z);
-    }
-    *acc = qfi_vec3(ex, ey, ez);
-}
 
-/* tangent_sum and d += sum_k (B_k + t D_k) dp_k with the same weights */
-static inline void both_sums(qf_vec3 *acc, qf_vec3 *dacc, const float *bd, float t,
-                             const qf_adaptive_delta *r, int count)
-{
-    float ex = acc->x, ey = acc->y, ez = acc->z, dx = dacc->x, dy = dacc->y, dz = dacc->z;
-    for (int c = count >> 1; c > 0; c--, r += 2, bd += 4) {
-        const float b0 = qfi_mla(bd[0], t, bd[1]), b1 = qfi_mla(bd[2], t, bd[3]);
-        ex = qfi_mla(ex, b0, r[0].omega.x);
-        ey = qfi_mla(ey, b0, r[0].omega.y);
-        ez = qfi_mla(ez, b0, r[0].omega.z);
-        dx = qfi_mla(dx, b0, r[0].dp.x);
-        dy = qfi_mla(dy, b0, r[0].dp.y);
-        dz = qfi_mla(dz, b0, r[0].dp.z);
-        ex = qfi_mla(ex, b1, r[1].omega.x);
-        ey = qfi_mla(ey, b1, r[1].omega.y);
-        ez = qfi_mla(ez, b1, r[1].omega.z);
-        dx = qfi_mla(dx, b1, r[1].dp.x);
-        dy = qfi_mla(dy, b1, r[1].dp.y);
-        dz = qfi_mla(dz, b1, r[1].dp.z);
+/* e += sum_k (B_k + t D_k) w_k over the count ring entries from r with
+ * their pairs from bd, in order, two taps an iteration; with positions
+ * also d += sum_k (B_k + t D_k) dp_k with the same weights (dacc is not
+ * read without). A macro that defines the two functions, tangent_sum and
+ * both_sums, each with its constant `positions` (the code of the two
+ * functions written out). */
+#define QFI_ADAPTIVE_SUMS_DEFINE(name, positions)                                                  \
+    static inline void name(qf_vec3 *acc, qf_vec3 *dacc, const float *bd, float t,                 \
+                            const qf_adaptive_delta *r, int count)                                 \
+    {                                                                                              \
+        float ex = acc->x, ey = acc->y, ez = acc->z, dx = 0.0f, dy = 0.0f, dz = 0.0f;              \
+        if (positions) {                                                                           \
+            dx = dacc->x;                                                                          \
+            dy = dacc->y;                                                                          \
+            dz = dacc->z;                                                                          \
+        }                                                                                          \
+        for (int c = count >> 1; c > 0; c--, r += 2, bd += 4) {                                    \
+            const float b0 = qfi_mla(bd[0], t, bd[1]), b1 = qfi_mla(bd[2], t, bd[3]);              \
+            QFI_ADAPTIVE_TAP(b0, r[0], positions)                                                  \
+            QFI_ADAPTIVE_TAP(b1, r[1], positions)                                                  \
+        }                                                                                          \
+        if (count & 1) {                                                                           \
+            const float b = qfi_mla(bd[0], t, bd[1]);                                              \
+            QFI_ADAPTIVE_TAP(b, r[0], positions)                                                   \
+        }                                                                                          \
+        *acc = qfi_vec3(ex, ey, ez);                                                               \
+        if (positions) *dacc = qfi_vec3(dx, dy, dz);                                               \
     }
-    if (count & 1) {
-        const float b = qfi_mla(bd[0], t, bd[1]);
-        ex = qfi_mla(ex, b, r->omega.x);
-        ey = qfi_mla(ey, b, r->omega.y);
-        ez = qfi_mla(ez, b, r->omega.z);
-        dx = qfi_mla(dx, b, r->dp.x);
-        dy = qfi_mla(dy, b, r->dp.y);
-        dz = qfi_mla(dz, b, r->dp.z);
-    }
-    *acc = qfi_vec3(ex, ey, ez);
-    *dacc = qfi_vec3(dx, dy, dz);
-}
+QFI_ADAPTIVE_SUMS_DEFINE(tangent_sum, 0)
+QFI_ADAPTIVE_SUMS_DEFINE(both_sums, 1)
 
 /* The incremental form (header): one displacement a step, the blended
  * weights in the displacement basis on the last n of them. */
@@ -399,7 +382,7 @@ static qf_status step_incremental(qf_adaptive *f, qf_quat q, qf_vec3 p, qf_pose 
     const float *bd = &f->w.pair[base]; /* (B_k, D_k) go with ri[k] (init) */
     qf_vec3 e = qfi_vec3(0.0f, 0.0f, 0.0f);
     if (!f->guard.has_position) {
-        tangent_sum(&e, bd, t, ri, n);
+        tangent_sum(&e, NULL, bd, t, ri, n);
         f->last.q = qfi_mul(q, qfi_exp_small(e));
         f->last.p = p;
     } else {
@@ -411,40 +394,21 @@ static qf_status step_incremental(qf_adaptive *f, qf_quat q, qf_vec3 p, qf_pose 
         int real = f->position_started;
         if (real <= n) f->position_started = ++real;
         const int start = n - (real - 1);
-        if (start > 0) tangent_sum(&e, bd, t, ri, start);
+        if (start > 0) tangent_sum(&e, NULL, bd, t, ri, start);
         qf_vec3 d = qfi_vec3(0.0f, 0.0f, 0.0f);
         const int skip = 2 * start;
         both_sums(&e, &d, bd + skip, t, ri + start, n - start);
         f->last.q = qfi_mul(q, qfi_exp_small(e));
         f->last.p = qfi_v3_add(p, d);
     }
-    const int w = f->window;
-    if (f->count < w) f->count++;
-    *out = f->last;
-    return f->count < w ? QF_WARMUP : QF_OK;
+    return qfi_adaptive_finish(f, f->window, out);
 }
 
 qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
 {
-    if (!f || !in || !out) return QF_ERR_NULL;
     qf_quat q;
     qf_vec3 p;
-    const qf_status st = qfi_guard_admit(&f->guard, in, &q, &p);
-    if (st != QF_OK) {
-        if (st > QF_RESET_GAP) { /* rejected: state untouched */
-            *out = f->last;
-            return st;
-        }
-        /* start or reset: every virtual neighbour equals the sample, all
-         * offsets are zero and the output is the sample itself */
-        restart_orientation(f, q);
-        f->position_started = 0;
-        if (f->guard.has_position) restart_position(f, p);
-        f->last.q = q;
-        f->last.p = p;
-        *out = f->last;
-        return st;
-    }
+    QFI_ADAPTIVE_ADMIT_OR_RETURN(f, in, &q, &p, out);
     if (f->form == QF_ADAPTIVE_INCREMENTAL) return step_incremental(f, q, p, out);
     const int w = f->window, n = f->n;
     qf_quat *ring_q = f->ring.direct.q;
@@ -487,9 +451,7 @@ qf_status qf_adaptive_step(qf_adaptive *f, const qf_sample *in, qf_pose *out)
     } else {
         f->last.p = p;
     }
-    if (f->count < w) f->count++;
-    *out = f->last;
-    return f->count < w ? QF_WARMUP : QF_OK;
+    return qfi_adaptive_finish(f, w, out);
 }
 
 static qf_status set_float(float *dst, const char *value, int (*ok)(float))
@@ -539,19 +501,19 @@ qf_status qf_adaptive_set(qf_adaptive_settings *s, const char *key, const char *
     if (!s || !key || !value) return QF_ERR_NULL;
     /* the kernels share their storage with the explicit weights (header) */
     const int generator = s->knot_count == 0;
-    float *slow = s->coef.kernel.slow, *fast = s->coef.kernel.fast;
-    if (qfp_eq(key, "slow"))
-        return generator ? set_kernel(slow, &s->slow_length, value) : QF_ERR_PARAM;
-    if (qfp_eq(key, "fast"))
-        return generator ? set_kernel(fast, &s->fast_length, value) : QF_ERR_PARAM;
-    if (qfp_eq(key, "slow_ramp"))
-        return generator ? set_ramp(slow, &s->slow_length, value) : QF_ERR_PARAM;
-    if (qfp_eq(key, "fast_ramp"))
-        return generator ? set_ramp(fast, &s->fast_length, value) : QF_ERR_PARAM;
-    if (qfp_eq(key, "slow_binomial"))
-        return generator ? set_binomial(slow, &s->slow_length, value) : QF_ERR_PARAM;
-    if (qfp_eq(key, "fast_binomial"))
-        return generator ? set_binomial(fast, &s->fast_length, value) : QF_ERR_PARAM;
+    /* the kernel keys, for the slow kernel and the fast: its taps, a ramp,
+     * a binomial row */
+    static const char *const kernel_key[2][3] = {{"slow", "slow_ramp", "slow_binomial"},
+                                                 {"fast", "fast_ramp", "fast_binomial"}};
+    static qf_status (*const kernel_set[3])(float *, int *, const char *) = {set_kernel, set_ramp,
+                                                                             set_binomial};
+    for (int which = 0; which < 2; which++) {
+        float *kernel = which ? s->coef.kernel.fast : s->coef.kernel.slow;
+        int *length = which ? &s->fast_length : &s->slow_length;
+        for (int form = 0; form < 3; form++)
+            if (qfp_eq(key, kernel_key[which][form]))
+                return generator ? kernel_set[form](kernel, length, value) : QF_ERR_PARAM;
+    }
     if (qfp_eq(key, "slow_ahead")) return set_float(&s->slow_ahead, value, ahead_ok);
     if (qfp_eq(key, "fast_ahead")) return set_float(&s->fast_ahead, value, ahead_ok);
     if (qfp_eq(key, "ahead")) {
