@@ -1,5 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* COBS framing and the streaming frame decoder (wire.h). */
+#include <string.h>
+
 #include "ctl.h"
 #include "wire.h"
 
@@ -69,18 +71,6 @@ long qf_cobs_decode(const uint8_t *in, size_t n, uint8_t *out, size_t cap)
         }
     }
     return (long)o;
-}
-
-size_t qf_wire_encode_serial(const qf_wire_pose *pose, uint8_t *out, size_t cap)
-{
-    uint32_t words[QF_WIRE_FRAME_SIZE / 4u]; /* aligned: qf_wire_encode stores words */
-    uint8_t *const frame = (uint8_t *)words;
-    if (!out || qf_wire_encode(pose, frame, sizeof words) != QF_WIRE_OK) return 0;
-    if (cap < 2) return 0;
-    size_t n = qf_cobs_encode(frame, sizeof words, out, cap - 1);
-    if (n == 0) return 0;
-    out[n] = 0;
-    return n + 1;
 }
 
 void qf_wire_stream_init(qf_wire_stream *s)
@@ -162,39 +152,78 @@ static qf_wire_kind end_frame(qf_wire_stream *s, qf_wire_pose *pose, qf_ctl_fram
     return got;
 }
 
+/* Copy n bytes from src to dst; 0 if one of them is 0x00 (then dst holds
+ * some of them), else 1. A word at a time where the target loads words from
+ * any address (the test for a zero byte in a word: (w - 0x01..01) & ~w has
+ * the top bit of a byte set for the lowest zero byte, and none without
+ * one); on Thumb-1 four bytes at a time, whose product (exact in 32 bits:
+ * 255^4 < 2^32) is 0 only if one of them is. */
+#if defined(__ARM_FEATURE_UNALIGNED) || defined(__x86_64__) || defined(__i386__) ||                \
+    defined(__aarch64__)
+#define QF_COBS_UNALIGNED_WORDS 1
+#else
+#define QF_COBS_UNALIGNED_WORDS 0
+#endif
+
+static int copy_nonzero(uint8_t *dst, const uint8_t *src, size_t n)
+{
+#if QF_COBS_UNALIGNED_WORDS
+    uint32_t z = 0;
+    for (; n >= 4u; n -= 4u, src += 4, dst += 4) {
+        uint32_t w;
+        memcpy(&w, src, sizeof w);
+        memcpy(dst, &w, sizeof w);
+        z |= (w - 0x01010101u) & ~w;
+    }
+    if (z & 0x80808080u) return 0;
+#else
+    for (; n >= 4u; n -= 4u, src += 4, dst += 4) {
+        const uint32_t a = src[0], b = src[1], c = src[2], d = src[3];
+        dst[0] = (uint8_t)a;
+        dst[1] = (uint8_t)b;
+        dst[2] = (uint8_t)c;
+        dst[3] = (uint8_t)d;
+        if (a * b * c * d == 0) return 0;
+    }
+#endif
+    for (; n; n--) {
+        const uint8_t b = *src++;
+        if (b == 0) return 0;
+        *dst++ = b;
+    }
+    return 1;
+}
+
 /* The common case at a frame's start: the whole frame and its delimiter in
- * data, well formed and short enough. Decodes it into s->buf (s->len) in one
- * tight pass and returns the bytes it took, delimiter included; anything
- * else (no delimiter in data, a 0x00 inside a block, a frame over
- * QF_WIRE_STREAM_MAX) returns 0 with no state changed but the bytes of
- * s->buf, and the byte loop below takes the frame from its first byte, so
- * the results and counters are those of the byte loop in every case. */
+ * data, well formed and short enough. Decodes it into s->buf (s->len) and
+ * returns the bytes it took, delimiter included; anything else (no
+ * delimiter in data, a 0x00 inside a block, a block of 254 bytes (code
+ * 0xFF), a frame over QF_WIRE_STREAM_MAX) returns 0 with no state changed
+ * but the bytes of s->buf, and the byte loop below takes the frame from its
+ * first byte, so the results and counters are those of the byte loop in
+ * every case. Three passes, none per byte with a branch: the code bytes are
+ * followed to the delimiter (a block's code is its distance to the next
+ * code); with no code 0xFF the decoded frame is the bytes after the first
+ * code, each later code byte replaced by its implied 0x00, so the bytes
+ * data[1..end) are copied whole (and must hold no 0x00), then the codes'
+ * places are zeroed. */
 static size_t whole_frame(qf_wire_stream *s, const uint8_t *data, size_t n)
 {
-    const uint8_t *p = data;
-    const uint8_t *const end = data + n;
-    uint8_t *o = s->buf;
-    uint8_t *const oend = s->buf + sizeof s->buf;
-    if (n == 0 || *p == 0) return 0; /* a lone delimiter: the byte loop's idle fill */
-    for (;;) {
-        const unsigned code = *p++; /* not 0 */
-        const size_t run = code - 1u;
-        /* the block and the byte after it (a delimiter or the next code) */
-        if (run >= (size_t)(end - p) || run > (size_t)(oend - o)) return 0;
-        for (const uint8_t *const q = p + run; p != q; p++) {
-            const uint8_t b = *p;
-            if (b == 0) return 0; /* the frame ends inside a block: a COBS error */
-            *o++ = b;
-        }
-        if (*p == 0) { /* the delimiter: a block's implied zero is not data */
-            s->len = (size_t)(o - s->buf);
-            return (size_t)(p + 1 - data);
-        }
-        if (code != 0xFFu) {
-            if (o == oend) return 0;
-            *o++ = 0;
-        }
-    }
+    size_t end = 0;                       /* the next code byte, at last the delimiter */
+    if (n == 0 || data[0] == 0) return 0; /* a lone delimiter: the byte loop's idle fill */
+    do {
+        const unsigned code = data[end]; /* not 0 */
+        if (code == 0xFFu) return 0;     /* no implied zero: the byte loop */
+        end += code;
+        /* the decoded length is end - 1 at the delimiter */
+        if (end >= n || end > sizeof s->buf + 1u) return 0;
+    } while (data[end] != 0);
+    const size_t len = end - 1u;
+    if (!copy_nonzero(s->buf, data + 1, len)) return 0; /* the frame ends inside a block */
+    for (size_t at = data[0]; at < end; at += data[at])
+        s->buf[at - 1u] = 0;
+    s->len = len;
+    return end + 1u;
 }
 
 static qf_wire_kind feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_t *used,

@@ -303,13 +303,12 @@ static uint32_t crc_words(const uint32_t *w)
     return ~c;
 }
 
-qf_wire_result qf_wire_encode(const qf_wire_pose *pose, uint8_t *out, size_t cap)
+/* The frame's words of a pose (w[11]: the CRC); the checks of qf_wire_encode
+ * but the room */
+static qf_wire_result pose_words(const qf_wire_pose *pose, uint32_t *w)
 {
-    if (!pose || !out) return QF_WIRE_ERR_NULL;
-    if (cap < QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_SHORT;
     if (pose->flags & ~QF_WIRE_F_KNOWN) return QF_WIRE_ERR_FLAGS;
     uint64_t t = (uint64_t)pose->t_ns; /* two's complement, defined for uint64_t */
-    uint32_t w[QF_WIRE_WORDS];
     w[0] = (uint32_t)QF_WIRE_VERSION | (uint32_t)pose->device << 8 | (uint32_t)pose->flags << 16 |
            (uint32_t)pose->status << 24;
     w[1] = pose->seq;
@@ -323,8 +322,65 @@ qf_wire_result qf_wire_encode(const qf_wire_pose *pose, uint8_t *out, size_t cap
     w[9] = f32_bits(pose->q.y);
     w[10] = f32_bits(pose->q.z);
     w[11] = crc_words(w);
+    return QF_WIRE_OK;
+}
+
+qf_wire_result qf_wire_encode(const qf_wire_pose *pose, uint8_t *out, size_t cap)
+{
+    if (!pose || !out) return QF_WIRE_ERR_NULL;
+    if (cap < QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_SHORT;
+    uint32_t w[QF_WIRE_WORDS];
+    const qf_wire_result r = pose_words(pose, w);
+    if (r != QF_WIRE_OK) return r;
     words_store(out, w);
     return QF_WIRE_OK;
+}
+
+/* COBS(frame) 0x00 straight from the frame's words: a word without a 0x00
+ * byte (the test of cobs.c's copy_nonzero) is its four bytes as they are
+ * (one store where the target stores words at any address); a word with one
+ * takes its bytes one at a time. The same bytes as qf_cobs_encode of the
+ * 48-byte frame (no block of 254 bytes fits in it), so always
+ * QF_WIRE_SERIAL_MAX bytes. */
+#if QF_WIRE_LE_WORDS && (defined(__ARM_FEATURE_UNALIGNED) || defined(__x86_64__) ||                \
+                         defined(__i386__) || defined(__aarch64__))
+#define QF_WIRE_UNALIGNED_WORDS 1
+#else
+#define QF_WIRE_UNALIGNED_WORDS 0
+#endif
+
+size_t qf_wire_encode_serial(const qf_wire_pose *pose, uint8_t *out, size_t cap)
+{
+    uint32_t w[QF_WIRE_WORDS];
+    if (!pose || !out || cap < QF_WIRE_SERIAL_MAX || pose_words(pose, w) != QF_WIRE_OK) return 0;
+    uint8_t *cp = out, *op = out + 1; /* the open block's code byte, the next byte */
+    for (unsigned k = 0; k < QF_WIRE_WORDS; k++) {
+        uint32_t v = w[k];
+        if (!((v - 0x01010101u) & ~v & 0x80808080u)) {
+#if QF_WIRE_UNALIGNED_WORDS
+            memcpy(op, &v, sizeof v);
+#else
+            op[0] = (uint8_t)v;
+            op[1] = (uint8_t)(v >> 8);
+            op[2] = (uint8_t)(v >> 16);
+            op[3] = (uint8_t)(v >> 24);
+#endif
+            op += 4;
+            continue;
+        }
+        for (unsigned j = 0; j < 4u; j++, v >>= 8) {
+            const uint8_t b = (uint8_t)v;
+            if (b != 0) {
+                *op++ = b;
+            } else {
+                *cp = (uint8_t)(op - cp);
+                cp = op++;
+            }
+        }
+    }
+    *cp = (uint8_t)(op - cp);
+    *op = 0;
+    return (size_t)(op + 1 - out); /* QF_WIRE_SERIAL_MAX */
 }
 
 qf_wire_result qf_wire_decode(const uint8_t *in, size_t n, qf_wire_pose *pose)

@@ -43,14 +43,15 @@ void qfd_rx_byte(uint8_t b);
  * loop has work: a delimiter (a whole frame is in the ring) or the ring
  * at least half full (so that a stream without delimiters is consumed
  * before the ring fills; frames that come one at a time never get there,
- * so the main loop sees each frame whole). `limit` = the main loop's tail +
- * QFD_RX_RING: head == limit is a full ring (the byte is dropped and
- * counted; the stream decoder drops its frame at the next delimiter). No
- * call, no modulo, no time read: the frame's window opens in the main loop
- * (device.c, "cost per frame"). */
+ * so the main loop sees each frame whole). `mark` = the main loop's tail +
+ * QFD_RX_MARK: below it (the common case) a byte costs one compare; from
+ * it on the ring is half full (wake), and at head == tail + QFD_RX_RING it
+ * is full (the byte is dropped and counted; the stream decoder drops its
+ * frame at the next delimiter). No call, no modulo, no time read: the
+ * frame's window opens in the main loop (device.c, "cost per frame"). */
 typedef struct qfd_rx_state {
     volatile uint32_t head;     /* written by the RX interrupt */
-    volatile uint32_t limit;    /* written by the main loop */
+    volatile uint32_t mark;     /* written by the main loop: its tail + QFD_RX_MARK */
     volatile uint32_t wake;     /* written by the RX interrupt */
     volatile uint32_t overflow; /* bytes dropped: the ring was full */
     volatile uint32_t idle;     /* main loop: its idle sum (device.c), here for one base register */
@@ -58,23 +59,35 @@ typedef struct qfd_rx_state {
 } qfd_rx_state;
 extern qfd_rx_state qfd_rx;
 
-/* h: head held by the caller (a register), returned advanced */
-static inline uint32_t qfd_rx_store(qfd_rx_state *r, uint32_t h, uint32_t limit, uint8_t b)
+/* head - tail from which a byte wakes the main loop: the free room after
+ * it is at most half the ring */
+#define QFD_RX_MARK (QFD_RX_RING / 2u - 1u)
+
+/* h: head held by the caller (a register), returned advanced. b: the byte,
+ * 0..255 (a UART data register read as it is: the bits above the byte read
+ * as 0 on both boards). Indices only grow; their differences are taken
+ * modulo 2^32 (the signed test holds while head - mark < 2^31, i.e. always:
+ * head - tail never exceeds QFD_RX_RING). */
+static inline uint32_t qfd_rx_store(qfd_rx_state *r, uint32_t h, uint32_t mark, uint32_t b)
 {
-    if (h == limit) {
-        r->overflow++;
-        return h;
+    if ((int32_t)(h - mark) >= 0) {                  /* half full or more: the rare path */
+        if (h - mark == QFD_RX_RING - QFD_RX_MARK) { /* full: head == tail + QFD_RX_RING */
+            r->overflow++;
+            return h;
+        }
+        r->ring[h & (QFD_RX_RING - 1u)] = (uint8_t)b;
+        r->wake++;
+        return h + 1u;
     }
-    r->ring[h & (QFD_RX_RING - 1u)] = b;
-    h++;
-    if (b == 0 || limit - h <= QFD_RX_RING / 2u) r->wake++;
-    return h;
+    r->ring[h & (QFD_RX_RING - 1u)] = (uint8_t)b;
+    if (b == 0) r->wake++;
+    return h + 1u;
 }
 
-static inline void qfd_rx_put(uint8_t b)
+static inline void qfd_rx_put(uint32_t b)
 {
     qfd_rx_state *const r = &qfd_rx;
-    const uint32_t h = qfd_rx_store(r, r->head, r->limit, b);
+    const uint32_t h = qfd_rx_store(r, r->head, r->mark, b);
     __asm__ volatile("" ::: "memory"); /* the byte, then the index that publishes it */
     r->head = h;
 }
@@ -88,9 +101,9 @@ static inline void qfd_rx_put(uint8_t b)
     do {                                                                                           \
         qfd_rx_state *const qfd_r_ = &qfd_rx;                                                      \
         uint32_t qfd_h_ = qfd_r_->head;                                                            \
-        const uint32_t qfd_l_ = qfd_r_->limit;                                                     \
+        const uint32_t qfd_m_ = qfd_r_->mark;                                                      \
         while (HAS_BYTE)                                                                           \
-            qfd_h_ = qfd_rx_store(qfd_r_, qfd_h_, qfd_l_, (uint8_t)(READ_BYTE));                   \
+            qfd_h_ = qfd_rx_store(qfd_r_, qfd_h_, qfd_m_, (READ_BYTE));                            \
         __asm__ volatile("" ::: "memory"); /* the bytes, then the index */                         \
         qfd_r_->head = qfd_h_;                                                                     \
     } while (0)

@@ -39,6 +39,28 @@ void qfd_board_init(void)
     QFD_NVIC_ISER = (1u << IRQ_UART0_RX) | (1u << IRQ_UART0_TX);
 }
 
+/* Hand bytes to the UART while it takes them; returns how many it took.
+ * Four at a time with the status test before each (the transmitter holds
+ * one byte), so the loop's own test and branch come once per four. */
+#define TX_ROOM() (!(UART_STATE & STATE_TXFULL))
+static size_t tx_put(const uint8_t *p, size_t n)
+{
+    const uint8_t *q = p;
+    for (const uint8_t *const end4 = p + (n & ~(size_t)3u); q != end4; q += 4) {
+        if (!TX_ROOM()) return (size_t)(q - p);
+        UART_DATA = q[0];
+        if (!TX_ROOM()) return (size_t)(q + 1 - p);
+        UART_DATA = q[1];
+        if (!TX_ROOM()) return (size_t)(q + 2 - p);
+        UART_DATA = q[2];
+        if (!TX_ROOM()) return (size_t)(q + 3 - p);
+        UART_DATA = q[3];
+    }
+    for (const uint8_t *const end = p + n; q != end && TX_ROOM(); q++)
+        UART_DATA = *q;
+    return (size_t)(q - p);
+}
+
 /* Fill while the transmitter takes bytes: on the chip one per interrupt
  * (TXFULL until it is shifted out); in QEMU the byte leaves inside the
  * write, so one pass moves a whole answer. Bounded by the queue (two runs
@@ -48,11 +70,9 @@ static void tx_fill(void)
     const uint8_t *p;
     size_t n;
     while ((n = qfd_tx_span(&p)) != 0) {
-        const uint8_t *q = p, *const end = p + n;
-        while (q != end && !(UART_STATE & STATE_TXFULL))
-            UART_DATA = *q++;
-        qfd_tx_done((size_t)(q - p));
-        if (q != end) return;
+        const size_t k = tx_put(p, n);
+        qfd_tx_done(k);
+        if (k != n) return;
     }
 }
 
@@ -68,11 +88,12 @@ void qfd_irq0_handler(void); /* UART0 RX */
 void qfd_irq1_handler(void); /* UART0 TX */
 
 /* One byte per interrupt (the UART holds one): the event cleared before
- * the read, so a byte that comes after the read interrupts again. */
+ * the read, so a byte that comes after the read interrupts again. DATA
+ * reads 0 above the byte. */
 void qfd_irq0_handler(void)
 {
     UART_INT = INT_RX;
-    qfd_rx_put((uint8_t)UART_DATA);
+    qfd_rx_put(UART_DATA);
 }
 
 void qfd_irq1_handler(void)

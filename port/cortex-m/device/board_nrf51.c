@@ -89,6 +89,7 @@ void qfd_irq2_handler(void); /* UART0 */
 
 void qfd_irq2_handler(void)
 {
-    /* the event cleared before the read: QEMU sets it again while bytes remain */
+    /* the event cleared before the read: QEMU sets it again while bytes
+     * remain; RXD reads 0 above the byte */
     QFD_RX_DRAIN(EVENTS_RXDRDY ? (EVENTS_RXDRDY = 0u, 1) : 0, UART_RXD);
 }

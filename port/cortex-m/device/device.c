@@ -51,8 +51,8 @@ typedef qf_chain qfd_chain;
 #define QFD_BARRIER() __asm__ volatile("" ::: "memory")
 /* the receive side is shared with board.h's qfd_rx_put / QFD_RX_DRAIN
  * (inlined in the board's RX interrupt) */
-qfd_rx_state qfd_rx = {0u, QFD_RX_RING, 0u, 0u, 0u, {0}};
-static uint32_t rx_tail; /* main loop only; qfd_rx.limit = rx_tail + QFD_RX_RING */
+qfd_rx_state qfd_rx = {0u, QFD_RX_MARK, 0u, 0u, 0u, {0}};
+static uint32_t rx_tail; /* main loop only; qfd_rx.mark = rx_tail + QFD_RX_MARK */
 
 static uint8_t tx_ring[QFD_TX_RING];
 static volatile uint32_t tx_head; /* written by the main loop */
@@ -341,9 +341,13 @@ static void handle_pose(const qf_wire_pose *in)
     qf_sample s;
     qf_wire_to_sample(in, &s);
     qf_pose out;
-    const uint64_t t0 = now64();
+    /* the step alone, from the counter register (a step is far shorter
+     * than a SysTick period) */
+    volatile const uint32_t *const reg = tick_reg;
+    const uint32_t t0 = *reg;
     const qf_status st = qfd_chain_step(&chains[in->device], &s, &out);
-    frame_step_ticks = now64() - t0;
+    const uint32_t t1 = *reg;
+    frame_step_ticks = counter.kind == QFP_COUNTER_DWT ? t1 - t0 : (t0 - t1) & QFD_SYSTICK_RELOAD;
     if (qf_status_is_error(st)) return;
     if (qf_status_is_reject(st)) stats.v[QF_CTL_STAT_REJECTED]++;
     qf_wire_pose w;
@@ -599,7 +603,7 @@ int main(void)
             t += (uint32_t)used;
             QFD_BARRIER(); /* the bytes read, then the index that frees them */
             rx_tail = t;
-            qfd_rx.limit = t + QFD_RX_RING;
+            qfd_rx.mark = t + QFD_RX_MARK;
             if (k == QF_WIRE_POSE)
                 handle_pose(&pose);
             else if (k == QF_WIRE_CONTROL)
