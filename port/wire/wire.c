@@ -187,9 +187,28 @@ static const uint32_t crc32c_t3[256] = {
 
 static uint32_t crc_word(uint32_t c, uint32_t w)
 {
+#if defined(__GNUC__) && defined(__thumb__) && !defined(__thumb2__)
+    /* Thumb-1 (Cortex-M0/M0+): the same four lookups in 18 instructions,
+     * the four table bases and the three values in the eight low
+     * registers; GCC's own code for the C below moves them through the
+     * high registers (27 a word). */
+    uint32_t t;
+    __asm__(
+        ".syntax unified\n\t"
+        "eors %0, %2\n\t" /* c ^= w */
+        "uxtb %1, %0\n\tlsls %1, %1, #2\n\tldr %1, [%3, %1]\n\t"
+        "lsrs %2, %0, #24\n\tlsls %2, %2, #2\n\tldr %2, [%6, %2]\n\teors %1, %2\n\t"
+        "lsrs %2, %0, #8\n\tuxtb %2, %2\n\tlsls %2, %2, #2\n\tldr %2, [%4, %2]\n\teors %1, %2\n\t"
+        "lsrs %0, %0, #16\n\tuxtb %0, %0\n\tlsls %0, %0, #2\n\tldr %0, [%5, %0]\n\teors %0, %1"
+        : "+l"(c), "=&l"(t), "+l"(w)
+        : "l"(crc32c_t3), "l"(crc32c_t2), "l"(crc32c_t1), "l"(crc32c_t0)
+        : "cc");
+    return c;
+#else
     c ^= w;
     return crc32c_t3[c & 0xFFu] ^ crc32c_t2[(c >> 8) & 0xFFu] ^ crc32c_t1[(c >> 16) & 0xFFu] ^
            crc32c_t0[c >> 24];
+#endif
 }
 
 static uint32_t get_u32(const uint8_t *i)
