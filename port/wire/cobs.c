@@ -152,12 +152,7 @@ static qf_wire_kind end_frame(qf_wire_stream *s, qf_wire_pose *pose, qf_ctl_fram
     return got;
 }
 
-/* Copy n bytes from src to dst; 0 if one of them is 0x00 (then dst holds
- * some of them), else 1. A word at a time where the target loads words from
- * any address (the test for a zero byte in a word: (w - 0x01..01) & ~w has
- * the top bit of a byte set for the lowest zero byte, and none without
- * one); on Thumb-1 four bytes at a time, whose product (exact in 32 bits:
- * 255^4 < 2^32) is 0 only if one of them is. */
+/* The target loads a word from any address (the word loop below). */
 #if defined(__ARM_FEATURE_UNALIGNED) || defined(__x86_64__) || defined(__i386__) ||                \
     defined(__aarch64__)
 #define QF_COBS_UNALIGNED_WORDS 1
@@ -165,63 +160,70 @@ static qf_wire_kind end_frame(qf_wire_stream *s, qf_wire_pose *pose, qf_ctl_fram
 #define QF_COBS_UNALIGNED_WORDS 0
 #endif
 
-static int copy_nonzero(uint8_t *dst, const uint8_t *src, size_t n)
+/* Copy src[0..max) into dst (QF_WIRE_STREAM_MAX bytes) up to the first
+ * 0x00; returns its index (the bytes before it copied), or (size_t)-1 if
+ * none is in src[0..max) or it lies beyond dst's room. A word at a time
+ * where the target loads words from any address (the test for a 0x00 in a
+ * word w: (w - 0x01..01) & ~w has a byte's top bit set exactly when w has a
+ * zero byte); on Thumb-1 four bytes at a time, whose product (exact in 32
+ * bits: 255^4 < 2^32) is 0 only if one of them is. The word with the 0x00
+ * goes byte by byte. */
+static size_t copy_to_zero(uint8_t *dst, const uint8_t *src, size_t max)
 {
+    size_t k = 0;
+    const size_t words = (max < QF_WIRE_STREAM_MAX ? max : QF_WIRE_STREAM_MAX) & ~(size_t)3u;
 #if QF_COBS_UNALIGNED_WORDS
-    uint32_t z = 0;
-    for (; n >= 4u; n -= 4u, src += 4, dst += 4) {
+    for (; k != words; k += 4u) {
         uint32_t w;
-        memcpy(&w, src, sizeof w);
-        memcpy(dst, &w, sizeof w);
-        z |= (w - 0x01010101u) & ~w;
+        memcpy(&w, src + k, sizeof w);
+        if ((w - 0x01010101u) & ~w & 0x80808080u) break;
+        memcpy(dst + k, &w, sizeof w);
     }
-    if (z & 0x80808080u) return 0;
 #else
-    for (; n >= 4u; n -= 4u, src += 4, dst += 4) {
-        const uint32_t a = src[0], b = src[1], c = src[2], d = src[3];
-        dst[0] = (uint8_t)a;
-        dst[1] = (uint8_t)b;
-        dst[2] = (uint8_t)c;
-        dst[3] = (uint8_t)d;
-        if (a * b * c * d == 0) return 0;
+    for (; k != words; k += 4u) {
+        const uint32_t a = src[k], b = src[k + 1u], c = src[k + 2u], d = src[k + 3u];
+        if (a * b * c * d == 0) break;
+        dst[k] = (uint8_t)a;
+        dst[k + 1u] = (uint8_t)b;
+        dst[k + 2u] = (uint8_t)c;
+        dst[k + 3u] = (uint8_t)d;
     }
 #endif
-    for (; n; n--) {
-        const uint8_t b = *src++;
-        if (b == 0) return 0;
-        *dst++ = b;
+    for (; k < max; k++) {
+        const uint8_t b = src[k];
+        if (b == 0) return k;
+        if (k == QF_WIRE_STREAM_MAX) break; /* no room for it */
+        dst[k] = b;
     }
-    return 1;
+    return (size_t)-1;
 }
 
 /* The common case at a frame's start: the whole frame and its delimiter in
  * data, well formed and short enough. Decodes it into s->buf (s->len) and
  * returns the bytes it took, delimiter included; anything else (no
- * delimiter in data, a 0x00 inside a block, a block of 254 bytes (code
- * 0xFF), a frame over QF_WIRE_STREAM_MAX) returns 0 with no state changed
- * but the bytes of s->buf, and the byte loop below takes the frame from its
- * first byte, so the results and counters are those of the byte loop in
- * every case. Three passes, none per byte with a branch: the code bytes are
- * followed to the delimiter (a block's code is its distance to the next
- * code); with no code 0xFF the decoded frame is the bytes after the first
- * code, each later code byte replaced by its implied 0x00, so the bytes
- * data[1..end) are copied whole (and must hold no 0x00), then the codes'
- * places are zeroed. */
+ * delimiter in data, a block that does not end on a code byte or the
+ * delimiter, a block of 254 bytes (code 0xFF), a frame over
+ * QF_WIRE_STREAM_MAX) returns 0 with no state changed but the bytes of
+ * s->buf, and the byte loop below takes the frame from its first byte, so
+ * the results and counters are those of the byte loop in every case. Two
+ * passes, neither with a branch per byte: with no code 0xFF the decoded
+ * frame is the bytes after the first code up to the delimiter (the first
+ * 0x00), each later code byte replaced by its implied 0x00; so those bytes
+ * are copied whole, then the codes are followed from the first (a block's
+ * code is its distance to the next code), each one's place zeroed, and
+ * they must land on the delimiter. */
 static size_t whole_frame(qf_wire_stream *s, const uint8_t *data, size_t n)
 {
-    size_t end = 0;                       /* the next code byte, at last the delimiter */
-    if (n == 0 || data[0] == 0) return 0; /* a lone delimiter: the byte loop's idle fill */
-    do {
-        const unsigned code = data[end]; /* not 0 */
-        if (code == 0xFFu) return 0;     /* no implied zero: the byte loop */
-        end += code;
-        /* the decoded length is end - 1 at the delimiter */
-        if (end >= n || end > sizeof s->buf + 1u) return 0;
-    } while (data[end] != 0);
-    const size_t len = end - 1u;
-    if (!copy_nonzero(s->buf, data + 1, len)) return 0; /* the frame ends inside a block */
-    for (size_t at = data[0]; at < end; at += data[at])
+    if (n < 2u || data[0] == 0) return 0; /* a lone delimiter: the byte loop's idle fill */
+    /* the delimiter: at most the buffer's length after the first code */
+    const size_t max = n - 1u < sizeof s->buf + 1u ? n - 1u : sizeof s->buf + 1u;
+    const size_t len = copy_to_zero(s->buf, data + 1, max);
+    if (len == (size_t)-1) return 0;
+    const size_t end = len + 1u; /* the delimiter's index in data */
+    size_t at = data[0];         /* data[1..end) holds no 0x00: at only grows */
+    for (; at < end; at += data[at])
         s->buf[at - 1u] = 0;
+    if (at != end) return 0; /* a block runs over the delimiter (or a code 0xFF) */
     s->len = len;
     return end + 1u;
 }

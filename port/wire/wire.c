@@ -180,9 +180,12 @@ static const uint32_t crc32c_t3[256] = {
     __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
 #define QF_WIRE_LE_WORDS 1
 #define QF_ALIGNED4(p)   (((uintptr_t)(p)&3u) == 0)
+/* a word read in place from a byte buffer (GCC, Clang: no aliasing rule broken) */
+typedef uint32_t qf_wire_word __attribute__((may_alias));
 #else
 #define QF_WIRE_LE_WORDS 0
 #define QF_ALIGNED4(p)   0
+typedef uint32_t qf_wire_word;
 #endif
 
 static uint32_t crc_word(uint32_t c, uint32_t w)
@@ -303,18 +306,12 @@ static void words_store(uint8_t *out, const uint32_t *w)
 
 static void words_load(uint32_t *w, const uint8_t *in)
 {
-#if QF_WIRE_LE_WORDS
-    if (QF_ALIGNED4(in)) {
-        memcpy(w, __builtin_assume_aligned(in, 4), QF_WIRE_FRAME_SIZE);
-        return;
-    }
-#endif
     for (unsigned k = 0; k < QF_WIRE_WORDS; k++)
         w[k] = get_u32(in + (size_t)4u * k);
 }
 
 /* CRC-32C of bytes 0..43 from their words */
-static uint32_t crc_words(const uint32_t *w)
+static uint32_t crc_words(const qf_wire_word *w)
 {
     uint32_t c = 0xFFFFFFFFu;
     for (unsigned k = 0; k < QF_WIRE_CRC_OFFSET / 4u; k++)
@@ -387,28 +384,32 @@ size_t qf_wire_encode_serial(const qf_wire_pose *pose, uint8_t *out, size_t cap)
             op += 4;
             continue;
         }
-        for (unsigned j = 0; j < 4u; j++, v >>= 8) {
-            const uint8_t b = (uint8_t)v;
-            if (b != 0) {
-                *op++ = b;
-            } else {
-                *cp = (uint8_t)(op - cp);
-                cp = op++;
-            }
-        }
+        /* the four bytes unrolled: a 0x00 closes the open block (its code
+         * is the distance to here) and opens one here */
+#define QF_COBS_PUT(B)                                                                             \
+    do {                                                                                           \
+        const uint8_t b_ = (uint8_t)(B);                                                           \
+        if (b_ != 0) {                                                                             \
+            *op++ = b_;                                                                            \
+        } else {                                                                                   \
+            *cp = (uint8_t)(op - cp);                                                              \
+            cp = op++;                                                                             \
+        }                                                                                          \
+    } while (0)
+        QF_COBS_PUT(v);
+        QF_COBS_PUT(v >> 8);
+        QF_COBS_PUT(v >> 16);
+        QF_COBS_PUT(v >> 24);
+#undef QF_COBS_PUT
     }
     *cp = (uint8_t)(op - cp);
     *op = 0;
     return (size_t)(op + 1 - out); /* QF_WIRE_SERIAL_MAX */
 }
 
-qf_wire_result qf_wire_decode(const uint8_t *in, size_t n, qf_wire_pose *pose)
+/* The checks and fields of qf_wire_decode from the frame's words */
+static qf_wire_result decode_words(const qf_wire_word *w, qf_wire_pose *pose)
 {
-    if (!in || !pose) return QF_WIRE_ERR_NULL;
-    if (n < QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_SHORT;
-    if (n > QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_LONG;
-    uint32_t w[QF_WIRE_WORDS];
-    words_load(w, in);
     if (crc_words(w) != w[11]) return QF_WIRE_ERR_CRC;
     if ((w[0] & 0xFFu) != QF_WIRE_VERSION) return QF_WIRE_ERR_VERSION;
     if ((w[0] >> 16) & ~QF_WIRE_F_KNOWN & 0xFFu) return QF_WIRE_ERR_FLAGS;
@@ -427,6 +428,20 @@ qf_wire_result qf_wire_decode(const uint8_t *in, size_t n, qf_wire_pose *pose)
     pose->q.y = bits_f32(w[9]);
     pose->q.z = bits_f32(w[10]);
     return QF_WIRE_OK;
+}
+
+qf_wire_result qf_wire_decode(const uint8_t *in, size_t n, qf_wire_pose *pose)
+{
+    if (!in || !pose) return QF_WIRE_ERR_NULL;
+    if (n < QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_SHORT;
+    if (n > QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_LONG;
+#if QF_WIRE_LE_WORDS
+    /* aligned (the stream decoder's buffer is): the words read in place */
+    if (QF_ALIGNED4(in)) return decode_words((const qf_wire_word *)(const void *)in, pose);
+#endif
+    uint32_t w[QF_WIRE_WORDS];
+    words_load(w, in);
+    return decode_words(w, pose);
 }
 
 uint8_t qf_wire_run_id(const qf_wire_pose *w)

@@ -49,6 +49,9 @@ void qfd_rx_byte(uint8_t b);
  * is full (the byte is dropped and counted; the stream decoder drops its
  * frame at the next delimiter). No call, no modulo, no time read: the
  * frame's window opens in the main loop (device.c, "cost per frame"). */
+/* the longest frame on the line and its delimiter (QF_WIRE_STREAM_MAX
+ * decoded, COBS adds one byte per 254), rounded up to words */
+#define QFD_RX_WRAP 68u
 typedef struct qfd_rx_state {
     volatile uint32_t head;     /* written by the RX interrupt */
     volatile uint32_t mark;     /* written by the main loop: its tail + QFD_RX_MARK */
@@ -56,6 +59,9 @@ typedef struct qfd_rx_state {
     volatile uint32_t overflow; /* bytes dropped: the ring was full */
     volatile uint32_t idle;     /* main loop: its idle sum (device.c), here for one base register */
     uint8_t ring[QFD_RX_RING];
+    /* main loop only: the ring's first bytes copied after its end when a
+     * frame crosses it, so that the decoder gets the frame in one run */
+    uint8_t wrap[QFD_RX_WRAP];
 } qfd_rx_state;
 extern qfd_rx_state qfd_rx;
 

@@ -30,7 +30,7 @@
 
 const char qfd_board_name[] = "microbit";
 
-static int tx_in_flight; /* a byte was written to TXD and TXDRDY has not come yet */
+static int tx_in_flight; /* a byte was written to TXD: each next one waits for its TXDRDY */
 
 void qfd_board_init(void)
 {
@@ -56,16 +56,15 @@ void qfd_board_poll(void)
     size_t n;
     while ((n = qfd_tx_span(&p)) != 0) { /* two runs at most (the ring wraps once) */
         size_t k = 0;
-        int busy = tx_in_flight;
-        while (k < n) {
-            if (busy) {
-                if (!EVENTS_TXDRDY) break;
-                EVENTS_TXDRDY = 0u;
-            }
-            UART_TXD = p[k++];
-            busy = 1;
+        if (!tx_in_flight) { /* the transmitter idle since start: no event to wait for */
+            UART_TXD = p[0];
+            tx_in_flight = 1;
+            k = 1;
         }
-        tx_in_flight = busy;
+        while (k < n && EVENTS_TXDRDY) { /* the previous byte left */
+            EVENTS_TXDRDY = 0u;
+            UART_TXD = p[k++];
+        }
         qfd_tx_done(k);
         if (k < n) return;
     }

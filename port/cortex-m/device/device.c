@@ -51,7 +51,7 @@ typedef qf_chain qfd_chain;
 #define QFD_BARRIER() __asm__ volatile("" ::: "memory")
 /* the receive side is shared with board.h's qfd_rx_put / QFD_RX_DRAIN
  * (inlined in the board's RX interrupt) */
-qfd_rx_state qfd_rx = {0u, QFD_RX_MARK, 0u, 0u, 0u, {0}};
+qfd_rx_state qfd_rx = {0u, QFD_RX_MARK, 0u, 0u, 0u, {0}, {0}};
 static uint32_t rx_tail; /* main loop only; qfd_rx.mark = rx_tail + QFD_RX_MARK */
 
 static uint8_t tx_ring[QFD_TX_RING];
@@ -545,6 +545,27 @@ static void idle_wait(uint32_t seen)
     }
 }
 
+/* The received bytes cross the ring's end, n of them before it: the first
+ * ones after it (more of them received) copied behind the end
+ * (qfd_rx.wrap), as many as a frame of up to QFD_RX_WRAP bytes starting n
+ * before the end needs, so that the decoder gets such a frame in one run
+ * (its whole-frame pass) rather than in two (its byte loop). Returns the
+ * bytes copied. */
+static size_t wrap_copy(size_t n, size_t more)
+{
+    size_t k = QFD_RX_WRAP - n;
+    if (k > more) k = more;
+    size_t i = 0;
+    for (; i + 4u <= k; i += 4u) { /* both word-aligned: after five words (board.h) */
+        uint32_t w;
+        memcpy(&w, __builtin_assume_aligned(qfd_rx.ring + i, 4), sizeof w);
+        memcpy(__builtin_assume_aligned(qfd_rx.wrap + i, 4), &w, sizeof w);
+    }
+    for (; i < k; i++)
+        qfd_rx.wrap[i] = qfd_rx.ring[i];
+    return k;
+}
+
 int main(void)
 {
     {
@@ -594,7 +615,8 @@ int main(void)
         while (t != h) {
             const uint32_t at = t & (QFD_RX_RING - 1u);
             const uint32_t left = h - t;
-            const size_t n = left < QFD_RX_RING - at ? left : QFD_RX_RING - at;
+            size_t n = left < QFD_RX_RING - at ? left : QFD_RX_RING - at;
+            if (n < left && n < QFD_RX_WRAP) n += wrap_copy(n, left - n);
             size_t used = 0;
             qf_wire_pose pose;
             qf_ctl_frame ctl;
