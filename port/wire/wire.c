@@ -453,7 +453,12 @@ void qf_wire_to_sample(const qf_wire_pose *w, qf_sample *s)
 {
     s->t_ns = w->t_ns;
     s->q = w->q;
-    s->p = w->p;
+    /* member by member: GCC makes the 12-byte struct copy a library call
+     * on Thumb-1 (~120 instructions a frame there); a float assignment
+     * moves the bits as they are on the targets here (ARM, SSE) */
+    s->p.x = w->p.x;
+    s->p.y = w->p.y;
+    s->p.z = w->p.z;
     s->flags = 0;
     if (w->flags & QF_WIRE_F_POSITION) s->flags |= QF_SAMPLE_POSITION;
     if (!(w->flags & QF_WIRE_F_VALID)) s->flags |= QF_SAMPLE_LOST;

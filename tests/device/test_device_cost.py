@@ -17,6 +17,7 @@ import json
 import os
 import re
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -110,9 +111,15 @@ def test_cost_per_frame(tmp_path, target):
         # firmware paints its free stack at start), from the log line of a STATS request
         r = hub.devctl(DEVCTL, "--token", "4", "--stats", "0")
         assert r.returncode == 0, r.stdout + r.stderr + hub.log()
-        assert hub.wait_log("stack_peak", 10), hub.log()
-        m = re.findall(r"stack_peak (\d+) stack_size (\d+)", hub.log())[-1]
-        stack = {"stack_peak": int(m[0]), "stack_size": int(m[1])}
+        # the whole line, its newline included: semihosting writes it in pieces, and a
+        # match on a part read "stack_size 35" of 3584 once
+        line = re.compile(r"stack_peak (\d+) stack_size (\d+)\n")
+        end = time.monotonic() + 10
+        while not line.search(hub.log()) and time.monotonic() < end:
+            time.sleep(0.01)
+        m = line.findall(hub.log())
+        assert m, ("no whole stack_peak line within 10 s", hub.log())
+        stack = {"stack_peak": int(m[-1][0]), "stack_size": int(m[-1][1])}
     finally:
         hub.close()
     assert 0 < stack["stack_peak"] < stack["stack_size"], stack
