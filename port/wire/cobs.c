@@ -1,5 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /* COBS framing and the streaming frame decoder (wire.h). */
+#include <string.h>
+
 #include "ctl.h"
 #include "wire.h"
 
@@ -69,18 +71,6 @@ long qf_cobs_decode(const uint8_t *in, size_t n, uint8_t *out, size_t cap)
         }
     }
     return (long)o;
-}
-
-size_t qf_wire_encode_serial(const qf_wire_pose *pose, uint8_t *out, size_t cap)
-{
-    uint32_t words[QF_WIRE_FRAME_SIZE / 4u]; /* aligned: qf_wire_encode stores words */
-    uint8_t *const frame = (uint8_t *)words;
-    if (!out || qf_wire_encode(pose, frame, sizeof words) != QF_WIRE_OK) return 0;
-    if (cap < 2) return 0;
-    size_t n = qf_cobs_encode(frame, sizeof words, out, cap - 1);
-    if (n == 0) return 0;
-    out[n] = 0;
-    return n + 1;
 }
 
 void qf_wire_stream_init(qf_wire_stream *s)
@@ -162,39 +152,80 @@ static qf_wire_kind end_frame(qf_wire_stream *s, qf_wire_pose *pose, qf_ctl_fram
     return got;
 }
 
+/* The target loads a word from any address (the word loop below). */
+#if defined(__ARM_FEATURE_UNALIGNED) || defined(__x86_64__) || defined(__i386__) ||                \
+    defined(__aarch64__)
+#define QF_COBS_UNALIGNED_WORDS 1
+#else
+#define QF_COBS_UNALIGNED_WORDS 0
+#endif
+
+/* Copy src[0..max) into dst (QF_WIRE_STREAM_MAX bytes) up to the first
+ * 0x00; returns its index (the bytes before it copied), or (size_t)-1 if
+ * none is in src[0..max) or it lies beyond dst's room. A word at a time
+ * where the target loads words from any address (the test for a 0x00 in a
+ * word w: (w - 0x01..01) & ~w has a byte's top bit set exactly when w has a
+ * zero byte); on Thumb-1 four bytes at a time, whose product (exact in 32
+ * bits: 255^4 < 2^32) is 0 only if one of them is. The word with the 0x00
+ * goes byte by byte. */
+static size_t copy_to_zero(uint8_t *dst, const uint8_t *src, size_t max)
+{
+    size_t k = 0;
+    const size_t words = (max < QF_WIRE_STREAM_MAX ? max : QF_WIRE_STREAM_MAX) & ~(size_t)3u;
+#if QF_COBS_UNALIGNED_WORDS
+    for (; k != words; k += 4u) {
+        uint32_t w;
+        memcpy(&w, src + k, sizeof w);
+        if ((w - 0x01010101u) & ~w & 0x80808080u) break;
+        memcpy(dst + k, &w, sizeof w);
+    }
+#else
+    for (; k != words; k += 4u) {
+        const uint32_t a = src[k], b = src[k + 1u], c = src[k + 2u], d = src[k + 3u];
+        if (a * b * c * d == 0) break;
+        dst[k] = (uint8_t)a;
+        dst[k + 1u] = (uint8_t)b;
+        dst[k + 2u] = (uint8_t)c;
+        dst[k + 3u] = (uint8_t)d;
+    }
+#endif
+    for (; k < max; k++) {
+        const uint8_t b = src[k];
+        if (b == 0) return k;
+        if (k == QF_WIRE_STREAM_MAX) break; /* no room for it */
+        dst[k] = b;
+    }
+    return (size_t)-1;
+}
+
 /* The common case at a frame's start: the whole frame and its delimiter in
- * data, well formed and short enough. Decodes it into s->buf (s->len) in one
- * tight pass and returns the bytes it took, delimiter included; anything
- * else (no delimiter in data, a 0x00 inside a block, a frame over
+ * data, well formed and short enough. Decodes it into s->buf (s->len) and
+ * returns the bytes it took, delimiter included; anything else (no
+ * delimiter in data, a block that does not end on a code byte or the
+ * delimiter, a block of 254 bytes (code 0xFF), a frame over
  * QF_WIRE_STREAM_MAX) returns 0 with no state changed but the bytes of
  * s->buf, and the byte loop below takes the frame from its first byte, so
- * the results and counters are those of the byte loop in every case. */
+ * the results and counters are those of the byte loop in every case. Two
+ * passes, neither with a branch per byte: with no code 0xFF the decoded
+ * frame is the bytes after the first code up to the delimiter (the first
+ * 0x00), each later code byte replaced by its implied 0x00; so those bytes
+ * are copied whole, then the codes are followed from the first (a block's
+ * code is its distance to the next code), each one's place zeroed, and
+ * they must land on the delimiter. */
 static size_t whole_frame(qf_wire_stream *s, const uint8_t *data, size_t n)
 {
-    const uint8_t *p = data;
-    const uint8_t *const end = data + n;
-    uint8_t *o = s->buf;
-    uint8_t *const oend = s->buf + sizeof s->buf;
-    if (n == 0 || *p == 0) return 0; /* a lone delimiter: the byte loop's idle fill */
-    for (;;) {
-        const unsigned code = *p++; /* not 0 */
-        const size_t run = code - 1u;
-        /* the block and the byte after it (a delimiter or the next code) */
-        if (run >= (size_t)(end - p) || run > (size_t)(oend - o)) return 0;
-        for (const uint8_t *const q = p + run; p != q; p++) {
-            const uint8_t b = *p;
-            if (b == 0) return 0; /* the frame ends inside a block: a COBS error */
-            *o++ = b;
-        }
-        if (*p == 0) { /* the delimiter: a block's implied zero is not data */
-            s->len = (size_t)(o - s->buf);
-            return (size_t)(p + 1 - data);
-        }
-        if (code != 0xFFu) {
-            if (o == oend) return 0;
-            *o++ = 0;
-        }
-    }
+    if (n < 2u || data[0] == 0) return 0; /* a lone delimiter: the byte loop's idle fill */
+    /* the delimiter: at most the buffer's length after the first code */
+    const size_t max = n - 1u < sizeof s->buf + 1u ? n - 1u : sizeof s->buf + 1u;
+    const size_t len = copy_to_zero(s->buf, data + 1, max);
+    if (len == (size_t)-1) return 0;
+    const size_t end = len + 1u; /* the delimiter's index in data */
+    size_t at = data[0];         /* data[1..end) holds no 0x00: at only grows */
+    for (; at < end; at += data[at])
+        s->buf[at - 1u] = 0;
+    if (at != end) return 0; /* a block runs over the delimiter (or a code 0xFF) */
+    s->len = len;
+    return end + 1u;
 }
 
 static qf_wire_kind feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_t *used,

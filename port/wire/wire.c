@@ -180,16 +180,38 @@ static const uint32_t crc32c_t3[256] = {
     __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
 #define QF_WIRE_LE_WORDS 1
 #define QF_ALIGNED4(p)   (((uintptr_t)(p)&3u) == 0)
+/* a word read in place from a byte buffer (GCC, Clang: no aliasing rule broken) */
+typedef uint32_t qf_wire_word __attribute__((may_alias));
 #else
 #define QF_WIRE_LE_WORDS 0
 #define QF_ALIGNED4(p)   0
+typedef uint32_t qf_wire_word;
 #endif
 
 static uint32_t crc_word(uint32_t c, uint32_t w)
 {
+#if defined(__GNUC__) && defined(__thumb__) && !defined(__thumb2__)
+    /* Thumb-1 (Cortex-M0/M0+): the same four lookups in 18 instructions,
+     * the four table bases and the three values in the eight low
+     * registers; GCC's own code for the C below moves them through the
+     * high registers (27 a word). */
+    uint32_t t;
+    __asm__(
+        ".syntax unified\n\t"
+        "eors %0, %2\n\t" /* c ^= w */
+        "uxtb %1, %0\n\tlsls %1, %1, #2\n\tldr %1, [%3, %1]\n\t"
+        "lsrs %2, %0, #24\n\tlsls %2, %2, #2\n\tldr %2, [%6, %2]\n\teors %1, %2\n\t"
+        "lsrs %2, %0, #8\n\tuxtb %2, %2\n\tlsls %2, %2, #2\n\tldr %2, [%4, %2]\n\teors %1, %2\n\t"
+        "lsrs %0, %0, #16\n\tuxtb %0, %0\n\tlsls %0, %0, #2\n\tldr %0, [%5, %0]\n\teors %0, %1"
+        : "+l"(c), "=&l"(t), "+l"(w)
+        : "l"(crc32c_t3), "l"(crc32c_t2), "l"(crc32c_t1), "l"(crc32c_t0)
+        : "cc");
+    return c;
+#else
     c ^= w;
     return crc32c_t3[c & 0xFFu] ^ crc32c_t2[(c >> 8) & 0xFFu] ^ crc32c_t1[(c >> 16) & 0xFFu] ^
            crc32c_t0[c >> 24];
+#endif
 }
 
 static uint32_t get_u32(const uint8_t *i)
@@ -284,18 +306,12 @@ static void words_store(uint8_t *out, const uint32_t *w)
 
 static void words_load(uint32_t *w, const uint8_t *in)
 {
-#if QF_WIRE_LE_WORDS
-    if (QF_ALIGNED4(in)) {
-        memcpy(w, __builtin_assume_aligned(in, 4), QF_WIRE_FRAME_SIZE);
-        return;
-    }
-#endif
     for (unsigned k = 0; k < QF_WIRE_WORDS; k++)
         w[k] = get_u32(in + (size_t)4u * k);
 }
 
 /* CRC-32C of bytes 0..43 from their words */
-static uint32_t crc_words(const uint32_t *w)
+static uint32_t crc_words(const qf_wire_word *w)
 {
     uint32_t c = 0xFFFFFFFFu;
     for (unsigned k = 0; k < QF_WIRE_CRC_OFFSET / 4u; k++)
@@ -303,13 +319,12 @@ static uint32_t crc_words(const uint32_t *w)
     return ~c;
 }
 
-qf_wire_result qf_wire_encode(const qf_wire_pose *pose, uint8_t *out, size_t cap)
+/* The frame's words of a pose (w[11]: the CRC); the checks of qf_wire_encode
+ * but the room */
+static qf_wire_result pose_words(const qf_wire_pose *pose, uint32_t *w)
 {
-    if (!pose || !out) return QF_WIRE_ERR_NULL;
-    if (cap < QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_SHORT;
     if (pose->flags & ~QF_WIRE_F_KNOWN) return QF_WIRE_ERR_FLAGS;
     uint64_t t = (uint64_t)pose->t_ns; /* two's complement, defined for uint64_t */
-    uint32_t w[QF_WIRE_WORDS];
     w[0] = (uint32_t)QF_WIRE_VERSION | (uint32_t)pose->device << 8 | (uint32_t)pose->flags << 16 |
            (uint32_t)pose->status << 24;
     w[1] = pose->seq;
@@ -323,17 +338,78 @@ qf_wire_result qf_wire_encode(const qf_wire_pose *pose, uint8_t *out, size_t cap
     w[9] = f32_bits(pose->q.y);
     w[10] = f32_bits(pose->q.z);
     w[11] = crc_words(w);
+    return QF_WIRE_OK;
+}
+
+qf_wire_result qf_wire_encode(const qf_wire_pose *pose, uint8_t *out, size_t cap)
+{
+    if (!pose || !out) return QF_WIRE_ERR_NULL;
+    if (cap < QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_SHORT;
+    uint32_t w[QF_WIRE_WORDS];
+    const qf_wire_result r = pose_words(pose, w);
+    if (r != QF_WIRE_OK) return r;
     words_store(out, w);
     return QF_WIRE_OK;
 }
 
-qf_wire_result qf_wire_decode(const uint8_t *in, size_t n, qf_wire_pose *pose)
+/* COBS(frame) 0x00 straight from the frame's words: a word without a 0x00
+ * byte (the test of cobs.c's copy_nonzero) is its four bytes as they are
+ * (one store where the target stores words at any address); a word with one
+ * takes its bytes one at a time. The same bytes as qf_cobs_encode of the
+ * 48-byte frame (no block of 254 bytes fits in it), so always
+ * QF_WIRE_SERIAL_MAX bytes. */
+#if QF_WIRE_LE_WORDS && (defined(__ARM_FEATURE_UNALIGNED) || defined(__x86_64__) ||                \
+                         defined(__i386__) || defined(__aarch64__))
+#define QF_WIRE_UNALIGNED_WORDS 1
+#else
+#define QF_WIRE_UNALIGNED_WORDS 0
+#endif
+
+size_t qf_wire_encode_serial(const qf_wire_pose *pose, uint8_t *out, size_t cap)
 {
-    if (!in || !pose) return QF_WIRE_ERR_NULL;
-    if (n < QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_SHORT;
-    if (n > QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_LONG;
     uint32_t w[QF_WIRE_WORDS];
-    words_load(w, in);
+    if (!pose || !out || cap < QF_WIRE_SERIAL_MAX || pose_words(pose, w) != QF_WIRE_OK) return 0;
+    uint8_t *cp = out, *op = out + 1; /* the open block's code byte, the next byte */
+    for (unsigned k = 0; k < QF_WIRE_WORDS; k++) {
+        uint32_t v = w[k];
+        if (!((v - 0x01010101u) & ~v & 0x80808080u)) {
+#if QF_WIRE_UNALIGNED_WORDS
+            memcpy(op, &v, sizeof v);
+#else
+            op[0] = (uint8_t)v;
+            op[1] = (uint8_t)(v >> 8);
+            op[2] = (uint8_t)(v >> 16);
+            op[3] = (uint8_t)(v >> 24);
+#endif
+            op += 4;
+            continue;
+        }
+        /* the four bytes unrolled: a 0x00 closes the open block (its code
+         * is the distance to here) and opens one here */
+#define QF_COBS_PUT(B)                                                                             \
+    do {                                                                                           \
+        const uint8_t b_ = (uint8_t)(B);                                                           \
+        if (b_ != 0) {                                                                             \
+            *op++ = b_;                                                                            \
+        } else {                                                                                   \
+            *cp = (uint8_t)(op - cp);                                                              \
+            cp = op++;                                                                             \
+        }                                                                                          \
+    } while (0)
+        QF_COBS_PUT(v);
+        QF_COBS_PUT(v >> 8);
+        QF_COBS_PUT(v >> 16);
+        QF_COBS_PUT(v >> 24);
+#undef QF_COBS_PUT
+    }
+    *cp = (uint8_t)(op - cp);
+    *op = 0;
+    return (size_t)(op + 1 - out); /* QF_WIRE_SERIAL_MAX */
+}
+
+/* The checks and fields of qf_wire_decode from the frame's words */
+static qf_wire_result decode_words(const qf_wire_word *w, qf_wire_pose *pose)
+{
     if (crc_words(w) != w[11]) return QF_WIRE_ERR_CRC;
     if ((w[0] & 0xFFu) != QF_WIRE_VERSION) return QF_WIRE_ERR_VERSION;
     if ((w[0] >> 16) & ~QF_WIRE_F_KNOWN & 0xFFu) return QF_WIRE_ERR_FLAGS;
@@ -354,6 +430,20 @@ qf_wire_result qf_wire_decode(const uint8_t *in, size_t n, qf_wire_pose *pose)
     return QF_WIRE_OK;
 }
 
+qf_wire_result qf_wire_decode(const uint8_t *in, size_t n, qf_wire_pose *pose)
+{
+    if (!in || !pose) return QF_WIRE_ERR_NULL;
+    if (n < QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_SHORT;
+    if (n > QF_WIRE_FRAME_SIZE) return QF_WIRE_ERR_LONG;
+#if QF_WIRE_LE_WORDS
+    /* aligned (the stream decoder's buffer is): the words read in place */
+    if (QF_ALIGNED4(in)) return decode_words((const qf_wire_word *)(const void *)in, pose);
+#endif
+    uint32_t w[QF_WIRE_WORDS];
+    words_load(w, in);
+    return decode_words(w, pose);
+}
+
 uint8_t qf_wire_run_id(const qf_wire_pose *w)
 {
     return (w->flags & QF_WIRE_F_FILTERED) ? (uint8_t)QF_WIRE_RUN_NONE : w->status;
@@ -363,7 +453,12 @@ void qf_wire_to_sample(const qf_wire_pose *w, qf_sample *s)
 {
     s->t_ns = w->t_ns;
     s->q = w->q;
-    s->p = w->p;
+    /* member by member: GCC makes the 12-byte struct copy a library call
+     * on Thumb-1 (~120 instructions a frame there); a float assignment
+     * moves the bits as they are on the targets here (ARM, SSE) */
+    s->p.x = w->p.x;
+    s->p.y = w->p.y;
+    s->p.z = w->p.z;
     s->flags = 0;
     if (w->flags & QF_WIRE_F_POSITION) s->flags |= QF_SAMPLE_POSITION;
     if (!(w->flags & QF_WIRE_F_VALID)) s->flags |= QF_SAMPLE_LOST;
