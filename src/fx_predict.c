@@ -87,12 +87,7 @@ qf_status qf_fx_predict_step(qf_fx_predict *p, qf_status upstream, const qf_fx_p
         const qf_fx_pos d = qfi_fx_pos(qfi_fx_sat32((int64_t)in->p.x - p->p_last.x),
                                        qfi_fx_sat32((int64_t)in->p.y - p->p_last.y),
                                        qfi_fx_sat32((int64_t)in->p.z - p->p_last.z));
-        p->head = p->head + 1 == n ? 0 : p->head + 1;
-        p->v[p->head] = p->v[p->head + n] = v;
-        p->dp[p->head] = p->dp[p->head + n] = d;
-        p->q_last = in->q;
-        p->p_last = in->p;
-        if (p->count < n) p->count++;
+        QFI_PREDICT_APPEND(p, in, v, d, n);
         /* weights are >= 0 and sum to 1: each weighted sum stays within its
          * format. The logs (|v| <= pi/2) by split products in int32; the
          * displacements (up to the whole int32 range) by exact products. */

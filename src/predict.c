@@ -43,22 +43,28 @@ qf_status qf_predict_init(qf_predict *p, const qf_predict_settings *settings)
     return QF_OK;
 }
 
-/* No history to clear: the sums run over the `count` displacements seen
+/* A restart on (q, x), started or not: no displacement seen yet. No
+ * history to clear: the sums run over the `count` displacements seen
  * since the restart only. The missing ones count as zero (at rest), and as
  * the sums go oldest first, skipping leading zero terms gives the same
  * float result as adding them (+0 + w * 0 = +0), so a restart costs the
  * same few stores whatever the trace length. */
-void qf_predict_reset(qf_predict *p)
+static void restart(qf_predict *p, qf_quat q, qf_vec3 x, int started)
 {
-    if (!p) return;
     p->head = 0;
     p->count = 0;
     p->still = 0;
-    p->started = 0;
-    p->q_last = QF_QUAT_IDENTITY;
-    p->p_last = qfi_vec3(0.0f, 0.0f, 0.0f);
+    p->started = started;
+    p->q_last = q;
+    p->p_last = x;
     p->vbar = p->dbar = qfi_lane4(0.0f, 0.0f, 0.0f, 0.0f);
-    p->last.q = QF_QUAT_IDENTITY;
+}
+
+void qf_predict_reset(qf_predict *p)
+{
+    if (!p) return;
+    restart(p, QF_QUAT_IDENTITY, qfi_vec3(0.0f, 0.0f, 0.0f), 0);
+    p->last.q = p->q_last;
     p->last.p = p->p_last;
 }
 
@@ -79,25 +85,15 @@ qf_status qf_predict_step(qf_predict *p, qf_status upstream, const qf_pose *in, 
     }
     int n = p->settings.trace;
     if (!p->started || status_is_reset(upstream)) {
-        qf_predict_reset(p);
-        p->started = 1;
-        p->q_last = in->q;
-        p->p_last = in->p;
+        restart(p, in->q, in->p, 1);
     } else {
-        /* append the newest displacement of the filtered signal: the ring
-         * holds each entry twice so the trace is contiguous (oldest at
-         * head + 1, newest at head + n) */
+        /* append the newest displacement of the filtered signal */
         qf_lane4 v = qfi_lane4_vec3(qfi_log_small(qfi_between(p->q_last, in->q)));
         qf_lane4 d = qfi_lane4_vec3(qfi_v3_sub(in->p, p->p_last));
-        p->head = p->head + 1 == n ? 0 : p->head + 1;
-        p->v[p->head] = p->v[p->head + n] = v;
-        p->dp[p->head] = p->dp[p->head + n] = d;
-        p->q_last = in->q;
-        p->p_last = in->p;
-        if (p->count < n) p->count++;
+        QFI_PREDICT_APPEND(p, in, v, d, n);
         /* all four lanes are stored, so compilers keep the sums 4-wide; the
          * window [head + 1, head + n] ends in the count entries written since
-         * the restart (see qf_predict_reset) */
+         * the restart (see restart) */
         const int skip = n - p->count;
         p->vbar = qfi_lane4_weighted_sum_vec(&p->w4[skip], &p->v[p->head + 1 + skip], p->count);
         /* orientation-only streams: while every position displacement in

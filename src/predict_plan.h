@@ -21,4 +21,20 @@ static inline qf_status qfi_predict_check(const qf_predict_settings *s)
     return QF_OK;
 }
 
+/* Append the newest displacements of the filtered pose *in (v of the
+ * orientation, d of the position) to predictor p's trace, in either number
+ * type: the ring holds each entry twice so the trace is contiguous (oldest
+ * at head + 1, newest at head + n); p->count, the displacements since the
+ * restart, grows to n. A macro, so each build's step compiles to its own
+ * types as written out. */
+#define QFI_PREDICT_APPEND(p, in, v, d, n)                                                         \
+    do {                                                                                           \
+        (p)->head = (p)->head + 1 == (n) ? 0 : (p)->head + 1;                                      \
+        (p)->v[(p)->head] = (p)->v[(p)->head + (n)] = (v);                                         \
+        (p)->dp[(p)->head] = (p)->dp[(p)->head + (n)] = (d);                                       \
+        (p)->q_last = (in)->q;                                                                     \
+        (p)->p_last = (in)->p;                                                                     \
+        if ((p)->count < (n)) (p)->count++;                                                        \
+    } while (0)
+
 #endif
