@@ -602,13 +602,11 @@ qf_status qf_adaptive_set(qf_adaptive_settings *s, const char *key, const char *
         return QF_OK;
     }
     if (qfp_eq(key, "form")) {
-        if (qfp_eq(value, "direct"))
-            s->form = QF_ADAPTIVE_DIRECT;
-        else if (qfp_eq(value, "incremental"))
-            s->form = QF_ADAPTIVE_INCREMENTAL;
-        else
-            return QF_ERR_PARAM;
-        return QF_OK;
+        /* QF_ADAPTIVE_DIRECT, QF_ADAPTIVE_INCREMENTAL */
+        static const char *const forms[] = {"direct", "incremental"};
+        const int v = qfp_choice(value, forms, 2);
+        if (v >= 0) s->form = v;
+        return v >= 0 ? QF_OK : QF_ERR_PARAM;
     }
     if (qfp_eq(key, "speed_window")) {
         int m;

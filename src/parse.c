@@ -9,6 +9,13 @@
 
 int qfp_eq(const char *a, const char *b) { return a && b && strcmp(a, b) == 0; }
 
+int qfp_choice(const char *value, const char *const *names, int count)
+{
+    for (int k = 0; k < count; k++)
+        if (qfp_eq(value, names[k])) return k;
+    return -1;
+}
+
 qf_status qfp_float(const char *s, float *out)
 {
     if (!s || !out) return QF_ERR_NULL;

@@ -12,5 +12,8 @@ qf_status qfp_int(const char *s, int *out);
 qf_status qfp_float_list(const char *s, float *out, int cap, int *n);
 /* 1 if a equals b. */
 int qfp_eq(const char *a, const char *b);
+/* The position of value among names[0..count-1] (an enum's value names in
+ * its order), -1 if it is none of them. */
+int qfp_choice(const char *value, const char *const *names, int count);
 
 #endif
