@@ -42,26 +42,17 @@
 
 #include "parse.h"
 #include "des_plan.h"
+#include "family.h"
 #include "guard_inline.h"
 #include "lane4.h"
 
-/* Positions run in four lanes where that is one SIMD register; elsewhere
- * the fourth (input 0, its states stay 0 for ever) is left out. */
-#define POSITION_LANES (QFI_LANE4_SIMD ? 4 : 3)
-
-/* |qhat|^2 below (1e-6)^2 counts as degenerate */
-#define QF_DES_MIN_NORM2 1e-12f
-
-const qf_des_settings qf_des_defaults = {0.3f, 1.0f, QF_INTERP_SLERP, QF_GUARD_DEFAULTS_INIT};
+const qf_des_settings qf_des_defaults = {QFI_DES_DEFAULTS};
 
 qf_status qf_des_init(qf_des *f, const qf_des_settings *settings)
 {
-    if (!f) return QF_ERR_NULL;
     const qf_des_settings *s = settings ? settings : &qf_des_defaults;
-    if (!qfi_des_settings_valid(s)) return QF_ERR_PARAM;
-    qf_status st = qf_guard_init(&f->guard, &s->guard);
+    const qf_status st = QFI_FAMILY_INIT(f, s, qfi_des_settings_valid(s), qf_guard_init);
     if (st != QF_OK) return st;
-    f->settings = *s;
     const qfi_des_plan plan = qfi_des_plan_make(s);
     f->gain_lo = (float)plan.gain_lo;
     f->gain_hi = (float)plan.gain_hi;
@@ -71,17 +62,14 @@ qf_status qf_des_init(qf_des *f, const qf_des_settings *settings)
     return QF_OK;
 }
 
-void qf_des_reset(qf_des *f)
+/* start or reset: S = S' = q, and qhat(h) = q for every h */
+static void restart(qf_des *f, const qf_quat *q)
 {
-    if (!f) return;
-    qf_guard_reset(&f->guard);
-    for (int c = 0; c < 4; c++)
-        f->s[c] = f->s2[c] = c == 0 ? 1.0f : 0.0f;
-    for (int c = 0; c < 3; c++)
-        f->sp[c] = f->sp2[c] = 0.0f;
+    f->s[0] = f->s2[0] = q->w;
+    f->s[1] = f->s2[1] = q->x;
+    f->s[2] = f->s2[2] = q->y;
+    f->s[3] = f->s2[3] = q->z;
     f->pos_started = 0;
-    f->last.q = QF_QUAT_IDENTITY;
-    f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
 }
 
 static void restart_position(qf_des *f, qf_vec3 p)
@@ -93,22 +81,32 @@ static void restart_position(qf_des *f, qf_vec3 p)
     f->pos_started = 1;
 }
 
-/* S, S' update and the position prediction; restarts on overflow. */
-static inline qf_vec3 smooth_position(qf_des *f, qf_vec3 p)
+void qf_des_reset(qf_des *f)
 {
+    if (!f) return;
+    QFI_FAMILY_RESET_STATES(f, qf_guard_reset, QF_QUAT_IDENTITY, qfi_vec3(0.0f, 0.0f, 0.0f),
+                            restart, restart_position);
+}
+
+/* a steady position: S, S' update and the position prediction into
+ * f->last.p; restarts on overflow. */
+static inline void smooth_position(qf_des *f, qf_vec3 p, const qfi_family_scratch *k)
+{
+    (void)k; /* the gain is f->gain_pos */
     const float a = f->settings.alpha, b = 1.0f - a;
     const float in[4] = {p.x, p.y, p.z, 0.0f};
     float out[4];
-    for (int c = 0; c < POSITION_LANES; c++) {
+    for (int c = 0; c < QFI_POSITION_LANES; c++) {
         f->sp[c] = a * in[c] + b * f->sp[c];
         f->sp2[c] = a * f->sp[c] + b * f->sp2[c];
         out[c] = f->sp[c] + f->gain_pos * (f->sp[c] - f->sp2[c]);
     }
     if (!(fabsf(out[0]) <= FLT_MAX && fabsf(out[1]) <= FLT_MAX && fabsf(out[2]) <= FLT_MAX)) {
         restart_position(f, p);
-        return p;
+        f->last.p = p;
+        return;
     }
-    return qfi_vec3(out[0], out[1], out[2]);
+    f->last.p = qfi_vec3(out[0], out[1], out[2]);
 }
 
 /* S + gain (S - S'), normalised; 0 if degenerate. */
@@ -117,7 +115,7 @@ static inline int predict_unit(const float s[4], const float s2[4], float gain, 
     qf_quat v = qfi_quat(s[0] + gain * (s[0] - s2[0]), s[1] + gain * (s[1] - s2[1]),
                          s[2] + gain * (s[2] - s2[2]), s[3] + gain * (s[3] - s2[3]));
     float n2 = qfi_dot(v, v);
-    if (!(n2 >= QF_DES_MIN_NORM2)) return 0;
+    if (!(n2 >= QFI_MIN_NORM2)) return 0;
     *q = qfi_scale(v, 1.0f / sqrtf(n2));
     return 1;
 }
@@ -136,48 +134,27 @@ static qf_quat predict_orientation(const qf_des *f, qf_quat input)
     qf_quat m = qfi_quat(r1 * q_lo.w + r * q_hi.w, r1 * q_lo.x + r * q_hi.x,
                          r1 * q_lo.y + r * q_hi.y, r1 * q_lo.z + r * q_hi.z);
     float n2 = qfi_dot(m, m);
-    if (!(n2 >= QF_DES_MIN_NORM2)) return input;
+    if (!(n2 >= QFI_MIN_NORM2)) return input;
     return qfi_scale(m, 1.0f / sqrtf(n2));
+}
+
+/* a steady sample: S, S' on q, then the prediction */
+static inline void kernel(qf_des *f, const qf_quat *q, qfi_family_scratch *k)
+{
+    (void)k; /* no per-step gains */
+    const float a = f->settings.alpha, b = 1.0f - a;
+    const float z[4] = {q->w, q->x, q->y, q->z};
+    for (int c = 0; c < 4; c++) {
+        f->s[c] = a * z[c] + b * f->s[c];
+        f->s2[c] = a * f->s[c] + b * f->s2[c];
+    }
+    f->last.q = predict_orientation(f, *q);
 }
 
 qf_status qf_des_step(qf_des *f, const qf_sample *in, qf_pose *out)
 {
-    if (!f || !in || !out) return QF_ERR_NULL;
-    qf_sample x;
-    qf_status st = qfi_guard_admit(&f->guard, in, &x.q, &x.p);
-    if (st > QF_RESET_GAP) { /* QF_REJECT_* or QF_ERR_* (stable values, types.h) */
-        *out = f->last;
-        return st;
-    }
-    if (st != QF_OK) { /* start or reset: S = S' = q, and qhat(h) = q for every h */
-        f->s[0] = f->s2[0] = x.q.w;
-        f->s[1] = f->s2[1] = x.q.x;
-        f->s[2] = f->s2[2] = x.q.y;
-        f->s[3] = f->s2[3] = x.q.z;
-        f->pos_started = 0;
-        if (f->guard.has_position) restart_position(f, x.p);
-        f->last.q = x.q;
-        f->last.p = x.p;
-        *out = f->last;
-        return st == QF_WARMUP ? QF_OK : st; /* warm-up length 1 */
-    }
-    const float a = f->settings.alpha, b = 1.0f - a;
-    const float q[4] = {x.q.w, x.q.x, x.q.y, x.q.z};
-    for (int c = 0; c < 4; c++) {
-        f->s[c] = a * q[c] + b * f->s[c];
-        f->s2[c] = a * f->s[c] + b * f->s2[c];
-    }
-    f->last.q = predict_orientation(f, x.q);
-    if (!f->guard.has_position) {
-        f->last.p = x.p;
-    } else if (!f->pos_started) { /* first position since the (re)start */
-        restart_position(f, x.p);
-        f->last.p = x.p;
-    } else {
-        f->last.p = smooth_position(f, x.p);
-    }
-    *out = f->last;
-    return QF_OK;
+    QFI_FAMILY_STEP(f, in, out, qfi_guard_admit, qf_quat, qf_vec3, restart, restart_position,
+                    kernel, smooth_position);
 }
 
 qf_status qf_des_set(qf_des_settings *s, const char *key, const char *value)
@@ -189,12 +166,10 @@ qf_status qf_des_set(qf_des_settings *s, const char *key, const char *value)
     } else if (qfp_eq(key, "tau")) {
         if (qfp_float(value, &t.tau) != QF_OK) return QF_ERR_PARAM;
     } else if (qfp_eq(key, "interp")) {
-        if (qfp_eq(value, "slerp"))
-            t.interp = QF_INTERP_SLERP;
-        else if (qfp_eq(value, "lerp"))
-            t.interp = QF_INTERP_LERP;
-        else
-            return QF_ERR_PARAM;
+        static const char *const interps[] = {"slerp", "lerp"}; /* qf_interp's order */
+        const int v = qfp_choice(value, interps, 2);
+        if (v < 0) return QF_ERR_PARAM;
+        t.interp = (qf_interp)v;
     } else {
         return QF_ERR_PARAM;
     }

@@ -14,6 +14,9 @@
 
 #define QFI_DES_MAX_TAU 64.0f
 
+/* qf_des_defaults and qf_fx_des_defaults (alpha, tau, interp, guard) */
+#define QFI_DES_DEFAULTS 0.3f, 1.0f, QF_INTERP_SLERP, QF_GUARD_DEFAULTS_INIT
+
 static inline int qfi_des_settings_valid(const qf_des_settings *s)
 {
     return s->alpha > 0.0f && s->alpha < 1.0f && s->tau >= 0.0f && s->tau <= QFI_DES_MAX_TAU &&

@@ -4,19 +4,17 @@
 #include <math.h>
 
 #include "des_plan.h"
+#include "family.h"
 #include "fx_inline.h"
 
-const qf_fx_des_settings qf_fx_des_defaults = {0.3f, 1.0f, QF_INTERP_SLERP, QF_GUARD_DEFAULTS_INIT};
+const qf_fx_des_settings qf_fx_des_defaults = {QFI_DES_DEFAULTS};
 
 qf_status qf_fx_des_init(qf_fx_des *f, const qf_fx_des_settings *settings)
 {
-    if (!f) return QF_ERR_NULL;
     const qf_des_settings *s = settings ? settings : &qf_fx_des_defaults;
     /* the float family's rules: every accepted setting fits the formats */
-    if (!qfi_des_settings_valid(s)) return QF_ERR_PARAM;
-    qf_status st = qf_fx_guard_init(&f->guard, &s->guard);
+    const qf_status st = QFI_FAMILY_INIT(f, s, qfi_des_settings_valid(s), qf_fx_guard_init);
     if (st != QF_OK) return st;
-    f->settings = *s;
     const qfi_des_plan plan = qfi_des_plan_make(s);
     f->alpha = (int32_t)lrint((double)s->alpha * 1073741824.0);
     f->beta = QF_FX_ONE - f->alpha;
@@ -29,17 +27,14 @@ qf_status qf_fx_des_init(qf_fx_des *f, const qf_fx_des_settings *settings)
     return QF_OK;
 }
 
-void qf_fx_des_reset(qf_fx_des *f)
+/* S = S' = q: qhat(h) = q for every h; the positions not started */
+static void restart(qf_fx_des *f, const qf_fx_quat *q)
 {
-    if (!f) return;
-    qf_fx_guard_reset(&f->guard);
-    for (int c = 0; c < 4; c++)
-        f->s[c] = f->s2[c] = c == 0 ? QF_FX_ONE : 0;
-    for (int c = 0; c < 3; c++)
-        f->sp[c] = f->sp2[c] = 0;
+    f->s[0] = f->s2[0] = q->w;
+    f->s[1] = f->s2[1] = q->x;
+    f->s[2] = f->s2[2] = q->y;
+    f->s[3] = f->s2[3] = q->z;
     f->pos_started = 0;
-    f->last.q = QF_FX_QUAT_IDENTITY;
-    f->last.p = qfi_fx_pos(0, 0, 0);
 }
 
 static void restart_position(qf_fx_des *f, qf_fx_pos p)
@@ -50,6 +45,13 @@ static void restart_position(qf_fx_des *f, qf_fx_pos p)
     f->pos_started = 1;
 }
 
+void qf_fx_des_reset(qf_fx_des *f)
+{
+    if (!f) return;
+    QFI_FAMILY_RESET_STATES(f, qf_fx_guard_reset, QF_FX_QUAT_IDENTITY, qfi_fx_pos(0, 0, 0), restart,
+                            restart_position);
+}
+
 /* base + g d with g int64 Q30 split in integer and fraction: exact in int64
  * for |g| <= 2^31, |d| <= 2^32 */
 static inline int64_t trend(int64_t base, int64_t g, int64_t d)
@@ -57,8 +59,10 @@ static inline int64_t trend(int64_t base, int64_t g, int64_t d)
     return base + (g >> 30) * d + (((g & (QF_FX_ONE - 1)) * d) >> 30);
 }
 
-static inline qf_fx_pos smooth_position(qf_fx_des *f, qf_fx_pos p)
+/* a steady position: S_p, S'_p and the prediction into f->last.p */
+static inline void smooth_position(qf_fx_des *f, qf_fx_pos p, const qfi_family_scratch *k)
 {
+    (void)k; /* the gain is f->gain_pos */
     const int32_t in[3] = {p.x, p.y, p.z};
     int64_t o[3];
     for (int c = 0; c < 3; c++) {
@@ -71,10 +75,11 @@ static inline qf_fx_pos smooth_position(qf_fx_des *f, qf_fx_pos p)
     for (int c = 0; c < 3; c++) {
         if (o[c] > INT32_MAX || o[c] < INT32_MIN) { /* beyond Q11.20: restart there */
             restart_position(f, p);
-            return p;
+            f->last.p = p;
+            return;
         }
     }
-    return qfi_fx_pos((int32_t)o[0], (int32_t)o[1], (int32_t)o[2]);
+    f->last.p = qfi_fx_pos((int32_t)o[0], (int32_t)o[1], (int32_t)o[2]);
 }
 
 static inline int predict_unit(const qf_fx_des *f, int64_t g, qf_fx_quat *q)
@@ -102,45 +107,23 @@ static qf_fx_quat predict_orientation(const qf_fx_des *f, qf_fx_quat input)
     return out;
 }
 
-qf_status qf_fx_des_step(qf_fx_des *f, const qf_fx_sample *in, qf_fx_pose *out)
+/* a steady sample: S, S' on q, then the prediction */
+static inline void kernel(qf_fx_des *f, const qf_fx_quat *q, qfi_family_scratch *k)
 {
-    if (!f || !in || !out) return QF_ERR_NULL;
-    qf_fx_quat q;
-    qf_fx_pos p;
-    qf_status st = qf_fx_guard_admit(&f->guard, in, &q, &p);
-    if (st > QF_RESET_GAP) {
-        *out = f->last;
-        return st;
-    }
-    if (st != QF_OK) { /* S = S' = q: qhat(h) = q for every h */
-        f->s[0] = f->s2[0] = q.w;
-        f->s[1] = f->s2[1] = q.x;
-        f->s[2] = f->s2[2] = q.y;
-        f->s[3] = f->s2[3] = q.z;
-        f->pos_started = 0;
-        if (f->guard.has_position) restart_position(f, p);
-        f->last.q = q;
-        f->last.p = p;
-        *out = f->last;
-        return st == QF_WARMUP ? QF_OK : st;
-    }
-    const int32_t z[4] = {q.w, q.x, q.y, q.z};
+    (void)k; /* no per-step gains */
+    const int32_t z[4] = {q->w, q->x, q->y, q->z};
     for (int c = 0; c < 4; c++) {
         f->s[c] = (int32_t)((qfi_fx_mul64(f->alpha, z[c]) + qfi_fx_mul64(f->beta, f->s[c])) >> 30);
         f->s2[c] =
             (int32_t)((qfi_fx_mul64(f->alpha, f->s[c]) + qfi_fx_mul64(f->beta, f->s2[c])) >> 30);
     }
-    f->last.q = predict_orientation(f, q);
-    if (!f->guard.has_position) {
-        f->last.p = p;
-    } else if (!f->pos_started) {
-        restart_position(f, p);
-        f->last.p = p;
-    } else {
-        f->last.p = smooth_position(f, p);
-    }
-    *out = f->last;
-    return QF_OK;
+    f->last.q = predict_orientation(f, *q);
+}
+
+qf_status qf_fx_des_step(qf_fx_des *f, const qf_fx_sample *in, qf_fx_pose *out)
+{
+    QFI_FAMILY_STEP(f, in, out, qf_fx_guard_admit, qf_fx_quat, qf_fx_pos, restart, restart_position,
+                    kernel, smooth_position);
 }
 
 qf_status qf_fx_des_set(qf_fx_des_settings *s, const char *key, const char *value)

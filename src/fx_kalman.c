@@ -4,20 +4,17 @@
 #include <math.h>
 #include <string.h>
 
+#include "family.h"
 #include "fx_inline.h"
 #include "kalman_plan.h"
 
-const qf_fx_kalman_settings qf_fx_kalman_defaults = {QF_KALMAN_CV, 1e-3f, 1e-1f, 0.0f,
-                                                     QF_GUARD_DEFAULTS_INIT};
+const qf_fx_kalman_settings qf_fx_kalman_defaults = {QFI_KALMAN_DEFAULTS};
 
 qf_status qf_fx_kalman_init(qf_fx_kalman *f, const qf_fx_kalman_settings *settings)
 {
-    if (!f) return QF_ERR_NULL;
     const qf_kalman_settings *s = settings ? settings : &qf_fx_kalman_defaults;
-    if (!qfi_kalman_settings_valid(s)) return QF_ERR_PARAM; /* the float family's rules */
-    qf_status st = qf_fx_guard_init(&f->guard, &s->guard);
+    const qf_status st = QFI_FAMILY_INIT(f, s, qfi_kalman_settings_valid(s), qf_fx_guard_init);
     if (st != QF_OK) return st;
-    f->settings = *s;
     f->tau_v_q24 = (int32_t)lrint((double)s->tau * 16777216.0);
     f->tau_a_q14 = s->model == QF_KALMAN_CA
                        ? (int32_t)lrint(0.5 * (double)s->tau * ((double)s->tau - 1.0) * 16384.0)
@@ -26,24 +23,22 @@ qf_status qf_fx_kalman_init(qf_fx_kalman *f, const qf_fx_kalman_settings *settin
     return QF_OK;
 }
 
-static void restart_covariance(qf_fx_kalman *f)
+/* start or reset: x = (q, 0, 0), the covariance restarted; the positions
+ * not started */
+static void restart(qf_fx_kalman *f, const qf_fx_quat *q)
 {
     qfi_kalman_covariance_start(f->P, f->settings.model, f->settings.measure);
     for (int i = 0; i < 6; i++)
         f->P_before[i] = -1.0f; /* no covariance is negative: matches nothing */
     f->converged = 0;
     f->k[0] = f->k[1] = f->k[2] = 0;
-}
-
-static void restart_orientation(qf_fx_kalman *f, qf_fx_quat q)
-{
-    restart_covariance(f);
-    f->xq[0] = q.w;
-    f->xq[1] = q.x;
-    f->xq[2] = q.y;
-    f->xq[3] = q.z;
+    f->xq[0] = q->w;
+    f->xq[1] = q->x;
+    f->xq[2] = q->y;
+    f->xq[3] = q->z;
     for (int c = 0; c < 4; c++)
         f->xv[c] = f->xa[c] = 0;
+    f->pos_started = 0;
 }
 
 static void restart_position(qf_fx_kalman *f, qf_fx_pos p)
@@ -59,13 +54,8 @@ static void restart_position(qf_fx_kalman *f, qf_fx_pos p)
 void qf_fx_kalman_reset(qf_fx_kalman *f)
 {
     if (!f) return;
-    qf_fx_guard_reset(&f->guard);
-    restart_orientation(f, QF_FX_QUAT_IDENTITY);
-    for (int c = 0; c < 3; c++)
-        f->pq[c] = f->pv[c] = f->pa[c] = 0;
-    f->pos_started = 0;
-    f->last.q = QF_FX_QUAT_IDENTITY;
-    f->last.p = qfi_fx_pos(0, 0, 0);
+    QFI_FAMILY_RESET_STATES(f, qf_fx_guard_reset, QF_FX_QUAT_IDENTITY, qfi_fx_pos(0, 0, 0), restart,
+                            restart_position);
 }
 
 static int32_t gain_q30(float k)
@@ -136,10 +126,12 @@ static int64_t clamp_rate(int64_t v)
     return v > POS_RATE_MAX ? POS_RATE_MAX : v < -POS_RATE_MAX ? -POS_RATE_MAX : v;
 }
 
-/* the position states (Q26): same predict, update and tau prediction; 0 if
- * the output leaves Q11.20 */
-static int update_position(qf_fx_kalman *f, qf_fx_pos p, qf_fx_pos *out)
+/* a steady position: the position states (Q26), same predict, update and
+ * tau prediction, into f->last.p; an output beyond Q11.20 restarts them
+ * there */
+static void update_position(qf_fx_kalman *f, qf_fx_pos p, const qfi_family_scratch *k)
 {
+    (void)k; /* the gains are f->k */
     const int ca = f->settings.model == QF_KALMAN_CA;
     const int32_t z[3] = {p.x, p.y, p.z};
     int64_t o[3];
@@ -155,49 +147,32 @@ static int update_position(qf_fx_kalman *f, qf_fx_pos p, qf_fx_pos *out)
             o[c] += ((f->pa[c] >> 6) * f->tau_a_q14) >> 14;
         }
     }
-    for (int c = 0; c < 3; c++)
-        if (o[c] > INT32_MAX || o[c] < INT32_MIN) return 0;
-    *out = qfi_fx_pos((int32_t)o[0], (int32_t)o[1], (int32_t)o[2]);
-    return 1;
+    for (int c = 0; c < 3; c++) {
+        if (o[c] > INT32_MAX || o[c] < INT32_MIN) {
+            restart_position(f, p);
+            f->last.p = p;
+            return;
+        }
+    }
+    f->last.p = qfi_fx_pos((int32_t)o[0], (int32_t)o[1], (int32_t)o[2]);
+}
+
+/* a steady sample: the gains (until P converged), then predict, update and
+ * the tau prediction, normalised */
+static void kernel(qf_fx_kalman *f, const qf_fx_quat *q, qfi_family_scratch *k)
+{
+    (void)k; /* the gains are kept in f->k */
+    covariance_step(f);
+    const int32_t z[4] = {q->w, q->x, q->y, q->z};
+    int64_t o[4];
+    update_states(f, f->xq, f->xv, f->xa, z, 4, o);
+    if (!qfi_fx_normalise64(o, &f->last.q)) f->last.q = *q;
 }
 
 qf_status qf_fx_kalman_step(qf_fx_kalman *f, const qf_fx_sample *in, qf_fx_pose *out)
 {
-    if (!f || !in || !out) return QF_ERR_NULL;
-    qf_fx_quat q;
-    qf_fx_pos p;
-    qf_status st = qf_fx_guard_admit(&f->guard, in, &q, &p);
-    if (st > QF_RESET_GAP) {
-        *out = f->last;
-        return st;
-    }
-    if (st != QF_OK) {
-        restart_orientation(f, q);
-        f->pos_started = 0;
-        if (f->guard.has_position) restart_position(f, p);
-        f->last.q = q;
-        f->last.p = p;
-        *out = f->last;
-        return st == QF_WARMUP ? QF_OK : st;
-    }
-    covariance_step(f);
-    const int32_t z[4] = {q.w, q.x, q.y, q.z};
-    int64_t o[4];
-    update_states(f, f->xq, f->xv, f->xa, z, 4, o);
-    if (!qfi_fx_normalise64(o, &f->last.q)) f->last.q = q;
-    if (!f->guard.has_position) {
-        f->last.p = p;
-    } else if (!f->pos_started) {
-        restart_position(f, p);
-        f->last.p = p;
-    } else {
-        if (!update_position(f, p, &f->last.p)) { /* beyond Q11.20: restart there */
-            restart_position(f, p);
-            f->last.p = p;
-        }
-    }
-    *out = f->last;
-    return QF_OK;
+    QFI_FAMILY_STEP(f, in, out, qf_fx_guard_admit, qf_fx_quat, qf_fx_pos, restart, restart_position,
+                    kernel, update_position);
 }
 
 qf_status qf_fx_kalman_set(qf_fx_kalman_settings *s, const char *key, const char *value)

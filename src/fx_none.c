@@ -1,15 +1,15 @@
 /* SPDX-License-Identifier: MIT */
 #include "qfilter/fx_none.h"
 
+#include "family.h"
 #include "fx_inline.h"
 
 const qf_fx_none_settings qf_fx_none_defaults = {QF_GUARD_DEFAULTS_INIT};
 
 qf_status qf_fx_none_init(qf_fx_none *f, const qf_fx_none_settings *settings)
 {
-    if (!f) return QF_ERR_NULL;
     const qf_fx_none_settings *s = settings ? settings : &qf_fx_none_defaults;
-    qf_status st = qf_fx_guard_init(&f->guard, &s->guard);
+    const qf_status st = QFI_FAMILY_INIT_GUARD(f, s, 1, qf_fx_guard_init);
     if (st != QF_OK) return st;
     qf_fx_none_reset(f);
     return QF_OK;
@@ -17,10 +17,7 @@ qf_status qf_fx_none_init(qf_fx_none *f, const qf_fx_none_settings *settings)
 
 void qf_fx_none_reset(qf_fx_none *f)
 {
-    if (!f) return;
-    qf_fx_guard_reset(&f->guard);
-    f->last.q = QF_FX_QUAT_IDENTITY;
-    f->last.p = qfi_fx_pos(0, 0, 0);
+    if (f) QFI_FAMILY_RESET(f, qf_fx_guard_reset, QF_FX_QUAT_IDENTITY, qfi_fx_pos(0, 0, 0));
 }
 
 qf_status qf_fx_none_step(qf_fx_none *f, const qf_fx_sample *in, qf_fx_pose *out)

@@ -3,11 +3,11 @@
 
 #include <math.h>
 
+#include "family.h"
 #include "fx_recip.h"
 #include "oneeuro_plan.h"
 
-const qf_fx_oneeuro_settings qf_fx_oneeuro_defaults = {1.0f, 30.0f, 1.0f, 500.0f,
-                                                       QF_GUARD_DEFAULTS_INIT};
+const qf_fx_oneeuro_settings qf_fx_oneeuro_defaults = {QFI_ONEEURO_DEFAULTS};
 
 /* |ω| <= 2 (π/2) / 1 ns < 2^31.6 rad/s: Q28 values below 2^59.6; the
  * limit only guards the arithmetic (the float filter clamps at 1e18) */
@@ -37,13 +37,10 @@ static qfi_fx_uf uf(qf_fx_oneeuro_coef c)
 
 qf_status qf_fx_oneeuro_init(qf_fx_oneeuro *f, const qf_fx_oneeuro_settings *settings)
 {
-    if (!f) return QF_ERR_NULL;
     const qf_oneeuro_settings *s = settings ? settings : &qf_fx_oneeuro_defaults;
     /* the float family's rules; every accepted setting is representable */
-    if (!qfi_oneeuro_settings_valid(s)) return QF_ERR_PARAM;
-    qf_status st = qf_fx_guard_init(&f->guard, &s->guard);
+    const qf_status st = QFI_FAMILY_INIT(f, s, qfi_oneeuro_settings_valid(s), qf_fx_guard_init);
     if (st != QF_OK) return st;
-    f->settings = *s;
     /* r = 2π f dt with dt in ns: 2π f 1e-9 per ns */
     const double per_ns = 2.0 * 3.14159265358979323846 * 1e-9;
     f->k_d = coef_of(per_ns * (double)s->d_cutoff_hz);
@@ -54,15 +51,21 @@ qf_status qf_fx_oneeuro_init(qf_fx_oneeuro *f, const qf_fx_oneeuro_settings *set
     return QF_OK;
 }
 
+/* start or reset on q (and p) */
+static void restart(qf_fx_oneeuro *f, qf_fx_quat q, qf_fx_pos p)
+{
+    f->last.q = q;
+    f->last.p = p; /* zero when no position arrived since the restart */
+    for (int c = 0; c < 3; c++)
+        f->omega_hat[c] = f->v_hat[c] = 0;
+    f->position_live = f->guard.has_position;
+}
+
 void qf_fx_oneeuro_reset(qf_fx_oneeuro *f)
 {
     if (!f) return;
     qf_fx_guard_reset(&f->guard);
-    f->position_live = 0;
-    for (int c = 0; c < 3; c++)
-        f->omega_hat[c] = f->v_hat[c] = 0;
-    f->last.q = QF_FX_QUAT_IDENTITY;
-    f->last.p = qfi_fx_pos(0, 0, 0);
+    restart(f, QF_FX_QUAT_IDENTITY, qfi_fx_pos(0, 0, 0)); /* no position: not live */
 }
 
 /* 1/(1 + r) in Q1.30 for r = dt (k + kv speed) (Casiez et al.: alpha(f) =
@@ -82,15 +85,6 @@ static void smooth3(int64_t hat[3], const int64_t x[3], int32_t g)
     const int32_t alpha = QF_FX_ONE - g;
     for (int c = 0; c < 3; c++)
         hat[c] += qfi_fx_mul_q30_64(x[c] - hat[c], alpha);
-}
-
-static void restart(qf_fx_oneeuro *f, qf_fx_quat q, qf_fx_pos p)
-{
-    f->last.q = q;
-    f->last.p = p; /* zero when no position arrived since the restart */
-    for (int c = 0; c < 3; c++)
-        f->omega_hat[c] = f->v_hat[c] = 0;
-    f->position_live = f->guard.has_position;
 }
 
 static void step_position(qf_fx_oneeuro *f, qf_fx_pos p, qfi_fx_uf dt, qfi_fx_uf per_s, int32_t g_d)

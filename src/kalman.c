@@ -35,27 +35,18 @@
 #include <float.h>
 
 #include "parse.h"
+#include "family.h"
 #include "guard_inline.h"
 #include "kalman_plan.h"
 #include "lane4.h"
 
-/* Positions run in four lanes where that is one SIMD register; elsewhere
- * the fourth (z = 0, its states stay 0 for ever) is left out. */
-#define POSITION_LANES (QFI_LANE4_SIMD ? 4 : 3)
-
-#define QF_KALMAN_MIN_NORM2 1e-12f
-
-const qf_kalman_settings qf_kalman_defaults = {QF_KALMAN_CV, 1e-3f, 1e-1f, 0.0f,
-                                               QF_GUARD_DEFAULTS_INIT};
+const qf_kalman_settings qf_kalman_defaults = {QFI_KALMAN_DEFAULTS};
 
 qf_status qf_kalman_init(qf_kalman *f, const qf_kalman_settings *settings)
 {
-    if (!f) return QF_ERR_NULL;
     const qf_kalman_settings *s = settings ? settings : &qf_kalman_defaults;
-    if (!qfi_kalman_settings_valid(s)) return QF_ERR_PARAM;
-    qf_status st = qf_guard_init(&f->guard, &s->guard);
+    const qf_status st = QFI_FAMILY_INIT(f, s, qfi_kalman_settings_valid(s), qf_guard_init);
     if (st != QF_OK) return st;
-    f->settings = *s;
     f->tau_v = s->tau;
     /* A^tau first row for the eq. 4.4 integrator: (1, tau, tau(tau-1)/2) */
     f->tau_a = s->model == QF_KALMAN_CA ? 0.5f * s->tau * (s->tau - 1.0f) : 0.0f;
@@ -63,18 +54,21 @@ qf_status qf_kalman_init(qf_kalman *f, const qf_kalman_settings *settings)
     return QF_OK;
 }
 
-/* x = (q, 0, 0), P1 = measure·I */
-static void restart_orientation(qf_kalman *f, qf_quat q)
+/* start or reset: x = (q, 0, 0), P1 = measure·I, no update; the positions
+ * not started */
+static void restart(qf_kalman *f, const qf_quat *q)
 {
     qfi_kalman_covariance_start(f->P, f->settings.model, f->settings.measure);
-    f->xq[0] = q.w;
-    f->xq[1] = q.x;
-    f->xq[2] = q.y;
-    f->xq[3] = q.z;
+    f->xq[0] = q->w;
+    f->xq[1] = q->x;
+    f->xq[2] = q->y;
+    f->xq[3] = q->z;
     for (int c = 0; c < 4; c++)
         f->xv[c] = f->xa[c] = 0.0f;
+    f->pos_started = 0;
 }
 
+/* a position stream starts at (p, 0, 0) under the current covariance */
 static void restart_position(qf_kalman *f, qf_vec3 p)
 {
     f->pq[0] = p.x;
@@ -88,13 +82,8 @@ static void restart_position(qf_kalman *f, qf_vec3 p)
 void qf_kalman_reset(qf_kalman *f)
 {
     if (!f) return;
-    qf_guard_reset(&f->guard);
-    restart_orientation(f, QF_QUAT_IDENTITY);
-    for (int c = 0; c < 3; c++)
-        f->pq[c] = f->pv[c] = f->pa[c] = 0.0f;
-    f->pos_started = 0;
-    f->last.q = QF_QUAT_IDENTITY;
-    f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
+    QFI_FAMILY_RESET_STATES(f, qf_guard_reset, QF_QUAT_IDENTITY, qfi_vec3(0.0f, 0.0f, 0.0f),
+                            restart, restart_position);
 }
 
 /* predict (A of eq. 4.4) and update four components (w,x,y,z or x,y,z,0)
@@ -117,14 +106,16 @@ static inline void update_states(float xq[4], float xv[4], float xa[4], const fl
     }
 }
 
-static inline void update_position(qf_kalman *f, qf_vec3 p, const float k[3], int ca)
+/* a steady position with the step's gain k: sets f->last.p */
+static inline void update_position(qf_kalman *f, qf_vec3 p, const qfi_family_scratch *g)
 {
+    const float *k = g->k;
     const float z[4] = {p.x, p.y, p.z, 0.0f};
     float out[4];
-    if (ca)
-        update_states(f->pq, f->pv, f->pa, z, k, 1, f->tau_v, f->tau_a, out, POSITION_LANES);
+    if (f->settings.model == QF_KALMAN_CA)
+        update_states(f->pq, f->pv, f->pa, z, k, 1, f->tau_v, f->tau_a, out, QFI_POSITION_LANES);
     else
-        update_states(f->pq, f->pv, f->pa, z, k, 0, f->tau_v, 0.0f, out, POSITION_LANES);
+        update_states(f->pq, f->pv, f->pa, z, k, 0, f->tau_v, 0.0f, out, QFI_POSITION_LANES);
     if (!(fabsf(out[0]) <= FLT_MAX && fabsf(out[1]) <= FLT_MAX && fabsf(out[2]) <= FLT_MAX)) {
         restart_position(f, p);
         f->last.p = p;
@@ -133,31 +124,19 @@ static inline void update_position(qf_kalman *f, qf_vec3 p, const float k[3], in
     f->last.p = qfi_vec3(out[0], out[1], out[2]);
 }
 
-qf_status qf_kalman_step(qf_kalman *f, const qf_sample *in, qf_pose *out)
+/* a steady sample: the covariance step gives the gain k (kept for the
+ * positions), then predict, update and the tau prediction, normalised */
+static inline void kernel(qf_kalman *f, const qf_quat *q, qfi_family_scratch *g)
 {
-    if (!f || !in || !out) return QF_ERR_NULL;
-    qf_sample x;
-    qf_status st = qfi_guard_admit(&f->guard, in, &x.q, &x.p);
-    if (st > QF_RESET_GAP) { /* QF_REJECT_* or QF_ERR_* (stable values, types.h) */
-        *out = f->last;
-        return st;
-    }
-    if (st != QF_OK) { /* start or reset: x = (q_s, 0, 0), no update */
-        restart_orientation(f, x.q);
-        f->pos_started = 0;
-        if (f->guard.has_position) restart_position(f, x.p);
-        f->last.q = x.q;
-        f->last.p = x.p;
-        *out = f->last;
-        return st == QF_WARMUP ? QF_OK : st; /* warm-up length 1 */
-    }
+    /* g->k is written here (the covariance step), then read */
+    // cppcheck-suppress ctuuninitvar
+    float *k = g->k;
     const int ca = f->settings.model == QF_KALMAN_CA;
-    float k[3];
     if (ca)
         qfi_kalman_covariance_ca(f->P, f->settings.process, f->settings.measure, k);
     else
         qfi_kalman_covariance_cv(f->P, f->settings.process, f->settings.measure, k);
-    const float z[4] = {x.q.w, x.q.x, x.q.y, x.q.z};
+    const float z[4] = {q->w, q->x, q->y, q->z};
     float o[4];
     if (ca)
         update_states(f->xq, f->xv, f->xa, z, k, 1, f->tau_v, f->tau_a, o, 4);
@@ -165,17 +144,13 @@ qf_status qf_kalman_step(qf_kalman *f, const qf_sample *in, qf_pose *out)
         update_states(f->xq, f->xv, f->xa, z, k, 0, f->tau_v, 0.0f, o, 4);
     const qf_quat qo = qfi_quat(o[0], o[1], o[2], o[3]);
     const float n2 = qfi_dot(qo, qo);
-    f->last.q = n2 >= QF_KALMAN_MIN_NORM2 ? qfi_scale(qo, 1.0f / sqrtf(n2)) : x.q;
-    if (!f->guard.has_position) {
-        f->last.p = x.p;
-    } else if (!f->pos_started) { /* first position since the (re)start */
-        restart_position(f, x.p);
-        f->last.p = x.p;
-    } else {
-        update_position(f, x.p, k, ca);
-    }
-    *out = f->last;
-    return QF_OK;
+    f->last.q = n2 >= QFI_MIN_NORM2 ? qfi_scale(qo, 1.0f / sqrtf(n2)) : *q;
+}
+
+qf_status qf_kalman_step(qf_kalman *f, const qf_sample *in, qf_pose *out)
+{
+    QFI_FAMILY_STEP(f, in, out, qfi_guard_admit, qf_quat, qf_vec3, restart, restart_position,
+                    kernel, update_position);
 }
 
 static qf_status set_noise(const char *value, float *out)
@@ -190,13 +165,10 @@ qf_status qf_kalman_set(qf_kalman_settings *s, const char *key, const char *valu
 {
     if (!s || !key || !value) return QF_ERR_NULL;
     if (qfp_eq(key, "model")) {
-        if (qfp_eq(value, "cv"))
-            s->model = QF_KALMAN_CV;
-        else if (qfp_eq(value, "ca"))
-            s->model = QF_KALMAN_CA;
-        else
-            return QF_ERR_PARAM;
-        return QF_OK;
+        static const char *const models[] = {"cv", "ca"}; /* qf_kalman_model's order */
+        const int v = qfp_choice(value, models, 2);
+        if (v >= 0) s->model = (qf_kalman_model)v;
+        return v >= 0 ? QF_OK : QF_ERR_PARAM;
     }
     if (qfp_eq(key, "process")) return set_noise(value, &s->process);
     if (qfp_eq(key, "measure")) return set_noise(value, &s->measure);

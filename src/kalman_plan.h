@@ -12,6 +12,11 @@
 #include "qfilter/kalman.h"
 
 #define QFI_KALMAN_MAX_TAU 64.0f
+
+/* qf_kalman_defaults and qf_fx_kalman_defaults (model, process, measure,
+ * tau, guard) */
+#define QFI_KALMAN_DEFAULTS QF_KALMAN_CV, 1e-3f, 1e-1f, 0.0f, QF_GUARD_DEFAULTS_INIT
+
 /* Noise magnitudes are kept far from float under/overflow: P stays within a
  * few orders of magnitude of them. */
 #define QFI_KALMAN_MIN_NOISE 1e-12f

@@ -1,15 +1,16 @@
 /* SPDX-License-Identifier: MIT */
 #include "qfilter/none.h"
 
+#include "family.h"
 #include "guard_inline.h"
 
 const qf_none_settings qf_none_defaults = {QF_GUARD_DEFAULTS_INIT};
 
 qf_status qf_none_init(qf_none *f, const qf_none_settings *settings)
 {
-    if (!f) return QF_ERR_NULL;
     const qf_none_settings *s = settings ? settings : &qf_none_defaults;
-    qf_status st = qf_guard_init(&f->guard, &s->guard);
+    const qf_status st =
+        QFI_FAMILY_INIT_GUARD(f, s, 1, qf_guard_init); /* only the guard's settings */
     if (st != QF_OK) return st;
     qf_none_reset(f);
     return QF_OK;
@@ -17,10 +18,7 @@ qf_status qf_none_init(qf_none *f, const qf_none_settings *settings)
 
 void qf_none_reset(qf_none *f)
 {
-    if (!f) return;
-    qf_guard_reset(&f->guard);
-    f->last.q = QF_QUAT_IDENTITY;
-    f->last.p = qfi_vec3(0.0f, 0.0f, 0.0f);
+    if (f) QFI_FAMILY_RESET(f, qf_guard_reset, QF_QUAT_IDENTITY, qfi_vec3(0.0f, 0.0f, 0.0f));
 }
 
 qf_status qf_none_step(qf_none *f, const qf_sample *in, qf_pose *out)

@@ -3,30 +3,14 @@
 
 #include <float.h>
 
+#include "family.h"
 #include "guard_inline.h"
 #include "oneeuro_plan.h"
 #include "parse.h"
 #include "quat_fast.h"
 
-/*
- * Defaults. Casiez et al. tune the 1€ filter in two steps: beta = 0 and
- * min_cutoff as low as the jitter at rest allows, then beta up until fast
- * motion no longer lags. Measured on the 120 Hz OptiTrack head recording
- * (vr_head_trajectory/optitrack_head_vr_gameplay_example0.csv, first 50 s)
- * with 0.5° RMS rotation noise and 1 mm RMS position noise added, RMS error
- * against the clean recording (raw: 0.50°, 0.99 mm):
- *   min_cutoff 1 Hz:  beta 0.3 -> 1.82°, 3 -> 0.69°, 10 -> 0.41°,
- *                     30 -> 0.32°, 100 -> 0.34°   (min_cutoff 0.5–2 Hz
- *                     changes this by < 0.01° at beta 30)
- *   beta_position:    250 -> 0.81 mm, 500 -> 0.79 mm, 1000 -> 0.82 mm
- * Small betas (0.1–1, the values often quoted for other units) lag head
- * turns so much that the output is worse than the raw stream. Head motion
- * has a median speed of 0.2 rad/s, so beta 30 s/rad puts the cutoff near
- * 7 Hz in ordinary motion and at 1 Hz at rest. d_cutoff 1 Hz is the value of
- * the reference implementation. tests/py/test_oneeuro_oracle.py re-checks
- * that the defaults beat the raw stream and their neighbours.
- */
-const qf_oneeuro_settings qf_oneeuro_defaults = {1.0f, 30.0f, 1.0f, 500.0f, QF_GUARD_DEFAULTS_INIT};
+/* the defaults: oneeuro_plan.h says how they were measured */
+const qf_oneeuro_settings qf_oneeuro_defaults = {QFI_ONEEURO_DEFAULTS};
 
 /* Cap of r = 2π f dt in alpha: above it alpha rounds to 1 in float anyway,
  * and the cap turns an overflowing r (huge beta·speed, dt of days) into 1
@@ -40,10 +24,8 @@ const qf_oneeuro_settings qf_oneeuro_defaults = {1.0f, 30.0f, 1.0f, 500.0f, QF_G
 
 qf_status qf_oneeuro_init(qf_oneeuro *f, const qf_oneeuro_settings *settings)
 {
-    if (!f) return QF_ERR_NULL;
     const qf_oneeuro_settings *s = settings ? settings : &qf_oneeuro_defaults;
-    if (!qfi_oneeuro_settings_valid(s)) return QF_ERR_PARAM;
-    qf_status st = qf_guard_init(&f->guard, &s->guard);
+    const qf_status st = QFI_FAMILY_INIT_GUARD(f, s, qfi_oneeuro_settings_valid(s), qf_guard_init);
     if (st != QF_OK) return st;
     f->min_cutoff_hz = s->min_cutoff_hz;
     f->beta = s->beta;
@@ -53,15 +35,23 @@ qf_status qf_oneeuro_init(qf_oneeuro *f, const qf_oneeuro_settings *settings)
     return QF_OK;
 }
 
+/* start or reset on q (and p) */
+static void restart(qf_oneeuro *f, qf_quat q, qf_vec3 p)
+{
+    f->q_hat = q;
+    f->omega_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
+    /* without a position since the restart the guard hands over zero, the
+     * "no position yet" output of every family */
+    f->p_hat = p;
+    f->v_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
+    f->position_live = f->guard.has_position;
+}
+
 void qf_oneeuro_reset(qf_oneeuro *f)
 {
     if (!f) return;
     qf_guard_reset(&f->guard);
-    f->position_live = 0;
-    f->q_hat = QF_QUAT_IDENTITY;
-    f->omega_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
-    f->p_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
-    f->v_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
+    restart(f, QF_QUAT_IDENTITY, qfi_vec3(0.0f, 0.0f, 0.0f)); /* no position: not live */
 }
 
 /* alpha(f) = 1/(1 + 1/(2π f dt)) (Casiez et al. 2012: smoothing factor of
@@ -81,17 +71,6 @@ static inline float qfi_clamp(float v, float limit)
 {
     v = v < limit ? v : limit;
     return v > -limit ? v : -limit;
-}
-
-static void restart(qf_oneeuro *f, qf_quat q, qf_vec3 p)
-{
-    f->q_hat = q;
-    f->omega_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
-    /* without a position since the restart the guard hands over zero, the
-     * "no position yet" output of every family */
-    f->p_hat = p;
-    f->v_hat = qfi_vec3(0.0f, 0.0f, 0.0f);
-    f->position_live = f->guard.has_position;
 }
 
 static void step_position(qf_oneeuro *f, qf_vec3 p, float inv_dt, float two_pi_dt, float alpha_d)
