@@ -127,8 +127,8 @@ def estimate_error(settings: str, t_ns, q, noise3: float, h: int, index: np.ndar
     (Stein's lemma, J_ij = ∂out_i/∂m_j, causal); the sum is estimated by one run on a
     capture perturbed by white ε b, as (Δout_i · u_{i+h})/ε with
     u_l = Σ_{τ ≥ h} C(τ)/3 · b_{l−τ} (for white noise and h = 0 the divergence term)."""
-    if cov is not None and np.any(cov[1:] != 0.0):
-        return _estimate_error_correlated(settings, t_ns, q, h, index, rng, cov)
+    correlated = cov is not None and np.any(cov[1:] != 0.0)
+    c0 = float(cov[0]) if correlated else noise3
     qh = qst.hold_valid(q)
     st, out = run_chain(settings, t_ns, q)
     idx = index[(index + h < len(q))]
@@ -136,36 +136,23 @@ def estimate_error(settings: str, t_ns, q, noise3: float, h: int, index: np.ndar
     if len(idx) == 0:
         return float("inf")
     r = _tangent(out[idx], qh[idx + h])
-    mse = float(np.mean(np.sum(r ** 2, axis=1))) - noise3
-    if h == 0:
+    mse = float(np.mean(np.sum(r ** 2, axis=1))) - c0
+    if correlated or h == 0:  # (white noise h > 0 ahead is independent of the output)
+        # the output's response to a white perturbation eps b of the input
         rng = rng or np.random.default_rng(SEED)
-        eps = max(math.sqrt(noise3 / 3.0), 1e-4) * 0.5
+        eps = max(math.sqrt(c0 / 3.0), 1e-4) * 0.5
         qp, b = perturbed(qh, eps, rng)
         _, outp = run_chain(settings, t_ns, qp)
-        div = float(np.mean(np.sum(b[idx] * _tangent(out[idx], outp[idx]), axis=1))) / eps
-        mse += 2.0 * (noise3 / 3.0) * div
-    return math.degrees(math.sqrt(max(mse, 0.0)))
-
-
-def _estimate_error_correlated(settings, t_ns, q, h, index, rng, cov) -> float:
-    qh = qst.hold_valid(q)
-    st, out = run_chain(settings, t_ns, q)
-    idx = index[(index + h < len(q))]
-    idx = idx[st[idx] == 0]
-    if len(idx) == 0:
-        return float("inf")
-    r = _tangent(out[idx], qh[idx + h])
-    mse = float(np.mean(np.sum(r ** 2, axis=1))) - float(cov[0])
-    rng = rng or np.random.default_rng(SEED)
-    eps = max(math.sqrt(cov[0] / 3.0), 1e-4) * 0.5
-    qp, b = perturbed(qh, eps, rng)
-    _, outp = run_chain(settings, t_ns, qp)
-    u = np.zeros_like(b)
-    for tau in range(h, len(cov)):
-        if cov[tau] != 0.0:
-            u[tau:] += (cov[tau] / 3.0) * b[: len(b) - tau]
-    trace = float(np.mean(np.sum(_tangent(out[idx], outp[idx]) * u[idx + h], axis=1))) / eps
-    mse += 2.0 * trace
+        d = _tangent(out[idx], outp[idx])
+        if correlated:
+            u = np.zeros_like(b)
+            for tau in range(h, len(cov)):
+                if cov[tau] != 0.0:
+                    u[tau:] += (cov[tau] / 3.0) * b[: len(b) - tau]
+            mse += 2.0 * (float(np.mean(np.sum(d * u[idx + h], axis=1))) / eps)
+        else:  # h = 0: the divergence term
+            div = float(np.mean(np.sum(b[idx] * d, axis=1))) / eps
+            mse += 2.0 * (noise3 / 3.0) * div
     return math.degrees(math.sqrt(max(mse, 0.0)))
 
 
