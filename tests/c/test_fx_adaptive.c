@@ -7,9 +7,7 @@
  * comparison on every capture and dataset is tests/py/test_fx_reference.py. */
 #include <string.h>
 
-#include "testutil.h"
-
-#include "qfilter/fx_chain.h"
+#include "fx_testutil.h"
 
 /* qf-tune's shape (4 knots x 15 offsets), as the profiling firmware's rows */
 #define FIT                                                                                        \
@@ -24,47 +22,24 @@
     "0.00625,0.005,0.00375,0.0025,0.00125 "                                                        \
     "speed_window=4 speed_lag=1 form=incremental"
 
-static qf_config config(const char *text)
+/* a noisy wobble at a speed (rad/s), with positions of its own */
+static qf_sample wobble(int i, uint64_t *st, const void *arg)
 {
-    qf_config c;
-    assert_int_equal(qf_config_defaults(&c, QF_FILTER_NONE), QF_OK);
-    assert_int_equal(qf_config_parse(&c, text, NULL), QF_OK);
-    return c;
+    const double speed = *(const double *)arg;
+    qf_sample s = tu_wobble(i, st, speed, 0.01, 0, 0);
+    s.flags |= QF_SAMPLE_POSITION;
+    s.p = (qf_vec3){(float)(0.3 * sin(0.01 * i * speed)), (float)(0.001 * i), -1.5f};
+    return s;
 }
 
-static double quat_norm(qf_quat q) { return sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z); }
-
-/* text through both builds over a noisy wobble with positions: statuses
- * identical, the angle and position differences bounded */
+/* text through both builds: statuses identical, the angle and position
+ * differences bounded */
 static void compare_with_float(const char *text, double speed, double max_angle, double max_pos)
 {
-    static qf_chain fl;
-    static qf_fx_chain fx;
-    qf_config c = config(text);
-    assert_int_equal(qf_chain_init(&fl, &c), QF_OK);
-    assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
-    uint64_t st = 42;
-    double worst = 0, worst_p = 0;
-    int ok = 0;
-    for (int i = 0; i < 1500; i++) {
-        qf_sample s = tu_wobble(i, &st, speed, 0.01, 0, 0);
-        s.flags |= QF_SAMPLE_POSITION;
-        s.p = (qf_vec3){(float)(0.3 * sin(0.01 * i * speed)), (float)(0.001 * i), -1.5f};
-        qf_pose a, b;
-        const qf_status sa = qf_chain_step(&fl, &s, &a);
-        const qf_status sb = qf_fx_chain_step_float(&fx, &s, &b);
-        assert_int_equal(sa, sb);
-        ok += sb == QF_OK;
-        assert_pose_finite(&b);
-        assert_true(fabs(quat_norm(b.q) - 1.0) < 1e-6);
-        worst = fmax(worst, tu_angle(a.q, b.q));
-        worst_p = fmax(worst_p, fabs(a.p.x - b.p.x));
-        worst_p = fmax(worst_p, fabs(a.p.y - b.p.y));
-    }
-    print_message("%-60.60s max %.2e rad, %.1e m\n", text, worst, worst_p);
-    assert_true(ok > 1400);
-    assert_true(worst <= max_angle);
-    assert_true(worst_p <= max_pos);
+    const tu_fx_diff d = tu_fx_vs_float(text, 1500, wobble, &speed);
+    assert_true(d.ok > 1400);
+    assert_true(d.angle <= max_angle);
+    assert_true(d.position <= max_pos);
 }
 
 static void test_matches_float(void **state)
@@ -90,7 +65,7 @@ static void test_constant_rate_reads_ahead(void **state)
 {
     (void)state;
     static qf_fx_chain fx;
-    qf_config c = config("adaptive form=incremental ahead=2 speed_lo=0.5 speed_hi=2");
+    qf_config c = tu_config("adaptive form=incremental ahead=2 speed_lo=0.5 speed_hi=2");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
     const double rate = 0.02; /* rad per sample: 1.15 deg, between the knots */
     double worst = 0;
@@ -111,31 +86,31 @@ static void test_settings_bounds(void **state)
 {
     (void)state;
     static qf_fx_chain fx;
-    qf_config c = config("adaptive"); /* form=direct: no fixed-point build */
+    qf_config c = tu_config("adaptive"); /* form=direct: no fixed-point build */
     assert_int_equal(qf_fx_family_supported(c.family), 1);
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
-    c = config("adaptive form=direct");
+    c = tu_config("adaptive form=direct");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
-    c = config("adaptive form=incremental");
+    c = tu_config("adaptive form=incremental");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
     /* B_0 = -A_1: |B| < 7.99 */
-    c = config("adaptive knots=1 weights0=7.9 speed_window=1 form=incremental");
+    c = tu_config("adaptive knots=1 weights0=7.9 speed_window=1 form=incremental");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
-    c = config("adaptive knots=1 weights0=8 speed_window=1 form=incremental");
+    c = tu_config("adaptive knots=1 weights0=8 speed_window=1 form=incremental");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
     /* B = -(6, 5, ..., 1) x 0.5: sum |B| = 10.5 in 9.9..15.9, int64 sums */
-    c = config("adaptive knots=1 weights0=0.5,0.5,0.5,0.5,0.5,0.5 form=incremental");
+    c = tu_config("adaptive knots=1 weights0=0.5,0.5,0.5,0.5,0.5,0.5 form=incremental");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
     assert_int_equal(fx.f.adaptive.sum32, 0);
     /* ... x 1: sum |B| = 21 */
-    c = config("adaptive knots=1 weights0=1,1,1,1,1,1 form=incremental");
+    c = tu_config("adaptive knots=1 weights0=1,1,1,1,1,1 form=incremental");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
-    c = config("adaptive form=incremental ahead=12"); /* sum |B| = 12.4 */
+    c = tu_config("adaptive form=incremental ahead=12"); /* sum |B| = 12.4 */
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
     assert_int_equal(fx.f.adaptive.sum32, 0);
-    c = config("adaptive form=incremental ahead=16"); /* sum |B| = 16.1 */
+    c = tu_config("adaptive form=incremental ahead=16"); /* sum |B| = 16.1 */
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
-    c = config(FIT); /* sum |B| = 5.1 at knot 0 */
+    c = tu_config(FIT); /* sum |B| = 5.1 at knot 0 */
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
     assert_int_equal(fx.f.adaptive.sum32, 1);
     assert_int_equal(fx.f.adaptive.n, 15);
@@ -160,7 +135,7 @@ static void test_reset_and_rejections(void **state)
 {
     (void)state;
     static qf_fx_chain fx;
-    qf_config c = config(FIT);
+    qf_config c = tu_config(FIT);
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
     uint64_t st = 7;
     qf_sample in[60];
@@ -205,7 +180,7 @@ static void test_extremes(void **state)
     static qf_chain fl;
     static qf_fx_chain fx;
     for (unsigned k = 0; k < sizeof texts / sizeof texts[0]; k++) {
-        qf_config c = config(texts[k]);
+        qf_config c = tu_config(texts[k]);
         assert_int_equal(qf_chain_init(&fl, &c), QF_OK);
         assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
         uint64_t st = 9;
@@ -214,7 +189,7 @@ static void test_extremes(void **state)
         for (int i = 0; i < 400; i++) {
             const double a = i % 5 == 0 ? 3.14159265358979 : 3.1398;
             const qf_quat r = tu_mul(q, tu_axis_angle(1.0, tu_rand(&st), 0.3, a));
-            const double nr = quat_norm(r);
+            const double nr = tu_quat_norm(r);
             q = (qf_quat){(float)(r.w / nr), (float)(r.x / nr), (float)(r.y / nr),
                           (float)(r.z / nr)};
             qf_sample s = tu_sample(1000 + (int64_t)i * 8333333, q);
@@ -226,7 +201,7 @@ static void test_extremes(void **state)
             const qf_status sb = qf_fx_chain_step_float(&fx, &s, &pb);
             assert_int_equal(sa, sb);
             assert_pose_finite(&pb);
-            assert_true(fabs(quat_norm(pb.q) - 1.0) < 1e-6);
+            assert_true(fabs(tu_quat_norm(pb.q) - 1.0) < 1e-6);
             assert_true(fabsf(pb.p.x) <= 2048.0f && fabsf(pb.p.y) <= 2048.0f);
             assert_true(pb.p.y > 0.0f && pb.p.z < 0.0f);
             worst = fmax(worst, tu_angle(pa.q, pb.q));

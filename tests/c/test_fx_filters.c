@@ -6,47 +6,28 @@
  * make test-asan: no overflow anywhere). */
 #include <string.h>
 
-#include "testutil.h"
+#include "fx_testutil.h"
 
-#include "qfilter/fx_chain.h"
+/* the wobble at a speed (rad/s) with noise (rad) */
+typedef struct wobble_args {
+    double speed, noise;
+} wobble_args;
 
-static qf_config config(const char *text)
+static qf_sample wobble(int i, uint64_t *st, const void *arg)
 {
-    qf_config c;
-    assert_int_equal(qf_config_defaults(&c, QF_FILTER_NONE), QF_OK);
-    assert_int_equal(qf_config_parse(&c, text, NULL), QF_OK);
-    return c;
+    const wobble_args *w = arg;
+    return tu_wobble(i, st, w->speed, w->noise, 0, 0);
 }
 
-static double quat_norm(qf_quat q) { return sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z); }
-
-/* Run text through both builds; largest angle and position difference,
- * statuses identical. */
+/* Run text through both builds: statuses identical, the largest angle and
+ * position difference within bounds. */
 static void compare_with_float(const char *text, double speed, double noise, double max_angle,
                                double max_pos)
 {
-    static qf_chain fl;
-    static qf_fx_chain fx;
-    qf_config c = config(text);
-    assert_int_equal(qf_chain_init(&fl, &c), QF_OK);
-    assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
-    uint64_t st = 42;
-    double worst = 0, worst_p = 0;
-    for (int i = 0; i < 1500; i++) {
-        qf_sample s = tu_wobble(i, &st, speed, noise, 0, 0);
-        qf_pose a, b;
-        qf_status sa = qf_chain_step(&fl, &s, &a);
-        qf_status sb = qf_fx_chain_step_float(&fx, &s, &b);
-        assert_int_equal(sa, sb);
-        assert_pose_finite(&b);
-        assert_true(fabs(quat_norm(b.q) - 1.0) < 1e-6);
-        worst = fmax(worst, tu_angle(a.q, b.q));
-        worst_p = fmax(worst_p, fabs(a.p.x - b.p.x));
-        worst_p = fmax(worst_p, fabs(a.p.z - b.p.z));
-    }
-    print_message("%-58s max %.2e rad, %.1e m\n", text, worst, worst_p);
-    assert_true(worst <= max_angle);
-    assert_true(worst_p <= max_pos);
+    const wobble_args w = {speed, noise};
+    const tu_fx_diff d = tu_fx_vs_float(text, 1500, wobble, &w);
+    assert_true(d.angle <= max_angle);
+    assert_true(d.position <= max_pos);
 }
 
 /* The float build itself rounds to float32 (~1e-7 rad per operation); the
@@ -88,7 +69,7 @@ static void test_extremes_large_rotations(void **state)
     static qf_chain fl;
     static qf_fx_chain fx;
     for (unsigned k = 0; k < sizeof texts / sizeof texts[0]; k++) {
-        qf_config c = config(texts[k]);
+        qf_config c = tu_config(texts[k]);
         assert_int_equal(qf_chain_init(&fl, &c), QF_OK);
         assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
         uint64_t st = 9;
@@ -100,7 +81,7 @@ static void test_extremes_large_rotations(void **state)
             qf_quat step = tu_axis_angle(1.0, tu_rand(&st), 0.3, a);
             static qf_quat q = {1, 0, 0, 0};
             qf_quat r = tu_mul(q, step);
-            double n = quat_norm(r);
+            double n = tu_quat_norm(r);
             q = (qf_quat){(float)(r.w / n), (float)(r.x / n), (float)(r.y / n), (float)(r.z / n)};
             qf_sample s = tu_sample(1000 + (int64_t)i * 8333333, q);
             if (tu_rand(&st) < 0.5) s.q = (qf_quat){-q.w, -q.x, -q.y, -q.z};
@@ -111,7 +92,7 @@ static void test_extremes_large_rotations(void **state)
             qf_status sb = qf_fx_chain_step_float(&fx, &s, &pb);
             assert_int_equal(sa, sb);
             assert_pose_finite(&pb);
-            assert_true(fabs(quat_norm(pb.q) - 1.0) < 1e-6);
+            assert_true(fabs(tu_quat_norm(pb.q) - 1.0) < 1e-6);
             /* positions saturate inside Q11.20, never wrap in sign */
             assert_true(fabsf(pb.p.x) <= 2048.0f && fabsf(pb.p.y) <= 2048.0f);
             assert_true(pb.p.y > 0.0f && pb.p.z < 0.0f);
@@ -129,7 +110,7 @@ static void test_guard_rules_in_fixed_point(void **state)
 {
     (void)state;
     static qf_fx_chain fx;
-    qf_config c = config("spfir");
+    qf_config c = tu_config("spfir");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
     qf_pose out;
     qf_sample s = tu_sample(100, (qf_quat){NAN, 0, 0, 0});
@@ -190,17 +171,17 @@ static void test_settings_outside_fixed_point(void **state)
 {
     (void)state;
     static qf_fx_chain fx;
-    qf_config c = config("adaptive"); /* form=direct: no fixed-point build */
+    qf_config c = tu_config("adaptive"); /* form=direct: no fixed-point build */
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
-    c = config("spfir kernel=-3,1,5"); /* a = (-3,1,5)/3: tap 5/3 ok, sum |a| = 3 ok */
+    c = tu_config("spfir kernel=-3,1,5"); /* a = (-3,1,5)/3: tap 5/3 ok, sum |a| = 3 ok */
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
-    c = config("spfir kernel=-3,1,6"); /* tap 6/4 ok, but sum |a| = 2.5 ok */
+    c = tu_config("spfir kernel=-3,1,6"); /* tap 6/4 ok, but sum |a| = 2.5 ok */
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
-    c = config("spfir kernel=-5,1,6"); /* tap 6/2 = 3 > 2: no Q1.30 form */
+    c = tu_config("spfir kernel=-5,1,6"); /* tap 6/2 = 3 > 2: no Q1.30 form */
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
-    c = config("epfir kernel=-5,1,6");
+    c = tu_config("epfir kernel=-5,1,6");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
-    c = config("spfir kernel=-1,-1,-1,1.5,1.5,1.5"); /* sum |a| = 7.5/1.5 = 5 > 3.99 */
+    c = tu_config("spfir kernel=-1,-1,-1,1.5,1.5,1.5"); /* sum |a| = 7.5/1.5 = 5 > 3.99 */
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_ERR_PARAM);
     assert_int_equal(qf_fx_chain_init(NULL, &c), QF_ERR_NULL);
     assert_true(qf_fx_chain_sizeof() == sizeof(qf_fx_chain));
@@ -297,7 +278,7 @@ static void test_chain_every_family(void **state)
                            "oneeuro predict=2"};
     static qf_fx_chain fx;
     for (unsigned k = 0; k < sizeof texts / sizeof texts[0]; k++) {
-        qf_config c = config(texts[k]);
+        qf_config c = tu_config(texts[k]);
         assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
         qf_pose out;
         qf_sample bad = tu_sample(10, (qf_quat){0.5f, 0, 0, 0});

@@ -6,22 +6,11 @@
  * edge of Q11.20), run under UBSan by make test-asan. */
 #include <string.h>
 
-#include "testutil.h"
+#include "fx_testutil.h"
 
 #include "fx_recip.h"
-#include "qfilter/fx_chain.h"
-
-static qf_config config(const char *text)
-{
-    qf_config c;
-    assert_int_equal(qf_config_defaults(&c, QF_FILTER_NONE), QF_OK);
-    assert_int_equal(qf_config_parse(&c, text, NULL), QF_OK);
-    return c;
-}
 
 static double uf_value(qfi_fx_uf a) { return ldexp((double)a.m, a.e); }
-
-static double quat_norm(qf_quat q) { return sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z); }
 
 static void test_clz_binary_search(void **state)
 {
@@ -112,6 +101,17 @@ static void test_mantissa_exponent_arithmetic(void **state)
     assert_true(qfi_fx_mul_q30_64(-8, QF_FX_ONE / 4) == -2);
 }
 
+/* a fast noisy wobble with jittered times, positions missing now and then,
+ * and a gap at sample 1500 (reset_gap, restart) */
+static qf_sample wobble_with_gap(int i, uint64_t *st, const void *arg)
+{
+    (void)arg;
+    qf_sample s = tu_wobble(i, st, 2.0, 0.02, 1, 11);
+    if (i == 1500) s.t_ns += 400000000;
+    if (i >= 1500) s.t_ns += 400000000;
+    return s;
+}
+
 /* The float build rounds to float32 (~1e-7 per operation): the difference
  * is its error. */
 static void test_matches_float(void **state)
@@ -122,31 +122,10 @@ static void test_matches_float(void **state)
         "oneeuro min_cutoff=0.5 beta=0.3 d_cutoff=2 beta_position=10",
         "oneeuro min_cutoff=5 beta=300 d_cutoff=0.5 beta_position=5000 predict=2 trace=5",
     };
-    static qf_chain fl;
-    static qf_fx_chain fx;
     for (unsigned k = 0; k < sizeof texts / sizeof texts[0]; k++) {
-        qf_config c = config(texts[k]);
-        assert_int_equal(qf_chain_init(&fl, &c), QF_OK);
-        assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
-        uint64_t st = 42;
-        double worst = 0, worst_p = 0;
-        for (int i = 0; i < 3000; i++) {
-            qf_sample s = tu_wobble(i, &st, 2.0, 0.02, 1, 11);
-            if (i == 1500) s.t_ns += 400000000; /* a gap: reset_gap, restart */
-            if (i >= 1500) s.t_ns += 400000000;
-            qf_pose a, b;
-            const qf_status sa = qf_chain_step(&fl, &s, &a);
-            const qf_status sb = qf_fx_chain_step_float(&fx, &s, &b);
-            assert_int_equal(sa, sb);
-            assert_pose_finite(&b);
-            assert_true(fabs(quat_norm(b.q) - 1.0) < 1e-6);
-            worst = fmax(worst, tu_angle(a.q, b.q));
-            worst_p = fmax(worst_p, fabs(a.p.x - b.p.x));
-            worst_p = fmax(worst_p, fabs(a.p.z - b.p.z));
-        }
-        print_message("%-80s max %.2e rad, %.1e m\n", texts[k], worst, worst_p);
-        assert_true(worst <= 4e-6);
-        assert_true(worst_p <= 1e-5);
+        const tu_fx_diff d = tu_fx_vs_float(texts[k], 3000, wobble_with_gap, NULL);
+        assert_true(d.angle <= 4e-6);
+        assert_true(d.position <= 1e-5);
     }
 }
 
@@ -156,7 +135,7 @@ static void test_alpha_limits(void **state)
 {
     (void)state;
     static qf_fx_chain fx;
-    qf_config c = config("oneeuro min_cutoff=1e30 d_cutoff=1e30 beta=3e38 beta_position=3e38");
+    qf_config c = tu_config("oneeuro min_cutoff=1e30 d_cutoff=1e30 beta=3e38 beta_position=3e38");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
     uint64_t st = 1;
     for (int i = 0; i < 200; i++) {
@@ -168,7 +147,7 @@ static void test_alpha_limits(void **state)
         assert_true(tu_angle(q, o.q) < 2e-7);
         if (s.flags) assert_true(fabsf(o.p.x - s.p.x) < 2e-6f);
     }
-    c = config("oneeuro min_cutoff=1e-30 d_cutoff=1e-30 beta=0 beta_position=0");
+    c = tu_config("oneeuro min_cutoff=1e-30 d_cutoff=1e-30 beta=0 beta_position=0");
     assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
     st = 1;
     qf_pose first;
@@ -198,7 +177,7 @@ static void test_extremes(void **state)
     static qf_chain fl;
     static qf_fx_chain fx;
     for (unsigned k = 0; k < sizeof texts / sizeof texts[0]; k++) {
-        qf_config c = config(texts[k]);
+        qf_config c = tu_config(texts[k]);
         assert_int_equal(qf_chain_init(&fl, &c), QF_OK);
         assert_int_equal(qf_fx_chain_init(&fx, &c), QF_OK);
         uint64_t st = 9;
@@ -208,7 +187,7 @@ static void test_extremes(void **state)
             const double a = i % 5 == 0 ? 3.14159265358979 : 3.1398;
             qf_quat step = tu_axis_angle(1.0, tu_rand(&st), 0.3, i % 3 ? a : 1e-7);
             qf_quat r = tu_mul(q, step);
-            const double n = quat_norm(r);
+            const double n = tu_quat_norm(r);
             q = (qf_quat){(float)(r.w / n), (float)(r.x / n), (float)(r.y / n), (float)(r.z / n)};
             /* 1 ns apart mostly, three times 2^62 ns (the gap check is
              * off): from near INT64_MIN to beyond 2^62 */
@@ -223,7 +202,7 @@ static void test_extremes(void **state)
             const qf_status sb = qf_fx_chain_step_float(&fx, &s, &pb);
             assert_int_equal(sa, sb);
             assert_pose_finite(&pb);
-            assert_true(fabs(quat_norm(pb.q) - 1.0) < 1e-6);
+            assert_true(fabs(tu_quat_norm(pb.q) - 1.0) < 1e-6);
             assert_true(fabsf(pb.p.x) <= 2048.0f && pb.p.y > 0.0f && pb.p.z < 0.0f);
         }
         assert_true(t > INT64_MAX - ((int64_t)1 << 62));
@@ -257,7 +236,7 @@ static void test_family_api(void **state)
     qf_fx_oneeuro_reset(&f);
     assert_memory_equal(f.omega_hat, g.omega_hat, sizeof f.omega_hat);
     assert_memory_equal(&f.last, &g.last, sizeof f.last);
-    qf_config c = config("oneeuro");
+    qf_config c = tu_config("oneeuro");
     assert_int_equal(qf_fx_family_supported(c.family), 1);
 }
 
