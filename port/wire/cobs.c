@@ -238,10 +238,17 @@ static qf_wire_kind feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_
         return QF_WIRE_NONE;
     }
     /* The frame's state in locals (registers) for the byte loop, stored
-     * back before a delimiter is handled and on return. */
-    size_t len = s->len;
-    unsigned block = s->block;
-    int zero_pending = s->zero_pending, started = s->started, discard = s->discard;
+     * back before a delimiter is handled and on return, read again after. */
+    size_t len;
+    unsigned block;
+    int zero_pending, started, discard;
+#define LOAD_FRAME_STATE()                                                                         \
+    (len = s->len, block = s->block, zero_pending = s->zero_pending, started = s->started,         \
+     discard = s->discard)
+#define SAVE_FRAME_STATE()                                                                         \
+    (s->len = len, s->block = block, s->zero_pending = zero_pending, s->started = started,         \
+     s->discard = discard)
+    LOAD_FRAME_STATE();
     while (i < n) {
         if (!started) { /* a frame's first byte: try it whole */
             const size_t k = whole_frame(s, data + i, n - i);
@@ -252,28 +259,16 @@ static qf_wire_kind feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_
                 s->started = 1;
                 s->discard = 0;
                 got = end_frame(s, pose, ctl); /* restarts the frame state */
-                len = s->len;
-                block = s->block;
-                zero_pending = s->zero_pending;
-                started = s->started;
-                discard = s->discard;
+                LOAD_FRAME_STATE();
                 if (got != QF_WIRE_NONE) break;
                 continue;
             }
         }
         const uint8_t b = data[i++];
         if (b == 0) {
-            s->len = len;
-            s->block = block;
-            s->zero_pending = zero_pending;
-            s->started = started;
-            s->discard = discard;
+            SAVE_FRAME_STATE();
             got = end_frame(s, pose, ctl); /* restarts the frame state */
-            len = s->len;
-            block = s->block;
-            zero_pending = s->zero_pending;
-            started = s->started;
-            discard = s->discard;
+            LOAD_FRAME_STATE();
             if (got != QF_WIRE_NONE) break;
             continue;
         }
@@ -313,14 +308,12 @@ static qf_wire_kind feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_
             i += j;
         }
     }
-    s->len = len;
-    s->block = block;
-    s->zero_pending = zero_pending;
-    s->started = started;
-    s->discard = discard;
+    SAVE_FRAME_STATE();
     s->stats.bytes += i;
     if (used) *used = i;
     return got;
+#undef LOAD_FRAME_STATE
+#undef SAVE_FRAME_STATE
 }
 
 int qf_wire_stream_feed(qf_wire_stream *s, const uint8_t *data, size_t n, size_t *used,
